@@ -20,7 +20,7 @@
 //! is zero and the mean hub loads are the mean airloads (see [`crate::hub_loads`]).
 
 use nalgebra::{DMatrix, DVector, SMatrix};
-use num_dual::{Dual64, DualNum, DualSVec64, DualVec};
+use num_dual::{Dual64, DualNum, DualSVec64, DualVec, HyperDual64};
 use serde::{Deserialize, Serialize};
 
 use crate::aero::{self, AeroSection};
@@ -184,20 +184,24 @@ struct SpatialPoint<T: nalgebra::Scalar> {
 pub trait Real: DualNum<Primitive = f64> + Copy + nalgebra::RealField {}
 impl<T: DualNum<Primitive = f64> + Copy + nalgebra::RealField> Real for T {}
 
-/// A point in dual numbers with zero derivative parts.
-fn lift_point(p: &SpatialPoint<f64>) -> SpatialPoint<Dual64> {
+/// A point in another number type (`f` maps every entry: e.g. plain values into dual
+/// numbers with zero derivative parts).
+fn map_point<T: Real, S: nalgebra::Scalar>(
+    p: &SpatialPoint<T>,
+    f: impl Fn(T) -> S + Copy,
+) -> SpatialPoint<S> {
     SpatialPoint {
         weight: p.weight,
         element: p.element,
         xi: p.xi,
         x: p.x,
-        displacement: p.displacement.map(Dual64::from),
-        rate: p.rate.map(Dual64::from),
-        base: p.base.map(Dual64::from),
-        foreshortening: p.foreshortening.map(Dual64::from),
+        displacement: p.displacement.map(f),
+        rate: p.rate.map(f),
+        base: p.base.map(f),
+        foreshortening: p.foreshortening.map(f),
         body: match &p.body {
-            Body::Section(s, a) => Body::Section(s.map(Dual64::from), *a),
-            Body::Point(m) => Body::Point(m.map(Dual64::from)),
+            Body::Section(s, a) => Body::Section(s.map(f), *a),
+            Body::Point(m) => Body::Point(m.map(f)),
         },
     }
 }
@@ -336,6 +340,18 @@ pub struct DesignTangent {
     pub equilibrium: DVector<Dual64>,
     /// dω of each kept mode.
     pub frequencies: Vec<f64>,
+}
+
+/// The linearised equations of motion at one azimuth ([`ForwardFlight::linearisation`]).
+pub struct Linearisation {
+    /// Azimuth ψ.
+    pub psi: f64,
+    /// A(ψ), 2m × 2m, for the state (δp, δṗ).
+    pub a: DMatrix<f64>,
+    /// The solution's accelerations p̈ at ψ.
+    pddot: DVector<f64>,
+    /// The modal mass matrix ∂²L/∂ṗ² at ψ.
+    mass: Factorised,
 }
 
 /// Modal terms of the weak form at one time point, summed over the span.
@@ -796,12 +812,22 @@ impl ForwardFlight {
     /// residual at the solution's accelerations. The derivatives of E come from one dual
     /// evaluation per direction, without any Hessian of the Lagrangian.
     pub fn linearised(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> DMatrix<f64> {
+        self.linearisation(nodal, trim, psi).a
+    }
+
+    /// [`Self::linearised`] with the accelerations and the factorised modal mass matrix
+    /// that its design derivative needs.
+    pub fn linearisation(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> Linearisation {
         let m = self.modes_kept();
         let (p, pdot) = self.state_at(nodal, psi);
         let t = trim.to_array();
         let (pddot, mass) = self.acceleration_with(&self.points, &p, &pdot, &t, psi);
         let mass = Factorised::new(&mass).expect("the modal mass matrix is finite");
-        let lifted: Vec<SpatialPoint<Dual64>> = self.points.iter().map(lift_point).collect();
+        let lifted: Vec<SpatialPoint<Dual64>> = self
+            .points
+            .iter()
+            .map(|q| map_point(q, Dual64::from))
+            .collect();
         let trim_d = t.map(Dual64::from);
         let held = pddot.map(Dual64::from);
         let mut a = DMatrix::zeros(2 * m, 2 * m);
@@ -821,7 +847,74 @@ impl ForwardFlight {
                 a[(m + i, k)] = column[i];
             }
         }
-        a
+        Linearisation {
+            psi,
+            a,
+            pddot,
+            mass,
+        }
+    }
+
+    /// The total derivative of A(ψ) along a design variable: through the model's data (the
+    /// design tangent) and through the periodic solution and trim (`d_state`, nodal values
+    /// node by node then the trim, as from the direct solve), exactly.
+    ///
+    /// A column k of A's lower block is a = −M⁻¹∂E/∂y_k. Since E is linear in p̈, the
+    /// residual evaluated at y + ε₁e_k + ε₂δy and p̈ + ε₁a + ε₂δp̈ (hyper-dual numbers,
+    /// ε₂ also carrying the design tangent) has a zero ε₁ part, and its ε₁ε₂ part is
+    /// δ(∂E/∂y_k) + δM a, so δa = −M⁻¹ (ε₁ε₂ part): the change of M and of the
+    /// accelerations (δp̈ = −M⁻¹δE, one dual evaluation) are in without any Hessian.
+    pub fn linearised_derivative(
+        &self,
+        tangent: &DesignTangent,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        d_state: &DVector<f64>,
+        at: &Linearisation,
+    ) -> DMatrix<f64> {
+        let m = self.modes_kept();
+        let n_resp = self.mesh.nodes() * m;
+        let psi = at.psi;
+        let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
+            Dual64::new(nodal[(i, j)], d_state[i * m + j])
+        });
+        let (e, xi) = self.mesh.locate(psi);
+        let (p, pdot) = self.modal_state(&nodal, &self.mesh.shape(e, xi, 0.0));
+        let t = trim.to_array();
+        let trim: [Dual64; TRIM_VARIABLES] =
+            std::array::from_fn(|k| Dual64::new(t[k], d_state[n_resp + k]));
+        let held = at.pddot.map(Dual64::from);
+        let e = self.motion_equation_with(&tangent.points, &p, &pdot, &held, &trim, psi);
+        let d_pddot = at
+            .mass
+            .solve(&e.map(|x| -x.eps))
+            .expect("the modal mass matrix is positive definite");
+        // ε₁ along the state column, ε₂ along the design.
+        let hyper = |d: Dual64, eps1: f64| HyperDual64::new(d.re, eps1, d.eps, 0.0);
+        let points: Vec<SpatialPoint<HyperDual64>> = tangent
+            .points
+            .iter()
+            .map(|q| map_point(q, |d| hyper(d, 0.0)))
+            .collect();
+        let trim = trim.map(|d| hyper(d, 0.0));
+        let unit = |k: usize, j: usize| if k == j { 1.0 } else { 0.0 };
+        let mut da = DMatrix::zeros(2 * m, 2 * m);
+        for k in 0..2 * m {
+            let p_h = DVector::from_fn(m, |j, _| hyper(p[j], unit(k, j)));
+            let v_h = DVector::from_fn(m, |j, _| hyper(pdot[j], unit(k, m + j)));
+            let a_h = DVector::from_fn(m, |j, _| {
+                hyper(Dual64::new(at.pddot[j], d_pddot[j]), at.a[(m + j, k)])
+            });
+            let e = self.motion_equation_with(&points, &p_h, &v_h, &a_h, &trim, psi);
+            let column = at
+                .mass
+                .solve(&e.map(|x| -x.eps1eps2))
+                .expect("the modal mass matrix is positive definite");
+            for i in 0..m {
+                da[(m + i, k)] = column[i];
+            }
+        }
+        da
     }
 
     /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments).

@@ -23,7 +23,7 @@ use crate::analysis::{Analysis, COMPONENTS};
 use crate::flight::{TRIM_NAMES, TRIM_VARIABLES};
 use crate::hub_loads;
 use crate::modes::ModesError;
-use crate::problem::Problem;
+use crate::problem::{DesignVariable, Problem};
 use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
 use crate::structure::DofKind;
 
@@ -144,6 +144,48 @@ struct Linearised {
     d_design: Vec<f64>,
 }
 
+/// What the direct method needs along each design variable, in the problem's order.
+pub struct DirectSolves {
+    /// The converged Jacobian, factorised.
+    pub lu: Factorised,
+    /// The model's data with each variable's exact derivative.
+    pub tangents: Vec<DesignTangent>,
+    /// ∂R/∂D, the residual's partial derivative at fixed state.
+    pub partials: Vec<DVector<f64>>,
+    /// dz/dD = −J⁻¹∂R/∂D, the total derivative of the converged state (nodal values node
+    /// by node, then the trim): the controls and attitude move with the design.
+    pub states: Vec<DVector<f64>>,
+}
+
+/// The design tangents, residual partials and state derivatives (Eq. 27) of an analysis
+/// along the design variables.
+pub fn direct_solves(
+    analysis: &Analysis,
+    variables: &[DesignVariable],
+) -> Result<DirectSolves, SensitivityError> {
+    let model = &analysis.model;
+    let solution = &analysis.solution;
+    let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
+    let tangents: Vec<DesignTangent> = variables
+        .iter()
+        .map(|v| model.design_tangent(v))
+        .collect::<Result<_, _>>()?;
+    let partials: Vec<DVector<f64>> = tangents
+        .iter()
+        .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim))
+        .collect();
+    let states = partials
+        .iter()
+        .map(|b| lu.solve(&(-b)).ok_or(SensitivityError::Singular))
+        .collect::<Result<_, _>>()?;
+    Ok(DirectSolves {
+        lu,
+        tangents,
+        partials,
+        states,
+    })
+}
+
 /// Exact sensitivities by the direct or adjoint method.
 pub fn analytic(
     problem: &Problem,
@@ -160,15 +202,12 @@ pub fn analytic(
     let m = model.modes_kept();
     let n_resp = model.mesh.nodes() * m;
     let n = n_resp + TRIM_VARIABLES;
-    let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
-    let tangents: Vec<DesignTangent> = variables
-        .iter()
-        .map(|v| model.design_tangent(v))
-        .collect::<Result<_, _>>()?;
-    let partials: Vec<DVector<f64>> = tangents
-        .iter()
-        .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim))
-        .collect();
+    let DirectSolves {
+        lu,
+        tangents,
+        partials,
+        states,
+    } = direct_solves(&analysis, &variables)?;
 
     let mut outputs: Vec<(String, Linearised)> = Vec::new();
     let zero_design = vec![0.0; variables.len()];
@@ -260,10 +299,6 @@ pub fn analytic(
     // differentiated along each design variable's total direction (design tangent and
     // state derivative together) in one dual evaluation, which needs dz/dD: the direct
     // solves serve both methods for these outputs.
-    let states: Vec<DVector<f64>> = partials
-        .iter()
-        .map(|b| lu.solve(&(-b)).ok_or(SensitivityError::Singular))
-        .collect::<Result<_, _>>()?;
     let harmonics = model.load_harmonics(&solution.nodal, &solution.trim);
     let (cos, sin) = harmonics.fixed[0];
     let nb = model.flight.blades;
@@ -369,11 +404,23 @@ pub fn finite_difference(
     settings: &NewtonSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Sensitivities, SensitivityError> {
+    finite_difference_of(problem, relative_step, settings, &output_values, progress)
+}
+
+/// Central differences of any outputs of the trimmed analysis (`outputs` names them):
+/// each design variable moved by ± `relative_step` times its scale.
+pub fn finite_difference_of(
+    problem: &Problem,
+    relative_step: f64,
+    settings: &NewtonSettings,
+    outputs: &dyn Fn(&Analysis) -> BTreeMap<String, f64>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Sensitivities, SensitivityError> {
     let variables = problem.design_variables();
     if variables.is_empty() {
         return Err(SensitivityError::NoDesignVariables);
     }
-    let base = output_values(&Analysis::run(problem, settings)?);
+    let base = outputs(&Analysis::run(problem, settings)?);
     let mut columns = Vec::with_capacity(variables.len());
     for (done, v) in variables.iter().enumerate() {
         progress(done, variables.len());
@@ -381,7 +428,7 @@ pub fn finite_difference(
         let at = |delta: f64| -> Result<BTreeMap<String, f64>, SensitivityError> {
             let mut p = problem.clone();
             *v.kind.value_mut(&mut p.blade.elements[v.element]) += delta;
-            Ok(output_values(&Analysis::run(&p, settings)?))
+            Ok(outputs(&Analysis::run(&p, settings)?))
         };
         let (plus, minus) = (at(h)?, at(-h)?);
         columns.push(
