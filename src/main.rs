@@ -119,6 +119,14 @@ enum Command {
         /// design variable and element, analytic beside central differences).
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
+        /// Also the damping of every mode (outputs real_part_lag_1, damping_ratio_lag_1,
+        /// …; Floquet or hover eigenanalysis, exact derivatives through the transition
+        /// matrix). Costs about 2.5 stability analyses per design variable.
+        #[arg(long)]
+        stability: bool,
+        /// Runge–Kutta steps a revolution for --stability.
+        #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
+        steps: usize,
     },
     /// Minimise the weighted N_b/rev hub loads over the design variables (SQP with
     /// Clarabel QP subproblems), under the problem's optimization section.
@@ -191,6 +199,11 @@ enum CliError {
         file: String,
         source: rotoropt::sensitivity::SensitivityError,
     },
+    #[error("{file}: {source}")]
+    Damping {
+        file: String,
+        source: rotoropt::stability::sensitivity::StabilitySensitivityError,
+    },
     #[error("{0}")]
     CheckFailed(String),
     #[error("{path}: cannot create the output directory: {source}")]
@@ -248,6 +261,8 @@ fn main() -> ExitCode {
             check,
             check_tolerance,
             plots,
+            stability,
+            steps,
         } => run_sensitivity(
             &file,
             method,
@@ -255,6 +270,7 @@ fn main() -> ExitCode {
             json,
             (check, check_tolerance),
             plots.as_deref(),
+            stability.then_some(steps),
         ),
         Command::Stability { file, json, steps } => run_stability(&file, json, steps),
         Command::Schema => {
@@ -416,8 +432,10 @@ fn run_sensitivity(
     json: bool,
     (check, check_tolerance): (bool, f64),
     plots: Option<&Path>,
+    stability_steps: Option<usize>,
 ) -> Result<(), CliError> {
     use rotoropt::sensitivity::{self, Method};
+    use rotoropt::stability::sensitivity as damping;
     let problem = Problem::from_file(file)?;
     let name = file.display().to_string();
     if !(step > 0.0 && step < 0.5) {
@@ -425,6 +443,18 @@ fn run_sensitivity(
             "--step {step}: the relative step must lie in (0, 0.5)"
         )));
     }
+    if let Some(steps) = stability_steps {
+        check_steps(steps)?;
+    }
+    let outputs = |analysis: &Analysis| {
+        let mut values = sensitivity::output_values(analysis);
+        if let Some(steps) = stability_steps {
+            values.extend(damping::output_values(&rotoropt::stability::stability(
+                analysis, steps, false,
+            )));
+        }
+        values
+    };
     let wrap = |source| CliError::Sensitivity {
         file: name.clone(),
         source,
@@ -442,9 +472,13 @@ fn run_sensitivity(
             )
             .expect("the template is valid"),
         );
-        let result = sensitivity::finite_difference(problem, step, &settings, &mut |done, _| {
-            bar.set_position(done as u64)
-        });
+        let result = sensitivity::finite_difference_of(
+            problem,
+            step,
+            &settings,
+            &outputs,
+            &mut |done, _| bar.set_position(done as u64),
+        );
         bar.finish_and_clear();
         result
     };
@@ -459,7 +493,17 @@ fn run_sensitivity(
                 _ if variables.len() > 40 => Method::Adjoint,
                 _ => Method::Direct,
             };
-            sensitivity::analytic(&problem, chosen, &settings).map_err(wrap)?
+            let mut report = sensitivity::analytic(&problem, chosen, &settings).map_err(wrap)?;
+            if let Some(steps) = stability_steps {
+                let modes = damping::damping_sensitivities(&problem, &settings, steps).map_err(
+                    |source| CliError::Damping {
+                        file: name.clone(),
+                        source,
+                    },
+                )?;
+                report.outputs.extend(modes.outputs());
+            }
+            report
         }
     };
     let elapsed = started.elapsed();
@@ -598,14 +642,20 @@ fn draw_sensitivities(
     Ok(())
 }
 
-fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> {
-    let problem = Problem::from_file(file)?;
-    let name = file.display().to_string();
+/// Runge–Kutta steps a revolution below 16 resolve nothing.
+fn check_steps(steps: usize) -> Result<(), CliError> {
     if steps < 16 {
         return Err(CliError::Usage(format!(
             "--steps {steps}: use at least 16 steps a revolution"
         )));
     }
+    Ok(())
+}
+
+fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> {
+    let problem = Problem::from_file(file)?;
+    let name = file.display().to_string();
+    check_steps(steps)?;
     let analysis = Analysis::run(&problem, &NewtonSettings::default()).map_err(|source| {
         CliError::Response {
             file: name.clone(),

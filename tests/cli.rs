@@ -185,3 +185,60 @@ fn stability_json_lists_every_mode_with_its_damping() {
     }
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// `sensitivity --stability` adds each mode's real part and damping ratio, and `--check`
+/// compares them with central differences (hover, two variables: quick).
+#[test]
+fn sensitivity_with_stability_has_damping_outputs_that_check() {
+    let dir = scratch("damping");
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
+    )
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["flight"]["advance_ratio"] = 0.0.into();
+    v["design_variables"] = serde_json::json!([
+        {"kind": "cg_offset", "elements": [4], "lower": -0.011, "upper": 0.011},
+        {"kind": "ei_lag", "elements": [2], "lower": 0.01876, "upper": 0.03484}
+    ]);
+    let file = dir.join("hover.json");
+    std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
+    let out = rotoropt(&[
+        "sensitivity",
+        file.to_str().unwrap(),
+        "--stability",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for name in [
+        "damping_ratio_lag_1",
+        "real_part_lag_1",
+        "damping_ratio_torsion_1",
+    ] {
+        let g = &r["outputs"][name];
+        assert!(g["value"].is_f64(), "{name}");
+        assert_eq!(g["gradient"].as_array().unwrap().len(), 2, "{name}");
+    }
+    let out = rotoropt(&[
+        "sensitivity",
+        file.to_str().unwrap(),
+        "--stability",
+        "--check",
+    ]);
+    let report = String::from_utf8_lossy(&out.stdout);
+    // The axial modes' damping (ζ ~ 1e-4 at 22 and 67 /rev) is below what the
+    // differences resolve; nobody constrains it.
+    for line in report
+        .lines()
+        .filter(|l| l.contains("damping_ratio_") && !l.contains("axial"))
+    {
+        assert!(line.ends_with("ok"), "{line}");
+    }
+    assert!(report.contains("damping_ratio_lag_1"), "{report}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
