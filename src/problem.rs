@@ -270,6 +270,24 @@ impl DesignVariable {
 pub enum HubType {
     /// Cantilevered at the root: all six root displacements and slopes are zero.
     Hingeless,
+    /// Hinged at the hub centre (no offset): the root slopes named in `rotor.hinge` are
+    /// free, each restrained by its rotational spring; the rest stay clamped.
+    Articulated,
+}
+
+/// The hinges of an articulated hub, at the hub centre. Each one present frees that
+/// slope of the root node; its value is the rotational spring about it, in m0Ω²R³ per
+/// radian (0 for a free hinge; for a rigid blade the spring alone gives
+/// ν² = 1 + k_β/I_b in flap and ν² = k_ζ/I_b in lag).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Hinge {
+    /// Flap hinge spring k_β (absent: no flap hinge).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flap_spring: Option<f64>,
+    /// Lag hinge spring k_ζ (absent: no lag hinge).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lag_spring: Option<f64>,
 }
 
 /// Rotor-level data.
@@ -289,6 +307,10 @@ pub struct Rotor {
     pub precone_deg: f64,
     /// How the blade is held at the root.
     pub hub: HubType,
+    /// The hinges of an articulated hub (required with `"hub": "articulated"`, not
+    /// allowed otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hinge: Option<Hinge>,
     /// Aerodynamic root cut-out r_c/R: no air loads inboard of it. The structure still
     /// starts at the hub centre.
     #[serde(default)]
@@ -570,6 +592,43 @@ impl Problem {
         check.within("rotor.chord", rotor.chord, 0.0, 1.0, false)?;
         check.within("rotor.precone_deg", rotor.precone_deg, -15.0, 15.0, true)?;
         check.within("rotor.root_cutout", rotor.root_cutout, 0.0, 0.9, true)?;
+        match (rotor.hub, &rotor.hinge) {
+            (HubType::Hingeless, Some(_)) => {
+                return Err(check.invalid(
+                    "rotor.hinge",
+                    "{…}",
+                    "a hingeless hub has no hinges: remove rotor.hinge or set \
+                     \"hub\": \"articulated\""
+                        .to_string(),
+                ));
+            }
+            (HubType::Articulated, None) => {
+                return Err(check.invalid(
+                    "rotor.hinge",
+                    "absent",
+                    "an articulated hub needs rotor.hinge with flap_spring and/or lag_spring"
+                        .to_string(),
+                ));
+            }
+            (HubType::Articulated, Some(h)) => {
+                if h.flap_spring.is_none() && h.lag_spring.is_none() {
+                    return Err(check.invalid(
+                        "rotor.hinge",
+                        "{}",
+                        "name at least one hinge: flap_spring and/or lag_spring (0 for a \
+                         free hinge)"
+                            .to_string(),
+                    ));
+                }
+                if let Some(k) = h.flap_spring {
+                    check.non_negative("rotor.hinge.flap_spring", k)?;
+                }
+                if let Some(k) = h.lag_spring {
+                    check.non_negative("rotor.hinge.lag_spring", k)?;
+                }
+            }
+            (HubType::Hingeless, None) => {}
+        }
         let implied = rotor.blades as f64 * rotor.chord / std::f64::consts::PI;
         if (implied - rotor.solidity).abs() > 0.01 * rotor.solidity {
             return Err(check.invalid(

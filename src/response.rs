@@ -156,6 +156,53 @@ enum Body<T> {
     Section(element::Section<T>, Option<AeroSection>),
     /// The non-structural mass of an element.
     Point(MassMoments<T>),
+    /// The springs of the root hinges (at the root node, massless).
+    Hinge(element::HingeSpring),
+}
+
+/// The elastic energy at a point, taken with −: a beam section's strain energy or the
+/// hinge springs'.
+enum Elastic<T> {
+    Beam(element::Strain<T>),
+    Hinge(element::HingeSpring),
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> Elastic<T> {
+    /// Adds `scale` times its gradient to `out`.
+    fn add_gradient(
+        &self,
+        out: &mut nalgebra::SVector<T, { element::VARS }>,
+        f: &[T; FIELDS],
+        station: &Station<T>,
+        scale: f64,
+    ) {
+        match self {
+            Elastic::Beam(s) => element::add_gradient(out, f, station, s, scale),
+            Elastic::Hinge(h) => element::add_gradient(out, f, station, h, scale),
+        }
+    }
+
+    /// Adds `scale` times its gradient and Hessian to `out`.
+    fn add_hessian(
+        &self,
+        out: &mut element::DensityDerivatives<T>,
+        f: &[T; FIELDS],
+        station: &Station<T>,
+        scale: f64,
+    ) {
+        match self {
+            Elastic::Beam(s) => element::add_hessian(out, f, station, s, scale),
+            Elastic::Hinge(h) => element::add_hessian(out, f, station, h, scale),
+        }
+    }
+
+    /// The same energy in another number type.
+    fn lifted<S>(&self, f: impl Fn(T) -> S) -> Elastic<S> {
+        match self {
+            Elastic::Beam(s) => Elastic::Beam(element::Strain(s.0.map(f))),
+            Elastic::Hinge(h) => Elastic::Hinge(*h),
+        }
+    }
 }
 
 /// A spatial integration point with its modal shape functions, in the number type `T`
@@ -202,6 +249,7 @@ fn map_point<T: Real, S: nalgebra::Scalar>(
         body: match &p.body {
             Body::Section(s, a) => Body::Section(s.map(f), *a),
             Body::Point(m) => Body::Point(m.map(f)),
+            Body::Hinge(h) => Body::Hinge(*h),
         },
     }
 }
@@ -277,6 +325,29 @@ fn build_points<T: Real>(
             );
         }
         inboard += slope_gram(length, &local_basis, 1.0);
+    }
+    let h = structure.hinge;
+    if h.flap_spring.is_some() || h.lag_spring.is_some() {
+        let spring = element::HingeSpring {
+            lag: h.lag_spring.unwrap_or(0.0),
+            flap: h.flap_spring.unwrap_or(0.0),
+        };
+        let map = structure.dof_map(0);
+        let local_basis = DMatrix::from_fn(element::ELEMENT_DOFS, m, |i, j| {
+            map[i].map_or(T::zero(), |g| basis[(g, j)])
+        });
+        let b = element::shape_matrix(0.0, elements[0].length);
+        points.push(SpatialPoint {
+            foreshortening: DMatrix::zeros(m, m),
+            weight: 1.0,
+            element: 0,
+            xi: 0.0,
+            x: 0.0,
+            displacement: lift(&b, &DISPLACEMENT_ROWS) * &local_basis,
+            rate: lift(&b, &field::WITH_RATE) * &local_basis,
+            base: [T::zero(); 10],
+            body: Body::Hinge(spring),
+        });
     }
     points
 }
@@ -607,7 +678,7 @@ impl ForwardFlight {
             let mut g: [T; FIELDS] = std::array::from_fn(|i| d.gradient[i]);
             if let Some(strain) = &strain {
                 let mut gs = nalgebra::SVector::<T, { element::VARS }>::zeros();
-                element::add_gradient(&mut gs, &f, &station, strain, -1.0);
+                strain.add_gradient(&mut gs, &f, &station, -1.0);
                 for (i, gi) in g.iter_mut().enumerate() {
                     *gi += gs[i];
                 }
@@ -692,8 +763,9 @@ impl ForwardFlight {
             };
             element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
             if let Some(strain) = &strain {
-                let strain = element::Strain(strain.0.map(Dual::from_re));
-                element::add_gradient(&mut g, &fields, &station, &strain, -1.0);
+                strain
+                    .lifted(Dual::from_re)
+                    .add_gradient(&mut g, &fields, &station, -1.0);
             }
             let values: [T; FIELDS] = std::array::from_fn(|i| map.f[i]);
             let local_values = locals.map(|l| l.re);
@@ -1012,14 +1084,14 @@ impl ForwardFlight {
     fn densities<T: Real>(
         &self,
         point: &SpatialPoint<T>,
-    ) -> (KineticWithAir<T>, Option<element::Strain<T>>) {
+    ) -> (KineticWithAir<T>, Option<Elastic<T>>) {
         match &point.body {
             Body::Section(section, airfoil) => (
                 KineticWithAir {
                     moments: section.mass_moments(),
                     airfoil: *airfoil,
                 },
-                Some(element::Strain(*section)),
+                Some(Elastic::Beam(element::Strain(*section))),
             ),
             Body::Point(moments) => (
                 KineticWithAir {
@@ -1027,6 +1099,13 @@ impl ForwardFlight {
                     airfoil: None,
                 },
                 None,
+            ),
+            Body::Hinge(spring) => (
+                KineticWithAir {
+                    moments: MassMoments::point(T::zero(), T::zero()),
+                    airfoil: None,
+                },
+                Some(Elastic::Hinge(*spring)),
             ),
         }
     }
@@ -1074,7 +1153,7 @@ impl ForwardFlight {
             let (kinetic, strain) = self.densities(point);
             element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
             if let Some(strain) = &strain {
-                element::add_hessian(&mut d, &f, &station, strain, -1.0);
+                strain.add_hessian(&mut d, &f, &station, -1.0);
             }
             // Airloads on the fields u, v, w, φ, with their Jacobian in the fields and
             // the locals.
@@ -1145,7 +1224,7 @@ impl ForwardFlight {
             let (kinetic, strain) = self.densities(point);
             element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
             if let Some(strain) = &strain {
-                element::add_gradient(&mut g, &f, &station, strain, -1.0);
+                strain.add_gradient(&mut g, &f, &station, -1.0);
             }
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let q = self.generalised_airloads(point, airfoil, &f, &locals);
@@ -1177,6 +1256,8 @@ impl ForwardFlight {
         let moments = match &point.body {
             Body::Section(section, _) => section.mass_moments(),
             Body::Point(moments) => *moments,
+            // Massless and out of the air: the springs carry nothing to the hub.
+            Body::Hinge(_) => return out,
         };
         let (lin, ang) = element::momentum(&motion, &moments.map(lift));
         out[6..9].copy_from_slice(&lin);
@@ -1297,6 +1378,7 @@ impl ForwardFlight {
         let geometry = BladeStructure {
             elements: self.elements.clone(),
             precone: self.precone,
+            hinge: self.modal_structure.hinge,
         };
         let seeded = geometry.seeded(variable.element, property);
         let points = build_points(
@@ -1586,6 +1668,7 @@ impl ForwardFlight {
         let geometry = BladeStructure::<f64> {
             elements: self.elements.clone(),
             precone: self.precone,
+            hinge: self.modal_structure.hinge,
         };
         let q = &self.basis * p + &self.modes.matrices.equilibrium;
         [

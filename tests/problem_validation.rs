@@ -326,13 +326,60 @@ fn unknown_inflow_model_lists_the_models() {
 #[test]
 fn unknown_hub_type_lists_the_hub_types() {
     let mut problem = baseline();
-    set(&mut problem, "/rotor/hub", json!("articulated"));
+    set(&mut problem, "/rotor/hub", json!("teetering"));
     let text = serde_json::to_string_pretty(&problem).unwrap();
     expect_json(
         &text,
         "rotor.hub",
-        &["unknown variant `articulated`", "`hingeless`"],
+        &[
+            "unknown variant `teetering`",
+            "`hingeless`",
+            "`articulated`",
+        ],
     );
+}
+
+#[test]
+fn hinges_must_match_the_hub_type() {
+    let mut problem = baseline();
+    set(&mut problem, "/rotor/hinge", json!({"flap_spring": 0.0}));
+    expect_invalid(
+        &problem,
+        "rotor.hinge",
+        "{…}",
+        &["hingeless hub has no hinges"],
+    );
+    let mut problem = baseline();
+    set(&mut problem, "/rotor/hub", json!("articulated"));
+    expect_invalid(&problem, "rotor.hinge", "absent", &["needs rotor.hinge"]);
+    set(&mut problem, "/rotor/hinge", json!({}));
+    expect_invalid(&problem, "rotor.hinge", "{}", &["at least one hinge"]);
+    for field in ["flap_spring", "lag_spring"] {
+        set(&mut problem, "/rotor/hinge", json!({ field: -0.1 }));
+        expect_invalid(
+            &problem,
+            &format!("rotor.hinge.{field}"),
+            "-0.1",
+            &["must be zero or positive"],
+        );
+    }
+    set(
+        &mut problem,
+        "/rotor/hinge",
+        json!({"flap_spring": 0.0, "lag": 0.1}),
+    );
+    let text = serde_json::to_string_pretty(&problem).unwrap();
+    expect_json(
+        &text,
+        "rotor.hinge.lag",
+        &["unknown field `lag`", "`lag_spring`"],
+    );
+    set(
+        &mut problem,
+        "/rotor/hinge",
+        json!({"flap_spring": 0.0, "lag_spring": 0.16}),
+    );
+    load(&problem).expect("an articulated hub with both hinges is valid");
 }
 
 // ---------------------------------------------------------------------------------------

@@ -457,6 +457,28 @@ impl<T: DualNum<Primitive = f64> + Copy> Density<T, 8> for Strain<T> {
     }
 }
 
+/// The rotational springs of root hinges, ½(k_ζ v′² + k_β w′²) at the root node (taken
+/// like a strain energy).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HingeSpring {
+    /// Lag spring k_ζ.
+    pub lag: f64,
+    /// Flap spring k_β.
+    pub flap: f64,
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> Density<T, 2> for HingeSpring {
+    const SLOTS: [usize; 2] = [field::V1, field::W1];
+    fn eval<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        f: &[S; FIELDS],
+        _station: &Station<S>,
+        _lift: fn(T) -> S,
+    ) -> S {
+        (f[field::V1] * f[field::V1] * self.lag + f[field::W1] * f[field::W1] * self.flap) * 0.5
+    }
+}
+
 /// The value of one of the [`VARS`] variables: a field, the pitch or the pitch rate.
 fn variable_value<T: Copy>(f: &[T; FIELDS], station: &Station<T>, slot: usize) -> T {
     match slot {

@@ -4,7 +4,9 @@
 //!
 //! Global degrees of freedom, element by element from the root: the element's interior
 //! dofs (u at ξ = 1/3 and 2/3, φ at ξ = 1/2), then its outboard node (u, v, v′, w, w′,
-//! φ). The root node is clamped (hingeless hub), so a blade of N elements has 9N dofs.
+//! φ). The root node is clamped (hingeless hub), so a blade of N elements has 9N dofs;
+//! an articulated hub's hinges free the root's lag slope v′ and/or flap slope w′, which
+//! follow as the last dofs (lag first), each with its rotational spring.
 
 pub mod element;
 
@@ -12,7 +14,7 @@ use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use serde::{Deserialize, Serialize};
 
-use crate::problem::{ElementProperties, Problem};
+use crate::problem::{ElementProperties, Hinge, Problem};
 use element::{ELEMENT_DOFS, ElementModel, PointMass, Section};
 
 /// Degrees of freedom per element in the global numbering (interior plus outboard node).
@@ -169,6 +171,8 @@ pub struct BladeStructure<T> {
     pub elements: Vec<ElementModel<T>>,
     /// Precone, radians.
     pub precone: f64,
+    /// The root hinges (none: a cantilever).
+    pub hinge: Hinge,
 }
 
 /// Global matrices of the rotating blade, linearised about its stretched equilibrium.
@@ -235,6 +239,7 @@ impl BladeStructure<f64> {
         BladeStructure {
             elements: models,
             precone: problem.rotor.precone_deg.to_radians(),
+            hinge: problem.rotor.hinge.unwrap_or_default(),
         }
     }
 
@@ -283,6 +288,7 @@ impl BladeStructure<f64> {
         BladeStructure {
             elements,
             precone: self.precone,
+            hinge: self.hinge,
         }
     }
 }
@@ -299,15 +305,34 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 }
 
 impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
-    /// Number of global degrees of freedom (9 per element).
+    /// Number of global degrees of freedom (9 per element, and one per root hinge).
     pub fn dofs(&self) -> usize {
-        DOFS_PER_ELEMENT * self.elements.len()
+        DOFS_PER_ELEMENT * self.elements.len() + self.hinge_dofs().len()
     }
 
-    /// Global index of each element dof; `None` for the clamped root.
+    /// The root hinges' global dofs with their local index at the root node and their
+    /// spring: the lag slope v′ (local 2), then the flap slope w′ (local 4).
+    fn hinge_dofs(&self) -> Vec<(usize, usize, f64)> {
+        let first = DOFS_PER_ELEMENT * self.elements.len();
+        [(2, self.hinge.lag_spring), (4, self.hinge.flap_spring)]
+            .into_iter()
+            .filter_map(|(local, spring)| spring.map(|k| (local, k)))
+            .enumerate()
+            .map(|(i, (local, k))| (first + i, local, k))
+            .collect()
+    }
+
+    /// Global index of each element dof; `None` where the root is held.
     pub fn dof_map(&self, element: usize) -> [Option<usize>; ELEMENT_DOFS] {
         let base = DOFS_PER_ELEMENT * element;
-        let inboard = |k: usize| (element > 0).then(|| base - 6 + k);
+        let hinges = self.hinge_dofs();
+        let inboard = |k: usize| {
+            if element > 0 {
+                Some(base - 6 + k)
+            } else {
+                hinges.iter().find(|h| h.1 == k).map(|h| h.0)
+            }
+        };
         let outboard = |k: usize| Some(base + 3 + k);
         [
             inboard(0),
@@ -379,6 +404,9 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
                     stiffness[(gi, gj)] += m.stiffness[(i, j)];
                 }
             }
+        }
+        for (g, _, spring) in self.hinge_dofs() {
+            stiffness[(g, g)] += T::from(spring);
         }
         let gyroscopic = &coupling - coupling.transpose();
         (
