@@ -11,6 +11,7 @@ use crate::hub_loads::{self, Harmonic, HubLoads};
 use crate::modes::ModeSummary;
 use crate::problem::Problem;
 use crate::response::{ForwardFlight, NewtonSettings, NewtonStep, ResponseError, Solution};
+use crate::stability::Stability;
 
 /// The six load components, in order.
 pub const COMPONENTS: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
@@ -106,6 +107,10 @@ pub struct AnalysisReport {
     pub modes: Vec<ModeSummary>,
     /// Residual history of the Newton iteration.
     pub residual_history: Vec<NewtonStep>,
+    /// The aeroelastic stability about the trimmed solution, when asked for (`analyze
+    /// --stability`): with 720 Runge–Kutta steps it costs about 20 analyses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stability: Option<Stability>,
 }
 
 /// A solved analysis: the model, the solution and its hub loads.
@@ -165,6 +170,7 @@ impl Analysis {
             root_load_harmonics: root,
             modes: self.model.modes.summary(),
             residual_history: self.solution.history.clone(),
+            stability: None,
         }
     }
 }

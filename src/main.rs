@@ -92,6 +92,13 @@ enum Command {
         /// Convergence tolerance on the largest response and trim residual.
         #[arg(long, default_value_t = NewtonSettings::default().tolerance)]
         tolerance: f64,
+        /// Also the aeroelastic stability after the trim (Floquet or hover eigenanalysis;
+        /// "stability" in --json). With 720 steps it costs about 20 trimmed analyses.
+        #[arg(long)]
+        stability: bool,
+        /// Runge–Kutta steps a revolution for --stability.
+        #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
+        steps: usize,
     },
     /// Exact derivatives of the trim, response, frequencies and hub loads with respect to
     /// the problem's design variables.
@@ -240,6 +247,8 @@ fn main() -> ExitCode {
             plots,
             max_iterations,
             tolerance,
+            stability,
+            steps,
         } => run_analyze(
             &file,
             json,
@@ -249,6 +258,7 @@ fn main() -> ExitCode {
                 max_iterations,
                 tolerance,
             },
+            stability.then_some(steps),
         ),
         Command::Convergence { file } => run_convergence(&file),
         Command::Optimize { file, out, resume } => run_optimize(&file, &out, resume),
@@ -361,6 +371,7 @@ fn run_analyze(
     verbose: bool,
     plots: Option<&Path>,
     settings: &NewtonSettings,
+    stability_steps: Option<usize>,
 ) -> Result<(), CliError> {
     let problem = Problem::from_file(file)?;
     let name = file.display().to_string();
@@ -370,13 +381,18 @@ fn run_analyze(
             settings.tolerance
         )));
     }
+    if let Some(steps) = stability_steps {
+        check_steps(steps)?;
+    }
     let started = std::time::Instant::now();
     let analysis = Analysis::run(&problem, settings).map_err(|source| CliError::Response {
         file: name.clone(),
         source,
     })?;
     let elapsed = started.elapsed();
-    let report = analysis.report();
+    let mut report = analysis.report();
+    report.stability =
+        stability_steps.map(|steps| rotoropt::stability::stability(&analysis, steps, false));
     if verbose {
         eprintln!(
             "{}: converged in {} iterations ({:.0} ms){}",
@@ -413,6 +429,9 @@ fn run_analyze(
         let vib = report.hub_loads_4p.to_array();
         for (k, name) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
             out += &format!("{:>10} {:>12.4e} {:>12.4e}\n", name, mean[k], vib[k]);
+        }
+        if let Some(stability) = &report.stability {
+            out += &stability_table(&name, stability);
         }
         emit(&out);
     }
@@ -667,6 +686,12 @@ fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> 
         emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
         return Ok(());
     }
+    emit(&stability_table(&name, &report));
+    Ok(())
+}
+
+/// The stability report as a table.
+fn stability_table(name: &str, report: &rotoropt::stability::Stability) -> String {
     let mut out = format!(
         "{name}: {} — {}\n{:<12} {:>10} {:>12} {:>14}\n",
         report.method,
@@ -686,8 +711,7 @@ fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> 
             if m.real_part >= 0.0 { "  unstable" } else { "" }
         );
     }
-    emit(&out);
-    Ok(())
+    out
 }
 
 /// One design's row in `rotoropt compare`.

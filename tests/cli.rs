@@ -46,6 +46,39 @@ fn analyze_json_has_the_documented_fields() {
     for n in 0..=6 {
         assert!(v["root_load_harmonics"][format!("{n}p")]["fz"].is_f64());
     }
+    assert!(
+        v.get("stability").is_none(),
+        "stability only when asked for"
+    );
+}
+
+#[test]
+fn analyze_json_with_stability_has_the_stability_report() {
+    let out = rotoropt(&[
+        "analyze",
+        "problems/lim-chopra-baseline.json",
+        "--json",
+        "--stability",
+        "--steps",
+        "180",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    let s = &v["stability"];
+    assert_eq!(s["method"], "Floquet");
+    assert_eq!(s["stable"], true);
+    let lag = s["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["kind"] == "lag" && m["index"] == 1)
+        .expect("the first lag mode is reported");
+    let zeta = lag["damping_ratio"].as_f64().unwrap();
+    assert!(zeta > 0.0 && zeta < 0.05, "lag damping ratio {zeta}");
 }
 
 #[test]
