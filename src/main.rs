@@ -53,6 +53,31 @@ enum MethodArg {
     Fd,
 }
 
+/// How `rotoropt optimize` computes gradients.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum GradientsArg {
+    /// Exact sensitivities (direct method).
+    Analytic,
+    /// Central finite differences: 2n + 1 analyses per gradient.
+    Fd,
+}
+
+fn gradient_method(
+    arg: GradientsArg,
+    step: f64,
+) -> Result<rotoropt::optimization::GradientMethod, CliError> {
+    use rotoropt::optimization::GradientMethod;
+    match arg {
+        GradientsArg::Analytic => Ok(GradientMethod::Analytic),
+        GradientsArg::Fd if step > 0.0 && step < 1.0 => Ok(GradientMethod::FiniteDifference {
+            relative_step: step,
+        }),
+        GradientsArg::Fd => Err(CliError::Usage(format!(
+            "--step {step}: the relative finite-difference step must lie in (0, 1)"
+        ))),
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Coupled rotating natural modes of the blade.
@@ -131,6 +156,12 @@ enum Command {
         /// Continue the run checkpointed in --out.
         #[arg(long)]
         resume: bool,
+        /// analytic: exact sensitivities; fd: central differences (for comparison).
+        #[arg(long, value_enum, default_value_t = GradientsArg::Analytic)]
+        gradients: GradientsArg,
+        /// Relative step of --gradients fd (times each variable's scale).
+        #[arg(long, default_value_t = 1e-4)]
+        step: f64,
     },
     /// Designs side by side: design properties, mass, inertia, frequencies, trim and hub
     /// loads, with the change against the first.
@@ -193,6 +224,8 @@ enum CliError {
     },
     #[error("{0}")]
     CheckFailed(String),
+    #[error(transparent)]
+    Optimization(#[from] rotoropt::optimization::OptimizationError),
     #[error("{path}: cannot create the output directory: {source}")]
     Output {
         path: String,
@@ -205,6 +238,7 @@ impl CliError {
     fn exit_code(&self) -> u8 {
         match self {
             CliError::Problem(_) | CliError::Usage(_) => 2,
+            CliError::Optimization(e) if e.is_input() => 2,
             _ => 1,
         }
     }
@@ -238,7 +272,14 @@ fn main() -> ExitCode {
             },
         ),
         Command::Convergence { file } => run_convergence(&file),
-        Command::Optimize { file, out, resume } => run_optimize(&file, &out, resume),
+        Command::Optimize {
+            file,
+            out,
+            resume,
+            gradients,
+            step,
+        } => gradient_method(gradients, step)
+            .and_then(|method| run_optimize(&file, &out, resume, method)),
         Command::Compare { files, json, plots } => run_compare(&files, json, plots.as_deref()),
         Command::Sensitivity {
             file,
@@ -817,175 +858,62 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
     Ok(())
 }
 
-/// What `optimize` checkpoints after every iteration: enough to continue exactly.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Checkpoint {
-    state: rotoropt::sqp::SqpState,
-    history: Vec<rotoropt::sqp::IterationRecord>,
-}
-
-fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
-    std::fs::write(path, text).map_err(|source| CliError::Output {
-        path: path.display().to_string(),
-        source,
-    })
-}
-
-fn run_optimize(file: &Path, out: &Path, resume: bool) -> Result<(), CliError> {
-    use rotoropt::optimization::{self, RotorProblem};
-    use rotoropt::sqp::{Sqp, SqpStatus};
+fn run_optimize(
+    file: &Path,
+    out: &Path,
+    resume: bool,
+    gradients: rotoropt::optimization::GradientMethod,
+) -> Result<(), CliError> {
+    use rotoropt::optimization::{self, RunOptions};
+    use rotoropt::sqp::SqpStatus;
     let problem = Problem::from_file(file)?;
     let name = file.display().to_string();
-    create_dir(out)?;
-    let mut rotor =
-        RotorProblem::new(&problem).map_err(|m| CliError::Usage(format!("{name}: {m}")))?;
-    let sqp = Sqp::new(rotor.settings());
-    let checkpoint_path = out.join("checkpoint.json");
-    let (mut state, mut history) = if resume {
-        let text =
-            std::fs::read_to_string(&checkpoint_path).map_err(|source| CliError::Output {
-                path: checkpoint_path.display().to_string(),
-                source,
-            })?;
-        let c: Checkpoint = serde_json::from_str(&text).map_err(|e| {
-            CliError::Usage(format!(
-                "{}: not a checkpoint: {e}",
-                checkpoint_path.display()
-            ))
-        })?;
-        (c.state, c.history)
-    } else {
-        let x0 = rotor.start_values();
-        let state = sqp
-            .start(&mut rotor, &x0)
-            .map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
-        (state, Vec::new())
-    };
-    let bar = indicatif::ProgressBar::new(rotor.settings().max_iterations as u64);
+    let iterations = problem
+        .optimization
+        .as_ref()
+        .map_or(0, |o| o.max_iterations);
+    let bar = indicatif::ProgressBar::new(iterations as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} {elapsed}")
             .expect("the template is valid"),
     );
-    bar.set_position(state.iteration() as u64);
-    let mut write_error = None;
-    let status = sqp
-        .run(&mut rotor, &mut state, |state, record| {
-            history.push(record.clone());
-            bar.set_position(record.iteration as u64);
-            bar.set_message(format!(
-                "objective {:.4} violation {:.1e} KKT {:.1e}",
-                record.objective, record.max_violation, record.kkt.stationarity
-            ));
-            // Checkpoint after every iteration: an interrupted run loses nothing.
-            let c = Checkpoint {
-                state: state.clone(),
-                history: history.clone(),
-            };
-            let text = serde_json::to_string(&c).expect("checkpoints serialise");
-            if let Err(e) = write_file(&checkpoint_path, &text) {
-                write_error = Some(e);
-                return std::ops::ControlFlow::Break(());
-            }
-            std::ops::ControlFlow::Continue(())
-        })
-        .map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
+    let options = RunOptions {
+        out: out.to_path_buf(),
+        resume,
+        gradients,
+    };
+    let outcome = optimization::run(&problem, &name, &options, &mut |record| {
+        bar.set_position(record.iteration as u64);
+        bar.set_message(format!(
+            "objective {:.4} violation {:.1e} KKT {:.1e}",
+            record.objective, record.max_violation, record.kkt.stationarity
+        ));
+    });
     bar.finish_and_clear();
-    if let Some(e) = write_error {
-        return Err(e);
-    }
-    let x = state.x();
-    let optimum = rotor.problem_at(&x);
-    write_file(&out.join("optimum.json"), &optimum.to_json())?;
-    write_file(
-        &out.join("history.json"),
-        &serde_json::to_string_pretty(&history).expect("histories serialise"),
-    )?;
-    let names = optimization::constraint_names(&problem);
-    let mut csv = String::from(
-        "iteration,objective,max_violation,stationarity,feasibility,complementarity,trust_radius,outcome,evaluations,gradient_evaluations",
-    );
-    for v in problem.design_variables() {
-        csv += &format!(",{}", v.name());
-    }
-    for c in &names {
-        csv += &format!(",\"{c}\"");
-    }
-    csv += "\n";
-    for r in &history {
-        csv += &format!(
-            "{},{},{},{},{},{},{},{:?},{},{}",
-            r.iteration,
-            r.objective,
-            r.max_violation,
-            r.kkt.stationarity,
-            r.kkt.feasibility,
-            r.kkt.complementarity,
-            r.trust_radius,
-            r.outcome,
-            r.evaluations,
-            r.gradient_evaluations
-        );
-        for v in r.x.iter().chain(&r.inequality) {
-            csv += &format!(",{v}");
-        }
-        csv += "\n";
-    }
-    write_file(&out.join("history.csv"), &csv)?;
-    let points: Vec<(f64, f64)> = history
-        .iter()
-        .map(|r| (r.iteration as f64, r.objective))
-        .collect();
-    let top = points.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-9);
-    plots::line_chart(
-        &out.join("objective_history.svg"),
-        &LineChart {
-            title: "Objective: weighted squares of the 4P hub loads over the start",
-            x_label: "SQP iteration",
-            y_label: "objective",
-            x_range: (0.0, (history.len().max(2) - 1) as f64),
-            y_range: (0.0, 1.1 * top),
-            series: vec![Series {
-                label: "objective".to_string(),
-                points,
-                reference: false,
-            }],
-        },
-    )?;
-    let start = Analysis::run(&problem, &NewtonSettings::default())
-        .map_err(|source| CliError::Response {
-            file: name.clone(),
-            source,
-        })?
-        .report();
-    let end = Analysis::run(&optimum, &NewtonSettings::default())
-        .map_err(|source| CliError::Response {
-            file: name.clone(),
-            source,
-        })?
-        .report();
+    let outcome = outcome?;
+    let s = &outcome.summary;
     let mut text = format!(
-        "{name}: SQP {:?} after {} iterations, {} trimmed analyses; objective {:.4} (start 1)\n\
-         {}P hub loads, start → optimum:\n",
-        status,
-        state.iteration(),
-        rotor.analyses,
-        state.objective(),
-        problem.rotor.blades
+        "{name}: SQP {:?} after {} iterations, {} trimmed analyses, {:.1} s; objective {:.4} (start 1)\n",
+        s.status, s.iterations, s.analyses, s.wall_time_seconds, s.objective,
     );
-    let (a, b) = (start.hub_loads_4p.to_array(), end.hub_loads_4p.to_array());
-    for (k, c) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
+    for c in &s.conditions {
         text += &format!(
-            "  {c}: {:.4e} → {:.4e} ({:+.1}%)\n",
-            a[k],
-            b[k],
-            100.0 * (b[k] / a[k] - 1.0)
+            "{}P hub loads at μ = {}, C_W/σ = {}, start → optimum:\n",
+            problem.rotor.blades, c.advance_ratio, c.weight_coefficient_over_solidity
         );
+        for l in &c.hub_loads {
+            text += &format!(
+                "  {}: {:.4e} → {:.4e} ({:+.1}%)\n",
+                l.component, l.baseline, l.optimum, l.change_percent
+            );
+        }
     }
     text += &format!("written to {}", out.display());
     emit(&text);
-    if status != SqpStatus::Converged {
+    if outcome.status != SqpStatus::Converged {
         return Err(CliError::CheckFailed(format!(
-            "{name}: the optimiser stopped without meeting the KKT conditions ({status:?}); the last design is in {}",
+            "{name}: the optimiser stopped without meeting the KKT conditions ({:?}); the last design is in {}",
+            outcome.status,
             out.join("optimum.json").display()
         )));
     }

@@ -114,3 +114,59 @@ fn an_interrupted_run_resumes_to_the_same_result() {
     assert_eq!(whole.x(), resumed.x());
     assert_eq!(whole.objective().to_bits(), resumed.objective().to_bits());
 }
+
+/// A scratch directory for one test, emptied first.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("rotoropt-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// The library driver killed mid-run (a panic in the progress callback, after the
+/// checkpoint of iteration 1 is written) and resumed from its checkpoint writes the same
+/// optimum.json, byte for byte, as an uninterrupted run, and counts the same analyses.
+#[test]
+fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
+    use rotoropt::optimization::{GradientMethod, RunOptions, run};
+    let p = small_problem();
+    let options = |dir: &std::path::Path, resume| RunOptions {
+        out: dir.to_path_buf(),
+        resume,
+        gradients: GradientMethod::Analytic,
+    };
+    let whole_dir = scratch("whole");
+    let whole = run(&p, "small", &options(&whole_dir, false), &mut |_| {}).unwrap();
+
+    let killed_dir = scratch("killed");
+    let killed = std::panic::catch_unwind(|| {
+        run(&p, "small", &options(&killed_dir, false), &mut |record| {
+            assert!(record.iteration < 1, "killed");
+        })
+    });
+    assert!(killed.is_err(), "the run should have been killed");
+    assert!(
+        !killed_dir.join("optimum.json").exists(),
+        "a killed run writes no optimum"
+    );
+    let resumed = run(&p, "small", &options(&killed_dir, true), &mut |_| {}).unwrap();
+
+    let read = |dir: &std::path::Path| std::fs::read_to_string(dir.join("optimum.json")).unwrap();
+    assert_eq!(read(&whole_dir), read(&killed_dir));
+    assert_eq!(whole.summary.iterations, resumed.summary.iterations);
+    assert_eq!(whole.summary.analyses, resumed.summary.analyses);
+    assert_eq!(whole.history, resumed.history);
+    for file in [
+        "history.csv",
+        "summary.json",
+        "objective_history.svg",
+        "constraint_history.svg",
+        "hub_loads_4p.svg",
+        "design_nsm.svg",
+        "design_cg_offset.svg",
+        "design_ei_lag.svg",
+    ] {
+        assert!(killed_dir.join(file).exists(), "{file} missing");
+    }
+    let _ = std::fs::remove_dir_all(&whole_dir);
+    let _ = std::fs::remove_dir_all(&killed_dir);
+}

@@ -1,0 +1,361 @@
+//! The rotor design problem for the SQP optimiser: minimise the weighted sum of squares
+//! of the N_b/rev hub loads (each normalised by its value at the starting design),
+//! optionally summed over several flight conditions, over the design variables, with
+//! rotating frequencies kept in bands, the blade mass capped and the autorotational
+//! inertia kept up. Values from the trimmed analyses, gradients from the exact
+//! sensitivities (or central differences, for comparison).
+//!
+//! [`RotorProblem`] is the [`NlpProblem`]; [`run`] is the whole `optimize` driver
+//! (checkpoint after every iteration, resume, history, plots, summary).
+
+mod constraints;
+mod driver;
+mod report;
+
+pub use constraints::{Constraint, Reference};
+pub use driver::{Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, run};
+pub use report::{LoadChange, Summary};
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::Analysis;
+use crate::problem::{DesignVariable, Flight, Optimization, Problem};
+use crate::response::NewtonSettings;
+use crate::sensitivity::{self, Method, Sensitivities};
+use crate::sqp::{EvaluationError, Jacobians, NlpProblem, SqpSettings, Values};
+
+/// Blade mass Σ(m l + m_ns), in m0·R.
+pub fn blade_mass(problem: &Problem) -> f64 {
+    crate::structure::blade_mass(problem)
+}
+
+/// Autorotational (flap) inertia about the hub, Σ(∫m x² dx + m_ns x_ns²), in m0·R³.
+pub fn autorotational_inertia(problem: &Problem) -> f64 {
+    let mut x = 0.0;
+    let mut total = 0.0;
+    for e in &problem.blade.elements {
+        let (a, b) = (x, x + e.length);
+        total += e.mass * (b * b * b - a * a * a) / 3.0;
+        let station = a + e.nsm_station * e.length;
+        total += e.nsm * station * station;
+        x = b;
+    }
+    total
+}
+
+/// Radial position of an element's non-structural mass.
+fn nsm_station(problem: &Problem, element: usize) -> f64 {
+    let start: f64 = problem.blade.elements[..element]
+        .iter()
+        .map(|e| e.length)
+        .sum();
+    let e = &problem.blade.elements[element];
+    start + e.nsm_station * e.length
+}
+
+/// Names of the constraints, in the order of [`RotorProblem`]'s inequality vector.
+pub fn constraint_names(problem: &Problem) -> Vec<String> {
+    problem
+        .optimization
+        .as_ref()
+        .map(|o| constraints::list(o).iter().map(Constraint::name).collect())
+        .unwrap_or_default()
+}
+
+/// How the optimiser's gradients are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GradientMethod {
+    /// Exact sensitivities, direct method (one solve per design variable with the
+    /// converged Jacobian).
+    Analytic,
+    /// Central differences of the trimmed analysis, each variable moved by ±
+    /// `relative_step` times its scale: 2n + 1 analyses per gradient.
+    FiniteDifference {
+        /// Step relative to each variable's scale.
+        relative_step: f64,
+    },
+}
+
+/// One flight condition of the objective, with its weight and its starting loads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    /// The flight (the problem's own with μ and C_W/σ replaced).
+    pub flight: Flight,
+    /// Weight in the sum over conditions.
+    pub weight: f64,
+    /// The N_b/rev hub loads at the starting design in this condition, which normalise
+    /// the objective.
+    pub normalisers: [f64; 6],
+}
+
+/// The rotor problem as an [`NlpProblem`] over the design variables' property values.
+pub struct RotorProblem {
+    start: Problem,
+    variables: Vec<DesignVariable>,
+    optimization: Optimization,
+    constraints: Vec<Constraint>,
+    conditions: Vec<Condition>,
+    reference: Reference,
+    newton: NewtonSettings,
+    gradients: GradientMethod,
+    /// Trimmed analyses run (a finite-difference gradient counts its 2n + 1, an exact
+    /// one counts 1), for the history.
+    pub analyses: usize,
+}
+
+/// The flights of the objective with their weights: the problem's own flight unless
+/// the optimization section lists several.
+fn condition_flights(problem: &Problem) -> Vec<(Flight, f64)> {
+    vec![(problem.flight.clone(), 1.0)]
+}
+
+impl RotorProblem {
+    /// The problem of a problem file with `design_variables` and `optimization`
+    /// sections, normalised at its starting design (one analysis per flight condition),
+    /// with exact gradients.
+    pub fn new(problem: &Problem) -> Result<Self, String> {
+        let optimization = problem
+            .optimization
+            .clone()
+            .ok_or("the problem has no optimization section")?;
+        let variables = problem.design_variables();
+        if variables.is_empty() {
+            return Err("the problem has no design variables".to_string());
+        }
+        let newton = NewtonSettings {
+            tolerance: 1e-12,
+            ..NewtonSettings::default()
+        };
+        let mut conditions = Vec::new();
+        for (flight, weight) in condition_flights(problem) {
+            let mut p = problem.clone();
+            p.flight = flight.clone();
+            let analysis = Analysis::run(&p, &newton).map_err(|e| {
+                format!(
+                    "the starting design does not trim at μ = {}, C_W/σ = {}: {e}",
+                    flight.advance_ratio, flight.weight_coefficient_over_solidity
+                )
+            })?;
+            conditions.push(Condition {
+                flight,
+                weight,
+                normalisers: analysis.report().hub_loads_4p.to_array(),
+            });
+        }
+        Ok(RotorProblem {
+            start: problem.clone(),
+            variables,
+            constraints: constraints::list(&optimization),
+            optimization,
+            analyses: conditions.len(),
+            conditions,
+            reference: Reference {
+                mass: blade_mass(problem),
+                inertia: autorotational_inertia(problem),
+            },
+            newton,
+            gradients: GradientMethod::Analytic,
+        })
+    }
+
+    /// The same problem with gradients computed by `method`.
+    pub fn with_gradients(mut self, method: GradientMethod) -> Self {
+        self.gradients = method;
+        self
+    }
+
+    /// How the gradients are computed.
+    pub fn gradient_method(&self) -> GradientMethod {
+        self.gradients
+    }
+
+    /// The flight conditions of the objective.
+    pub fn conditions(&self) -> &[Condition] {
+        &self.conditions
+    }
+
+    /// The constraints, in the order of the inequality vector.
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+
+    /// The design variables.
+    pub fn variables(&self) -> &[DesignVariable] {
+        &self.variables
+    }
+
+    /// The starting design (the problem file as read).
+    pub fn start(&self) -> &Problem {
+        &self.start
+    }
+
+    /// The starting design's variable values.
+    pub fn start_values(&self) -> Vec<f64> {
+        self.variables
+            .iter()
+            .map(|v| v.kind.value(&self.start.blade.elements[v.element]))
+            .collect()
+    }
+
+    /// The problem file at design `x` (in the problem's own flight).
+    pub fn problem_at(&self, x: &[f64]) -> Problem {
+        let mut p = self.start.clone();
+        for (v, &value) in self.variables.iter().zip(x) {
+            *v.kind.value_mut(&mut p.blade.elements[v.element]) = value;
+        }
+        p
+    }
+
+    /// The design `x` flown in condition `c`.
+    fn problem_in(&self, x: &[f64], c: &Condition) -> Problem {
+        let mut p = self.problem_at(x);
+        p.flight = c.flight.clone();
+        p
+    }
+
+    /// The SQP settings from the problem's optimization section.
+    pub fn settings(&self) -> SqpSettings {
+        SqpSettings {
+            max_iterations: self.optimization.max_iterations,
+            stationarity_tolerance: self.optimization.tolerance,
+            feasibility_tolerance: 1e-7,
+            complementarity_tolerance: 1e-7,
+            initial_trust_radius: self.optimization.move_limit,
+            ..SqpSettings::default()
+        }
+    }
+
+    /// The weights of the hub-load components over their sum, and of the conditions
+    /// over theirs, so that the objective is 1 at the start.
+    fn weights(&self) -> ([f64; 6], Vec<f64>) {
+        let w = self.optimization.objective.to_array();
+        let total: f64 = w.iter().sum();
+        let conditions: f64 = self.conditions.iter().map(|c| c.weight).sum();
+        (
+            w.map(|x| x / total),
+            self.conditions
+                .iter()
+                .map(|c| c.weight / conditions)
+                .collect(),
+        )
+    }
+
+    /// The objective Σ_c W_c Σ_k w_k (F_kc/F_kc,start)², weights normalised (1 at the
+    /// start). Squares, not the amplitudes themselves: an amplitude √(c² + s²) has a
+    /// kink where it vanishes, which the optimiser does approach (the 4P vertical shear
+    /// can be all but cancelled), and its square c² + s² is smooth there.
+    pub fn objective(&self, loads: &[[f64; 6]]) -> f64 {
+        let (w, wc) = self.weights();
+        self.conditions
+            .iter()
+            .zip(loads)
+            .zip(&wc)
+            .map(|((c, l), wc)| {
+                wc * (0..6)
+                    .map(|k| w[k] * (l[k] / c.normalisers[k]).powi(2))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Sensitivities of the design in one condition, by the chosen method.
+    fn sensitivities(&mut self, problem: &Problem) -> Result<Sensitivities, EvaluationError> {
+        let fail = |e: sensitivity::SensitivityError| EvaluationError::new(e.to_string());
+        match self.gradients {
+            GradientMethod::Analytic => {
+                self.analyses += 1;
+                sensitivity::analytic(problem, Method::Direct, &self.newton).map_err(fail)
+            }
+            GradientMethod::FiniteDifference { relative_step } => {
+                self.analyses += 2 * self.variables.len() + 1;
+                sensitivity::finite_difference(problem, relative_step, &self.newton, &mut |_, _| {})
+                    .map_err(fail)
+            }
+        }
+    }
+}
+
+impl NlpProblem for RotorProblem {
+    fn dimension(&self) -> usize {
+        self.variables.len()
+    }
+
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.variables.iter().map(|v| v.lower).collect(),
+            self.variables.iter().map(|v| v.upper).collect(),
+        )
+    }
+
+    fn num_equality(&self) -> usize {
+        0
+    }
+
+    fn num_inequality(&self) -> usize {
+        self.constraints.len()
+    }
+
+    fn variable_scale(&self) -> Option<Vec<f64>> {
+        Some(self.variables.iter().map(|v| v.scale).collect())
+    }
+
+    fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
+        let mut loads = Vec::with_capacity(self.conditions.len());
+        let mut inequality = Vec::new();
+        for (i, c) in self.conditions.iter().enumerate() {
+            let problem = self.problem_in(x, c);
+            self.analyses += 1;
+            // A design where the trim or the response does not converge is a rejected
+            // step.
+            let analysis = Analysis::run(&problem, &self.newton)
+                .map_err(|e| EvaluationError::new(e.to_string()))?;
+            loads.push(analysis.report().hub_loads_4p.to_array());
+            // The constraints are the first condition's (the frequencies depend on the
+            // flight only through the reference pitch of the modes).
+            if i == 0 {
+                inequality = self
+                    .constraints
+                    .iter()
+                    .map(|g| g.value(&problem, &analysis, &self.reference))
+                    .collect();
+            }
+        }
+        Ok(Values {
+            objective: self.objective(&loads),
+            equality: Vec::new(),
+            inequality,
+        })
+    }
+
+    fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
+        let (w, wc) = self.weights();
+        let nb = self.start.rotor.blades;
+        let mut objective = vec![0.0; self.variables.len()];
+        let mut inequality = Vec::new();
+        for (i, weight) in wc.iter().enumerate() {
+            let problem = self.problem_in(x, &self.conditions[i]);
+            let s = self.sensitivities(&problem)?;
+            let c = &self.conditions[i];
+            for (k, name) in crate::analysis::COMPONENTS.iter().enumerate() {
+                let output = &s.outputs[&format!("{name}_{nb}p")];
+                let factor = 2.0 * weight * w[k] * output.value / c.normalisers[k].powi(2);
+                for (o, g) in objective.iter_mut().zip(&output.gradient) {
+                    *o += factor * g;
+                }
+            }
+            if i == 0 {
+                inequality = self
+                    .constraints
+                    .iter()
+                    .map(|g| g.gradient(&problem, &self.variables, &s, &self.reference))
+                    .collect();
+            }
+        }
+        Ok(Jacobians {
+            objective,
+            equality: Vec::new(),
+            inequality,
+        })
+    }
+}

@@ -1,0 +1,369 @@
+//! What an optimisation run leaves in its output directory: the optimum as a problem
+//! file, the history (JSON and CSV), the summary, and the SVG plots (objective and
+//! constraint history, baseline vs optimum design distributions and 4P hub loads).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::{Analysis, COMPONENTS};
+use crate::plots::{self, BarChart, LineChart, Series};
+use crate::problem::{DesignKind, Problem};
+use crate::response::NewtonSettings;
+use crate::sqp::{IterationRecord, KktResidual, SqpState, SqpStatus};
+
+use super::driver::{OptimizationError, write_file};
+use super::{GradientMethod, RotorProblem};
+
+/// One N_b/rev hub-load component, baseline against optimum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoadChange {
+    /// `fx`, …, `mz`.
+    pub component: String,
+    /// At the starting design.
+    pub baseline: f64,
+    /// At the optimum.
+    pub optimum: f64,
+    /// 100 (optimum/baseline − 1): negative is a reduction.
+    pub change_percent: f64,
+}
+
+/// One flight condition of the objective, baseline against optimum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionSummary {
+    /// μ.
+    pub advance_ratio: f64,
+    /// C_W/σ.
+    pub weight_coefficient_over_solidity: f64,
+    /// Weight in the objective.
+    pub weight: f64,
+    /// The six N_b/rev hub loads.
+    pub hub_loads: Vec<LoadChange>,
+}
+
+/// A constraint's value g (≤ 0 holds) at the optimum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConstraintValue {
+    /// Its label.
+    pub name: String,
+    /// g at the optimum.
+    pub value: f64,
+    /// Its multiplier.
+    pub multiplier: f64,
+}
+
+/// `summary.json`: the run in numbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// How the SQP stopped.
+    pub status: SqpStatus,
+    /// How the gradients were computed.
+    pub gradients: GradientMethod,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Trimmed analyses (an exact gradient counts one per condition, a finite-difference
+    /// gradient 2n + 1); the final analyses for this summary are not counted.
+    pub analyses: usize,
+    /// Function evaluations of the SQP.
+    pub evaluations: usize,
+    /// Gradient evaluations of the SQP.
+    pub gradient_evaluations: usize,
+    /// Wall time of the optimisation, seconds (over resumed sessions).
+    pub wall_time_seconds: f64,
+    /// Objective at the optimum (1 at the start).
+    pub objective: f64,
+    /// KKT residual at the optimum.
+    pub kkt: KktResidual,
+    /// The constraints at the optimum.
+    pub constraints: Vec<ConstraintValue>,
+    /// The hub loads in each flight condition.
+    pub conditions: Vec<ConditionSummary>,
+}
+
+/// Writes the outputs of a finished run to `out` and returns the summary.
+pub(super) fn write(
+    rotor: &RotorProblem,
+    state: &SqpState,
+    history: &[IterationRecord],
+    optimum: &Problem,
+    seconds: f64,
+    out: &Path,
+) -> Result<Summary, OptimizationError> {
+    write_file(&out.join("optimum.json"), &optimum.to_json())?;
+    write_file(
+        &out.join("history.json"),
+        &serde_json::to_string_pretty(history).expect("histories serialise"),
+    )?;
+    write_file(&out.join("history.csv"), &history_csv(rotor, history))?;
+    let conditions = hub_loads(rotor, optimum)?;
+    let summary = Summary {
+        status: state.status(),
+        gradients: rotor.gradient_method(),
+        iterations: state.iteration(),
+        analyses: rotor.analyses,
+        evaluations: state.evaluations(),
+        gradient_evaluations: state.gradient_evaluations(),
+        wall_time_seconds: seconds,
+        objective: state.objective(),
+        kkt: state.kkt(),
+        constraints: rotor
+            .constraints()
+            .iter()
+            .zip(state.inequality())
+            .zip(state.multipliers_inequality())
+            .map(|((c, &value), &multiplier)| ConstraintValue {
+                name: c.name(),
+                value,
+                multiplier,
+            })
+            .collect(),
+        conditions,
+    };
+    write_file(
+        &out.join("summary.json"),
+        &serde_json::to_string_pretty(&summary).expect("summaries serialise"),
+    )?;
+    draw_history(rotor, history, out)?;
+    draw_designs(rotor, optimum, out)?;
+    draw_hub_loads(&summary.conditions, out)?;
+    Ok(summary)
+}
+
+fn history_csv(rotor: &RotorProblem, history: &[IterationRecord]) -> String {
+    let mut csv = String::from(
+        "iteration,objective,max_violation,stationarity,feasibility,complementarity,trust_radius,outcome,evaluations,gradient_evaluations",
+    );
+    for v in rotor.variables() {
+        csv += &format!(",{}", v.name());
+    }
+    for c in rotor.constraints() {
+        csv += &format!(",\"{}\"", c.name());
+    }
+    csv += "\n";
+    for r in history {
+        csv += &format!(
+            "{},{},{},{},{},{},{},{:?},{},{}",
+            r.iteration,
+            r.objective,
+            r.max_violation,
+            r.kkt.stationarity,
+            r.kkt.feasibility,
+            r.kkt.complementarity,
+            r.trust_radius,
+            r.outcome,
+            r.evaluations,
+            r.gradient_evaluations
+        );
+        for v in r.x.iter().chain(&r.inequality) {
+            csv += &format!(",{v}");
+        }
+        csv += "\n";
+    }
+    csv
+}
+
+/// The hub loads of the start and the optimum in every condition (analyses at the
+/// default Newton settings, as `analyze` reports them).
+fn hub_loads(
+    rotor: &RotorProblem,
+    optimum: &Problem,
+) -> Result<Vec<ConditionSummary>, OptimizationError> {
+    let loads = |design: &Problem, flight: &crate::problem::Flight, label: &str| {
+        let mut p = design.clone();
+        p.flight = flight.clone();
+        Analysis::run(&p, &NewtonSettings::default())
+            .map(|a| a.report().hub_loads_4p.to_array())
+            .map_err(|source| OptimizationError::Analysis {
+                file: label.to_string(),
+                source,
+            })
+    };
+    rotor
+        .conditions()
+        .iter()
+        .map(|c| {
+            let a = loads(rotor.start(), &c.flight, "the starting design")?;
+            let b = loads(optimum, &c.flight, "the optimum")?;
+            Ok(ConditionSummary {
+                advance_ratio: c.flight.advance_ratio,
+                weight_coefficient_over_solidity: c.flight.weight_coefficient_over_solidity,
+                weight: c.weight,
+                hub_loads: COMPONENTS
+                    .iter()
+                    .enumerate()
+                    .map(|(k, name)| LoadChange {
+                        component: name.to_string(),
+                        baseline: a[k],
+                        optimum: b[k],
+                        change_percent: 100.0 * (b[k] / a[k] - 1.0),
+                    })
+                    .collect(),
+            })
+        })
+        .collect()
+}
+
+/// Range of `values` with a margin, never empty.
+fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (low, high) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    if !low.is_finite() {
+        return (0.0, 1.0);
+    }
+    let span = (high - low).max(1e-9 * high.abs().max(1e-30));
+    (low - 0.1 * span, high + 0.1 * span)
+}
+
+fn draw_history(
+    rotor: &RotorProblem,
+    history: &[IterationRecord],
+    out: &Path,
+) -> Result<(), OptimizationError> {
+    let last = (history.len().max(2) - 1) as f64;
+    let points: Vec<(f64, f64)> = history
+        .iter()
+        .map(|r| (r.iteration as f64, r.objective))
+        .collect();
+    let top = points.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-9);
+    plots::line_chart(
+        &out.join("objective_history.svg"),
+        &LineChart {
+            title: "Objective: weighted squares of the 4P hub loads over the start",
+            x_label: "SQP iteration",
+            y_label: "objective",
+            x_range: (0.0, last),
+            y_range: (0.0, 1.1 * top),
+            series: vec![Series {
+                label: "objective".to_string(),
+                points,
+                reference: false,
+            }],
+        },
+    )?;
+    let mut series: Vec<Series> = rotor
+        .constraints()
+        .iter()
+        .enumerate()
+        .map(|(j, c)| Series {
+            label: c.name(),
+            points: history
+                .iter()
+                .map(|r| (r.iteration as f64, r.inequality[j]))
+                .collect(),
+            reference: false,
+        })
+        .collect();
+    let y_range = padded_range(
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .chain([0.0]),
+    );
+    series.push(Series {
+        label: "g = 0".to_string(),
+        points: vec![(0.0, 0.0), (last, 0.0)],
+        reference: true,
+    });
+    plots::line_chart(
+        &out.join("constraint_history.svg"),
+        &LineChart {
+            title: "Constraints g ≤ 0 (frequencies in /rev, mass and inertia as ratios)",
+            x_label: "SQP iteration",
+            y_label: "g",
+            x_range: (0.0, last),
+            y_range,
+            series,
+        },
+    )?;
+    Ok(())
+}
+
+/// One step chart per kind of design variable: the property along the span, baseline
+/// against optimum (constant over each element, as the model has it).
+fn draw_designs(
+    rotor: &RotorProblem,
+    optimum: &Problem,
+    out: &Path,
+) -> Result<(), OptimizationError> {
+    let mut kinds: Vec<DesignKind> = Vec::new();
+    for v in rotor.variables() {
+        if !kinds.contains(&v.kind) {
+            kinds.push(v.kind);
+        }
+    }
+    let steps = |p: &Problem, kind: DesignKind| -> Vec<(f64, f64)> {
+        let mut x = 0.0;
+        let mut points = Vec::new();
+        for e in &p.blade.elements {
+            let value = kind.value(e);
+            points.push((x, value));
+            x += e.length;
+            points.push((x, value));
+        }
+        points
+    };
+    for kind in kinds {
+        let series = vec![
+            Series {
+                label: "baseline".to_string(),
+                points: steps(rotor.start(), kind),
+                reference: false,
+            },
+            Series {
+                label: "optimum".to_string(),
+                points: steps(optimum, kind),
+                reference: false,
+            },
+        ];
+        let y_range = padded_range(
+            series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1))
+                .chain([0.0]),
+        );
+        let span: f64 = optimum.blade.elements.iter().map(|e| e.length).sum();
+        plots::line_chart(
+            &out.join(format!("design_{}.svg", kind.name())),
+            &LineChart {
+                title: &format!("{} along the span, baseline and optimum", kind.name()),
+                x_label: "r/R",
+                y_label: kind.name(),
+                x_range: (0.0, span),
+                y_range,
+                series,
+            },
+        )?;
+    }
+    Ok(())
+}
+
+fn draw_hub_loads(conditions: &[ConditionSummary], out: &Path) -> Result<(), OptimizationError> {
+    let several = conditions.len() > 1;
+    let mut categories = Vec::new();
+    let (mut baseline, mut optimum) = (Vec::new(), Vec::new());
+    for c in conditions {
+        for l in &c.hub_loads {
+            categories.push(if several {
+                format!("{} μ={}", l.component, c.advance_ratio)
+            } else {
+                l.component.clone()
+            });
+            baseline.push(l.baseline);
+            optimum.push(l.optimum);
+        }
+    }
+    plots::bar_chart(
+        &out.join("hub_loads_4p.svg"),
+        &BarChart {
+            title: "N_b/rev hub loads, fixed frame: baseline and optimum",
+            y_label: "amplitude (m0Ω²R², m0Ω²R³)",
+            categories,
+            series: vec![
+                ("baseline".to_string(), baseline),
+                ("optimum".to_string(), optimum),
+            ],
+        },
+    )?;
+    Ok(())
+}
