@@ -143,6 +143,12 @@ pub struct Optimization {
     /// Autorotational inertia at least this times the starting design's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_inertia_ratio: Option<f64>,
+    /// Flight conditions over which the objective is summed, each normalised by the
+    /// starting design's loads in that condition, so that a design is not tuned to one
+    /// point; absent, the problem's own flight. The constraints are evaluated in the
+    /// first condition (give the design point first).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub flight_conditions: Vec<FlightCondition>,
     /// Most SQP iterations.
     #[serde(default = "default_iterations")]
     pub max_iterations: usize,
@@ -153,6 +159,21 @@ pub struct Optimization {
     /// bounds span 1.
     #[serde(default = "default_move")]
     pub move_limit: f64,
+}
+
+/// One flight condition of the objective: the problem's flight at another advance
+/// ratio and weight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FlightCondition {
+    /// Advance ratio μ = V/(ΩR).
+    pub advance_ratio: f64,
+    /// Weight coefficient over solidity C_W/σ.
+    pub weight_coefficient_over_solidity: f64,
+    /// Weight of this condition in the objective (the weights are normalised by their
+    /// sum).
+    #[serde(default = "one")]
+    pub weight: f64,
 }
 
 fn default_iterations() -> usize {
@@ -665,13 +686,10 @@ impl Problem {
         check.within("airfoil.moment", airfoil.moment, -0.5, 0.5, true)?;
 
         let flight = &self.flight;
-        check.within("flight.advance_ratio", flight.advance_ratio, 0.0, 0.6, true)?;
-        check.within(
-            "flight.weight_coefficient_over_solidity",
+        check.flight_point(
+            "flight",
+            flight.advance_ratio,
             flight.weight_coefficient_over_solidity,
-            0.0,
-            0.2,
-            false,
         )?;
         check.non_negative("flight.flat_plate_area", flight.flat_plate_area)?;
         check.within(
@@ -808,6 +826,18 @@ impl Problem {
             {
                 return Err(check.invalid(&p("min"), low, format!("must be below max = {high}")));
             }
+        }
+        for (i, c) in o.flight_conditions.iter().enumerate() {
+            let p = format!("optimization.flight_conditions[{i}]");
+            check.flight_point(&p, c.advance_ratio, c.weight_coefficient_over_solidity)?;
+            check.non_negative(&format!("{p}.weight"), c.weight)?;
+        }
+        if !o.flight_conditions.is_empty() && o.flight_conditions.iter().all(|c| c.weight == 0.0) {
+            return Err(check.invalid(
+                "optimization.flight_conditions",
+                "all weights zero",
+                "give at least one flight condition a positive weight".to_string(),
+            ));
         }
         if let Some(r) = o.max_mass_ratio {
             check.positive("optimization.max_mass_ratio", r)?;
@@ -990,6 +1020,19 @@ impl Checker<'_> {
                 format!("must lie in {open}{low}, {high}{shut}"),
             ))
         }
+    }
+
+    /// The advance ratio and weight coefficient of a flight (`{prefix}.advance_ratio`,
+    /// `{prefix}.weight_coefficient_over_solidity`), the same limits wherever given.
+    fn flight_point(&self, prefix: &str, mu: f64, cw: f64) -> Result<(), ProblemError> {
+        self.within(&format!("{prefix}.advance_ratio"), mu, 0.0, 0.6, true)?;
+        self.within(
+            &format!("{prefix}.weight_coefficient_over_solidity"),
+            cw,
+            0.0,
+            0.2,
+            false,
+        )
     }
 
     fn at_least_usize(&self, path: &str, value: usize, low: usize) -> Result<(), ProblemError> {

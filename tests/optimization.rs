@@ -2,7 +2,7 @@
 //! differences, and a run interrupted and resumed from a checkpoint.
 
 use rotoropt::optimization::RotorProblem;
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignKind, DesignVariableSpec, FlightCondition, Problem};
 use rotoropt::sqp::{NlpProblem, Sqp};
 
 /// The shipped optimisation problem cut to three design variables at the 70% span
@@ -32,13 +32,12 @@ fn small_problem() -> Problem {
     p
 }
 
-/// Objective (a sum of squared normalised 4P loads) and every constraint (frequency
-/// bands, mass, inertia) against central differences at 1e-4 of each variable's range:
-/// within 1e-6 of each row's largest scaled component.
-#[test]
-fn rotor_problem_gradients_match_central_differences() {
-    let p = small_problem();
-    let mut rotor = RotorProblem::new(&p).unwrap();
+/// Objective and every constraint row of `p`'s rotor problem against central
+/// differences at 1e-4 of each variable's range: within 1e-6 of each row's largest
+/// scaled component (the central-difference truncation error at that step is of order
+/// 1e-8 relative, the Newton tolerance 1e-12 keeps round-off below that).
+fn assert_gradients_match_central_differences(p: &Problem) {
+    let mut rotor = RotorProblem::new(p).unwrap();
     let x = rotor.start_values();
     rotor.evaluate(&x).unwrap();
     let g = rotor.gradients(&x).unwrap();
@@ -66,6 +65,10 @@ fn rotor_problem_gradients_match_central_differences() {
             |r: &Vec<f64>| -> Vec<f64> { r.iter().zip(&scales).map(|(x, s)| x * s).collect() };
         let (sa, sf) = (scaled(a), scaled(f));
         let largest = sa.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        assert!(
+            largest > 0.0,
+            "row {i} is all zero: the check would be empty"
+        );
         for (x, y) in sa.iter().zip(&sf) {
             assert!(
                 (x - y).abs() <= 1e-6 * largest + 1e-12,
@@ -73,6 +76,77 @@ fn rotor_problem_gradients_match_central_differences() {
             );
         }
     }
+}
+
+/// Objective (a sum of squared normalised 4P loads) and every constraint (frequency
+/// bands, mass, inertia) against central differences.
+#[test]
+fn rotor_problem_gradients_match_central_differences() {
+    assert_gradients_match_central_differences(&small_problem());
+}
+
+/// Two flight conditions other than the problem's own, weighted 2:1.
+fn two_conditions(mut p: Problem) -> Problem {
+    p.optimization.as_mut().unwrap().flight_conditions = vec![
+        FlightCondition {
+            advance_ratio: 0.35,
+            weight_coefficient_over_solidity: 0.08,
+            weight: 2.0,
+        },
+        FlightCondition {
+            advance_ratio: 0.2,
+            weight_coefficient_over_solidity: 0.06,
+            weight: 1.0,
+        },
+    ];
+    p.validate("two conditions").unwrap();
+    p
+}
+
+/// The objective summed over two flight conditions: its gradient (the weighted sum of
+/// the conditions' exact sensitivities) and the constraints' against central
+/// differences.
+#[test]
+fn multi_condition_gradients_match_central_differences() {
+    assert_gradients_match_central_differences(&two_conditions(small_problem()));
+}
+
+/// The multi-condition objective at a moved design is the weighted mean (2:1) of the
+/// single-condition objectives, each normalised in its own condition, and is 1 at the
+/// start; the constraints are the first condition's.
+#[test]
+fn multi_condition_objective_is_the_weighted_mean_of_the_conditions() {
+    let p = two_conditions(small_problem());
+    let single = |k: usize| {
+        let mut q = p.clone();
+        let c = q.optimization.as_mut().unwrap().flight_conditions.remove(k);
+        q.optimization.as_mut().unwrap().flight_conditions.clear();
+        q.flight.advance_ratio = c.advance_ratio;
+        q.flight.weight_coefficient_over_solidity = c.weight_coefficient_over_solidity;
+        RotorProblem::new(&q).unwrap()
+    };
+    let mut both = RotorProblem::new(&p).unwrap();
+    let x0 = both.start_values();
+    assert!((both.evaluate(&x0).unwrap().objective - 1.0).abs() < 1e-9);
+    // Stiffer in lag, more mass, c.g. forward: every load changes.
+    let x: Vec<f64> = x0
+        .iter()
+        .zip([0.01, 0.005, 0.005])
+        .map(|(a, d)| a + d)
+        .collect();
+    let v = both.evaluate(&x).unwrap();
+    let (a, b) = (
+        single(0).evaluate(&x).unwrap(),
+        single(1).evaluate(&x).unwrap(),
+    );
+    assert!((a.objective - 1.0).abs() > 1e-3 && (b.objective - 1.0).abs() > 1e-3);
+    let mean = (2.0 * a.objective + b.objective) / 3.0;
+    assert!(
+        (v.objective - mean).abs() <= 1e-12 * mean,
+        "{} vs {mean}",
+        v.objective
+    );
+    assert_eq!(v.inequality, a.inequality);
 }
 
 /// A run stopped after its first iteration, its state sent through JSON (as

@@ -1022,3 +1022,106 @@ fn a_design_variable_named_twice_is_rejected() {
         .push(first);
     expect_invalid(&problem, "design_variables", "nsm[0]", &["named once"]);
 }
+
+const OPTIMIZATION: &str = include_str!("../problems/lim-chopra-optimization.json");
+
+/// The shipped optimisation problem with two flight conditions in its objective.
+fn with_flight_conditions() -> Value {
+    let mut problem: Value = serde_json::from_str(OPTIMIZATION).expect("valid JSON");
+    set(
+        &mut problem,
+        "/optimization/flight_conditions",
+        json!([
+            {"advance_ratio": 0.3, "weight_coefficient_over_solidity": 0.07, "weight": 1.0},
+            {"advance_ratio": 0.15, "weight_coefficient_over_solidity": 0.08}
+        ]),
+    );
+    problem
+}
+
+#[test]
+fn flight_conditions_load_with_the_weight_defaulting_to_one() {
+    let p = load(&with_flight_conditions()).expect("the conditions are valid");
+    let c = &p.optimization.unwrap().flight_conditions;
+    assert_eq!(c.len(), 2);
+    assert_eq!(c[1].weight, 1.0);
+    assert_eq!(c[1].advance_ratio, 0.15);
+}
+
+#[test]
+fn flight_conditions_out_of_range_are_rejected() {
+    let cases = [
+        ("advance_ratio", json!(0.7), "0.7", "must lie in [0, 0.6]"),
+        ("advance_ratio", json!(-0.1), "-0.1", "must lie in [0, 0.6]"),
+        (
+            "weight_coefficient_over_solidity",
+            json!(0.0),
+            "0",
+            "must lie in (0, 0.2)",
+        ),
+        ("weight", json!(-1.0), "-1", "must be zero or positive"),
+    ];
+    for (field, value, shown, allowed) in cases {
+        let mut problem = with_flight_conditions();
+        set(
+            &mut problem,
+            &format!("/optimization/flight_conditions/1/{field}"),
+            value,
+        );
+        expect_invalid(
+            &problem,
+            &format!("optimization.flight_conditions[1].{field}"),
+            shown,
+            &[allowed],
+        );
+    }
+}
+
+#[test]
+fn flight_conditions_with_no_positive_weight_are_rejected() {
+    let mut problem = with_flight_conditions();
+    set(
+        &mut problem,
+        "/optimization/flight_conditions/0/weight",
+        json!(0.0),
+    );
+    set(
+        &mut problem,
+        "/optimization/flight_conditions/1/weight",
+        json!(0.0),
+    );
+    expect_invalid(
+        &problem,
+        "optimization.flight_conditions",
+        "all weights zero",
+        &["at least one flight condition a positive weight"],
+    );
+}
+
+#[test]
+fn a_flight_condition_with_an_unknown_or_missing_field_is_rejected() {
+    let mut problem = with_flight_conditions();
+    set(
+        &mut problem,
+        "/optimization/flight_conditions/1/mu",
+        json!(0.2),
+    );
+    let text = serde_json::to_string_pretty(&problem).unwrap();
+    expect_json(
+        &text,
+        "optimization.flight_conditions[1].mu",
+        &["unknown field `mu`", "advance_ratio"],
+    );
+
+    let mut problem = with_flight_conditions();
+    remove(
+        &mut problem,
+        "/optimization/flight_conditions/0/advance_ratio",
+    );
+    let text = serde_json::to_string_pretty(&problem).unwrap();
+    expect_json(
+        &text,
+        "optimization.flight_conditions[0]",
+        &["missing field `advance_ratio`"],
+    );
+}

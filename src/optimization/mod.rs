@@ -107,7 +107,25 @@ pub struct RotorProblem {
 /// The flights of the objective with their weights: the problem's own flight unless
 /// the optimization section lists several.
 fn condition_flights(problem: &Problem) -> Vec<(Flight, f64)> {
-    vec![(problem.flight.clone(), 1.0)]
+    let listed = problem
+        .optimization
+        .as_ref()
+        .map(|o| o.flight_conditions.as_slice())
+        .unwrap_or_default();
+    if listed.is_empty() {
+        return vec![(problem.flight.clone(), 1.0)];
+    }
+    listed
+        .iter()
+        .map(|c| {
+            let flight = Flight {
+                advance_ratio: c.advance_ratio,
+                weight_coefficient_over_solidity: c.weight_coefficient_over_solidity,
+                ..problem.flight.clone()
+            };
+            (flight, c.weight)
+        })
+        .collect()
 }
 
 impl RotorProblem {
