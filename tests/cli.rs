@@ -185,3 +185,60 @@ fn stability_json_lists_every_mode_with_its_damping() {
     }
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// `optimize` refuses a finite-difference step outside (0, 1), resuming a directory
+/// with no checkpoint, and resuming a run with other gradients than it was started
+/// with: each a clear message and exit code 2, before any optimisation runs.
+#[test]
+fn optimize_rejects_bad_gradient_options_and_a_missing_checkpoint() {
+    let file = "problems/lim-chopra-optimization.json";
+    let dir = scratch("optimize-options");
+    let out = dir.to_str().unwrap();
+    let run = rotoropt(&[
+        "optimize",
+        file,
+        "--out",
+        out,
+        "--gradients",
+        "fd",
+        "--step",
+        "2",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("--step 2") && stderr.contains("(0, 1)"),
+        "{stderr}"
+    );
+
+    let run = rotoropt(&["optimize", file, "--out", out, "--resume"]);
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("checkpoint.json") && stderr.contains("cannot read the checkpoint"),
+        "{stderr}"
+    );
+
+    // A checkpoint of an exact-gradient run (the shipped one) resumed with --gradients fd.
+    std::fs::copy(
+        "results/lim-chopra-optimization/checkpoint.json",
+        dir.join("checkpoint.json"),
+    )
+    .unwrap();
+    let run = rotoropt(&[
+        "optimize",
+        file,
+        "--out",
+        out,
+        "--resume",
+        "--gradients",
+        "fd",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("resume it with the same --gradients"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -153,12 +153,9 @@ pub fn run(
         file: file.to_string(),
         source,
     };
-    let mut rotor = RotorProblem::new(problem)
-        .map_err(setup)?
-        .with_gradients(options.gradients);
-    let sqp = Sqp::new(rotor.settings());
+    // A checkpoint to resume is checked before the (costly) normalising analyses.
     let checkpoint_path = out.join("checkpoint.json");
-    let checkpoint = if options.resume {
+    let resumed = if options.resume {
         let c = read_checkpoint(&checkpoint_path)?;
         if let Some(g) = c.gradients
             && g != options.gradients
@@ -171,6 +168,15 @@ pub fn run(
                 ),
             });
         }
+        Some(c)
+    } else {
+        None
+    };
+    let mut rotor = RotorProblem::new(problem)
+        .map_err(setup)?
+        .with_gradients(options.gradients);
+    let sqp = Sqp::new(rotor.settings());
+    let checkpoint = if let Some(c) = resumed {
         // The analyses of the normalisation, rerun by `RotorProblem::new`, are the
         // price of resuming and are not counted again.
         rotor.analyses = c.analyses;
