@@ -133,6 +133,24 @@ pub(super) fn write_file(path: &Path, text: &str) -> Result<(), OptimizationErro
 /// interrupted run to the same iterates, bit for bit. At the end, writes `optimum.json`
 /// (a runnable problem file at the last iterate), `history.json`/`.csv`,
 /// `summary.json` and the SVG plots.
+///
+/// ```no_run
+/// use rotoropt::optimization::{GradientMethod, RunOptions, run};
+/// use rotoropt::problem::Problem;
+///
+/// let file = "problems/lim-chopra-optimization.json";
+/// let problem = Problem::from_file(file.as_ref()).unwrap();
+/// let options = RunOptions {
+///     out: "results/lim-chopra-optimization".into(),
+///     resume: false,
+///     gradients: GradientMethod::Analytic,
+/// };
+/// let outcome = run(&problem, file, &options, &mut |record| {
+///     eprintln!("{} {:.4}", record.iteration, record.objective);
+/// })
+/// .unwrap();
+/// println!("{:?}: {:?}", outcome.status, outcome.summary.conditions[0].hub_loads);
+/// ```
 pub fn run(
     problem: &Problem,
     file: &str,

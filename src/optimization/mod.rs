@@ -14,7 +14,7 @@ mod report;
 
 pub use constraints::{Constraint, Reference};
 pub use driver::{Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, run};
-pub use report::{LoadChange, Summary};
+pub use report::{ConditionSummary, ConstraintValue, LoadChange, Summary};
 
 use serde::{Deserialize, Serialize};
 
