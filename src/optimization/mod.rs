@@ -70,7 +70,8 @@ pub enum GradientMethod {
     /// converged Jacobian).
     Analytic,
     /// Central differences of the trimmed analysis, each variable moved by ±
-    /// `relative_step` times its scale: 2n + 1 analyses per gradient.
+    /// `relative_step` times its scale: 2n + 1 analyses per gradient. (The mass and
+    /// inertia constraint rows stay closed-form: they need no analysis.)
     FiniteDifference {
         /// Step relative to each variable's scale.
         relative_step: f64,
