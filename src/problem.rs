@@ -126,6 +126,45 @@ pub struct FrequencyBand {
     pub max: Option<f64>,
 }
 
+/// Where a damping constraint is evaluated.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize, JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum StabilityFlight {
+    /// Hover at the problem's weight (the constant-coefficient eigenproblem: cheap, and
+    /// it shows the same aft-c.g. torsion instability as forward flight).
+    #[default]
+    Hover,
+    /// The problem's own forward flight (Floquet: each evaluation costs several
+    /// trimmed analyses, each gradient a few per design variable).
+    ForwardFlight,
+}
+
+/// A mode's damping ratio kept at or above a value: the constraint that stops an
+/// optimiser moving the c.g. aft or softening the blade into a flutter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DampingConstraint {
+    /// The kind of mode (the one that dominates the exponent's eigenvector).
+    pub mode: ModeKind,
+    /// 1 for the lowest of its kind, …
+    pub index: usize,
+    /// Lowest allowed damping ratio −σ/|λ|.
+    pub min_damping_ratio: f64,
+    /// Hover (default) or the problem's forward flight.
+    #[serde(default)]
+    pub flight: StabilityFlight,
+    /// Runge–Kutta steps a revolution for the Floquet transition matrix (forward flight
+    /// only).
+    #[serde(default = "default_floquet_steps")]
+    pub floquet_steps: usize,
+}
+
+fn default_floquet_steps() -> usize {
+    180
+}
+
 /// The optimisation problem and the optimiser's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -137,6 +176,9 @@ pub struct Optimization {
     /// Rotating frequencies kept inside bands.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub frequency_bands: Vec<FrequencyBand>,
+    /// Modal damping ratios kept at or above values.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub damping: Vec<DampingConstraint>,
     /// Blade mass at most this times the starting design's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_mass_ratio: Option<f64>,
@@ -858,21 +900,25 @@ impl Problem {
             ));
         }
         let counts = &self.discretisation.modes;
-        for (i, band) in o.frequency_bands.iter().enumerate() {
-            let p = |name: &str| format!("optimization.frequency_bands[{i}].{name}");
-            let kept = match band.mode {
+        let kept_mode = |path: &str, mode: ModeKind, index: usize| {
+            let kept = match mode {
                 ModeKind::Flap => counts.flap,
                 ModeKind::Lag => counts.lag,
                 ModeKind::Torsion => counts.torsion,
                 ModeKind::Axial => counts.axial,
             };
-            if band.index == 0 || band.index > kept {
+            if index == 0 || index > kept {
                 return Err(check.invalid(
-                    &p("index"),
-                    band.index,
+                    path,
+                    index,
                     format!("the problem keeps {kept} modes of this kind (indices 1 to {kept})"),
                 ));
             }
+            Ok(())
+        };
+        for (i, band) in o.frequency_bands.iter().enumerate() {
+            let p = |name: &str| format!("optimization.frequency_bands[{i}].{name}");
+            kept_mode(&p("index"), band.mode, band.index)?;
             if band.min.is_none() && band.max.is_none() {
                 return Err(check.invalid(
                     &p("min"),
@@ -885,6 +931,18 @@ impl Problem {
             {
                 return Err(check.invalid(&p("min"), low, format!("must be below max = {high}")));
             }
+        }
+        for (i, d) in o.damping.iter().enumerate() {
+            let p = |name: &str| format!("optimization.damping[{i}].{name}");
+            kept_mode(&p("index"), d.mode, d.index)?;
+            check.within(
+                &p("min_damping_ratio"),
+                d.min_damping_ratio,
+                -1.0,
+                1.0,
+                false,
+            )?;
+            check.at_least_usize(&p("floquet_steps"), d.floquet_steps, 8)?;
         }
         for (i, c) in o.flight_conditions.iter().enumerate() {
             let p = format!("optimization.flight_conditions[{i}]");

@@ -1172,3 +1172,46 @@ fn a_flight_condition_with_an_unknown_or_missing_field_is_rejected() {
         &["missing field `advance_ratio`"],
     );
 }
+
+#[test]
+fn damping_constraints_name_a_kept_mode_a_ratio_and_enough_steps() {
+    let cases = [
+        ("index", json!(4), "4", "keeps 2 modes of this kind"),
+        ("index", json!(0), "0", "indices 1 to 2"),
+        (
+            "min_damping_ratio",
+            json!(1.5),
+            "1.5",
+            "must lie in (-1, 1)",
+        ),
+        ("floquet_steps", json!(2), "2", "at least 8"),
+    ];
+    for (field, value, shown, allowed) in cases {
+        let mut problem: Value = serde_json::from_str(OPTIMIZATION).expect("valid JSON");
+        set(
+            &mut problem,
+            &format!("/optimization/damping/0/{field}"),
+            value,
+        );
+        expect_invalid(
+            &problem,
+            &format!("optimization.damping[0].{field}"),
+            shown,
+            &[allowed],
+        );
+    }
+    let mut problem: Value = serde_json::from_str(OPTIMIZATION).expect("valid JSON");
+    set(
+        &mut problem,
+        "/optimization/damping/0/flight",
+        json!("cruise"),
+    );
+    let error = load(&problem)
+        .expect_err("an unknown flight is an error")
+        .to_string();
+    assert!(error.contains("optimization.damping[0].flight"), "{error}");
+    assert!(
+        error.contains("hover") && error.contains("forward_flight"),
+        "{error}"
+    );
+}

@@ -2,9 +2,14 @@
 //! `optimization` section: their names, values and gradients all come from the one
 //! list, so a new kind of constraint (modal damping, say) is one more variant here.
 
+use std::collections::BTreeMap;
+
 use crate::analysis::Analysis;
-use crate::problem::{DesignKind, DesignVariable, ModeKind, Optimization, Problem};
-use crate::sensitivity::Sensitivities;
+use crate::problem::{
+    DesignKind, DesignVariable, ModeKind, Optimization, Problem, StabilityFlight,
+};
+use crate::sensitivity::{Gradient, Sensitivities};
+use crate::sqp::EvaluationError;
 
 use super::{autorotational_inertia, blade_mass, nsm_station};
 
@@ -29,6 +34,19 @@ pub enum Constraint {
         /// Highest allowed frequency, /rev.
         bound: f64,
     },
+    /// A mode's damping ratio at or above `bound`.
+    DampingMin {
+        /// The kind of mode.
+        mode: ModeKind,
+        /// 1 for the lowest of its kind.
+        index: usize,
+        /// Lowest allowed damping ratio.
+        bound: f64,
+        /// Where the stability is analysed.
+        flight: StabilityFlight,
+        /// Runge–Kutta steps a revolution (forward flight).
+        steps: usize,
+    },
     /// Blade mass at most `ratio` times the starting design's.
     MassMax {
         /// The allowed ratio.
@@ -51,7 +69,7 @@ pub struct Reference {
 }
 
 /// The constraints of an optimization section, in the order of the SQP's inequality
-/// vector: frequency bands (min before max), then mass, then inertia.
+/// vector: frequency bands (min before max), then damping, then mass, then inertia.
 pub fn list(o: &Optimization) -> Vec<Constraint> {
     let mut list = Vec::new();
     for band in &o.frequency_bands {
@@ -70,6 +88,15 @@ pub fn list(o: &Optimization) -> Vec<Constraint> {
             });
         }
     }
+    for d in &o.damping {
+        list.push(Constraint::DampingMin {
+            mode: d.mode,
+            index: d.index,
+            bound: d.min_damping_ratio,
+            flight: d.flight,
+            steps: d.floquet_steps,
+        });
+    }
     if let Some(ratio) = o.max_mass_ratio {
         list.push(Constraint::MassMax { ratio });
     }
@@ -83,9 +110,10 @@ fn mode_name(mode: ModeKind, index: usize) -> String {
     format!("{mode:?} {index}").to_lowercase()
 }
 
-/// Name of the sensitivity output holding a mode's frequency.
-fn frequency_output(mode: ModeKind, index: usize) -> String {
-    format!("frequency_{}_{index}", format!("{mode:?}").to_lowercase())
+/// Name of the sensitivity output holding a mode's `quantity` (`frequency`,
+/// `damping_ratio`), e.g. `frequency_lag_2`.
+fn mode_output(quantity: &str, mode: ModeKind, index: usize) -> String {
+    format!("{quantity}_{}_{index}", format!("{mode:?}").to_lowercase())
 }
 
 /// A kept mode's rotating frequency, /rev.
@@ -102,7 +130,73 @@ fn frequency(analysis: &Analysis, kind: ModeKind, index: usize) -> f64 {
         .expect("validation keeps band modes among the kept ones")
 }
 
+/// Where a damping constraint's stability analysis runs: the flight and the Floquet
+/// steps (zero in hover, where there are none). Constraints sharing one share the
+/// analysis.
+pub type StabilityCase = (StabilityFlight, usize);
+
+/// The damping ratios (`damping_ratio_lag_1`, …) of each stability case a design's
+/// constraints need, with their gradients when the gradients are asked for.
+pub type Damping = BTreeMap<StabilityCase, BTreeMap<String, Gradient>>;
+
+/// The stability cases the constraints need, each once.
+pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
+    let mut cases: Vec<StabilityCase> = constraints
+        .iter()
+        .filter_map(|c| match *c {
+            Constraint::DampingMin { flight, steps, .. } => Some(match flight {
+                StabilityFlight::Hover => (flight, 0),
+                StabilityFlight::ForwardFlight => (flight, steps),
+            }),
+            _ => None,
+        })
+        .collect();
+    cases.sort();
+    cases.dedup();
+    cases
+}
+
+/// The design `problem` (in its own flight) in a stability case's flight.
+pub fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
+    let mut p = problem.clone();
+    if case.0 == StabilityFlight::Hover {
+        p.flight.advance_ratio = 0.0;
+    }
+    p
+}
+
 impl Constraint {
+    /// The stability case of a damping constraint.
+    fn case(&self) -> Option<StabilityCase> {
+        stability_cases(std::slice::from_ref(self)).first().copied()
+    }
+
+    /// The damping ratio output a damping constraint reads, from its case.
+    fn damping<'a>(&self, damping: &'a Damping) -> Result<&'a Gradient, EvaluationError> {
+        let Constraint::DampingMin {
+            mode,
+            index,
+            flight,
+            ..
+        } = *self
+        else {
+            unreachable!("only damping constraints read damping ratios")
+        };
+        let name = mode_output("damping_ratio", mode, index);
+        let case = self
+            .case()
+            .expect("a damping constraint has a stability case");
+        damping
+            .get(&case)
+            .and_then(|outputs| outputs.get(&name))
+            .ok_or_else(|| {
+                EvaluationError::new(format!(
+                    "no exponent of the {flight:?} stability analysis is dominated by the {} mode (it has merged with another): the design is taken as failed",
+                    mode_name(mode, index)
+                ))
+            })
+    }
+
     /// A label for tables and plots, e.g. `lag 2 ≥ 4.15/rev`.
     pub fn name(&self) -> String {
         match self {
@@ -112,14 +206,34 @@ impl Constraint {
             Constraint::FrequencyMax { mode, index, bound } => {
                 format!("{} ≤ {bound}/rev", mode_name(*mode, *index))
             }
+            Constraint::DampingMin {
+                mode,
+                index,
+                bound,
+                flight,
+                ..
+            } => {
+                let place = match flight {
+                    StabilityFlight::Hover => "hover",
+                    StabilityFlight::ForwardFlight => "forward flight",
+                };
+                format!("{} damping ≥ {bound} ({place})", mode_name(*mode, *index))
+            }
             Constraint::MassMax { ratio } => format!("mass ≤ {ratio} × start"),
             Constraint::InertiaMin { ratio } => format!("inertia ≥ {ratio} × start"),
         }
     }
 
-    /// g at the design `problem` whose trimmed analysis is `analysis`.
-    pub fn value(&self, problem: &Problem, analysis: &Analysis, reference: &Reference) -> f64 {
-        match *self {
+    /// g at the design `problem` whose trimmed analysis is `analysis` and whose damping
+    /// ratios are `damping`; an error where a constrained mode cannot be found.
+    pub fn value(
+        &self,
+        problem: &Problem,
+        analysis: &Analysis,
+        damping: &Damping,
+        reference: &Reference,
+    ) -> Result<f64, EvaluationError> {
+        Ok(match *self {
             Constraint::FrequencyMin { mode, index, bound } => {
                 bound - frequency(analysis, mode, index)
             }
@@ -127,20 +241,23 @@ impl Constraint {
                 frequency(analysis, mode, index) - bound
             }
             Constraint::MassMax { ratio } => blade_mass(problem) / reference.mass - ratio,
+            Constraint::DampingMin { bound, .. } => bound - self.damping(damping)?.value,
             Constraint::InertiaMin { ratio } => {
                 ratio - autorotational_inertia(problem) / reference.inertia
             }
-        }
+        })
     }
 
-    /// ∇g over the design variables, from the design's sensitivities.
+    /// ∇g over the design variables, from the design's sensitivities (and its damping
+    /// ratios' gradients).
     pub fn gradient(
         &self,
         problem: &Problem,
         variables: &[DesignVariable],
         sensitivities: &Sensitivities,
+        damping: &Damping,
         reference: &Reference,
-    ) -> Vec<f64> {
+    ) -> Result<Vec<f64>, EvaluationError> {
         // Mass and inertia change only with the non-structural mass (a c.g. shift keeps
         // the mass), exactly: d(mass)/d(m_ns) = 1, d(inertia)/d(m_ns) = x_ns².
         let nsm = |scale: &dyn Fn(usize) -> f64| -> Vec<f64> {
@@ -152,22 +269,25 @@ impl Constraint {
                 })
                 .collect()
         };
-        match *self {
+        Ok(match *self {
             Constraint::FrequencyMin { mode, index, .. } => sensitivities.outputs
-                [&frequency_output(mode, index)]
+                [&mode_output("frequency", mode, index)]
                 .gradient
                 .iter()
                 .map(|g| -g)
                 .collect(),
             Constraint::FrequencyMax { mode, index, .. } => sensitivities.outputs
-                [&frequency_output(mode, index)]
+                [&mode_output("frequency", mode, index)]
                 .gradient
                 .clone(),
+            Constraint::DampingMin { .. } => {
+                self.damping(damping)?.gradient.iter().map(|g| -g).collect()
+            }
             Constraint::MassMax { .. } => nsm(&|_| 1.0 / reference.mass),
             Constraint::InertiaMin { .. } => nsm(&|e| {
                 let r = nsm_station(problem, e);
                 -r * r / reference.inertia
             }),
-        }
+        })
     }
 }

@@ -12,17 +12,18 @@ mod constraints;
 mod driver;
 mod report;
 
-pub use constraints::{Constraint, Reference};
+pub use constraints::{Constraint, Damping, Reference, StabilityCase};
 pub use driver::{Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, run};
 pub use report::{ConditionSummary, ConstraintValue, LoadChange, Summary};
 
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Analysis;
-use crate::problem::{DesignVariable, Flight, Optimization, Problem};
+use crate::problem::{DesignVariable, Flight, Optimization, Problem, StabilityFlight};
 use crate::response::NewtonSettings;
-use crate::sensitivity::{self, Method, Sensitivities};
+use crate::sensitivity::{self, Gradient, Method, Sensitivities};
 use crate::sqp::{EvaluationError, Jacobians, NlpProblem, SqpSettings, Values};
+use crate::stability;
 
 /// Blade mass Σ(m l + m_ns), in m0·R.
 pub fn blade_mass(problem: &Problem) -> f64 {
@@ -278,6 +279,75 @@ impl RotorProblem {
             .sum()
     }
 
+    /// The damping ratios of the stability cases the constraints need, at the design
+    /// `problem` (the first condition's flight, whose trimmed analysis may be given);
+    /// with their gradients if `gradients` (exact, or central differences with the
+    /// finite-difference method).
+    fn damping(
+        &mut self,
+        problem: &Problem,
+        analysis: Option<&Analysis>,
+        gradients: bool,
+    ) -> Result<Damping, EvaluationError> {
+        let fail = |e: &dyn std::fmt::Display| EvaluationError::new(e.to_string());
+        let mut damping = Damping::new();
+        for case in constraints::stability_cases(&self.constraints) {
+            let p = constraints::stability_problem(problem, case);
+            let steps = case.1.max(1);
+            let outputs = if gradients {
+                match self.gradients {
+                    GradientMethod::Analytic => {
+                        self.analyses += 1;
+                        stability::sensitivity::damping_sensitivities(&p, &self.newton, steps)
+                            .map_err(|e| fail(&e))?
+                            .outputs()
+                    }
+                    GradientMethod::FiniteDifference { relative_step } => {
+                        self.analyses += 2 * self.variables.len() + 1;
+                        let values = |a: &Analysis| {
+                            stability::sensitivity::output_values(&stability::stability(
+                                a, steps, false,
+                            ))
+                        };
+                        sensitivity::finite_difference_of(
+                            &p,
+                            relative_step,
+                            &self.newton,
+                            &values,
+                            &mut |_, _| {},
+                        )
+                        .map_err(|e| fail(&e))?
+                        .outputs
+                    }
+                }
+            } else {
+                let computed;
+                let own = match (case.0, analysis) {
+                    (StabilityFlight::ForwardFlight, Some(a)) => a,
+                    _ => {
+                        self.analyses += 1;
+                        computed = Analysis::run(&p, &self.newton).map_err(|e| fail(&e))?;
+                        &computed
+                    }
+                };
+                stability::sensitivity::output_values(&stability::stability(own, steps, false))
+                    .into_iter()
+                    .map(|(k, value)| {
+                        (
+                            k,
+                            Gradient {
+                                value,
+                                gradient: Vec::new(),
+                            },
+                        )
+                    })
+                    .collect()
+            };
+            damping.insert(case, outputs);
+        }
+        Ok(damping)
+    }
+
     /// Sensitivities of the design in one condition, by the chosen method.
     fn sensitivities(&mut self, problem: &Problem) -> Result<Sensitivities, EvaluationError> {
         let fail = |e: sensitivity::SensitivityError| EvaluationError::new(e.to_string());
@@ -322,8 +392,8 @@ impl NlpProblem for RotorProblem {
     fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
         let mut loads = Vec::with_capacity(self.conditions.len());
         let mut inequality = Vec::new();
-        for (i, c) in self.conditions.iter().enumerate() {
-            let problem = self.problem_in(x, c);
+        for i in 0..self.conditions.len() {
+            let problem = self.problem_in(x, &self.conditions[i]);
             self.analyses += 1;
             // A design where the trim or the response does not converge is a rejected
             // step.
@@ -333,11 +403,12 @@ impl NlpProblem for RotorProblem {
             // The constraints are the first condition's (the frequencies depend on the
             // flight only through the reference pitch of the modes).
             if i == 0 {
+                let damping = self.damping(&problem, Some(&analysis), false)?;
                 inequality = self
                     .constraints
                     .iter()
-                    .map(|g| g.value(&problem, &analysis, &self.reference))
-                    .collect();
+                    .map(|g| g.value(&problem, &analysis, &damping, &self.reference))
+                    .collect::<Result<_, _>>()?;
             }
         }
         Ok(Values {
@@ -364,11 +435,12 @@ impl NlpProblem for RotorProblem {
                 }
             }
             if i == 0 {
+                let damping = self.damping(&problem, None, true)?;
                 inequality = self
                     .constraints
                     .iter()
-                    .map(|g| g.gradient(&problem, &self.variables, &s, &self.reference))
-                    .collect();
+                    .map(|g| g.gradient(&problem, &self.variables, &s, &damping, &self.reference))
+                    .collect::<Result<_, _>>()?;
             }
         }
         Ok(Jacobians {
