@@ -16,7 +16,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::problem::ModeCounts;
+use crate::structure::element::{ELEMENT_DOFS, ElementMatrices};
 use crate::structure::{BladeStructure, DofKind, GlobalMatrices, Property};
+use num_dual::Dual64;
 
 /// One natural mode of the rotating blade.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -218,15 +220,69 @@ pub fn matrix_derivatives(
     property: Property,
     rotation: f64,
 ) -> MatrixDerivatives {
-    let dual = structure
-        .seeded(element, property)
-        .rotating_matrices(rotation);
-    let eps = |m: &DMatrix<num_dual::Dual64>| m.map(|x| x.eps);
-    MatrixDerivatives {
-        mass: eps(&dual.mass),
-        gyroscopic: eps(&dual.gyroscopic),
-        stiffness: eps(&dual.stiffness),
-        equilibrium: dual.equilibrium.map(|x| x.eps),
+    PlainElements::new(structure, rotation).derivatives(element, property)
+}
+
+/// The element matrices of a structure in plain numbers at rest and about its stretched
+/// equilibrium, computed once and shared by the derivatives along every design variable:
+/// only the seeded element and the elements whose share of the equilibrium moves have
+/// derivatives (the equilibrium moves only with the centrifugal load, so a stiffness
+/// variable touches its own element alone), and the others are taken from here.
+pub struct PlainElements<'a> {
+    structure: &'a BladeStructure<f64>,
+    rotation: f64,
+    /// Per element: (its dofs of the state, its matrices there), at rest and stretched.
+    states: Vec<Vec<([f64; ELEMENT_DOFS], ElementMatrices<f64>)>>,
+}
+
+impl<'a> PlainElements<'a> {
+    /// The plain element matrices of `structure` at rotor speed `rotation`.
+    pub fn new(structure: &'a BladeStructure<f64>, rotation: f64) -> Self {
+        let equilibrium = structure.rotating_matrices(rotation).equilibrium;
+        let zero = DVector::zeros(equilibrium.len());
+        let states = (0..structure.elements.len())
+            .map(|e| {
+                [&zero, &equilibrium]
+                    .map(|q| {
+                        let local = structure.gather(e, q);
+                        let m = structure.elements[e].matrices(&local, structure.precone, rotation);
+                        (local, m)
+                    })
+                    .into()
+            })
+            .collect();
+        PlainElements {
+            structure,
+            rotation,
+            states,
+        }
+    }
+
+    /// [`matrix_derivatives`] with the plain elements reused.
+    pub fn derivatives(&self, element: usize, property: Property) -> MatrixDerivatives {
+        let seeded = self.structure.seeded(element, property);
+        let dual = seeded.rotating_matrices_with(&|e, local| {
+            let re = local.map(|x| x.re);
+            let plain = (e != element && local.iter().all(|x| x.eps == 0.0))
+                .then(|| self.states[e].iter().find(|(q, _)| *q == re))
+                .flatten();
+            match plain {
+                Some((_, m)) => ElementMatrices {
+                    mass: m.mass.map(Dual64::from),
+                    coupling: m.coupling.map(Dual64::from),
+                    stiffness: m.stiffness.map(Dual64::from),
+                    force: m.force.map(Dual64::from),
+                },
+                None => seeded.elements[e].matrices(local, seeded.precone, self.rotation),
+            }
+        });
+        let eps = |m: &DMatrix<num_dual::Dual64>| m.map(|x| x.eps);
+        MatrixDerivatives {
+            mass: eps(&dual.mass),
+            gyroscopic: eps(&dual.gyroscopic),
+            stiffness: eps(&dual.stiffness),
+            equilibrium: dual.equilibrium.map(|x| x.eps),
+        }
     }
 }
 

@@ -1188,12 +1188,27 @@ impl ForwardFlight {
             .collect()
     }
 
-    /// The model's data with the exact derivative with respect to one design variable in
+    /// The model's data with the exact derivative with respect to each design variable in
     /// dual parts: the modes (shapes by the full-basis expansion), the stretched
     /// equilibrium and the element's section.
-    pub fn design_tangent(&self, variable: &DesignVariable) -> Result<DesignTangent, ModesError> {
+    pub fn design_tangents(
+        &self,
+        variables: &[DesignVariable],
+    ) -> Result<Vec<DesignTangent>, ModesError> {
+        let plain = modes::PlainElements::new(&self.modal_structure, 1.0);
+        variables
+            .iter()
+            .map(|v| self.design_tangent(&plain, v))
+            .collect()
+    }
+
+    fn design_tangent(
+        &self,
+        plain: &modes::PlainElements,
+        variable: &DesignVariable,
+    ) -> Result<DesignTangent, ModesError> {
         let property = Property::from(variable.kind);
-        let d = modes::matrix_derivatives(&self.modal_structure, variable.element, property, 1.0);
+        let d = plain.derivatives(variable.element, property);
         let shapes = modes::mode_derivatives(&self.modes, &d)?;
         let basis = DMatrix::from_fn(self.basis.nrows(), self.basis.ncols(), |i, j| {
             Dual64::new(self.basis[(i, j)], shapes[j].shape[i])

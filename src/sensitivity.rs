@@ -161,10 +161,7 @@ pub fn analytic(
     let n_resp = model.mesh.nodes() * m;
     let n = n_resp + TRIM_VARIABLES;
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
-    let tangents: Vec<DesignTangent> = variables
-        .iter()
-        .map(|v| model.design_tangent(v))
-        .collect::<Result<_, _>>()?;
+    let tangents: Vec<DesignTangent> = model.design_tangents(&variables)?;
     let partials: Vec<DVector<f64>> = tangents
         .iter()
         .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim))

@@ -13,7 +13,7 @@ use num_dual::{Dual64, DualNum};
 use serde::{Deserialize, Serialize};
 
 use crate::problem::{ElementProperties, Problem};
-use element::{ELEMENT_DOFS, ElementModel, PointMass, Section};
+use element::{ELEMENT_DOFS, ElementMatrices, ElementModel, PointMass, Section};
 
 /// Degrees of freedom per element in the global numbering (interior plus outboard node).
 pub const DOFS_PER_ELEMENT: usize = 9;
@@ -358,16 +358,21 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
         std::array::from_fn(|k| map[k].map_or(T::zero(), |g| global[g]))
     }
 
-    /// Assembles M, S − Sᵀ, K and the force ∂L/∂q about the global state `q` (at rest).
-    fn assemble(&self, q: &DVector<T>, rotation: f64) -> (GlobalMatrices<T>, DVector<T>) {
+    /// Assembles M, S − Sᵀ, K and the force ∂L/∂q about the global state `q` (at rest),
+    /// each element's matrices from `element_matrices(element, its dofs of q)`.
+    fn assemble(
+        &self,
+        q: &DVector<T>,
+        element_matrices: &dyn Fn(usize, &[T; ELEMENT_DOFS]) -> ElementMatrices<T>,
+    ) -> (GlobalMatrices<T>, DVector<T>) {
         let n = self.dofs();
         let mut mass = DMatrix::from_element(n, n, T::zero());
         let mut coupling = DMatrix::from_element(n, n, T::zero());
         let mut stiffness = DMatrix::from_element(n, n, T::zero());
         let mut force = DVector::from_element(n, T::zero());
-        for (e, model) in self.elements.iter().enumerate() {
+        for e in 0..self.elements.len() {
             let local = self.gather(e, q);
-            let m = model.matrices(&local, self.precone, rotation);
+            let m = element_matrices(e, &local);
             let map = self.dof_map(e);
             for (i, gi) in map.iter().enumerate() {
                 let Some(gi) = *gi else { continue };
@@ -399,9 +404,21 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     /// u, so one linear solve is exact); the other dofs stay at zero, so the modes are
     /// those of the straight blade under its own centrifugal tension.
     pub fn rotating_matrices(&self, rotation: f64) -> GlobalMatrices<T> {
+        self.rotating_matrices_with(&|e, local| {
+            self.elements[e].matrices(local, self.precone, rotation)
+        })
+    }
+
+    /// [`Self::rotating_matrices`] with each element's matrices from
+    /// `element_matrices(element, its dofs of the state)`: first at rest, then about the
+    /// stretched equilibrium.
+    pub fn rotating_matrices_with(
+        &self,
+        element_matrices: &dyn Fn(usize, &[T; ELEMENT_DOFS]) -> ElementMatrices<T>,
+    ) -> GlobalMatrices<T> {
         let n = self.dofs();
         let zero = DVector::from_element(n, T::zero());
-        let (at_rest, force) = self.assemble(&zero, rotation);
+        let (at_rest, force) = self.assemble(&zero, element_matrices);
         let axial: Vec<usize> = self
             .dof_kinds()
             .iter()
@@ -418,7 +435,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
         for (k, &i) in axial.iter().enumerate() {
             q0[i] = u0[k];
         }
-        self.assemble(&q0, rotation).0
+        self.assemble(&q0, element_matrices).0
     }
 }
 
