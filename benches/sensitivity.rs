@@ -38,9 +38,9 @@ fn main() {
         analysis.as_secs_f64() * 1e3
     );
     println!(
-        "| design variables | central differences | direct | adjoint | FD / direct | direct / analysis |"
+        "| design variables | central differences | direct | adjoint | FD / direct | direct / analysis | derivatives beyond the analysis / analysis |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     for n in [1, 5, 10, 20, 30] {
         let mut p = base.clone();
         p.design_variables = all[..n]
@@ -80,13 +80,16 @@ fn main() {
                 })
                 .collect(),
         );
+        // The analytic methods include their own analysis; what the derivatives add is
+        // the rest.
         println!(
-            "| {n} | {:.2} s | {:.2} s | {:.2} s | {:.1} | {:.1} |",
+            "| {n} | {:.2} s | {:.2} s | {:.2} s | {:.1} | {:.2} | {:.2} |",
             fd.as_secs_f64(),
             direct.as_secs_f64(),
             adjoint.as_secs_f64(),
             fd.as_secs_f64() / direct.as_secs_f64(),
-            direct.as_secs_f64() / analysis.as_secs_f64()
+            direct.as_secs_f64() / analysis.as_secs_f64(),
+            (direct.as_secs_f64() - analysis.as_secs_f64()) / analysis.as_secs_f64()
         );
     }
 }

@@ -10,7 +10,11 @@ use crate::flight::Trim;
 use crate::hub_loads::{self, Harmonic, HubLoads};
 use crate::modes::ModeSummary;
 use crate::problem::Problem;
-use crate::response::{ForwardFlight, NewtonSettings, NewtonStep, ResponseError, Solution};
+use nalgebra::DVector;
+
+use crate::response::{
+    BladeLoadsAt, Factorised, ForwardFlight, NewtonSettings, NewtonStep, ResponseError, Solution,
+};
 
 /// The six load components, in order.
 pub const COMPONENTS: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
@@ -116,6 +120,11 @@ pub struct Analysis {
     pub solution: Solution,
     /// Hub and root loads.
     pub hub_loads: HubLoads,
+    /// The modal accelerations and factorised modal mass matrices at the force-summation
+    /// points (what the hub loads were computed with; the sensitivities reuse them).
+    pub accelerations: Vec<(DVector<f64>, Factorised)>,
+    /// The blade loads with their state derivatives at the force-summation points.
+    pub blade_loads: Vec<BladeLoadsAt>,
 }
 
 impl Analysis {
@@ -123,11 +132,16 @@ impl Analysis {
     pub fn run(problem: &Problem, settings: &NewtonSettings) -> Result<Analysis, ResponseError> {
         let model = ForwardFlight::new(problem)?;
         let solution = model.solve(settings)?;
-        let hub_loads = hub_loads::hub_loads(&model, &solution.nodal, &solution.trim);
+        let accelerations = model.accelerations(&solution.nodal, &solution.trim);
+        let harmonics = model.load_harmonics_given(&solution.nodal, &solution.trim, &accelerations);
+        let blade_loads = model.blade_loads(&solution.nodal, &solution.trim);
+        let hub_loads = hub_loads::hub_loads_from(&model, &harmonics, &blade_loads);
         Ok(Analysis {
             model,
             solution,
             hub_loads,
+            accelerations,
+            blade_loads,
         })
     }
 

@@ -195,7 +195,17 @@ pub fn hub_loads(
 ) -> HubLoads {
     let h = model.load_harmonics(nodal, trim);
     let loads = model.blade_loads(nodal, trim);
-    let mean = harmonic_part(model, &loads, Frame::Fixed, Part::Mean).0;
+    hub_loads_from(model, &h, &loads)
+}
+
+/// [`hub_loads`] from the load harmonics and the blade loads at the force-summation
+/// points, computed already.
+pub fn hub_loads_from(
+    model: &ForwardFlight,
+    h: &crate::response::LoadHarmonics<f64>,
+    loads: &[crate::response::BladeLoadsAt],
+) -> HubLoads {
+    let mean = harmonic_part(model, loads, Frame::Fixed, Part::Mean).0;
     let mut fixed = vec![Harmonic {
         n: 0,
         cos: std::array::from_fn(|i| mean[i]),

@@ -675,13 +675,19 @@ impl ForwardFlight {
                 airfoil: kinetic.airfoil,
             };
             element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
-            if let Some(strain) = &strain {
-                let strain = element::Strain(strain.0.map(Dual::from_re));
-                element::add_gradient(&mut g, &fields, &station, &strain, -1.0);
-            }
             let values: [T; FIELDS] = std::array::from_fn(|i| map.f[i]);
             let local_values = locals.map(|l| l.re);
             let mut force: [T; FIELDS] = std::array::from_fn(|i| g[i].re);
+            // The strain energy does not depend on the rates, so its gradient's rate along
+            // the motion meets only zero rows of ∂f/∂ṗ: its value is all that is needed.
+            if let Some(strain) = &strain {
+                let at = self.station(point, local_values[0], local_values[1]);
+                let mut gs = nalgebra::SVector::<T, { element::VARS }>::zeros();
+                element::add_gradient(&mut gs, &values, &at, strain, -1.0);
+                for (i, fi) in force.iter_mut().enumerate() {
+                    *fi += gs[i];
+                }
+            }
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let q = self.generalised_airloads(point, airfoil, &values, &local_values);
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
@@ -718,10 +724,23 @@ impl ForwardFlight {
         let azimuth = num_dual::Dual::<T>::new(T::from(psi), T::one());
         let mut totals = [num_dual::Dual::<T>::from_re(T::zero()); LOAD_OUTPUTS];
         for point in points {
-            let (_, fields, locals) = self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
-            let out = self.point_outputs(point, &fields, &locals, num_dual::Dual::from_re);
+            let (map, fields, locals) =
+                self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
+            // Only the momenta's rates are needed: the airloads are taken at their values.
+            let out = self.point_outputs(point, &fields, &locals, num_dual::Dual::from_re, false);
             for k in 0..LOAD_OUTPUTS {
                 totals[k] += out[k] * point.weight;
+            }
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let local_values = locals.map(|l| l.re);
+                let station = self.station(point, local_values[0], local_values[1]);
+                let motion = element::section_motion(&map.f, &station);
+                let air = [local_values[2], local_values[3], local_values[4]];
+                let loads = aero::section_loads(airfoil, &motion, &air, self.precone);
+                for i in 0..3 {
+                    totals[i].re += loads.force[i] * point.weight;
+                    totals[3 + i].re += loads.hub_moment[i] * point.weight;
+                }
             }
         }
         let mut loads = [T::zero(); 6];
@@ -832,6 +851,17 @@ impl ForwardFlight {
     /// The harmonics of the root and hub loads of a state.
     pub fn load_harmonics(&self, nodal: &DMatrix<f64>, trim: &Trim) -> LoadHarmonics<f64> {
         self.load_harmonics_with(&self.points, nodal, &trim.to_array(), None)
+    }
+
+    /// [`Self::load_harmonics`] with the accelerations of [`Self::accelerations`].
+    pub fn load_harmonics_given(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        accelerations: &[(DVector<f64>, Factorised)],
+    ) -> LoadHarmonics<f64> {
+        let pddot: Vec<DVector<f64>> = accelerations.iter().map(|(a, _)| a.clone()).collect();
+        self.load_harmonics_with(&self.points, nodal, &trim.to_array(), Some(&pddot))
     }
 
     /// The accelerations and modal mass matrices at every force-summation point of a
@@ -1069,14 +1099,15 @@ impl ForwardFlight {
     }
 
     /// Force-summation quantities at a spatial point, in any number type: airload and
-    /// its moment about the hub, momentum and angular momentum of the blade and of the
-    /// apparent mass.
+    /// its moment about the hub (left at zero without `airloads`), momentum and angular
+    /// momentum of the blade and of the apparent mass.
     fn point_outputs<S: DualNum<Primitive = f64> + Copy, T: Real>(
         &self,
         point: &SpatialPoint<T>,
         fields: &[S; FIELDS],
         locals: &[S; LOCALS],
         lift: fn(T) -> S,
+        airloads: bool,
     ) -> [S; LOAD_OUTPUTS] {
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(fields, &station);
@@ -1089,10 +1120,12 @@ impl ForwardFlight {
         out[6..9].copy_from_slice(&lin);
         out[9..12].copy_from_slice(&ang);
         if let Body::Section(_, Some(a)) = &point.body {
-            let air = [locals[2], locals[3], locals[4]];
-            let loads = aero::section_loads(a, &motion, &air, self.precone);
-            out[0..3].copy_from_slice(&loads.force);
-            out[3..6].copy_from_slice(&loads.hub_moment);
+            if airloads {
+                let air = [locals[2], locals[3], locals[4]];
+                let loads = aero::section_loads(a, &motion, &air, self.precone);
+                out[0..3].copy_from_slice(&loads.force);
+                out[3..6].copy_from_slice(&loads.hub_moment);
+            }
             let (lin, ang) = aero::apparent_mass_momentum(a, &motion);
             out[12..15].copy_from_slice(&lin);
             out[15..18].copy_from_slice(&ang);
@@ -1120,7 +1153,7 @@ impl ForwardFlight {
             let v = seeded_vars(&f, &locals);
             let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
             let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
-            let out = self.point_outputs(point, &fields, &loc, DualSVec64::from);
+            let out = self.point_outputs(point, &fields, &loc, DualSVec64::from, true);
             let w = point.weight;
             for (k, o) in out.iter().enumerate() {
                 values[k] += w * o.re;
@@ -1171,7 +1204,7 @@ impl ForwardFlight {
         for point in points {
             let f = self.field_map(point, &p, &pdot).f;
             let locals = self.locals_at(trim, point.x, shape.psi);
-            let out = self.point_outputs(point, &f, &locals, |x| x);
+            let out = self.point_outputs(point, &f, &locals, |x| x, true);
             for k in 0..LOAD_OUTPUTS {
                 values[k] += out[k] * point.weight;
             }

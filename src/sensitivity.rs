@@ -235,8 +235,7 @@ pub fn analytic(
             },
         ));
     }
-    let loads = model.blade_loads(&solution.nodal, &solution.trim);
-    let (mean, d_mean) = hub_loads::mean_hub_loads(model, &loads);
+    let (mean, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
     let design_mean: Vec<[f64; 6]> = tangents
         .iter()
         .map(|t| model.mean_hub_loads_with(Some(t), &solution.nodal, &solution.trim))
@@ -261,15 +260,23 @@ pub fn analytic(
         .iter()
         .map(|b| lu.solve(&(-b)).ok_or(SensitivityError::Singular))
         .collect::<Result<_, _>>()?;
-    let harmonics = model.load_harmonics(&solution.nodal, &solution.trim);
-    let (cos, sin) = harmonics.fixed[0];
     let nb = model.flight.blades;
-    let accelerations = model.accelerations(&solution.nodal, &solution.trim);
+    let vibratory_harmonic = analysis
+        .hub_loads
+        .fixed_at(nb)
+        .expect("the N_b/rev harmonic is computed");
+    let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
     let vibratory_derivatives: Vec<_> = tangents
         .iter()
         .zip(&states)
         .map(|(t, dz)| {
-            model.load_harmonics_derivative(t, &solution.nodal, &solution.trim, dz, &accelerations)
+            model.load_harmonics_derivative(
+                t,
+                &solution.nodal,
+                &solution.trim,
+                dz,
+                &analysis.accelerations,
+            )
         })
         .collect();
     let mut vibratory: Vec<(String, Gradient)> = Vec::new();
@@ -290,7 +297,8 @@ pub fn analytic(
     }
     // One blade's root-load harmonics in the rotating frame: the signed mean at 0/rev,
     // amplitudes above.
-    for (n, &(cos, sin)) in harmonics.rotating.iter().enumerate() {
+    for (n, h) in analysis.hub_loads.rotating.iter().enumerate() {
+        let (cos, sin) = (h.cos, h.sin);
         for (k, c) in COMPONENTS.iter().enumerate() {
             let (value, gradient) = if n == 0 {
                 (

@@ -241,18 +241,27 @@ impl BladeStructure<f64> {
     /// The same structure with `property` of element `element` carrying a unit dual
     /// part, so that everything computed from it carries its exact derivative.
     pub fn seeded(&self, element: usize, property: Property) -> BladeStructure<Dual64> {
+        self.seeded_with(|i, p, value| {
+            if i == element && p == property {
+                Dual64::new(value, 1.0)
+            } else {
+                Dual64::from(value)
+            }
+        })
+    }
+
+    /// The same structure in another number type, each design property of each element
+    /// as `seed(element, property, value)`, the geometry as plain values.
+    pub fn seeded_with<T: DualNum<Primitive = f64> + Copy>(
+        &self,
+        seed: impl Fn(usize, Property, f64) -> T,
+    ) -> BladeStructure<T> {
         let elements = self
             .elements
             .iter()
             .enumerate()
             .map(|(i, e)| {
-                let seed = |p: Property, value: f64| {
-                    if i == element && p == property {
-                        Dual64::new(value, 1.0)
-                    } else {
-                        Dual64::from(value)
-                    }
-                };
+                let seed = |p: Property, value: f64| seed(i, p, value);
                 let s = &e.section;
                 let point_mass = PointMass {
                     mass: seed(Property::Nsm, e.point_mass.mass),
@@ -274,8 +283,8 @@ impl BladeStructure<f64> {
                         cg_offset: seed(Property::CgOffset, s.cg_offset),
                         tension_offset: seed(Property::TensionOffset, s.tension_offset),
                     },
-                    pitch_start: Dual64::from(e.pitch_start),
-                    twist_rate: Dual64::from(e.twist_rate),
+                    pitch_start: T::from(e.pitch_start),
+                    twist_rate: T::from(e.twist_rate),
                     point_mass,
                 }
             })
