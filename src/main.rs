@@ -119,6 +119,10 @@ enum Command {
         /// design variable and element, analytic beside central differences).
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
+        /// Azimuth of the tip-response outputs, degrees (repeat for several; outputs
+        /// tip_flap_<DEG>deg, ...).
+        #[arg(long = "azimuth", value_name = "DEG", default_values_t = [0.0])]
+        azimuths: Vec<f64>,
     },
     /// Minimise the weighted N_b/rev hub loads over the design variables (SQP with
     /// Clarabel QP subproblems), under the problem's optimization section.
@@ -248,10 +252,11 @@ fn main() -> ExitCode {
             check,
             check_tolerance,
             plots,
+            azimuths,
         } => run_sensitivity(
             &file,
             method,
-            step,
+            (step, &azimuths),
             json,
             (check, check_tolerance),
             plots.as_deref(),
@@ -412,7 +417,7 @@ fn run_analyze(
 fn run_sensitivity(
     file: &Path,
     method: MethodArg,
-    step: f64,
+    (step, azimuths): (f64, &[f64]),
     json: bool,
     (check, check_tolerance): (bool, f64),
     plots: Option<&Path>,
@@ -423,6 +428,11 @@ fn run_sensitivity(
     if !(step > 0.0 && step < 0.5) {
         return Err(CliError::Usage(format!(
             "--step {step}: the relative step must lie in (0, 0.5)"
+        )));
+    }
+    if let Some(bad) = azimuths.iter().find(|a| !a.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--azimuth {bad}: the azimuth must be a finite number of degrees"
         )));
     }
     let wrap = |source| CliError::Sensitivity {
@@ -442,9 +452,13 @@ fn run_sensitivity(
             )
             .expect("the template is valid"),
         );
-        let result = sensitivity::finite_difference(problem, step, &settings, &mut |done, _| {
-            bar.set_position(done as u64)
-        });
+        let result = sensitivity::finite_difference_at(
+            problem,
+            step,
+            &settings,
+            &mut |done, _| bar.set_position(done as u64),
+            azimuths,
+        );
         bar.finish_and_clear();
         result
     };
@@ -459,7 +473,7 @@ fn run_sensitivity(
                 _ if variables.len() > 40 => Method::Adjoint,
                 _ => Method::Direct,
             };
-            sensitivity::analytic(&problem, chosen, &settings).map_err(wrap)?
+            sensitivity::analytic_at(&problem, chosen, &settings, azimuths).map_err(wrap)?
         }
     };
     let elapsed = started.elapsed();

@@ -10,8 +10,8 @@
 //! the stretched equilibrium, the element's section) in dual numbers: nothing is
 //! perturbed and re-solved.
 //!
-//! Outputs: the trim, the tip response at ψ = 0, the kept modes' frequencies, the mean
-//! hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and one blade's rotating-frame
+//! Outputs: the trim, the tip response at ψ = 0 (or at any azimuths), the kept modes'
+//! frequencies, the mean hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and one blade's rotating-frame
 //! root-load harmonics (signed mean, then amplitudes at 1 to 6/rev).
 
 use std::collections::BTreeMap;
@@ -76,20 +76,38 @@ pub enum SensitivityError {
     Singular,
 }
 
-/// The outputs of an analysis by name, in a fixed order.
+/// The tip-response outputs and where they are: flap w, lag v and torsion φ.
+const TIP_OUTPUTS: [(&str, DofKind); 3] = [
+    ("flap", DofKind::Flap),
+    ("lag", DofKind::Lag),
+    ("torsion", DofKind::Torsion),
+];
+
+/// The name of a tip-response output at an azimuth in degrees, e.g. `tip_flap_90deg`.
+fn tip_name(component: &str, azimuth_deg: f64) -> String {
+    format!("tip_{component}_{azimuth_deg}deg")
+}
+
+/// The outputs of an analysis by name, in a fixed order, with the tip response at ψ = 0.
 pub fn output_values(analysis: &Analysis) -> BTreeMap<String, f64> {
+    output_values_at(analysis, &[0.0])
+}
+
+/// [`output_values`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn output_values_at(analysis: &Analysis, azimuths_deg: &[f64]) -> BTreeMap<String, f64> {
     let mut out = BTreeMap::new();
     let trim = analysis.solution.trim.to_array();
     for (k, name) in TRIM_NAMES.iter().enumerate() {
         let (key, value) = trim_output(name, trim[k]);
         out.insert(key, value);
     }
-    let tip = analysis.model.tip_response(&analysis.solution.nodal, 0.0);
-    for (k, name) in ["tip_flap_0deg", "tip_lag_0deg", "tip_torsion_0deg"]
-        .iter()
-        .enumerate()
-    {
-        out.insert(name.to_string(), tip[k]);
+    for &azimuth in azimuths_deg {
+        let tip = analysis
+            .model
+            .tip_response(&analysis.solution.nodal, azimuth.to_radians());
+        for (k, (component, _)) in TIP_OUTPUTS.iter().enumerate() {
+            out.insert(tip_name(component, azimuth), tip[k]);
+        }
     }
     for &i in &analysis.model.modes.kept {
         let mode = &analysis.model.modes.all[i];
@@ -144,11 +162,21 @@ struct Linearised {
     d_design: Vec<f64>,
 }
 
-/// Exact sensitivities by the direct or adjoint method.
+/// Exact sensitivities by the direct or adjoint method, with the tip response at ψ = 0.
 pub fn analytic(
     problem: &Problem,
     method: Method,
     settings: &NewtonSettings,
+) -> Result<Sensitivities, SensitivityError> {
+    analytic_at(problem, method, settings, &[0.0])
+}
+
+/// [`analytic`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn analytic_at(
+    problem: &Problem,
+    method: Method,
+    settings: &NewtonSettings,
+    azimuths_deg: &[f64],
 ) -> Result<Sensitivities, SensitivityError> {
     let variables = problem.design_variables();
     if variables.is_empty() {
@@ -188,41 +216,37 @@ pub fn analytic(
             },
         ));
     }
-    // Tip response at ψ = 0: Φ_tip p(0) + q₀,tip, both Φ and q₀ depending on the design.
-    let geometry_tip = |kind: DofKind| model.modal_structure.tip_dof(kind);
-    let (e, xi) = model.mesh.locate(0.0);
-    let shape = model.mesh.shape(e, xi, 0.0);
-    let (p, _) = model.state_at(&solution.nodal, 0.0);
-    let tip = model.tip_response(&solution.nodal, 0.0);
-    for (k, (name, kind)) in [
-        ("tip_flap_0deg", DofKind::Flap),
-        ("tip_lag_0deg", DofKind::Lag),
-        ("tip_torsion_0deg", DofKind::Torsion),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let dof = geometry_tip(kind);
-        let mut d_state = DVector::zeros(n);
-        for (a, &node) in shape.nodes.iter().enumerate() {
-            for j in 0..m {
-                d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
+    // Tip response at ψ: Φ_tip p(ψ) + q₀,tip, both Φ and q₀ depending on the design.
+    for &azimuth in azimuths_deg {
+        let psi = azimuth.to_radians();
+        let (e, xi) = model.mesh.locate(psi);
+        let shape = model.mesh.shape(e, xi, 0.0);
+        let (p, _) = model.state_at(&solution.nodal, psi);
+        let tip = model.tip_response(&solution.nodal, psi);
+        for (k, (component, kind)) in TIP_OUTPUTS.into_iter().enumerate() {
+            let dof = model.modal_structure.tip_dof(kind);
+            let mut d_state = DVector::zeros(n);
+            for (a, &node) in shape.nodes.iter().enumerate() {
+                for j in 0..m {
+                    d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
+                }
             }
+            let d_design = tangents
+                .iter()
+                .map(|t| {
+                    (0..m).map(|j| t.basis[(dof, j)].eps * p[j]).sum::<f64>()
+                        + t.equilibrium[dof].eps
+                })
+                .collect();
+            outputs.push((
+                tip_name(component, azimuth),
+                Linearised {
+                    value: tip[k],
+                    d_state,
+                    d_design,
+                },
+            ));
         }
-        let d_design = tangents
-            .iter()
-            .map(|t| {
-                (0..m).map(|j| t.basis[(dof, j)].eps * p[j]).sum::<f64>() + t.equilibrium[dof].eps
-            })
-            .collect();
-        outputs.push((
-            name.to_string(),
-            Linearised {
-                value: tip[k],
-                d_state,
-                d_design,
-            },
-        ));
     }
     for (slot, &i) in model.modes.kept.iter().enumerate() {
         let mode = &model.modes.all[i];
@@ -367,18 +391,29 @@ pub fn analytic(
 }
 
 /// Sensitivities by central differences: each design variable moved by ± `relative_step`
-/// times its scale and the whole trimmed analysis repeated.
+/// times its scale and the whole trimmed analysis repeated; the tip response at ψ = 0.
 pub fn finite_difference(
     problem: &Problem,
     relative_step: f64,
     settings: &NewtonSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Sensitivities, SensitivityError> {
+    finite_difference_at(problem, relative_step, settings, progress, &[0.0])
+}
+
+/// [`finite_difference`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn finite_difference_at(
+    problem: &Problem,
+    relative_step: f64,
+    settings: &NewtonSettings,
+    progress: &mut dyn FnMut(usize, usize),
+    azimuths_deg: &[f64],
+) -> Result<Sensitivities, SensitivityError> {
     let variables = problem.design_variables();
     if variables.is_empty() {
         return Err(SensitivityError::NoDesignVariables);
     }
-    let base = output_values(&Analysis::run(problem, settings)?);
+    let base = output_values_at(&Analysis::run(problem, settings)?, azimuths_deg);
     let mut columns = Vec::with_capacity(variables.len());
     for (done, v) in variables.iter().enumerate() {
         progress(done, variables.len());
@@ -386,7 +421,10 @@ pub fn finite_difference(
         let at = |delta: f64| -> Result<BTreeMap<String, f64>, SensitivityError> {
             let mut p = problem.clone();
             *v.kind.value_mut(&mut p.blade.elements[v.element]) += delta;
-            Ok(output_values(&Analysis::run(&p, settings)?))
+            Ok(output_values_at(
+                &Analysis::run(&p, settings)?,
+                azimuths_deg,
+            ))
         };
         let (plus, minus) = (at(h)?, at(-h)?);
         columns.push(

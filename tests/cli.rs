@@ -185,3 +185,37 @@ fn stability_json_lists_every_mode_with_its_damping() {
     }
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn sensitivity_gives_the_tip_response_at_the_azimuths_asked_for() {
+    let out = rotoropt(&[
+        "sensitivity",
+        "problems/lim-chopra-baseline.json",
+        "--json",
+        "--azimuth",
+        "0",
+        "--azimuth",
+        "135",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    for name in ["tip_flap_0deg", "tip_lag_135deg", "tip_torsion_135deg"] {
+        assert_eq!(
+            v["outputs"][name]["gradient"].as_array().unwrap().len(),
+            30,
+            "{name}"
+        );
+    }
+    let bad = rotoropt(&[
+        "sensitivity",
+        "problems/lim-chopra-baseline.json",
+        "--azimuth",
+        "NaN",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--azimuth NaN"));
+}

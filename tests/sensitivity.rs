@@ -143,3 +143,31 @@ fn all_thirty_baseline_design_variables_match_central_differences() {
         assert!(w <= tolerance, "{output}: {w:e}");
     }
 }
+
+/// The tip response at azimuths other than ψ = 0 (one at a time-element node, one inside
+/// an element), against central differences at 1e-4 of each variable's range: within
+/// 1e-6 of each output's largest scaled gradient component, as for ψ = 0 above.
+#[test]
+fn tip_response_at_any_azimuth_matches_central_differences() {
+    let p = midspan_problem();
+    let variables = p.design_variables();
+    let azimuths = [90.0, 217.5];
+    let analytic = sensitivity::analytic_at(&p, Method::Direct, &tight(), &azimuths).unwrap();
+    let fd =
+        sensitivity::finite_difference_at(&p, 1e-4, &tight(), &mut |_, _| {}, &azimuths).unwrap();
+    let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();
+    let worst = sensitivity::disagreement(&analytic, &fd, &scales);
+    for azimuth in ["90", "217.5"] {
+        for component in ["flap", "lag", "torsion"] {
+            let name = format!("tip_{component}_{azimuth}deg");
+            let w = worst[&name];
+            assert!(w <= 1e-6, "{name}: {w:e}");
+            // Not the ψ = 0 value under another name.
+            let at_zero = analytic.outputs.get(&format!("tip_{component}_0deg"));
+            assert!(at_zero.is_none());
+        }
+    }
+    // The response does move around the azimuth.
+    let flap = |a: &str| analytic.outputs[&format!("tip_flap_{a}deg")].value;
+    assert!((flap("90") - flap("217.5")).abs() > 1e-4 * flap("90").abs());
+}
