@@ -338,6 +338,92 @@ pub struct DesignTangent {
     pub frequencies: Vec<f64>,
 }
 
+/// The kinetic energy's (with the air's apparent mass) gradient and Hessian at one point
+/// of the motion, each entry a dual number whose derivative part is its rate along the
+/// motion.
+pub struct KineticHessian(element::DensityDerivatives<Dual64>);
+
+impl KineticHessian {
+    /// Adds the kinetic energy's gradient along the motion at the variables
+    /// (`fields`, `station`) to `g`, by the first-order expansion about the point the
+    /// Hessian was taken at: exact in the derivative parts of T, whose values must be
+    /// the ones the Hessian was taken at (the mass moments unchanged).
+    fn add_gradient<T: Real>(
+        &self,
+        g: &mut nalgebra::SVector<num_dual::Dual<T>, { element::VARS }>,
+        fields: &[num_dual::Dual<T>; FIELDS],
+        station: &Station<num_dual::Dual<T>>,
+    ) {
+        let d = &self.0;
+        let slots = element::KINETIC_VARIABLES;
+        let value_of = |slot: usize| match slot {
+            PITCH => station.pitch,
+            PITCH_RATE => station.pitch_rate,
+            i => fields[i],
+        };
+        // The derivative parts of T alone: the variable less its plain value.
+        let change = slots.map(|slot| {
+            let x = value_of(slot);
+            (x.re - T::from(x.re.re()), x.eps - T::from(x.eps.re()))
+        });
+        for &a in &slots {
+            let mut value = T::from(d.gradient[a].re);
+            let mut rate = T::from(d.gradient[a].eps);
+            for (k, &b) in slots.iter().enumerate() {
+                let h = d.hessian[(a, b)];
+                value += change[k].0 * h.re;
+                rate += change[k].0 * h.eps + change[k].1 * h.re;
+            }
+            g[a] += num_dual::Dual::new(value, rate);
+        }
+    }
+}
+
+/// [`KineticHessian`]s at every spatial point (of the plain model) of every
+/// force-summation point of a state.
+pub struct MotionHessians {
+    keys: Vec<(usize, u64, bool)>,
+    at: Vec<Vec<KineticHessian>>,
+}
+
+impl MotionHessians {
+    /// For each point of a design tangent, the index of the same point of the plain model
+    /// if the design leaves its mass moments alone (a tangent may have a point mass more,
+    /// when a zero non-structural mass is a design variable).
+    fn for_points(&self, points: &[SpatialPoint<Dual64>]) -> Vec<Option<usize>> {
+        points
+            .iter()
+            .map(|point| {
+                let moments = match &point.body {
+                    Body::Section(s, _) => s.mass_moments(),
+                    Body::Point(m) => *m,
+                };
+                let moved = [
+                    moments.mass,
+                    moments.first,
+                    moments.chordwise,
+                    moments.flapwise,
+                ]
+                .iter()
+                .any(|x| x.eps != 0.0);
+                let key = point_key(point);
+                (!moved)
+                    .then(|| self.keys.iter().position(|k| *k == key))
+                    .flatten()
+            })
+            .collect()
+    }
+}
+
+/// Which point a spatial point is: element, local coordinate, point mass or section.
+fn point_key<T: nalgebra::Scalar>(point: &SpatialPoint<T>) -> (usize, u64, bool) {
+    (
+        point.element,
+        point.xi.to_bits(),
+        matches!(point.body, Body::Point(_)),
+    )
+}
+
 /// Modal terms of the weak form at one time point, summed over the span.
 #[derive(Debug, Clone)]
 struct TimePointTerms {
@@ -654,27 +740,31 @@ impl ForwardFlight {
     fn motion_equation_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
-        p: &DVector<T>,
-        pdot: &DVector<T>,
-        pddot: &DVector<T>,
+        (p, pdot, pddot): (&DVector<T>, &DVector<T>, &DVector<T>),
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
+        hessians: Option<&[Option<&KineticHessian>]>,
     ) -> DVector<T> {
         use num_dual::Dual;
         let m = p.len();
         let mut e = DVector::zeros(m);
         let trim_t: [Dual<T>; TRIM_VARIABLES] = trim.map(Dual::from_re);
         let azimuth = Dual::<T>::new(T::from(psi), T::one());
-        for point in points {
+        for (s, point) in points.iter().enumerate() {
             let (map, fields, locals) = self.along_motion(point, p, pdot, pddot, &trim_t, azimuth);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
-            let kinetic = KineticWithAir {
-                moments: kinetic.moments.map(Dual::from_re),
-                airfoil: kinetic.airfoil,
-            };
-            element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
+            match hessians.and_then(|h| h[s]) {
+                Some(h) => h.add_gradient(&mut g, &fields, &station),
+                None => {
+                    let kinetic = KineticWithAir {
+                        moments: kinetic.moments.map(Dual::from_re),
+                        airfoil: kinetic.airfoil,
+                    };
+                    element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
+                }
+            }
             let values: [T; FIELDS] = std::array::from_fn(|i| map.f[i]);
             let local_values = locals.map(|l| l.re);
             let mut force: [T; FIELDS] = std::array::from_fn(|i| g[i].re);
@@ -832,7 +922,7 @@ impl ForwardFlight {
             let v_d = DVector::from_fn(m, |j, _| {
                 Dual64::new(pdot[j], if k == m + j { 1.0 } else { 0.0 })
             });
-            let e = self.motion_equation_with(&lifted, &p_d, &v_d, &held, &trim_d, psi);
+            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi, None);
             let column = mass
                 .solve(&e.map(|x| -x.eps))
                 .expect("the modal mass matrix is positive definite");
@@ -886,6 +976,50 @@ impl ForwardFlight {
             .collect()
     }
 
+    /// The kinetic energy's gradient and Hessian along the motion (values and rates) at
+    /// every spatial point and force-summation point of a state with its accelerations:
+    /// computed once, they give the equations of motion's derivative along every design
+    /// variable that leaves a point's mass moments alone by matrix products.
+    pub fn motion_hessians(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        accelerations: &[(DVector<f64>, Factorised)],
+    ) -> MotionHessians {
+        use num_dual::Dual;
+        let t = trim.to_array().map(Dual::from_re);
+        let at = self
+            .mesh
+            .points_with(&self.loads_rule)
+            .iter()
+            .zip(accelerations)
+            .map(|(shape, (pddot, _))| {
+                let (p, pdot) = self.modal_state(nodal, shape);
+                let azimuth = Dual::new(shape.psi, 1.0);
+                self.points
+                    .iter()
+                    .map(|point| {
+                        let (_, fields, locals) =
+                            self.along_motion(point, &p, &pdot, pddot, &t, azimuth);
+                        let station = self.station(point, locals[0], locals[1]);
+                        let kinetic = self.densities(point).0;
+                        let kinetic = KineticWithAir {
+                            moments: kinetic.moments.map(Dual::from_re),
+                            airfoil: kinetic.airfoil,
+                        };
+                        let mut d = element::DensityDerivatives::zeros();
+                        element::add_hessian(&mut d, &fields, &station, &kinetic, 1.0);
+                        KineticHessian(d)
+                    })
+                    .collect()
+            })
+            .collect();
+        MotionHessians {
+            keys: self.points.iter().map(point_key).collect(),
+            at,
+        }
+    }
+
     /// The total derivative of the load harmonics along a design variable, given the
     /// derivative of the converged state (nodal values node by node, then the trim) and
     /// the state's accelerations: one evaluation in dual numbers that carries the design
@@ -898,8 +1032,10 @@ impl ForwardFlight {
         trim: &Trim,
         d_state: &DVector<f64>,
         accelerations: &[(DVector<f64>, Factorised)],
+        hessians: &MotionHessians,
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
+        let cached = hessians.for_points(&tangent.points);
         let n_resp = self.mesh.nodes() * m;
         let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
             Dual64::new(nodal[(i, j)], d_state[i * m + j])
@@ -911,11 +1047,21 @@ impl ForwardFlight {
         let pddot: Vec<DVector<Dual64>> = shapes
             .iter()
             .zip(accelerations)
-            .map(|(shape, (pddot, mass))| {
+            .enumerate()
+            .map(|(k, (shape, (pddot, mass)))| {
                 let (p, pdot) = self.modal_state(&nodal, shape);
                 let held = pddot.map(Dual64::from);
-                let e =
-                    self.motion_equation_with(&tangent.points, &p, &pdot, &held, &trim, shape.psi);
+                let at: Vec<Option<&KineticHessian>> = cached
+                    .iter()
+                    .map(|c| c.map(|s| &hessians.at[k][s]))
+                    .collect();
+                let e = self.motion_equation_with(
+                    &tangent.points,
+                    (&p, &pdot, &held),
+                    &trim,
+                    shape.psi,
+                    Some(&at),
+                );
                 let change = mass
                     .solve(&e.map(|x| -x.eps))
                     .expect("the modal mass matrix is positive definite");

@@ -290,6 +290,7 @@ pub fn analytic_at(
         .fixed_at(nb)
         .expect("the N_b/rev harmonic is computed");
     let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
+    let hessians = model.motion_hessians(&solution.nodal, &solution.trim, &analysis.accelerations);
     let vibratory_derivatives: Vec<_> = tangents
         .iter()
         .zip(&states)
@@ -300,6 +301,7 @@ pub fn analytic_at(
                 &solution.trim,
                 dz,
                 &analysis.accelerations,
+                &hessians,
             )
         })
         .collect();
