@@ -379,24 +379,46 @@ impl KineticHessian {
     }
 }
 
-/// [`KineticHessian`]s at every spatial point (of the plain model) of every
-/// force-summation point of a state.
-pub struct MotionHessians {
+/// Derivatives of the energy densities at every spatial point (of the plain model) of
+/// every time point of a state, computed once and shared by every design variable.
+pub struct PointHessians<D> {
     keys: Vec<(usize, u64, bool)>,
-    at: Vec<Vec<KineticHessian>>,
+    at: Vec<Vec<D>>,
 }
 
-impl MotionHessians {
+/// [`KineticHessian`]s at the force-summation points.
+pub type MotionHessians = PointHessians<KineticHessian>;
+
+/// Gradients and Hessians of the kinetic minus the strain energy at the weak form's
+/// time points.
+pub type ResidualHessians = PointHessians<element::DensityDerivatives<f64>>;
+
+impl<D> PointHessians<D> {
     /// For each point of a design tangent, the index of the same point of the plain model
-    /// if the design leaves its mass moments alone (a tangent may have a point mass more,
-    /// when a zero non-structural mass is a design variable).
-    fn for_points(&self, points: &[SpatialPoint<Dual64>]) -> Vec<Option<usize>> {
+    /// if the design leaves alone its mass moments (and with `section`, its whole section):
+    /// a tangent may have a point mass more, when a zero non-structural mass is a design
+    /// variable.
+    fn for_points(&self, points: &[SpatialPoint<Dual64>], section: bool) -> Vec<Option<usize>> {
         points
             .iter()
             .map(|point| {
-                let moments = match &point.body {
-                    Body::Section(s, _) => s.mass_moments(),
-                    Body::Point(m) => *m,
+                let (moments, properties) = match &point.body {
+                    Body::Section(s, _) => (
+                        s.mass_moments(),
+                        vec![
+                            s.mass,
+                            s.ei_flap,
+                            s.ei_lag,
+                            s.gj,
+                            s.ea,
+                            s.k_a,
+                            s.k_m1,
+                            s.k_m2,
+                            s.cg_offset,
+                            s.tension_offset,
+                        ],
+                    ),
+                    Body::Point(m) => (*m, Vec::new()),
                 };
                 let moved = [
                     moments.mass,
@@ -405,6 +427,11 @@ impl MotionHessians {
                     moments.flapwise,
                 ]
                 .iter()
+                .chain(if section {
+                    properties.iter()
+                } else {
+                    [].iter()
+                })
                 .any(|x| x.eps != 0.0);
                 let key = point_key(point);
                 (!moved)
@@ -412,6 +439,32 @@ impl MotionHessians {
                     .flatten()
             })
             .collect()
+    }
+}
+
+/// Adds the gradient of a density at the variables (`f`, `station`) to `g`, by the
+/// first-order expansion about the point its derivatives `d` were taken at: exact in the
+/// derivative parts of T, whose values must be the ones `d` was taken at.
+fn expand_gradient<T: Real>(
+    d: &element::DensityDerivatives<f64>,
+    g: &mut nalgebra::SVector<T, { element::VARS }>,
+    f: &[T; FIELDS],
+    station: &Station<T>,
+) {
+    let change: [T; element::VARS] = std::array::from_fn(|slot| {
+        let x = match slot {
+            PITCH => station.pitch,
+            PITCH_RATE => station.pitch_rate,
+            i => f[i],
+        };
+        x - T::from(x.re())
+    });
+    for a in 0..element::VARS {
+        let mut value = T::from(d.gradient[a]);
+        for (b, c) in change.iter().enumerate() {
+            value += *c * d.hessian[(a, b)];
+        }
+        g[a] += value;
     }
 }
 
@@ -1014,7 +1067,7 @@ impl ForwardFlight {
                     .collect()
             })
             .collect();
-        MotionHessians {
+        PointHessians {
             keys: self.points.iter().map(point_key).collect(),
             at,
         }
@@ -1035,7 +1088,7 @@ impl ForwardFlight {
         hessians: &MotionHessians,
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
-        let cached = hessians.for_points(&tangent.points);
+        let cached = hessians.for_points(&tangent.points, false);
         let n_resp = self.mesh.nodes() * m;
         let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
             Dual64::new(nodal[(i, j)], d_state[i * m + j])
@@ -1216,19 +1269,25 @@ impl ForwardFlight {
         p: &DVector<T>,
         pdot: &DVector<T>,
         trim: &[T; TRIM_VARIABLES],
+        hessians: Option<&[Option<&element::DensityDerivatives<f64>>]>,
     ) -> (DVector<T>, DVector<T>) {
         let m = p.len();
         let (mut r_d, mut r_r) = (DVector::zeros(m), DVector::zeros(m));
-        for point in points {
+        for (s, point) in points.iter().enumerate() {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
             let locals = self.locals_at(trim, point.x, shape.psi);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<T, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
-            element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
-            if let Some(strain) = &strain {
-                element::add_gradient(&mut g, &f, &station, strain, -1.0);
+            match hessians.and_then(|h| h[s]) {
+                Some(d) => expand_gradient(d, &mut g, &f, &station),
+                None => {
+                    element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
+                    if let Some(strain) = &strain {
+                        element::add_gradient(&mut g, &f, &station, strain, -1.0);
+                    }
+                }
             }
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let q = self.generalised_airloads(point, airfoil, &f, &locals);
@@ -1423,11 +1482,48 @@ impl ForwardFlight {
         tangent: &DesignTangent,
         nodal: &DMatrix<f64>,
         trim: &Trim,
+        hessians: &ResidualHessians,
     ) -> DVector<f64> {
         let nodal = nodal.map(Dual64::from);
         let t = trim.to_array().map(Dual64::from);
-        self.residual_with(&tangent.points, &nodal, &t)
+        let cached = hessians.for_points(&tangent.points, true);
+        self.residual_with(&tangent.points, &nodal, &t, Some((hessians, &cached)))
             .map(|x| x.eps)
+    }
+
+    /// The gradients and Hessians of the kinetic minus the strain energy at every spatial
+    /// point of every time point of the weak form at a state: computed once, they give
+    /// the residual's partial along every design variable that leaves a point's section
+    /// alone by matrix products.
+    pub fn residual_hessians(&self, nodal: &DMatrix<f64>, trim: &Trim) -> ResidualHessians {
+        let t = trim.to_array();
+        let at = self
+            .mesh
+            .quadrature_points()
+            .iter()
+            .map(|shape| {
+                let (p, pdot) = self.modal_state(nodal, shape);
+                self.points
+                    .iter()
+                    .map(|point| {
+                        let f = self.field_map(point, &p, &pdot).f;
+                        let locals = self.locals_at(&t, point.x, shape.psi);
+                        let station = self.station(point, locals[0], locals[1]);
+                        let (kinetic, strain) = self.densities(point);
+                        let mut d = element::DensityDerivatives::zeros();
+                        element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
+                        if let Some(strain) = &strain {
+                            element::add_hessian(&mut d, &f, &station, strain, -1.0);
+                        }
+                        d
+                    })
+                    .collect()
+            })
+            .collect();
+        PointHessians {
+            keys: self.points.iter().map(point_key).collect(),
+            at,
+        }
     }
 
     /// Mean fixed-frame hub loads on the force-summation rule (the mean that
@@ -1471,7 +1567,7 @@ impl ForwardFlight {
 
     /// Residual of the coupled system at (nodal, trim).
     pub fn residual(&self, nodal: &DMatrix<f64>, trim: &Trim) -> DVector<f64> {
-        self.residual_with(&self.points, nodal, &trim.to_array())
+        self.residual_with(&self.points, nodal, &trim.to_array(), None)
     }
 
     /// Residual of the coupled system for the points `points` in any number type: with
@@ -1482,14 +1578,18 @@ impl ForwardFlight {
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,
         trim: &[T; TRIM_VARIABLES],
+        hessians: Option<(&ResidualHessians, &[Option<usize>])>,
     ) -> DVector<T> {
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
         let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
         let shapes = self.mesh.quadrature_points();
-        for shape in &shapes {
+        for (k, shape) in shapes.iter().enumerate() {
             let (p, pdot) = self.modal_state(nodal, shape);
-            let (r_d, r_r) = self.time_point_residual(points, shape, &p, &pdot, trim);
+            let at: Option<Vec<Option<&element::DensityDerivatives<f64>>>> =
+                hessians.map(|(h, cached)| cached.iter().map(|c| c.map(|s| &h.at[k][s])).collect());
+            let (r_d, r_r) =
+                self.time_point_residual(points, shape, &p, &pdot, trim, at.as_deref());
             for (a, &node) in shape.nodes.iter().enumerate() {
                 for i in 0..m {
                     r[node * m + i] +=

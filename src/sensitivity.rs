@@ -190,9 +190,10 @@ pub fn analytic_at(
     let n = n_resp + TRIM_VARIABLES;
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(&variables)?;
+    let residual_hessians = model.residual_hessians(&solution.nodal, &solution.trim);
     let partials: Vec<DVector<f64>> = tangents
         .iter()
-        .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim))
+        .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim, &residual_hessians))
         .collect();
 
     let mut outputs: Vec<(String, Linearised)> = Vec::new();
