@@ -1085,10 +1085,10 @@ impl ForwardFlight {
         trim: &Trim,
         d_state: &DVector<f64>,
         accelerations: &[(DVector<f64>, Factorised)],
-        hessians: &MotionHessians,
+        hessians: Option<&MotionHessians>,
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
-        let cached = hessians.for_points(&tangent.points, false);
+        let cached = hessians.map(|h| h.for_points(&tangent.points, false));
         let n_resp = self.mesh.nodes() * m;
         let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
             Dual64::new(nodal[(i, j)], d_state[i * m + j])
@@ -1104,16 +1104,15 @@ impl ForwardFlight {
             .map(|(k, (shape, (pddot, mass)))| {
                 let (p, pdot) = self.modal_state(&nodal, shape);
                 let held = pddot.map(Dual64::from);
-                let at: Vec<Option<&KineticHessian>> = cached
-                    .iter()
-                    .map(|c| c.map(|s| &hessians.at[k][s]))
-                    .collect();
+                let at: Option<Vec<Option<&KineticHessian>>> = hessians
+                    .zip(cached.as_ref())
+                    .map(|(h, cached)| cached.iter().map(|c| c.map(|s| &h.at[k][s])).collect());
                 let e = self.motion_equation_with(
                     &tangent.points,
                     (&p, &pdot, &held),
                     &trim,
                     shape.psi,
-                    Some(&at),
+                    at.as_deref(),
                 );
                 let change = mass
                     .solve(&e.map(|x| -x.eps))
@@ -1482,12 +1481,12 @@ impl ForwardFlight {
         tangent: &DesignTangent,
         nodal: &DMatrix<f64>,
         trim: &Trim,
-        hessians: &ResidualHessians,
+        hessians: Option<&ResidualHessians>,
     ) -> DVector<f64> {
         let nodal = nodal.map(Dual64::from);
         let t = trim.to_array().map(Dual64::from);
-        let cached = hessians.for_points(&tangent.points, true);
-        self.residual_with(&tangent.points, &nodal, &t, Some((hessians, &cached)))
+        let cached = hessians.map(|h| h.for_points(&tangent.points, true));
+        self.residual_with(&tangent.points, &nodal, &t, hessians.zip(cached.as_deref()))
             .map(|x| x.eps)
     }
 

@@ -27,6 +27,11 @@ use crate::problem::Problem;
 use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
 use crate::structure::DofKind;
 
+/// From this many design variables on, the energy densities' Hessians at every point are
+/// computed once and the design partials expanded about them (below, each variable's
+/// nested-dual pass is cheaper than the Hessians).
+pub const CACHED_FROM: usize = 12;
+
 /// How the derivatives are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Method {
@@ -190,10 +195,21 @@ pub fn analytic_at(
     let n = n_resp + TRIM_VARIABLES;
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(&variables)?;
-    let residual_hessians = model.residual_hessians(&solution.nodal, &solution.trim);
+    // The energy Hessians at every point cost about half an analysis and save each
+    // variable a nested-dual pass: worth it from about a dozen variables (measured).
+    let cached = variables.len() >= CACHED_FROM;
+    let residual_hessians =
+        cached.then(|| model.residual_hessians(&solution.nodal, &solution.trim));
     let partials: Vec<DVector<f64>> = tangents
         .iter()
-        .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim, &residual_hessians))
+        .map(|t| {
+            model.residual_partial(
+                t,
+                &solution.nodal,
+                &solution.trim,
+                residual_hessians.as_ref(),
+            )
+        })
         .collect();
 
     let mut outputs: Vec<(String, Linearised)> = Vec::new();
@@ -291,7 +307,8 @@ pub fn analytic_at(
         .fixed_at(nb)
         .expect("the N_b/rev harmonic is computed");
     let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
-    let hessians = model.motion_hessians(&solution.nodal, &solution.trim, &analysis.accelerations);
+    let hessians = cached
+        .then(|| model.motion_hessians(&solution.nodal, &solution.trim, &analysis.accelerations));
     let vibratory_derivatives: Vec<_> = tangents
         .iter()
         .zip(&states)
@@ -302,7 +319,7 @@ pub fn analytic_at(
                 &solution.trim,
                 dz,
                 &analysis.accelerations,
-                &hessians,
+                hessians.as_ref(),
             )
         })
         .collect();
