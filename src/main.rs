@@ -159,6 +159,10 @@ enum Command {
         /// Runge–Kutta steps a revolution for --stability.
         #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
         steps: usize,
+        /// Azimuth of the tip-response outputs, degrees (repeat for several; outputs
+        /// tip_flap_<DEG>deg, ...).
+        #[arg(long = "azimuth", value_name = "DEG", default_values_t = [0.0])]
+        azimuths: Vec<f64>,
     },
     /// Minimise the weighted N_b/rev hub loads over the design variables (SQP with
     /// Clarabel QP subproblems), under the problem's optimization section.
@@ -314,10 +318,11 @@ fn main() -> ExitCode {
             plots,
             stability,
             steps,
+            azimuths,
         } => run_sensitivity(
             &file,
             method,
-            step,
+            (step, &azimuths),
             json,
             (check, check_tolerance),
             plots.as_deref(),
@@ -488,7 +493,7 @@ fn run_analyze(
 fn run_sensitivity(
     file: &Path,
     method: MethodArg,
-    step: f64,
+    (step, azimuths): (f64, &[f64]),
     json: bool,
     (check, check_tolerance): (bool, f64),
     plots: Option<&Path>,
@@ -503,11 +508,16 @@ fn run_sensitivity(
             "--step {step}: the relative step must lie in (0, 0.5)"
         )));
     }
+    if let Some(bad) = azimuths.iter().find(|a| !a.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--azimuth {bad}: the azimuth must be a finite number of degrees"
+        )));
+    }
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
     }
     let outputs = |analysis: &Analysis| {
-        let mut values = sensitivity::output_values(analysis);
+        let mut values = sensitivity::output_values_at(analysis, azimuths);
         if let Some(steps) = stability_steps {
             values.extend(damping::output_values(&rotoropt::stability::stability(
                 analysis, steps, false,
@@ -553,7 +563,8 @@ fn run_sensitivity(
                 _ if variables.len() > 40 => Method::Adjoint,
                 _ => Method::Direct,
             };
-            let mut report = sensitivity::analytic(&problem, chosen, &settings).map_err(wrap)?;
+            let mut report =
+                sensitivity::analytic_at(&problem, chosen, &settings, azimuths).map_err(wrap)?;
             if let Some(steps) = stability_steps {
                 let modes = damping::damping_sensitivities(&problem, &settings, steps).map_err(
                     |source| CliError::Damping {

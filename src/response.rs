@@ -195,14 +195,6 @@ impl<T: DualNum<Primitive = f64> + Copy> Elastic<T> {
             Elastic::Hinge(h) => element::add_hessian(out, f, station, h, scale),
         }
     }
-
-    /// The same energy in another number type.
-    fn lifted<S>(&self, f: impl Fn(T) -> S) -> Elastic<S> {
-        match self {
-            Elastic::Beam(s) => Elastic::Beam(element::Strain(s.0.map(f))),
-            Elastic::Hinge(h) => Elastic::Hinge(*h),
-        }
-    }
 }
 
 /// A spatial integration point with its modal shape functions, in the number type `T`
@@ -423,6 +415,152 @@ pub struct Linearisation {
     pddot: DVector<f64>,
     /// The modal mass matrix ∂²L/∂ṗ² at ψ.
     mass: Factorised,
+}
+
+/// The kinetic energy's (with the air's apparent mass) gradient and Hessian at one point
+/// of the motion, each entry a dual number whose derivative part is its rate along the
+/// motion.
+pub struct KineticHessian(element::DensityDerivatives<Dual64>);
+
+impl KineticHessian {
+    /// Adds the kinetic energy's gradient along the motion at the variables
+    /// (`fields`, `station`) to `g`, by the first-order expansion about the point the
+    /// Hessian was taken at: exact in the derivative parts of T, whose values must be
+    /// the ones the Hessian was taken at (the mass moments unchanged).
+    fn add_gradient<T: Real>(
+        &self,
+        g: &mut nalgebra::SVector<num_dual::Dual<T>, { element::VARS }>,
+        fields: &[num_dual::Dual<T>; FIELDS],
+        station: &Station<num_dual::Dual<T>>,
+    ) {
+        let d = &self.0;
+        let slots = element::KINETIC_VARIABLES;
+        let value_of = |slot: usize| match slot {
+            PITCH => station.pitch,
+            PITCH_RATE => station.pitch_rate,
+            i => fields[i],
+        };
+        // The derivative parts of T alone: the variable less its plain value.
+        let change = slots.map(|slot| {
+            let x = value_of(slot);
+            (x.re - T::from(x.re.re()), x.eps - T::from(x.eps.re()))
+        });
+        for &a in &slots {
+            let mut value = T::from(d.gradient[a].re);
+            let mut rate = T::from(d.gradient[a].eps);
+            for (k, &b) in slots.iter().enumerate() {
+                let h = d.hessian[(a, b)];
+                value += change[k].0 * h.re;
+                rate += change[k].0 * h.eps + change[k].1 * h.re;
+            }
+            g[a] += num_dual::Dual::new(value, rate);
+        }
+    }
+}
+
+/// Derivatives of the energy densities at every spatial point (of the plain model) of
+/// every time point of a state, computed once and shared by every design variable.
+pub struct PointHessians<D> {
+    keys: Vec<(usize, u64, u8)>,
+    at: Vec<Vec<D>>,
+}
+
+/// [`KineticHessian`]s at the force-summation points.
+pub type MotionHessians = PointHessians<KineticHessian>;
+
+/// Gradients and Hessians of the kinetic minus the strain energy at the weak form's
+/// time points.
+pub type ResidualHessians = PointHessians<element::DensityDerivatives<f64>>;
+
+impl<D> PointHessians<D> {
+    /// For each point of a design tangent, the index of the same point of the plain model
+    /// if the design leaves alone its mass moments (and with `section`, its whole section):
+    /// a tangent may have a point mass more, when a zero non-structural mass is a design
+    /// variable.
+    fn for_points(&self, points: &[SpatialPoint<Dual64>], section: bool) -> Vec<Option<usize>> {
+        points
+            .iter()
+            .map(|point| {
+                let (moments, properties) = match &point.body {
+                    Body::Section(s, _) => (
+                        s.mass_moments(),
+                        vec![
+                            s.mass,
+                            s.ei_flap,
+                            s.ei_lag,
+                            s.gj,
+                            s.ea,
+                            s.k_a,
+                            s.k_m1,
+                            s.k_m2,
+                            s.cg_offset,
+                            s.tension_offset,
+                        ],
+                    ),
+                    Body::Point(m) => (*m, Vec::new()),
+                    // Massless, with springs no design variable changes.
+                    Body::Hinge(_) => (
+                        MassMoments::point(Dual64::from(0.0), Dual64::from(0.0)),
+                        Vec::new(),
+                    ),
+                };
+                let moved = [
+                    moments.mass,
+                    moments.first,
+                    moments.chordwise,
+                    moments.flapwise,
+                ]
+                .iter()
+                .chain(if section {
+                    properties.iter()
+                } else {
+                    [].iter()
+                })
+                .any(|x| x.eps != 0.0);
+                let key = point_key(point);
+                (!moved)
+                    .then(|| self.keys.iter().position(|k| *k == key))
+                    .flatten()
+            })
+            .collect()
+    }
+}
+
+/// Adds the gradient of a density at the variables (`f`, `station`) to `g`, by the
+/// first-order expansion about the point its derivatives `d` were taken at: exact in the
+/// derivative parts of T, whose values must be the ones `d` was taken at.
+fn expand_gradient<T: Real>(
+    d: &element::DensityDerivatives<f64>,
+    g: &mut nalgebra::SVector<T, { element::VARS }>,
+    f: &[T; FIELDS],
+    station: &Station<T>,
+) {
+    let change: [T; element::VARS] = std::array::from_fn(|slot| {
+        let x = match slot {
+            PITCH => station.pitch,
+            PITCH_RATE => station.pitch_rate,
+            i => f[i],
+        };
+        x - T::from(x.re())
+    });
+    for a in 0..element::VARS {
+        let mut value = T::from(d.gradient[a]);
+        for (b, c) in change.iter().enumerate() {
+            value += *c * d.hessian[(a, b)];
+        }
+        g[a] += value;
+    }
+}
+
+/// Which point a spatial point is: element, local coordinate, and section, point mass
+/// or hinge.
+fn point_key<T: nalgebra::Scalar>(point: &SpatialPoint<T>) -> (usize, u64, u8) {
+    let body = match point.body {
+        Body::Section(..) => 0,
+        Body::Point(_) => 1,
+        Body::Hinge(_) => 2,
+    };
+    (point.element, point.xi.to_bits(), body)
 }
 
 /// Modal terms of the weak form at one time point, summed over the span.
@@ -741,35 +879,44 @@ impl ForwardFlight {
     fn motion_equation_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
-        p: &DVector<T>,
-        pdot: &DVector<T>,
-        pddot: &DVector<T>,
+        (p, pdot, pddot): (&DVector<T>, &DVector<T>, &DVector<T>),
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
+        hessians: Option<&[Option<&KineticHessian>]>,
     ) -> DVector<T> {
         use num_dual::Dual;
         let m = p.len();
         let mut e = DVector::zeros(m);
         let trim_t: [Dual<T>; TRIM_VARIABLES] = trim.map(Dual::from_re);
         let azimuth = Dual::<T>::new(T::from(psi), T::one());
-        for point in points {
+        for (s, point) in points.iter().enumerate() {
             let (map, fields, locals) = self.along_motion(point, p, pdot, pddot, &trim_t, azimuth);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
-            let kinetic = KineticWithAir {
-                moments: kinetic.moments.map(Dual::from_re),
-                airfoil: kinetic.airfoil,
-            };
-            element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
-            if let Some(strain) = &strain {
-                strain
-                    .lifted(Dual::from_re)
-                    .add_gradient(&mut g, &fields, &station, -1.0);
+            match hessians.and_then(|h| h[s]) {
+                Some(h) => h.add_gradient(&mut g, &fields, &station),
+                None => {
+                    let kinetic = KineticWithAir {
+                        moments: kinetic.moments.map(Dual::from_re),
+                        airfoil: kinetic.airfoil,
+                    };
+                    element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
+                }
             }
             let values: [T; FIELDS] = std::array::from_fn(|i| map.f[i]);
             let local_values = locals.map(|l| l.re);
             let mut force: [T; FIELDS] = std::array::from_fn(|i| g[i].re);
+            // The strain energy does not depend on the rates, so its gradient's rate along
+            // the motion meets only zero rows of ∂f/∂ṗ: its value is all that is needed.
+            if let Some(strain) = &strain {
+                let at = self.station(point, local_values[0], local_values[1]);
+                let mut gs = nalgebra::SVector::<T, { element::VARS }>::zeros();
+                strain.add_gradient(&mut gs, &values, &at, -1.0);
+                for (i, fi) in force.iter_mut().enumerate() {
+                    *fi += gs[i];
+                }
+            }
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let q = self.generalised_airloads(point, airfoil, &values, &local_values);
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
@@ -806,10 +953,23 @@ impl ForwardFlight {
         let azimuth = num_dual::Dual::<T>::new(T::from(psi), T::one());
         let mut totals = [num_dual::Dual::<T>::from_re(T::zero()); LOAD_OUTPUTS];
         for point in points {
-            let (_, fields, locals) = self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
-            let out = self.point_outputs(point, &fields, &locals, num_dual::Dual::from_re);
+            let (map, fields, locals) =
+                self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
+            // Only the momenta's rates are needed: the airloads are taken at their values.
+            let out = self.point_outputs(point, &fields, &locals, num_dual::Dual::from_re, false);
             for k in 0..LOAD_OUTPUTS {
                 totals[k] += out[k] * point.weight;
+            }
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let local_values = locals.map(|l| l.re);
+                let station = self.station(point, local_values[0], local_values[1]);
+                let motion = element::section_motion(&map.f, &station);
+                let air = [local_values[2], local_values[3], local_values[4]];
+                let loads = aero::section_loads(airfoil, &motion, &air, self.precone);
+                for i in 0..3 {
+                    totals[i].re += loads.force[i] * point.weight;
+                    totals[3 + i].re += loads.hub_moment[i] * point.weight;
+                }
             }
         }
         let mut loads = [T::zero(); 6];
@@ -911,7 +1071,7 @@ impl ForwardFlight {
             let v_d = DVector::from_fn(m, |j, _| {
                 Dual64::new(pdot[j], if k == m + j { 1.0 } else { 0.0 })
             });
-            let e = self.motion_equation_with(&lifted, &p_d, &v_d, &held, &trim_d, psi);
+            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi, None);
             let column = mass
                 .solve(&e.map(|x| -x.eps))
                 .expect("the modal mass matrix is positive definite");
@@ -956,7 +1116,7 @@ impl ForwardFlight {
         let trim: [Dual64; TRIM_VARIABLES] =
             std::array::from_fn(|k| Dual64::new(t[k], d_state[n_resp + k]));
         let held = at.pddot.map(Dual64::from);
-        let e = self.motion_equation_with(&tangent.points, &p, &pdot, &held, &trim, psi);
+        let e = self.motion_equation_with(&tangent.points, (&p, &pdot, &held), &trim, psi, None);
         let d_pddot = at
             .mass
             .solve(&e.map(|x| -x.eps))
@@ -977,7 +1137,7 @@ impl ForwardFlight {
             let a_h = DVector::from_fn(m, |j, _| {
                 hyper(Dual64::new(at.pddot[j], d_pddot[j]), at.a[(m + j, k)])
             });
-            let e = self.motion_equation_with(&points, &p_h, &v_h, &a_h, &trim, psi);
+            let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi, None);
             let column = at
                 .mass
                 .solve(&e.map(|x| -x.eps1eps2))
@@ -997,6 +1157,17 @@ impl ForwardFlight {
     /// The harmonics of the root and hub loads of a state.
     pub fn load_harmonics(&self, nodal: &DMatrix<f64>, trim: &Trim) -> LoadHarmonics<f64> {
         self.load_harmonics_with(&self.points, nodal, &trim.to_array(), None)
+    }
+
+    /// [`Self::load_harmonics`] with the accelerations of [`Self::accelerations`].
+    pub fn load_harmonics_given(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        accelerations: &[(DVector<f64>, Factorised)],
+    ) -> LoadHarmonics<f64> {
+        let pddot: Vec<DVector<f64>> = accelerations.iter().map(|(a, _)| a.clone()).collect();
+        self.load_harmonics_with(&self.points, nodal, &trim.to_array(), Some(&pddot))
     }
 
     /// The accelerations and modal mass matrices at every force-summation point of a
@@ -1021,6 +1192,50 @@ impl ForwardFlight {
             .collect()
     }
 
+    /// The kinetic energy's gradient and Hessian along the motion (values and rates) at
+    /// every spatial point and force-summation point of a state with its accelerations:
+    /// computed once, they give the equations of motion's derivative along every design
+    /// variable that leaves a point's mass moments alone by matrix products.
+    pub fn motion_hessians(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        accelerations: &[(DVector<f64>, Factorised)],
+    ) -> MotionHessians {
+        use num_dual::Dual;
+        let t = trim.to_array().map(Dual::from_re);
+        let at = self
+            .mesh
+            .points_with(&self.loads_rule)
+            .iter()
+            .zip(accelerations)
+            .map(|(shape, (pddot, _))| {
+                let (p, pdot) = self.modal_state(nodal, shape);
+                let azimuth = Dual::new(shape.psi, 1.0);
+                self.points
+                    .iter()
+                    .map(|point| {
+                        let (_, fields, locals) =
+                            self.along_motion(point, &p, &pdot, pddot, &t, azimuth);
+                        let station = self.station(point, locals[0], locals[1]);
+                        let kinetic = self.densities(point).0;
+                        let kinetic = KineticWithAir {
+                            moments: kinetic.moments.map(Dual::from_re),
+                            airfoil: kinetic.airfoil,
+                        };
+                        let mut d = element::DensityDerivatives::zeros();
+                        element::add_hessian(&mut d, &fields, &station, &kinetic, 1.0);
+                        KineticHessian(d)
+                    })
+                    .collect()
+            })
+            .collect();
+        PointHessians {
+            keys: self.points.iter().map(point_key).collect(),
+            at,
+        }
+    }
+
     /// The total derivative of the load harmonics along a design variable, given the
     /// derivative of the converged state (nodal values node by node, then the trim) and
     /// the state's accelerations: one evaluation in dual numbers that carries the design
@@ -1033,8 +1248,10 @@ impl ForwardFlight {
         trim: &Trim,
         d_state: &DVector<f64>,
         accelerations: &[(DVector<f64>, Factorised)],
+        hessians: Option<&MotionHessians>,
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
+        let cached = hessians.map(|h| h.for_points(&tangent.points, false));
         let n_resp = self.mesh.nodes() * m;
         let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
             Dual64::new(nodal[(i, j)], d_state[i * m + j])
@@ -1046,11 +1263,20 @@ impl ForwardFlight {
         let pddot: Vec<DVector<Dual64>> = shapes
             .iter()
             .zip(accelerations)
-            .map(|(shape, (pddot, mass))| {
+            .enumerate()
+            .map(|(k, (shape, (pddot, mass)))| {
                 let (p, pdot) = self.modal_state(&nodal, shape);
                 let held = pddot.map(Dual64::from);
-                let e =
-                    self.motion_equation_with(&tangent.points, &p, &pdot, &held, &trim, shape.psi);
+                let at: Option<Vec<Option<&KineticHessian>>> = hessians
+                    .zip(cached.as_ref())
+                    .map(|(h, cached)| cached.iter().map(|c| c.map(|s| &h.at[k][s])).collect());
+                let e = self.motion_equation_with(
+                    &tangent.points,
+                    (&p, &pdot, &held),
+                    &trim,
+                    shape.psi,
+                    at.as_deref(),
+                );
                 let change = mass
                     .solve(&e.map(|x| -x.eps))
                     .expect("the modal mass matrix is positive definite");
@@ -1212,19 +1438,25 @@ impl ForwardFlight {
         p: &DVector<T>,
         pdot: &DVector<T>,
         trim: &[T; TRIM_VARIABLES],
+        hessians: Option<&[Option<&element::DensityDerivatives<f64>>]>,
     ) -> (DVector<T>, DVector<T>) {
         let m = p.len();
         let (mut r_d, mut r_r) = (DVector::zeros(m), DVector::zeros(m));
-        for point in points {
+        for (s, point) in points.iter().enumerate() {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
             let locals = self.locals_at(trim, point.x, shape.psi);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<T, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
-            element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
-            if let Some(strain) = &strain {
-                strain.add_gradient(&mut g, &f, &station, -1.0);
+            match hessians.and_then(|h| h[s]) {
+                Some(d) => expand_gradient(d, &mut g, &f, &station),
+                None => {
+                    element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
+                    if let Some(strain) = &strain {
+                        strain.add_gradient(&mut g, &f, &station, -1.0);
+                    }
+                }
             }
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let q = self.generalised_airloads(point, airfoil, &f, &locals);
@@ -1241,14 +1473,15 @@ impl ForwardFlight {
     }
 
     /// Force-summation quantities at a spatial point, in any number type: airload and
-    /// its moment about the hub, momentum and angular momentum of the blade and of the
-    /// apparent mass.
+    /// its moment about the hub (left at zero without `airloads`), momentum and angular
+    /// momentum of the blade and of the apparent mass.
     fn point_outputs<S: DualNum<Primitive = f64> + Copy, T: Real>(
         &self,
         point: &SpatialPoint<T>,
         fields: &[S; FIELDS],
         locals: &[S; LOCALS],
         lift: fn(T) -> S,
+        airloads: bool,
     ) -> [S; LOAD_OUTPUTS] {
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(fields, &station);
@@ -1263,10 +1496,12 @@ impl ForwardFlight {
         out[6..9].copy_from_slice(&lin);
         out[9..12].copy_from_slice(&ang);
         if let Body::Section(_, Some(a)) = &point.body {
-            let air = [locals[2], locals[3], locals[4]];
-            let loads = aero::section_loads(a, &motion, &air, self.precone);
-            out[0..3].copy_from_slice(&loads.force);
-            out[3..6].copy_from_slice(&loads.hub_moment);
+            if airloads {
+                let air = [locals[2], locals[3], locals[4]];
+                let loads = aero::section_loads(a, &motion, &air, self.precone);
+                out[0..3].copy_from_slice(&loads.force);
+                out[3..6].copy_from_slice(&loads.hub_moment);
+            }
             let (lin, ang) = aero::apparent_mass_momentum(a, &motion);
             out[12..15].copy_from_slice(&lin);
             out[15..18].copy_from_slice(&ang);
@@ -1294,7 +1529,7 @@ impl ForwardFlight {
             let v = seeded_vars(&f, &locals);
             let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
             let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
-            let out = self.point_outputs(point, &fields, &loc, DualSVec64::from);
+            let out = self.point_outputs(point, &fields, &loc, DualSVec64::from, true);
             let w = point.weight;
             for (k, o) in out.iter().enumerate() {
                 values[k] += w * o.re;
@@ -1345,7 +1580,7 @@ impl ForwardFlight {
         for point in points {
             let f = self.field_map(point, &p, &pdot).f;
             let locals = self.locals_at(trim, point.x, shape.psi);
-            let out = self.point_outputs(point, &f, &locals, |x| x);
+            let out = self.point_outputs(point, &f, &locals, |x| x, true);
             for k in 0..LOAD_OUTPUTS {
                 values[k] += out[k] * point.weight;
             }
@@ -1362,12 +1597,27 @@ impl ForwardFlight {
             .collect()
     }
 
-    /// The model's data with the exact derivative with respect to one design variable in
+    /// The model's data with the exact derivative with respect to each design variable in
     /// dual parts: the modes (shapes by the full-basis expansion), the stretched
     /// equilibrium and the element's section.
-    pub fn design_tangent(&self, variable: &DesignVariable) -> Result<DesignTangent, ModesError> {
+    pub fn design_tangents(
+        &self,
+        variables: &[DesignVariable],
+    ) -> Result<Vec<DesignTangent>, ModesError> {
+        let plain = modes::PlainElements::new(&self.modal_structure, 1.0);
+        variables
+            .iter()
+            .map(|v| self.design_tangent(&plain, v))
+            .collect()
+    }
+
+    fn design_tangent(
+        &self,
+        plain: &modes::PlainElements,
+        variable: &DesignVariable,
+    ) -> Result<DesignTangent, ModesError> {
         let property = Property::from(variable.kind);
-        let d = modes::matrix_derivatives(&self.modal_structure, variable.element, property, 1.0);
+        let d = plain.derivatives(variable.element, property);
         let shapes = modes::mode_derivatives(&self.modes, &d)?;
         let basis = DMatrix::from_fn(self.basis.nrows(), self.basis.ncols(), |i, j| {
             Dual64::new(self.basis[(i, j)], shapes[j].shape[i])
@@ -1404,11 +1654,48 @@ impl ForwardFlight {
         tangent: &DesignTangent,
         nodal: &DMatrix<f64>,
         trim: &Trim,
+        hessians: Option<&ResidualHessians>,
     ) -> DVector<f64> {
         let nodal = nodal.map(Dual64::from);
         let t = trim.to_array().map(Dual64::from);
-        self.residual_with(&tangent.points, &nodal, &t)
+        let cached = hessians.map(|h| h.for_points(&tangent.points, true));
+        self.residual_with(&tangent.points, &nodal, &t, hessians.zip(cached.as_deref()))
             .map(|x| x.eps)
+    }
+
+    /// The gradients and Hessians of the kinetic minus the strain energy at every spatial
+    /// point of every time point of the weak form at a state: computed once, they give
+    /// the residual's partial along every design variable that leaves a point's section
+    /// alone by matrix products.
+    pub fn residual_hessians(&self, nodal: &DMatrix<f64>, trim: &Trim) -> ResidualHessians {
+        let t = trim.to_array();
+        let at = self
+            .mesh
+            .quadrature_points()
+            .iter()
+            .map(|shape| {
+                let (p, pdot) = self.modal_state(nodal, shape);
+                self.points
+                    .iter()
+                    .map(|point| {
+                        let f = self.field_map(point, &p, &pdot).f;
+                        let locals = self.locals_at(&t, point.x, shape.psi);
+                        let station = self.station(point, locals[0], locals[1]);
+                        let (kinetic, strain) = self.densities(point);
+                        let mut d = element::DensityDerivatives::zeros();
+                        element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
+                        if let Some(strain) = &strain {
+                            strain.add_hessian(&mut d, &f, &station, -1.0);
+                        }
+                        d
+                    })
+                    .collect()
+            })
+            .collect();
+        PointHessians {
+            keys: self.points.iter().map(point_key).collect(),
+            at,
+        }
     }
 
     /// Mean fixed-frame hub loads on the force-summation rule (the mean that
@@ -1452,7 +1739,7 @@ impl ForwardFlight {
 
     /// Residual of the coupled system at (nodal, trim).
     pub fn residual(&self, nodal: &DMatrix<f64>, trim: &Trim) -> DVector<f64> {
-        self.residual_with(&self.points, nodal, &trim.to_array())
+        self.residual_with(&self.points, nodal, &trim.to_array(), None)
     }
 
     /// Residual of the coupled system for the points `points` in any number type: with
@@ -1463,14 +1750,18 @@ impl ForwardFlight {
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,
         trim: &[T; TRIM_VARIABLES],
+        hessians: Option<(&ResidualHessians, &[Option<usize>])>,
     ) -> DVector<T> {
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
         let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
         let shapes = self.mesh.quadrature_points();
-        for shape in &shapes {
+        for (k, shape) in shapes.iter().enumerate() {
             let (p, pdot) = self.modal_state(nodal, shape);
-            let (r_d, r_r) = self.time_point_residual(points, shape, &p, &pdot, trim);
+            let at: Option<Vec<Option<&element::DensityDerivatives<f64>>>> =
+                hessians.map(|(h, cached)| cached.iter().map(|c| c.map(|s| &h.at[k][s])).collect());
+            let (r_d, r_r) =
+                self.time_point_residual(points, shape, &p, &pdot, trim, at.as_deref());
             for (a, &node) in shape.nodes.iter().enumerate() {
                 for i in 0..m {
                     r[node * m + i] +=

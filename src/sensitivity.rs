@@ -10,8 +10,8 @@
 //! the stretched equilibrium, the element's section) in dual numbers: nothing is
 //! perturbed and re-solved.
 //!
-//! Outputs: the trim, the tip response at ψ = 0, the kept modes' frequencies, the mean
-//! hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and one blade's rotating-frame
+//! Outputs: the trim, the tip response at ψ = 0 (or at any azimuths), the kept modes'
+//! frequencies, the mean hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and one blade's rotating-frame
 //! root-load harmonics (signed mean, then amplitudes at 1 to 6/rev).
 
 use std::collections::BTreeMap;
@@ -26,6 +26,11 @@ use crate::modes::ModesError;
 use crate::problem::{DesignVariable, Problem};
 use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
 use crate::structure::DofKind;
+
+/// From this many design variables on, the energy densities' Hessians at every point are
+/// computed once and the design partials expanded about them (below, each variable's
+/// nested-dual pass is cheaper than the Hessians).
+pub const CACHED_FROM: usize = 12;
 
 /// How the derivatives are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -76,20 +81,38 @@ pub enum SensitivityError {
     Singular,
 }
 
-/// The outputs of an analysis by name, in a fixed order.
+/// The tip-response outputs and where they are: flap w, lag v and torsion φ.
+const TIP_OUTPUTS: [(&str, DofKind); 3] = [
+    ("flap", DofKind::Flap),
+    ("lag", DofKind::Lag),
+    ("torsion", DofKind::Torsion),
+];
+
+/// The name of a tip-response output at an azimuth in degrees, e.g. `tip_flap_90deg`.
+fn tip_name(component: &str, azimuth_deg: f64) -> String {
+    format!("tip_{component}_{azimuth_deg}deg")
+}
+
+/// The outputs of an analysis by name, in a fixed order, with the tip response at ψ = 0.
 pub fn output_values(analysis: &Analysis) -> BTreeMap<String, f64> {
+    output_values_at(analysis, &[0.0])
+}
+
+/// [`output_values`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn output_values_at(analysis: &Analysis, azimuths_deg: &[f64]) -> BTreeMap<String, f64> {
     let mut out = BTreeMap::new();
     let trim = analysis.solution.trim.to_array();
     for (k, name) in TRIM_NAMES.iter().enumerate() {
         let (key, value) = trim_output(name, trim[k]);
         out.insert(key, value);
     }
-    let tip = analysis.model.tip_response(&analysis.solution.nodal, 0.0);
-    for (k, name) in ["tip_flap_0deg", "tip_lag_0deg", "tip_torsion_0deg"]
-        .iter()
-        .enumerate()
-    {
-        out.insert(name.to_string(), tip[k]);
+    for &azimuth in azimuths_deg {
+        let tip = analysis
+            .model
+            .tip_response(&analysis.solution.nodal, azimuth.to_radians());
+        for (k, (component, _)) in TIP_OUTPUTS.iter().enumerate() {
+            out.insert(tip_name(component, azimuth), tip[k]);
+        }
     }
     for &i in &analysis.model.modes.kept {
         let mode = &analysis.model.modes.all[i];
@@ -166,13 +189,21 @@ pub fn direct_solves(
     let model = &analysis.model;
     let solution = &analysis.solution;
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
-    let tangents: Vec<DesignTangent> = variables
-        .iter()
-        .map(|v| model.design_tangent(v))
-        .collect::<Result<_, _>>()?;
+    let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
+    // The energy Hessians at every point cost about half an analysis and save each
+    // variable a nested-dual pass: worth it from about a dozen variables (measured).
+    let residual_hessians = (variables.len() >= CACHED_FROM)
+        .then(|| model.residual_hessians(&solution.nodal, &solution.trim));
     let partials: Vec<DVector<f64>> = tangents
         .iter()
-        .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim))
+        .map(|t| {
+            model.residual_partial(
+                t,
+                &solution.nodal,
+                &solution.trim,
+                residual_hessians.as_ref(),
+            )
+        })
         .collect();
     let states = partials
         .iter()
@@ -186,11 +217,21 @@ pub fn direct_solves(
     })
 }
 
-/// Exact sensitivities by the direct or adjoint method.
+/// Exact sensitivities by the direct or adjoint method, with the tip response at ψ = 0.
 pub fn analytic(
     problem: &Problem,
     method: Method,
     settings: &NewtonSettings,
+) -> Result<Sensitivities, SensitivityError> {
+    analytic_at(problem, method, settings, &[0.0])
+}
+
+/// [`analytic`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn analytic_at(
+    problem: &Problem,
+    method: Method,
+    settings: &NewtonSettings,
+    azimuths_deg: &[f64],
 ) -> Result<Sensitivities, SensitivityError> {
     let variables = problem.design_variables();
     if variables.is_empty() {
@@ -208,6 +249,7 @@ pub fn analytic(
         partials,
         states,
     } = direct_solves(&analysis, &variables)?;
+    let cached = variables.len() >= CACHED_FROM;
 
     let mut outputs: Vec<(String, Linearised)> = Vec::new();
     let zero_design = vec![0.0; variables.len()];
@@ -230,41 +272,37 @@ pub fn analytic(
             },
         ));
     }
-    // Tip response at ψ = 0: Φ_tip p(0) + q₀,tip, both Φ and q₀ depending on the design.
-    let geometry_tip = |kind: DofKind| model.modal_structure.tip_dof(kind);
-    let (e, xi) = model.mesh.locate(0.0);
-    let shape = model.mesh.shape(e, xi, 0.0);
-    let (p, _) = model.state_at(&solution.nodal, 0.0);
-    let tip = model.tip_response(&solution.nodal, 0.0);
-    for (k, (name, kind)) in [
-        ("tip_flap_0deg", DofKind::Flap),
-        ("tip_lag_0deg", DofKind::Lag),
-        ("tip_torsion_0deg", DofKind::Torsion),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let dof = geometry_tip(kind);
-        let mut d_state = DVector::zeros(n);
-        for (a, &node) in shape.nodes.iter().enumerate() {
-            for j in 0..m {
-                d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
+    // Tip response at ψ: Φ_tip p(ψ) + q₀,tip, both Φ and q₀ depending on the design.
+    for &azimuth in azimuths_deg {
+        let psi = azimuth.to_radians();
+        let (e, xi) = model.mesh.locate(psi);
+        let shape = model.mesh.shape(e, xi, 0.0);
+        let (p, _) = model.state_at(&solution.nodal, psi);
+        let tip = model.tip_response(&solution.nodal, psi);
+        for (k, (component, kind)) in TIP_OUTPUTS.into_iter().enumerate() {
+            let dof = model.modal_structure.tip_dof(kind);
+            let mut d_state = DVector::zeros(n);
+            for (a, &node) in shape.nodes.iter().enumerate() {
+                for j in 0..m {
+                    d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
+                }
             }
+            let d_design = tangents
+                .iter()
+                .map(|t| {
+                    (0..m).map(|j| t.basis[(dof, j)].eps * p[j]).sum::<f64>()
+                        + t.equilibrium[dof].eps
+                })
+                .collect();
+            outputs.push((
+                tip_name(component, azimuth),
+                Linearised {
+                    value: tip[k],
+                    d_state,
+                    d_design,
+                },
+            ));
         }
-        let d_design = tangents
-            .iter()
-            .map(|t| {
-                (0..m).map(|j| t.basis[(dof, j)].eps * p[j]).sum::<f64>() + t.equilibrium[dof].eps
-            })
-            .collect();
-        outputs.push((
-            name.to_string(),
-            Linearised {
-                value: tip[k],
-                d_state,
-                d_design,
-            },
-        ));
     }
     for (slot, &i) in model.modes.kept.iter().enumerate() {
         let mode = &model.modes.all[i];
@@ -277,8 +315,7 @@ pub fn analytic(
             },
         ));
     }
-    let loads = model.blade_loads(&solution.nodal, &solution.trim);
-    let (mean, d_mean) = hub_loads::mean_hub_loads(model, &loads);
+    let (mean, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
     let design_mean: Vec<[f64; 6]> = tangents
         .iter()
         .map(|t| model.mean_hub_loads_with(Some(t), &solution.nodal, &solution.trim))
@@ -299,15 +336,26 @@ pub fn analytic(
     // differentiated along each design variable's total direction (design tangent and
     // state derivative together) in one dual evaluation, which needs dz/dD: the direct
     // solves serve both methods for these outputs.
-    let harmonics = model.load_harmonics(&solution.nodal, &solution.trim);
-    let (cos, sin) = harmonics.fixed[0];
     let nb = model.flight.blades;
-    let accelerations = model.accelerations(&solution.nodal, &solution.trim);
+    let vibratory_harmonic = analysis
+        .hub_loads
+        .fixed_at(nb)
+        .expect("the N_b/rev harmonic is computed");
+    let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
+    let hessians = cached
+        .then(|| model.motion_hessians(&solution.nodal, &solution.trim, &analysis.accelerations));
     let vibratory_derivatives: Vec<_> = tangents
         .iter()
         .zip(&states)
         .map(|(t, dz)| {
-            model.load_harmonics_derivative(t, &solution.nodal, &solution.trim, dz, &accelerations)
+            model.load_harmonics_derivative(
+                t,
+                &solution.nodal,
+                &solution.trim,
+                dz,
+                &analysis.accelerations,
+                hessians.as_ref(),
+            )
         })
         .collect();
     let mut vibratory: Vec<(String, Gradient)> = Vec::new();
@@ -328,7 +376,8 @@ pub fn analytic(
     }
     // One blade's root-load harmonics in the rotating frame: the signed mean at 0/rev,
     // amplitudes above.
-    for (n, &(cos, sin)) in harmonics.rotating.iter().enumerate() {
+    for (n, h) in analysis.hub_loads.rotating.iter().enumerate() {
+        let (cos, sin) = (h.cos, h.sin);
         for (k, c) in COMPONENTS.iter().enumerate() {
             let (value, gradient) = if n == 0 {
                 (
@@ -397,14 +446,26 @@ pub fn analytic(
 }
 
 /// Sensitivities by central differences: each design variable moved by ± `relative_step`
-/// times its scale and the whole trimmed analysis repeated.
+/// times its scale and the whole trimmed analysis repeated; the tip response at ψ = 0.
 pub fn finite_difference(
     problem: &Problem,
     relative_step: f64,
     settings: &NewtonSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Sensitivities, SensitivityError> {
-    finite_difference_of(problem, relative_step, settings, &output_values, progress)
+    finite_difference_at(problem, relative_step, settings, progress, &[0.0])
+}
+
+/// [`finite_difference`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn finite_difference_at(
+    problem: &Problem,
+    relative_step: f64,
+    settings: &NewtonSettings,
+    progress: &mut dyn FnMut(usize, usize),
+    azimuths_deg: &[f64],
+) -> Result<Sensitivities, SensitivityError> {
+    let outputs = |analysis: &Analysis| output_values_at(analysis, azimuths_deg);
+    finite_difference_of(problem, relative_step, settings, &outputs, progress)
 }
 
 /// Central differences of any outputs of the trimmed analysis (`outputs` names them):
