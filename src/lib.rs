@@ -15,7 +15,9 @@
 //! 7. [`sensitivity`]: exact design derivatives of it (direct and adjoint);
 //! 8. [`sqp`]: the optimiser (trust-region SQP with Clarabel QP subproblems).
 //!
-//! [`plots`] writes SVG; [`quadrature`] holds the Gauss rules.
+//! [`stability`] gives the Floquet stability of a trimmed blade and [`sweep`] runs
+//! parametric studies of one design property in parallel. [`plots`] writes SVG;
+//! [`quadrature`] holds the Gauss rules.
 //!
 //! Everything inside is non-dimensional (lengths by R, mass per length by m0, time by
 //! 1/Ω, so frequencies are in /rev). Angles in problem files are degrees, inside radians.
@@ -36,4 +38,5 @@ pub mod sensitivity;
 pub mod sqp;
 pub mod stability;
 pub mod structure;
+pub mod sweep;
 pub mod time_element;

@@ -52,8 +52,71 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Writes `chart` to `path` as SVG.
+/// How a set of markers is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarkerShape {
+    /// A filled dot.
+    Dot,
+    /// An open ring (points that are not valid results, such as unstable cases).
+    Ring,
+    /// A cross (points where there is no result at all).
+    Cross,
+}
+
+/// Points drawn as markers, not joined.
+pub struct Markers {
+    /// Legend label (`None`: no legend entry).
+    pub label: Option<String>,
+    /// Points (x, y).
+    pub points: Vec<(f64, f64)>,
+    /// The shape.
+    pub shape: MarkerShape,
+    /// `Some(k)`: the colour of the k-th non-reference series; `None`: black.
+    pub colour: Option<usize>,
+}
+
+/// The range of `values` (non-finite ones ignored) widened by 10% of its span on each
+/// side, so that no point sits on the frame; a flat or empty set gets a unit-sized span.
+pub fn padded_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    let (low, high) = values
+        .into_iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+    if !low.is_finite() {
+        return (0.0, 1.0);
+    }
+    let span = high - low;
+    let pad = if span > 0.0 {
+        0.1 * span
+    } else {
+        0.1 * low.abs().max(1e-12)
+    };
+    (low - pad, high + pad)
+}
+
+/// The runs of finite points of a curve: a non-finite y is a gap in the line.
+fn segments(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    points
+        .split(|p| !(p.0.is_finite() && p.1.is_finite()))
+        .filter(|run| !run.is_empty())
+        .map(|run| run.to_vec())
+        .collect()
+}
+
+/// Writes `chart` to `path` as SVG. A point with a non-finite coordinate breaks its
+/// curve (it is not drawn, and its neighbours are not joined across it).
 pub fn line_chart(path: &Path, chart: &LineChart) -> Result<(), PlotError> {
+    line_chart_with_markers(path, chart, &[])
+}
+
+/// Writes `chart` to `path` as SVG with `markers` drawn over its curves.
+pub fn line_chart_with_markers(
+    path: &Path,
+    chart: &LineChart,
+    markers: &[Markers],
+) -> Result<(), PlotError> {
     let file = path.display().to_string();
     let fail = |e: &dyn std::fmt::Display| PlotError {
         file: file.clone(),
@@ -80,17 +143,66 @@ pub fn line_chart(path: &Path, chart: &LineChart) -> Result<(), PlotError> {
     for s in &chart.series {
         if s.reference {
             let style = RGBColor(160, 160, 160).stroke_width(1);
-            ctx.draw_series(DashedLineSeries::new(s.points.iter().copied(), 6, 4, style))
-                .map_err(|e| fail(&e))?;
+            for run in segments(&s.points) {
+                ctx.draw_series(DashedLineSeries::new(run, 6, 4, style))
+                    .map_err(|e| fail(&e))?;
+            }
         } else {
             let c = PALETTE[colour % PALETTE.len()];
             colour += 1;
-            ctx.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-                .map_err(|e| fail(&e))?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+            for (k, run) in segments(&s.points).into_iter().enumerate() {
+                let drawn = ctx
+                    .draw_series(LineSeries::new(run, c.stroke_width(2)))
+                    .map_err(|e| fail(&e))?;
+                // One legend entry per curve, however many pieces it is drawn in.
+                if k == 0 {
+                    drawn.label(s.label.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+                }
+            }
+        }
+    }
+    for m in markers {
+        let c = m.colour.map_or(BLACK, |k| PALETTE[k % PALETTE.len()]);
+        let points = m
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite());
+        let label = m.label.clone();
+        // Each shape is its own element type, so each arm draws and labels its own.
+        match m.shape {
+            MarkerShape::Dot => {
+                let drawn = ctx
+                    .draw_series(points.map(|p| Circle::new(p, 3, c.filled())))
+                    .map_err(|e| fail(&e))?;
+                if let Some(label) = label {
+                    drawn
+                        .label(label)
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+                }
+            }
+            MarkerShape::Ring => {
+                let drawn = ctx
+                    .draw_series(points.map(|p| Circle::new(p, 6, c.stroke_width(2))))
+                    .map_err(|e| fail(&e))?;
+                if let Some(label) = label {
+                    drawn
+                        .label(label)
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 6, c.stroke_width(2)));
+                }
+            }
+            MarkerShape::Cross => {
+                let drawn = ctx
+                    .draw_series(points.map(|p| Cross::new(p, 6, c.stroke_width(2))))
+                    .map_err(|e| fail(&e))?;
+                if let Some(label) = label {
+                    drawn
+                        .label(label)
+                        .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(2)));
+                }
+            }
         }
     }
     ctx.configure_series_labels()
