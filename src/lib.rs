@@ -15,9 +15,10 @@
 //! 7. [`sensitivity`]: exact design derivatives of it (direct and adjoint);
 //! 8. [`sqp`]: the optimiser (trust-region SQP with Clarabel QP subproblems).
 //!
-//! [`stability`] gives the Floquet stability of a trimmed blade and [`sweep`] runs
-//! parametric studies of one design property in parallel. [`plots`] writes SVG;
-//! [`quadrature`] holds the Gauss rules.
+//! [`stability`] gives the Floquet stability of a trimmed blade, [`sweep`] runs
+//! parametric studies of one design property in parallel, and [`reproduce`] regenerates
+//! the paper's results with a report that sets each of its statements beside ours.
+//! [`plots`] writes SVG; [`quadrature`] holds the Gauss rules.
 //!
 //! Everything inside is non-dimensional (lengths by R, mass per length by m0, time by
 //! 1/Ω, so frequencies are in /rev). Angles in problem files are degrees, inside radians.
@@ -33,6 +34,7 @@ pub mod optimization;
 pub mod plots;
 pub mod problem;
 pub mod quadrature;
+pub mod reproduce;
 pub mod response;
 pub mod sensitivity;
 pub mod sqp;

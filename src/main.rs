@@ -10,6 +10,7 @@ use rotoropt::plots::{self, LineChart, Series};
 use rotoropt::problem::Problem;
 use rotoropt::response::{NewtonSettings, format_history};
 use rotoropt::structure::{BladeStructure, Property};
+use rotoropt::sweep::SweepSettings;
 
 /// Parses `PROPERTY=FACTOR` for `--scale`.
 fn parse_scale(text: &str) -> Result<(Property, f64), String> {
@@ -213,6 +214,16 @@ enum Command {
         /// Runge–Kutta steps a revolution for the Floquet transition matrix.
         #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
         floquet_steps: usize,
+        /// Most Newton iterations before a case counts as not trimmed.
+        #[arg(long, default_value_t = NewtonSettings::default().max_iterations)]
+        max_iterations: usize,
+    },
+    /// Regenerate every result of Lim & Chopra (1990) — each figure as CSV/JSON and SVG —
+    /// and REPORT.md, which puts each of the paper's statements beside our number.
+    Reproduce {
+        /// Where to write the results.
+        #[arg(long, value_name = "DIR", default_value = "results/lim-chopra-1990")]
+        out: PathBuf,
     },
     /// Print the JSON Schema of the problem file.
     Schema,
@@ -246,6 +257,8 @@ enum CliError {
     CheckFailed(String),
     #[error(transparent)]
     Sweep(#[from] rotoropt::sweep::SweepError),
+    #[error(transparent)]
+    Reproduce(#[from] rotoropt::reproduce::ReproduceError),
     #[error("{path}: cannot create the output directory: {source}")]
     Output {
         path: String,
@@ -320,6 +333,7 @@ fn main() -> ExitCode {
             out,
             json,
             floquet_steps,
+            max_iterations,
         } => run_sweep(
             &file,
             vary,
@@ -328,8 +342,15 @@ fn main() -> ExitCode {
             &plot,
             out.as_deref(),
             json,
-            floquet_steps,
+            SweepSettings {
+                newton: NewtonSettings {
+                    max_iterations,
+                    ..NewtonSettings::default()
+                },
+                floquet_steps,
+            },
         ),
+        Command::Reproduce { out } => run_reproduce(&out),
         Command::Schema => {
             let schema = schemars::schema_for!(Problem);
             println!(
@@ -680,10 +701,10 @@ fn run_sweep(
     plot: &[String],
     out: Option<&Path>,
     json: bool,
-    floquet_steps: usize,
+    settings: SweepSettings,
 ) -> Result<(), CliError> {
     use rotoropt::problem::DesignKind;
-    use rotoropt::sweep::{self, SweepSettings, Variation};
+    use rotoropt::sweep::{self, Variation};
     let problem = Problem::from_file(file)?;
     let name = file.display().to_string();
     let variation = match vary {
@@ -701,17 +722,14 @@ fn run_sweep(
         VaryArg::EiLag => Variation::Scale(DesignKind::EiLag),
         VaryArg::Gj => Variation::Scale(DesignKind::Gj),
     };
-    if floquet_steps < 16 {
+    if settings.floquet_steps < 16 {
         return Err(CliError::Usage(format!(
-            "--floquet-steps {floquet_steps}: use at least 16 steps a revolution"
+            "--floquet-steps {}: use at least 16 steps a revolution",
+            settings.floquet_steps
         )));
     }
     let values = sweep::parse_values(over)?;
     let cases = sweep::cases(&problem, &name, variation, &values)?;
-    let settings = SweepSettings {
-        floquet_steps,
-        ..SweepSettings::default()
-    };
     let bar = indicatif::ProgressBar::new(cases.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("sweep {bar:30} {pos}/{len} cases {elapsed}")
@@ -722,7 +740,7 @@ fn run_sweep(
     let result = sweep::Sweep {
         variation,
         axis_label: variation.axis_label(),
-        floquet_steps,
+        floquet_steps: settings.floquet_steps,
         cases: results,
     };
     let series = [(variation.name(), &result)];
@@ -763,6 +781,29 @@ fn run_sweep(
             emit(&format!("written to {}", dir.display()));
         }
     }
+    Ok(())
+}
+
+fn run_reproduce(out: &Path) -> Result<(), CliError> {
+    let started = std::time::Instant::now();
+    let progress = indicatif::MultiProgress::new();
+    let outcome = rotoropt::reproduce::reproduce(out, &progress)?;
+    progress.clear().ok();
+    let mut counts = std::collections::BTreeMap::new();
+    for s in &outcome.statements {
+        *counts.entry(s.verdict.text()).or_insert(0) += 1;
+    }
+    let mut text = format!(
+        "{} files written to {} in {:.0} s; {}: the paper's statements against ours:\n",
+        outcome.files.len(),
+        out.display(),
+        started.elapsed().as_secs_f64(),
+        out.join("REPORT.md").display()
+    );
+    for (verdict, n) in counts {
+        text += &format!("  {verdict}: {n}\n");
+    }
+    emit(&text);
     Ok(())
 }
 

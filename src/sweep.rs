@@ -102,9 +102,16 @@ pub enum SweepError {
     },
 }
 
+/// `v` rounded to 12 significant digits: a computed value such as 0.7 + 0.05 comes out
+/// as 0.75 rather than 0.7500000000000001, in labels and in files.
+pub fn round_significant(v: f64) -> f64 {
+    format!("{v:.11e}")
+        .parse()
+        .expect("a formatted number parses")
+}
+
 /// Reads a list of values: `start:stop:count` (count evenly spaced values, ends
-/// included) or a comma list `a,b,c`. Spaced values are rounded to 12 significant
-/// digits, so that `0.7:1.3:13` gives 0.75 rather than 0.7500000000000001.
+/// included, rounded by [`round_significant`]) or a comma list `a,b,c`.
 pub fn parse_values(spec: &str) -> Result<Vec<f64>, SweepError> {
     let fail = |message: String| SweepError::Spec {
         spec: spec.to_string(),
@@ -505,15 +512,15 @@ pub fn check_output(series: &[(&str, &Sweep)], output: &str) -> Result<(), Strin
 
 /// One output of one or more sweeps against the swept value, as SVG: valid cases joined
 /// by a line, unstable cases as open rings (not joined: the line breaks there), cases
-/// that did not trim as crosses on the lower edge; `baseline`, if given, as a dashed
-/// line.
+/// that did not trim as crosses on the lower edge; `reference` (label, value), if given,
+/// as a dashed horizontal line (the baseline value, or 4/rev).
 pub fn plot(
     path: &Path,
     title: &str,
     y_label: &str,
     output: &str,
     series: &[(&str, &Sweep)],
-    baseline: Option<f64>,
+    reference: Option<(&str, f64)>,
 ) -> Result<(), PlotError> {
     let all: Vec<&CaseResult> = series.iter().flat_map(|(_, s)| &s.cases).collect();
     let x_range = plots::padded_range(all.iter().map(|c| c.abscissa));
@@ -521,13 +528,13 @@ pub fn plot(
         all.iter()
             .filter(|c| c.status != CaseStatus::NotTrimmed)
             .filter_map(|c| c.outputs.get(output).copied())
-            .chain(baseline),
+            .chain(reference.map(|r| r.1)),
     );
     let mut lines = Vec::new();
     let mut markers = Vec::new();
-    if let Some(b) = baseline {
+    if let Some((label, b)) = reference {
         lines.push(Series {
-            label: "baseline".to_string(),
+            label: label.to_string(),
             points: vec![(x_range.0, b), (x_range.1, b)],
             reference: true,
         });

@@ -185,3 +185,125 @@ fn stability_json_lists_every_mode_with_its_damping() {
     }
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A cheap version of the baseline for the sweep tests: one mode of each bending and
+/// torsion kind and four time elements make each case a fraction of a second.
+fn small_baseline(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
+    )
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v.as_object_mut().unwrap().remove("$schema");
+    v["discretisation"]["modes"] =
+        serde_json::json!({"flap": 1, "lag": 1, "torsion": 1, "axial": 0});
+    v["discretisation"]["time_elements"] = 4.into();
+    let file = dir.join("small.json");
+    std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
+    file
+}
+
+#[test]
+fn sweep_writes_every_case_in_order_with_its_status() {
+    let dir = scratch("sweep");
+    let file = small_baseline(&dir);
+    let out = dir.join("out");
+    let run = rotoropt(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--vary",
+        "ei_lag",
+        "--over",
+        "1.1,1,0.9",
+        "--floquet-steps",
+        "60",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("stdout is JSON");
+    let cases = v["cases"].as_array().unwrap();
+    // In the order given, not the order the threads finish in.
+    let values: Vec<f64> = cases.iter().map(|c| c["value"].as_f64().unwrap()).collect();
+    assert_eq!(values, vec![1.1, 1.0, 0.9]);
+    for c in cases {
+        assert!(["ok", "unstable", "not_trimmed"].contains(&c["status"].as_str().unwrap()));
+        assert!(c["outputs"]["fz_4p"].as_f64().unwrap() > 0.0);
+        assert!(c["max_real_part"].is_f64());
+    }
+    // The unchanged case is the plain analysis of the file.
+    let analyze = rotoropt(&["analyze", file.to_str().unwrap(), "--json"]);
+    let a: serde_json::Value = serde_json::from_slice(&analyze.stdout).unwrap();
+    assert_eq!(cases[1]["outputs"]["fz_4p"], a["hub_loads_4p"]["fz"]);
+    // A softer lag stiffness lowers the lag frequency.
+    let lag = |c: &serde_json::Value| c["outputs"]["frequency_lag_1"].as_f64().unwrap();
+    assert!(lag(&cases[0]) > lag(&cases[1]) && lag(&cases[1]) > lag(&cases[2]));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4, "{csv}");
+    assert!(lines[0].starts_with("series,case,value,abscissa,status"));
+    for file in ["fz_4p.svg", "root_my_3p.svg", "sweep.json"] {
+        assert!(out.join(file).exists(), "{file}");
+    }
+    // A case that cannot trim is kept and marked, not dropped.
+    let failed = rotoropt(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--vary",
+        "gj",
+        "--over",
+        "1",
+        "--max-iterations",
+        "1",
+        "--json",
+    ]);
+    assert!(
+        failed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&failed.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&failed.stdout).unwrap();
+    assert_eq!(v["cases"][0]["status"], "not_trimmed");
+    assert!(
+        v["cases"][0]["error"]
+            .as_str()
+            .unwrap()
+            .contains("converge")
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn sweep_rejects_bad_values_with_what_is_allowed() {
+    for (args, expected) in [
+        (
+            vec!["--vary", "nsm_element", "--over", "0,7"],
+            "value 7: must be an element number from 0 (root) to 4 (tip)",
+        ),
+        (
+            vec!["--vary", "ei_flap", "--over", "0.9:1.1"],
+            "--over 0.9:1.1: expected start:stop:count",
+        ),
+        (
+            vec!["--vary", "cg_offset", "--over=-0.05,0"],
+            "blade.elements[0].cg_offset = -0.05: must lie within the chord",
+        ),
+        (
+            vec!["--vary", "gj", "--over", "1", "--nsm-offset", "0.005"],
+            "go with --vary nsm_element only",
+        ),
+    ] {
+        let mut all = vec!["sweep", "problems/lim-chopra-baseline.json"];
+        all.extend(&args);
+        let out = rotoropt(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"));
+    }
+}

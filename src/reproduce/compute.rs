@@ -1,0 +1,697 @@
+//! The computations of the study, in parallel where they are independent.
+
+use std::collections::BTreeMap;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use indicatif::{MultiProgress, ProgressBar};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::{FLOQUET_STEPS, ReproduceError, bar};
+use crate::analysis::{Analysis, AnalysisReport};
+use crate::optimization::RotorProblem;
+use crate::problem::{DesignKind, DesignVariable, DesignVariableSpec, InflowModel, Problem};
+use crate::response::NewtonSettings;
+use crate::sensitivity::{self, Method, Sensitivities, output_values};
+use crate::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
+use crate::stability::{self, Stability};
+use crate::structure::DofKind;
+use crate::sweep::{self, Case, CaseResult, Sweep, SweepSettings, Variation};
+
+/// The paper's central differences: ±3% of each design variable.
+pub const PAPER_STEP: f64 = 0.03;
+
+/// The added non-structural mass of Figs. 5, 8 and 9: 5% of the blade mass.
+pub const NSM_FRACTION: f64 = 0.05;
+
+/// Chordwise positions of the added mass in Fig. 5 (fractions of chord from the leading
+/// edge): the paper's forward (15%) and aft (35%) positions, and the elastic axis.
+pub const NSM_CHORDS: [f64; 3] = [0.15, 0.25, 0.35];
+
+/// Where the added mass of Figs. 8 and 9 sits (the paper does not say): the element at
+/// 0.7R, where Fig. 5 finds it does most good (0-based, root first).
+pub const FIG89_NSM_ELEMENT: usize = 3;
+
+/// The c.g. positions of Fig. 6, "start:stop:count" in fractions of chord from the
+/// leading edge: 5% to 40% every 2.5%, through the torsion instability near 35%.
+pub const CG_CHORDS: &str = "0.05:0.40:15";
+
+/// The stiffness factors of Fig. 7: 0.7 to 1.3 every 0.05.
+pub const STIFFNESS_FACTORS: &str = "0.7:1.3:13";
+
+/// Numbers of design variables timed for Fig. 4 (the paper's abscissa).
+pub const TIMED_COUNTS: [usize; 5] = [1, 5, 10, 20, 30];
+
+/// Natural frequencies of one design, /rev.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrequencyRow {
+    /// The design, e.g. `ei_flap × 1.2`.
+    pub label: String,
+    /// First flap.
+    pub flap_1: f64,
+    /// First lag.
+    pub lag_1: f64,
+    /// Second lag.
+    pub lag_2: f64,
+    /// First torsion.
+    pub torsion_1: f64,
+}
+
+/// Figs. 2 and 3: derivatives with respect to the six variables of the midspan element,
+/// analytic and by the paper's ±3% central differences.
+#[derive(Debug, Clone, Serialize)]
+pub struct Midspan {
+    /// The element (0-based).
+    pub element: usize,
+    /// The variables' names.
+    pub variables: Vec<String>,
+    /// The central-difference step of each variable.
+    pub steps: Vec<f64>,
+    /// Output → analytic gradient.
+    pub analytic: BTreeMap<String, Vec<f64>>,
+    /// Output → central-difference gradient.
+    pub central: BTreeMap<String, Vec<f64>>,
+    /// Output → its value at the baseline.
+    pub values: BTreeMap<String, f64>,
+}
+
+/// Fig. 4: time for the derivatives against the number of design variables.
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    /// Numbers of design variables.
+    pub counts: Vec<usize>,
+    /// Central differences (2n + 1 trimmed analyses), one run, seconds.
+    pub finite_difference_s: Vec<f64>,
+    /// Direct analytic method (one analysis and n solves), median of three, seconds.
+    pub analytic_s: Vec<f64>,
+    /// One trimmed analysis, median of three, seconds.
+    pub analysis_s: f64,
+    /// Threads of the machine (the timings run on one).
+    pub threads: usize,
+    /// What was measured: "thread CPU time" or "wall time".
+    pub clock: String,
+}
+
+/// How the uniform-stiffness trends at the baseline depend on modelling choices:
+/// d ln(output) / d ln(factor) for a uniform factor on EI flap or EI lag.
+#[derive(Debug, Clone, Serialize)]
+pub struct Robustness {
+    /// The model variant.
+    pub label: String,
+    /// Output → (d ln O/d ln EI_flap, d ln O/d ln EI_lag).
+    pub slopes: BTreeMap<String, (f64, f64)>,
+}
+
+/// The optimisation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Optimisation {
+    /// How the SQP stopped.
+    pub status: SqpStatus,
+    /// Iterations.
+    pub iterations: usize,
+    /// Trimmed analyses (each iteration's gradients counted as one).
+    pub analyses: usize,
+    /// Objective at the optimum (1 at the start).
+    pub objective: f64,
+    /// KKT residual at the optimum.
+    pub kkt: KktResidual,
+    /// The 4P hub loads at the start, in component order.
+    pub start: [f64; 6],
+    /// The 4P hub loads at the optimum.
+    pub end: [f64; 6],
+    /// The optimum as a problem file.
+    pub optimum: Problem,
+    /// Floquet stability of the optimum.
+    pub stability: Stability,
+    /// Every iteration.
+    pub history: Vec<IterationRecord>,
+}
+
+/// Everything the figures and the report are made from.
+pub struct Results {
+    /// The baseline problem.
+    pub problem: Problem,
+    /// Runge–Kutta steps a revolution of the Floquet analyses.
+    pub floquet_steps: usize,
+    /// The baseline analysis (Fig. 1).
+    pub baseline: AnalysisReport,
+    /// The baseline as a sweep case (with its stability).
+    pub baseline_case: CaseResult,
+    /// Frequency statements.
+    pub frequencies: Vec<FrequencyRow>,
+    /// Figs. 2 and 3.
+    pub midspan: Midspan,
+    /// Fig. 4 (run-dependent).
+    pub timing: Timing,
+    /// Fig. 5, one sweep per chordwise position (fraction of chord from the leading edge).
+    pub nsm: Vec<(f64, Sweep)>,
+    /// Fig. 6.
+    pub cg: Sweep,
+    /// Fig. 7, one sweep per stiffness.
+    pub stiffness: Vec<(DesignKind, Sweep)>,
+    /// Figs. 8 and 9: all 30 variables at the baseline and with the added mass.
+    pub derivatives: [Sensitivities; 2],
+    /// Trends of Fig. 7 under modelling variants.
+    pub robustness: Vec<Robustness>,
+    /// The optimisation.
+    pub optimisation: Optimisation,
+}
+
+fn failed(what: &str, e: impl std::fmt::Display) -> ReproduceError {
+    ReproduceError::Failed {
+        what: what.to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// The Newton settings of the study: as `rotoropt sensitivity`, tight enough that central
+/// differences see derivatives rather than convergence noise.
+fn newton() -> NewtonSettings {
+    NewtonSettings {
+        tolerance: 1e-12,
+        ..NewtonSettings::default()
+    }
+}
+
+/// `problem` with exactly `variables` as its design variables.
+fn with_variables(problem: &Problem, variables: &[DesignVariable]) -> Problem {
+    let mut p = problem.clone();
+    p.optimization = None;
+    p.design_variables = variables
+        .iter()
+        .map(|v| DesignVariableSpec {
+            kind: v.kind,
+            elements: Some(vec![v.element]),
+            lower: v.lower,
+            upper: v.upper,
+            scale: Some(v.scale),
+        })
+        .collect();
+    p
+}
+
+/// The sweeps of Figs. 5–7 and the baseline, as one list of cases run together.
+struct Plan {
+    cases: Vec<Case>,
+    /// (what, number of cases) in list order.
+    parts: Vec<(Variation, usize)>,
+}
+
+impl Plan {
+    fn new(problem: &Problem) -> Result<Plan, ReproduceError> {
+        let file = "problems/lim-chopra-baseline.json";
+        let chord = problem.rotor.chord;
+        let axis = problem.blade.elastic_axis_chord;
+        let offset = |at: f64| sweep::round_significant((axis - at) * chord);
+        let mut parts = vec![(Variation::Scale(DesignKind::EiFlap), vec![1.0])];
+        let elements: Vec<f64> = (0..problem.blade.elements.len())
+            .map(|e| e as f64)
+            .collect();
+        for at in NSM_CHORDS {
+            let v = Variation::NsmElement {
+                fraction: NSM_FRACTION,
+                offset: offset(at),
+            };
+            parts.push((v, elements.clone()));
+        }
+        let cg: Vec<f64> = sweep::parse_values(CG_CHORDS)?
+            .into_iter()
+            .map(offset)
+            .collect();
+        parts.push((Variation::CgOffset, cg));
+        let factors = sweep::parse_values(STIFFNESS_FACTORS)?;
+        for kind in [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj] {
+            parts.push((Variation::Scale(kind), factors.clone()));
+        }
+        let mut cases = Vec::new();
+        let mut counts = Vec::new();
+        for (v, values) in parts {
+            cases.extend(sweep::cases(problem, file, v, &values)?);
+            counts.push((v, values.len()));
+        }
+        Ok(Plan {
+            cases,
+            parts: counts,
+        })
+    }
+
+    /// Runs the cases, each distinct problem once (the sweeps pass through the baseline
+    /// several times), in plan order.
+    fn run(&self, settings: &SweepSettings, bar: &ProgressBar) -> Vec<CaseResult> {
+        let mut unique: Vec<Case> = Vec::new();
+        let mut index = Vec::with_capacity(self.cases.len());
+        for c in &self.cases {
+            match unique.iter().position(|u| u.problem == c.problem) {
+                Some(k) => index.push(k),
+                None => {
+                    index.push(unique.len());
+                    unique.push(c.clone());
+                }
+            }
+        }
+        bar.set_length(unique.len() as u64);
+        let results = sweep::run(&unique, settings, &|c| {
+            bar.inc(1);
+            bar.set_message(c.label.clone());
+        });
+        self.cases
+            .iter()
+            .zip(index)
+            .map(|(c, k)| CaseResult {
+                label: c.label.clone(),
+                value: c.value,
+                abscissa: c.abscissa,
+                ..results[k].clone()
+            })
+            .collect()
+    }
+
+    /// The results cut back into sweeps, in plan order.
+    fn split(&self, results: Vec<CaseResult>, floquet_steps: usize) -> Vec<Sweep> {
+        let mut rest = results.into_iter();
+        self.parts
+            .iter()
+            .map(|&(variation, n)| Sweep {
+                variation,
+                axis_label: variation.axis_label(),
+                floquet_steps,
+                cases: rest.by_ref().take(n).collect(),
+            })
+            .collect()
+    }
+}
+
+/// Runs the whole study.
+pub fn run(
+    problem: &Problem,
+    optimization: &Problem,
+    progress: &MultiProgress,
+) -> Result<Results, ReproduceError> {
+    let plan = Plan::new(problem)?;
+    let settings = SweepSettings {
+        newton: newton(),
+        floquet_steps: FLOQUET_STEPS,
+    };
+    let iterations = optimization
+        .optimization
+        .as_ref()
+        .map_or(1, |o| o.max_iterations);
+    let optimisation_bar = bar(progress, iterations, "optimisation");
+    let timing_bar = bar(progress, TIMED_COUNTS.len(), "Fig. 4 timing");
+    let case_bar = bar(progress, plan.cases.len(), "sweeps");
+    let derivative_bar = bar(progress, 4, "derivatives");
+    // The optimisation is one long sequential chain: it gets a thread of its own while
+    // the rest (the timing first, alone on the other, then everything else) shares the
+    // pool.
+    let (optimisation, rest) = rayon::join(
+        || optimise(optimization, &optimisation_bar),
+        || -> Result<_, ReproduceError> {
+            let timing = time_derivatives(problem, &timing_bar)?;
+            let (cases, derivatives) = rayon::join(
+                || plan.run(&settings, &case_bar),
+                || derivative_studies(problem, &derivative_bar),
+            );
+            case_bar.finish_with_message("done");
+            Ok((timing, cases, derivatives?))
+        },
+    );
+    let optimisation = optimisation?;
+    let (timing, cases, (baseline, frequencies, midspan, derivatives, robustness)) = rest?;
+    let mut sweeps = plan.split(cases, FLOQUET_STEPS).into_iter();
+    let mut baseline_case = sweeps
+        .next()
+        .and_then(|s| s.cases.into_iter().next())
+        .expect("the plan starts with the baseline");
+    baseline_case.label = "baseline".to_string();
+    let nsm: Vec<(f64, Sweep)> = NSM_CHORDS
+        .iter()
+        .map(|&at| (at, sweeps.next().expect("one sweep per chord position")))
+        .collect();
+    let cg = sweeps.next().expect("the c.g. sweep");
+    let stiffness = [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj]
+        .into_iter()
+        .map(|k| (k, sweeps.next().expect("one sweep per stiffness")))
+        .collect();
+    Ok(Results {
+        problem: problem.clone(),
+        floquet_steps: FLOQUET_STEPS,
+        baseline,
+        baseline_case,
+        frequencies,
+        midspan,
+        timing,
+        nsm,
+        cg,
+        stiffness,
+        derivatives,
+        robustness,
+        optimisation,
+    })
+}
+
+type Derivatives = (
+    AnalysisReport,
+    Vec<FrequencyRow>,
+    Midspan,
+    [Sensitivities; 2],
+    Vec<Robustness>,
+);
+
+/// The baseline analysis, the frequencies, Figs. 2, 3, 8 and 9 and the robustness of the
+/// stiffness trends.
+fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivatives, ReproduceError> {
+    // Each study ticks the bar as it finishes.
+    fn tick<T>(bar: &ProgressBar, r: T) -> T {
+        bar.inc(1);
+        r
+    }
+    let ((baseline, frequencies), (midspan, (fig89, robustness))) = rayon::join(
+        || {
+            let a = Analysis::run(problem, &newton()).map_err(|e| failed("baseline", e));
+            tick(bar, (a.map(|a| a.report()), frequencies(problem)))
+        },
+        || {
+            rayon::join(
+                || tick(bar, midspan(problem)),
+                || {
+                    rayon::join(
+                        || tick(bar, figs_8_9(problem)),
+                        || tick(bar, robustness(problem)),
+                    )
+                },
+            )
+        },
+    );
+    bar.finish_with_message("done");
+    Ok((baseline?, frequencies?, midspan?, fig89?, robustness?))
+}
+
+fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
+    let scaled = |kind: DesignKind, factor: f64, no_tension_torsion: bool| {
+        let mut p = problem.clone();
+        for e in &mut p.blade.elements {
+            *kind.value_mut(e) *= factor;
+            if no_tension_torsion {
+                e.k_a = 0.0;
+            }
+        }
+        p
+    };
+    let designs = [
+        ("baseline", scaled(DesignKind::EiFlap, 1.0, false)),
+        ("ei_flap × 1.2", scaled(DesignKind::EiFlap, 1.2, false)),
+        ("ei_lag × 1.2", scaled(DesignKind::EiLag, 1.2, false)),
+        ("gj × 1.2", scaled(DesignKind::Gj, 1.2, false)),
+        ("baseline, k_A = 0", scaled(DesignKind::Gj, 1.0, true)),
+        ("gj × 1.2, k_A = 0", scaled(DesignKind::Gj, 1.2, true)),
+    ];
+    designs
+        .into_iter()
+        .map(|(label, p)| {
+            let structure = crate::structure::BladeStructure::from_problem(
+                &p,
+                crate::flight::reference_pitch(&p),
+            );
+            let modes = crate::modes::rotating_modes(&structure, 1.0, &p.discretisation.modes)
+                .map_err(|e| failed(&format!("modes of {label}"), e))?;
+            let summary = modes.summary();
+            let f = |kind: DofKind, index: usize| {
+                summary
+                    .iter()
+                    .find(|m| m.kind == kind && m.kind_index == index)
+                    .map_or(f64::NAN, |m| m.frequency_per_rev)
+            };
+            Ok(FrequencyRow {
+                label: label.to_string(),
+                flap_1: f(DofKind::Flap, 1),
+                lag_1: f(DofKind::Lag, 1),
+                lag_2: f(DofKind::Lag, 2),
+                torsion_1: f(DofKind::Torsion, 1),
+            })
+        })
+        .collect()
+}
+
+/// The outputs of Figs. 2 and 3.
+pub const MIDSPAN_OUTPUTS: [&str; 2] = ["tip_flap_0deg", "fz_4p"];
+
+fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
+    let element = problem.blade.elements.len() / 2;
+    let variables: Vec<DesignVariable> = problem
+        .design_variables()
+        .into_iter()
+        .filter(|v| v.element == element)
+        .collect();
+    let p = with_variables(problem, &variables);
+    let analytic = sensitivity::analytic(&p, Method::Direct, &newton())
+        .map_err(|e| failed("Figs. 2 and 3: analytic derivatives", e))?;
+    // ±3% of the baseline value, as the paper; a variable that is zero at the baseline
+    // (the non-structural mass and the offsets) moves by 3% of its design range instead.
+    let steps: Vec<f64> = variables
+        .iter()
+        .map(|v| {
+            let value = v.kind.value(&problem.blade.elements[v.element]);
+            PAPER_STEP * if value != 0.0 { value.abs() } else { v.scale }
+        })
+        .collect();
+    let runs: Vec<(usize, f64)> = (0..variables.len())
+        .flat_map(|j| [(j, steps[j]), (j, -steps[j])])
+        .collect();
+    let values: Vec<BTreeMap<String, f64>> = runs
+        .par_iter()
+        .map(|&(j, h)| {
+            let v = &variables[j];
+            let mut q = problem.clone();
+            // Through zero for the non-structural mass: the model is smooth there.
+            *v.kind.value_mut(&mut q.blade.elements[v.element]) += h;
+            Analysis::run(&q, &newton())
+                .map(|a| output_values(&a))
+                .map_err(|e| failed(&format!("Figs. 2 and 3: {} {h:+}", v.name()), e))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut out = Midspan {
+        element,
+        variables: variables.iter().map(|v| v.name()).collect(),
+        steps: steps.clone(),
+        analytic: BTreeMap::new(),
+        central: BTreeMap::new(),
+        values: BTreeMap::new(),
+    };
+    for name in MIDSPAN_OUTPUTS {
+        let g = &analytic.outputs[name];
+        out.values.insert(name.to_string(), g.value);
+        out.analytic.insert(name.to_string(), g.gradient.clone());
+        out.central.insert(
+            name.to_string(),
+            (0..variables.len())
+                .map(|j| (values[2 * j][name] - values[2 * j + 1][name]) / (2.0 * steps[j]))
+                .collect(),
+        );
+    }
+    Ok(out)
+}
+
+/// The baseline with the added mass of Figs. 8 and 9.
+pub fn with_added_mass(problem: &Problem) -> Problem {
+    let mut p = problem.clone();
+    p.blade.elements[FIG89_NSM_ELEMENT].nsm += NSM_FRACTION * crate::structure::blade_mass(problem);
+    p
+}
+
+fn figs_8_9(problem: &Problem) -> Result<[Sensitivities; 2], ReproduceError> {
+    let designs = [problem.clone(), with_added_mass(problem)];
+    let mut s: Vec<Sensitivities> = designs
+        .par_iter()
+        .map(|p| {
+            let mut p = p.clone();
+            p.optimization = None;
+            sensitivity::analytic(&p, Method::Direct, &newton())
+                .map_err(|e| failed("Figs. 8 and 9: derivatives", e))
+        })
+        .collect::<Result<_, _>>()?;
+    let with_mass = s.pop().expect("two designs");
+    let baseline = s.pop().expect("two designs");
+    Ok([baseline, with_mass])
+}
+
+/// The outputs whose stiffness trends are checked under modelling variants.
+pub const ROBUSTNESS_OUTPUTS: [&str; 3] = ["fz_4p", "mx_4p", "root_my_3p"];
+
+fn robustness(problem: &Problem) -> Result<Vec<Robustness>, ReproduceError> {
+    type Change = fn(&mut Problem);
+    let variants: [(&str, Change); 6] = [
+        (
+            "the paper's discretisation (2 flap, 2 lag, 2 torsion, 2 axial modes; 6 quartic time elements)",
+            |_| {},
+        ),
+        (
+            "4 flap, 4 lag, 3 torsion, 2 axial modes; 12 time elements of order 6",
+            |p| {
+                let d = &mut p.discretisation;
+                (d.modes.flap, d.modes.lag, d.modes.torsion) = (4, 4, 3);
+                (d.time_elements, d.time_order) = (12, 6);
+            },
+        ),
+        ("uniform inflow", |p| p.flight.inflow = InflowModel::Uniform),
+        ("Pitt–Peters inflow", |p| {
+            p.flight.inflow = InflowModel::PittPeters
+        }),
+        ("no tension–torsion term (k_A = 0)", |p| {
+            p.blade.elements.iter_mut().for_each(|e| e.k_a = 0.0)
+        }),
+        ("EA × 10", |p| {
+            p.blade.elements.iter_mut().for_each(|e| e.ea *= 10.0)
+        }),
+    ];
+    let variables: Vec<DesignVariable> = problem
+        .design_variables()
+        .into_iter()
+        .filter(|v| matches!(v.kind, DesignKind::EiFlap | DesignKind::EiLag))
+        .collect();
+    variants
+        .par_iter()
+        .map(|(label, change)| {
+            let mut p = with_variables(problem, &variables);
+            change(&mut p);
+            let s = sensitivity::analytic(&p, Method::Direct, &newton())
+                .map_err(|e| failed(&format!("stiffness trends with {label}"), e))?;
+            let slopes = ROBUSTNESS_OUTPUTS
+                .iter()
+                .map(|&name| {
+                    let g = &s.outputs[name];
+                    let slope = |kind: DesignKind| {
+                        variables
+                            .iter()
+                            .zip(&g.gradient)
+                            .filter(|(v, _)| v.kind == kind)
+                            .map(|(v, d)| d * v.kind.value(&p.blade.elements[v.element]))
+                            .sum::<f64>()
+                            / g.value
+                    };
+                    (
+                        name.to_string(),
+                        (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)),
+                    )
+                })
+                .collect();
+            Ok(Robustness {
+                label: label.to_string(),
+                slopes,
+            })
+        })
+        .collect()
+}
+
+/// The CPU time of the calling thread, seconds, where the system tells it (Linux:
+/// /proc/thread-self/stat, in USER_HZ = 100 ticks a second); `None` elsewhere.
+fn thread_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count from
+    // after it. utime and stime are fields 14 and 15, the 12th and 13th after it.
+    let rest: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks: f64 = rest.get(11)?.parse::<f64>().ok()? + rest.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Times `f`: the thread's CPU time where available, as the paper's CPU times (and
+/// because the machine may be shared: wall time then counts the others' work), else
+/// the wall time.
+fn time(f: &mut dyn FnMut() -> Result<(), ReproduceError>) -> Result<f64, ReproduceError> {
+    let (cpu, wall) = (thread_cpu_seconds(), Instant::now());
+    f()?;
+    Ok(match (cpu, thread_cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// The median of three timings of `f`.
+fn median_time(mut f: impl FnMut() -> Result<(), ReproduceError>) -> Result<f64, ReproduceError> {
+    let mut t = Vec::new();
+    for _ in 0..3 {
+        t.push(time(&mut f)?);
+    }
+    t.sort_by(f64::total_cmp);
+    Ok(t[1])
+}
+
+fn time_derivatives(problem: &Problem, bar: &ProgressBar) -> Result<Timing, ReproduceError> {
+    let all = problem.design_variables();
+    let analysis_s = median_time(|| {
+        Analysis::run(problem, &newton())
+            .map(|_| ())
+            .map_err(|e| failed("Fig. 4: analysis", e))
+    })?;
+    let mut timing = Timing {
+        counts: Vec::new(),
+        finite_difference_s: Vec::new(),
+        analytic_s: Vec::new(),
+        analysis_s,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        clock: if thread_cpu_seconds().is_some() {
+            "thread CPU time"
+        } else {
+            "wall time"
+        }
+        .to_string(),
+    };
+    for n in TIMED_COUNTS.into_iter().filter(|&n| n <= all.len()) {
+        bar.set_message(format!("{n} variables"));
+        let p = with_variables(problem, &all[..n]);
+        let analytic = median_time(|| {
+            sensitivity::analytic(&p, Method::Direct, &newton())
+                .map(|_| ())
+                .map_err(|e| failed("Fig. 4: analytic derivatives", e))
+        })?;
+        let fd = time(&mut || {
+            sensitivity::finite_difference(&p, PAPER_STEP, &newton(), &mut |_, _| {})
+                .map(|_| ())
+                .map_err(|e| failed("Fig. 4: central differences", e))
+        })?;
+        timing.counts.push(n);
+        timing.analytic_s.push(analytic);
+        timing.finite_difference_s.push(fd);
+        bar.inc(1);
+    }
+    bar.finish_with_message("done");
+    Ok(timing)
+}
+
+fn optimise(problem: &Problem, bar: &ProgressBar) -> Result<Optimisation, ReproduceError> {
+    let what = "the optimisation (problems/lim-chopra-optimization.json)";
+    let mut rotor = RotorProblem::new(problem).map_err(|e| failed(what, e))?;
+    let sqp = Sqp::new(rotor.settings());
+    let x0 = rotor.start_values();
+    let mut state = sqp.start(&mut rotor, &x0).map_err(|e| failed(what, e))?;
+    let mut history = Vec::new();
+    let status = sqp
+        .run(&mut rotor, &mut state, |_, record| {
+            history.push(record.clone());
+            bar.set_position(record.iteration as u64);
+            bar.set_message(format!("objective {:.4}", record.objective));
+            ControlFlow::Continue(())
+        })
+        .map_err(|e| failed(what, e))?;
+    bar.finish_with_message("done");
+    let optimum = rotor.problem_at(&state.x());
+    let loads = |p: &Problem| -> Result<(Analysis, [f64; 6]), ReproduceError> {
+        let a = Analysis::run(p, &newton()).map_err(|e| failed(what, e))?;
+        let l = a.report().hub_loads_4p.to_array();
+        Ok((a, l))
+    };
+    let (_, start) = loads(problem)?;
+    let (end_analysis, end) = loads(&optimum)?;
+    Ok(Optimisation {
+        status,
+        iterations: state.iteration(),
+        analyses: rotor.analyses,
+        objective: state.objective(),
+        kkt: state.kkt(),
+        start,
+        end,
+        stability: stability::stability(&end_analysis, FLOQUET_STEPS, false),
+        optimum,
+        history,
+    })
+}
