@@ -331,7 +331,12 @@ pub fn run(
     let cg = sweeps.next().expect("the c.g. sweep");
     let stiffness = [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj]
         .into_iter()
-        .map(|k| (k, sweeps.next().expect("one sweep per stiffness")))
+        .map(|k| {
+            let mut s = sweeps.next().expect("one sweep per stiffness");
+            // Drawn together: one axis for the three.
+            s.axis_label = "stiffness over its baseline value".to_string();
+            (k, s)
+        })
         .collect();
     Ok(Results {
         problem: problem.clone(),
