@@ -985,23 +985,76 @@ struct DesignRow {
     frequencies: std::collections::BTreeMap<String, f64>,
     trim: rotoropt::analysis::TrimReport,
     hub_loads_4p: rotoropt::analysis::Loads,
+    /// Damping ratio of each flap, lag and torsion exponent (Floquet, or hover
+    /// eigenanalysis), by label.
+    damping: std::collections::BTreeMap<String, f64>,
+    /// The objective of the first optimisation problem among the files, at this design's
+    /// values of its design variables.
+    objective: Option<f64>,
+    /// That problem's constraints g ≤ 0 at this design, by name.
+    constraints: std::collections::BTreeMap<String, f64>,
 }
 
+/// Steps a revolution for the Floquet analysis of `compare` (180 resolve the flap, lag
+/// and torsion exponents to 1e-5 of the 720-step result).
+const COMPARE_FLOQUET_STEPS: usize = 180;
+
 fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<(), CliError> {
-    use rotoropt::optimization::{autorotational_inertia, blade_mass};
+    use rotoropt::optimization::{RotorProblem, autorotational_inertia, blade_mass};
+    use rotoropt::sqp::NlpProblem;
+    let problems = files
+        .iter()
+        .map(|f| Problem::from_file(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The objective and constraints are those of the first file with an optimisation
+    // section, evaluated at every design's values of its design variables.
+    let mut rotor = match problems
+        .iter()
+        .zip(files)
+        .find(|(p, _)| p.optimization.is_some())
+    {
+        Some((p, f)) => Some((
+            RotorProblem::new(p).map_err(|m| CliError::Usage(format!("{}: {m}", f.display())))?,
+            rotoropt::optimization::constraint_names(p),
+        )),
+        None => None,
+    };
     let mut rows = Vec::new();
     let bar = indicatif::ProgressBar::new(files.len() as u64);
-    for file in files {
-        let problem = Problem::from_file(file)?;
+    for (file, problem) in files.iter().zip(&problems) {
         let name = file.display().to_string();
         bar.set_message(name.clone());
-        let analysis = Analysis::run(&problem, &NewtonSettings::default()).map_err(|source| {
+        let analysis = Analysis::run(problem, &NewtonSettings::default()).map_err(|source| {
             CliError::Response {
                 file: name.clone(),
                 source,
             }
         })?;
         let report = analysis.report();
+        let mut damping = std::collections::BTreeMap::new();
+        for m in rotoropt::stability::stability(&analysis, COMPARE_FLOQUET_STEPS, false).modes {
+            if m.kind != rotoropt::structure::DofKind::Axial {
+                damping
+                    .entry(format!("{:?} {}", m.kind, m.index).to_lowercase())
+                    .or_insert(m.damping_ratio);
+            }
+        }
+        let (mut objective, mut constraints) = (None, std::collections::BTreeMap::new());
+        if let Some((rotor, names)) = &mut rotor {
+            let n = problem.blade.elements.len();
+            if rotor.variables().iter().all(|v| v.element < n) {
+                let x: Vec<f64> = rotor
+                    .variables()
+                    .iter()
+                    .map(|v| v.kind.value(&problem.blade.elements[v.element]))
+                    .collect();
+                let values = rotor
+                    .evaluate(&x)
+                    .map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
+                objective = Some(values.objective);
+                constraints = names.iter().cloned().zip(values.inequality).collect();
+            }
+        }
         let mut properties = std::collections::BTreeMap::new();
         for p in Property::ALL {
             properties.insert(
@@ -1012,8 +1065,8 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
         rows.push(DesignRow {
             file: name,
             properties,
-            mass: blade_mass(&problem),
-            inertia: autorotational_inertia(&problem),
+            mass: blade_mass(problem),
+            inertia: autorotational_inertia(problem),
             frequencies: report
                 .modes
                 .iter()
@@ -1026,6 +1079,9 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
                 .collect(),
             trim: report.trim,
             hub_loads_4p: report.hub_loads_4p,
+            damping,
+            objective,
+            constraints,
         });
         bar.inc(1);
     }
@@ -1091,6 +1147,32 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
                 &format!("{c} 4P"),
                 rows.iter().map(|r| r.hub_loads_4p.to_array()[k]).collect(),
             );
+        }
+        for mode in first.damping.keys() {
+            line(
+                &format!("{mode} damping"),
+                rows.iter()
+                    .map(|r| r.damping.get(mode).copied().unwrap_or(f64::NAN))
+                    .collect(),
+            );
+        }
+        if rows.iter().any(|r| r.objective.is_some()) {
+            line(
+                "objective",
+                rows.iter()
+                    .map(|r| r.objective.unwrap_or(f64::NAN))
+                    .collect(),
+            );
+        }
+        if let Some((_, names)) = &rotor {
+            for c in names {
+                line(
+                    &format!("g: {c}"),
+                    rows.iter()
+                        .map(|r| r.constraints.get(c).copied().unwrap_or(f64::NAN))
+                        .collect(),
+                );
+            }
         }
         for (name, values) in &first.properties {
             for e in 0..values.len() {

@@ -325,7 +325,8 @@ pub struct CaseResult {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub iterations: Option<usize>,
     /// Every output of the analysis by name (as `rotoropt sensitivity` names them:
-    /// `fz_4p`, `root_my_3p`, `frequency_lag_2`, …); empty when the case did not trim.
+    /// `fz_4p`, `root_my_3p`, `frequency_lag_2`, …, with the stability's
+    /// `damping_ratio_torsion_1`, `real_part_lag_1`, …); empty when the case did not trim.
     pub outputs: BTreeMap<String, f64>,
     /// The largest real part of the Floquet exponents, /rev (positive: unstable).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -384,6 +385,11 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
     result.iterations = Some(analysis.solution.history.len() - 1);
     result.outputs = output_values(&analysis);
     let s = stability::stability(&analysis, settings.floquet_steps, false);
+    // The damping of each mode is an output like the others, so that `--plot
+    // damping_ratio_torsion_1` draws damping against the parameter.
+    result
+        .outputs
+        .extend(stability::sensitivity::output_values(&s));
     if let Some(worst) = s
         .modes
         .iter()

@@ -1344,6 +1344,12 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
 fn optimisation(r: &Results, out: &mut Vec<Statement>) {
     let section = "Optimisation";
     let o = &r.optimisation;
+    let problem = crate::problem::Problem::from_json(
+        super::OPTIMIZATION,
+        "problems/lim-chopra-optimization.json",
+    )
+    .expect("the shipped optimisation problem is valid");
+    let constraints = crate::optimization::constraint_names(&problem).join(", ");
     for (k, c) in crate::analysis::COMPONENTS.iter().enumerate() {
         let reduction = -change(o.start[k], o.end[k]);
         push(
@@ -1362,11 +1368,11 @@ fn optimisation(r: &Results, out: &mut Vec<Statement>) {
             } else {
                 Verdict::Disagrees
             },
-            "agrees inside the published range, partly if reduced outside it; our problem is \
-             not theirs: equal weights on the six normalised loads, our frequency bands, mass \
-             and inertia limits, and no stability constraint (the c.g. is kept at or ahead of \
-             the elastic axis instead)"
-                .to_string(),
+            format!(
+                "agrees inside the published range, partly if reduced outside it; our problem \
+                 is not theirs: equal weights on the six normalised loads, and our constraints \
+                 ({constraints})"
+            ),
         );
     }
     let converged = o.status.is_converged();
@@ -1417,8 +1423,8 @@ fn optimisation(r: &Results, out: &mut Vec<Statement>) {
             Verdict::Disagrees
         },
         format!(
-            "Floquet with {} steps a revolution, checked after the run (stability is not a \
-             constraint of our optimiser yet)",
+            "Floquet with {} steps a revolution in forward flight, checked after the run (the \
+             optimiser's damping constraints are in hover)",
             r.floquet_steps
         ),
     );
