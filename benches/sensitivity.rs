@@ -8,7 +8,7 @@
 
 use std::time::{Duration, Instant};
 
-use rotoropt::problem::{DesignVariableSpec, Problem};
+use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{self, Method};
 
@@ -31,16 +31,7 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|");
     for n in [1, 5, 10, 20, 30] {
         let mut p = base.clone();
-        p.design_variables = all[..n]
-            .iter()
-            .map(|v| DesignVariableSpec {
-                kind: v.kind,
-                elements: Some(vec![v.element]),
-                lower: v.lower,
-                upper: v.upper,
-                scale: Some(v.scale),
-            })
-            .collect();
+        p.design_variables = all[..n].iter().map(|v| v.spec()).collect();
         let time = |f: &dyn Fn()| {
             let start = Instant::now();
             f();

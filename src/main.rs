@@ -1511,18 +1511,10 @@ fn draw_analysis(dir: &Path, analysis: &Analysis) -> Result<(), CliError> {
             .map(|h| h.amplitude()[component])
             .collect()
     };
-    plots::bar_chart(
+    plots::root_load_harmonics(
         &dir.join("root_load_harmonics.svg"),
-        &plots::BarChart {
-            title: "Harmonics of the blade root loads, rotating frame",
-            y_label: "amplitude (m0Ω²R², m0Ω²R³)",
-            categories: (1..=6).map(|n| format!("{n}P")).collect(),
-            series: vec![
-                ("F_xR radial shear".to_string(), pick(0)),
-                ("F_zR vertical shear".to_string(), pick(2)),
-                ("M_yR flap moment".to_string(), pick(4)),
-            ],
-        },
+        "Harmonics of the blade root loads, rotating frame",
+        &pick,
     )?;
     Ok(())
 }

@@ -299,3 +299,26 @@ pub fn bar_chart(path: &Path, chart: &BarChart) -> Result<(), PlotError> {
     root.present().map_err(|e| fail(&e))?;
     Ok(())
 }
+
+/// The paper's Fig. 1: harmonics 1P–6P of one blade's radial and vertical root shears and
+/// flap moment in the rotating frame; `amplitudes(component)` gives the six amplitudes of
+/// a root-load component (0 radial shear, 2 vertical shear, 4 flap moment).
+pub fn root_load_harmonics(
+    path: &Path,
+    title: &str,
+    amplitudes: &dyn Fn(usize) -> Vec<f64>,
+) -> Result<(), PlotError> {
+    bar_chart(
+        path,
+        &BarChart {
+            title,
+            y_label: "amplitude (m0Ω²R², m0Ω²R³)",
+            categories: (1..=6).map(|n| format!("{n}P")).collect(),
+            series: vec![
+                ("F_xR radial shear".to_string(), amplitudes(0)),
+                ("F_zR vertical shear".to_string(), amplitudes(2)),
+                ("M_yR flap moment".to_string(), amplitudes(4)),
+            ],
+        },
+    )
+}

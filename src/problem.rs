@@ -325,6 +325,17 @@ impl DesignVariable {
     pub fn name(&self) -> String {
         format!("{}[{}]", self.kind.name(), self.element)
     }
+
+    /// The problem-file entry naming this one variable alone.
+    pub fn spec(&self) -> DesignVariableSpec {
+        DesignVariableSpec {
+            kind: self.kind,
+            elements: Some(vec![self.element]),
+            lower: self.lower,
+            upper: self.upper,
+            scale: Some(self.scale),
+        }
+    }
 }
 
 /// The hub type: how the blade is attached at the root.

@@ -11,7 +11,7 @@ use serde::Serialize;
 use super::{FLOQUET_STEPS, ReproduceError, bar};
 use crate::analysis::{Analysis, AnalysisReport};
 use crate::optimization::RotorProblem;
-use crate::problem::{DesignKind, DesignVariable, DesignVariableSpec, InflowModel, Problem};
+use crate::problem::{DesignKind, DesignVariable, InflowModel, Problem};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, Method, Sensitivities, output_values};
 use crate::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
@@ -178,16 +178,7 @@ fn newton() -> NewtonSettings {
 fn with_variables(problem: &Problem, variables: &[DesignVariable]) -> Problem {
     let mut p = problem.clone();
     p.optimization = None;
-    p.design_variables = variables
-        .iter()
-        .map(|v| DesignVariableSpec {
-            kind: v.kind,
-            elements: Some(vec![v.element]),
-            lower: v.lower,
-            upper: v.upper,
-            scale: Some(v.scale),
-        })
-        .collect();
+    p.design_variables = variables.iter().map(DesignVariable::spec).collect();
     p
 }
 

@@ -105,18 +105,10 @@ fn fig1(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
             .map(|n| r.baseline.root_load_harmonics[&format!("{n}p")].to_array()[k])
             .collect()
     };
-    plots::bar_chart(
+    plots::root_load_harmonics(
         &w.path("fig1_root_load_harmonics.svg"),
-        &BarChart {
-            title: "Fig. 1: harmonics of the blade root loads, rotating frame",
-            y_label: "amplitude (m0Ω²R², m0Ω²R³)",
-            categories: (1..=6).map(|n| format!("{n}P")).collect(),
-            series: vec![
-                ("F_xR radial shear".to_string(), pick(0)),
-                ("F_zR vertical shear".to_string(), pick(2)),
-                ("M_yR flap moment".to_string(), pick(4)),
-            ],
-        },
+        "Fig. 1: harmonics of the blade root loads, rotating frame",
+        &pick,
     )?;
     Ok(())
 }
