@@ -94,6 +94,9 @@ enum VaryArg {
     EiLag,
     /// Uniform scaling of GJ (values: factors on the baseline).
     Gj,
+    /// The weight coefficient over solidity C_W/σ (values: C_W/σ), and with it the
+    /// trimmed collective.
+    WeightCoefficient,
 }
 
 #[derive(Subcommand)]
@@ -836,6 +839,7 @@ fn run_sweep(
         VaryArg::EiFlap => Variation::Scale(DesignKind::EiFlap),
         VaryArg::EiLag => Variation::Scale(DesignKind::EiLag),
         VaryArg::Gj => Variation::Scale(DesignKind::Gj),
+        VaryArg::WeightCoefficient => Variation::Weight,
     };
     if settings.floquet_steps < 16 {
         return Err(CliError::Usage(format!(

@@ -39,6 +39,10 @@ pub enum Variation {
     /// A stiffness (`ei_flap`, `ei_lag` or `gj`) of every element multiplied by each
     /// value.
     Scale(DesignKind),
+    /// The weight coefficient over solidity C_W/σ set to each value: the trimmed
+    /// collective follows (each case's `theta_75_deg` output), so this is the sweep over
+    /// collective pitch of a trimmed rotor.
+    Weight,
 }
 
 impl Variation {
@@ -48,6 +52,7 @@ impl Variation {
             Variation::NsmElement { .. } => "nsm_element",
             Variation::CgOffset => "cg_offset",
             Variation::Scale(kind) => kind.name(),
+            Variation::Weight => "weight_coefficient",
         }
     }
 
@@ -57,6 +62,7 @@ impl Variation {
             Variation::NsmElement { .. } => "spanwise position of the added mass, x/R".to_string(),
             Variation::CgOffset => "blade c.g., % chord from the leading edge".to_string(),
             Variation::Scale(kind) => format!("{0} / {0} (baseline)", kind.name()),
+            Variation::Weight => "weight coefficient over solidity C_W/σ".to_string(),
         }
     }
 }
@@ -252,6 +258,11 @@ pub fn cases(
                     *kind.value_mut(e) *= value;
                 }
                 (format!("{} × {value}", kind.name()), value)
+            }
+            Variation::Weight => {
+                // The flight's own validation gives the allowed range.
+                p.flight.weight_coefficient_over_solidity = value;
+                (format!("C_W/σ = {value}"), value)
             }
         };
         p.validate(&format!("{file} (sweep case {label})"))?;
@@ -667,5 +678,15 @@ mod tests {
         // Scaling past the optimiser's bounds is allowed.
         let c = cases(&base, "b.json", Variation::Scale(DesignKind::EiLag), &[0.5]).unwrap();
         assert_eq!(c[0].problem.blade.elements[4].ei_lag, 0.5 * 0.0268);
+        let c = cases(&base, "b.json", Variation::Weight, &[0.09]).unwrap();
+        assert_eq!(c[0].problem.flight.weight_coefficient_over_solidity, 0.09);
+        assert_eq!(c[0].problem.blade, base.blade);
+        let err = cases(&base, "b.json", Variation::Weight, &[0.5])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("weight_coefficient_over_solidity") && err.contains("(0, 0.2)"),
+            "{err}"
+        );
     }
 }
