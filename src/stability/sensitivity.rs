@@ -3,7 +3,7 @@
 //! The design changes the modes, the stretched equilibrium and the section (the design
 //! tangent), and through them the periodic response and trim (their total derivatives
 //! dz/dD from the direct solve, [`crate::sensitivity::direct_solves`]), hence A(ψ)
-//! ([`ForwardFlight::linearised_derivative`], exact, no Hessian). In forward flight the
+//! ([`crate::response::ForwardFlight::linearised_derivative`], exact, no Hessian). In forward flight the
 //! Runge–Kutta recursion for the transition matrix Φ is differentiated stage by stage, so
 //! dΦ is the exact derivative of the discrete Φ; in hover A's own derivative is used.
 //! An eigenvalue z with right and left eigenvectors x and y (yᴴΦ = zyᴴ, from the
