@@ -141,16 +141,7 @@ pub type Damping = BTreeMap<StabilityCase, BTreeMap<String, Gradient>>;
 
 /// The stability cases the constraints need, each once.
 pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
-    let mut cases: Vec<StabilityCase> = constraints
-        .iter()
-        .filter_map(|c| match *c {
-            Constraint::DampingMin { flight, steps, .. } => Some(match flight {
-                StabilityFlight::Hover => (flight, 0),
-                StabilityFlight::ForwardFlight => (flight, steps),
-            }),
-            _ => None,
-        })
-        .collect();
+    let mut cases: Vec<StabilityCase> = constraints.iter().filter_map(Constraint::case).collect();
     cases.sort();
     cases.dedup();
     cases
@@ -166,9 +157,15 @@ pub fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
 }
 
 impl Constraint {
-    /// The stability case of a damping constraint.
+    /// The stability case of a damping constraint (hover has no Floquet steps).
     fn case(&self) -> Option<StabilityCase> {
-        stability_cases(std::slice::from_ref(self)).first().copied()
+        match *self {
+            Constraint::DampingMin { flight, steps, .. } => Some(match flight {
+                StabilityFlight::Hover => (flight, 0),
+                StabilityFlight::ForwardFlight => (flight, steps),
+            }),
+            _ => None,
+        }
     }
 
     /// The damping ratio output a damping constraint reads, from its case.

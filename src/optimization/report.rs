@@ -268,7 +268,7 @@ fn draw_history(
     plots::line_chart(
         &out.join("constraint_history.svg"),
         &LineChart {
-            title: "Constraints g ≤ 0 (frequencies in /rev, mass and inertia as ratios)",
+            title: "Constraints g ≤ 0 (frequencies in /rev, damping, mass and inertia as ratios)",
             x_label: "SQP iteration",
             y_label: "g",
             x_range: (0.0, last),

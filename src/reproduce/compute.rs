@@ -158,6 +158,19 @@ pub struct Results {
     pub optimisation: Optimisation,
 }
 
+impl Results {
+    /// The scales of the midspan element's design variables, in the problem's order (the
+    /// derivatives of Figs. 2 and 3 are shown scaled by them).
+    pub fn midspan_scales(&self) -> Vec<f64> {
+        self.problem
+            .design_variables()
+            .into_iter()
+            .filter(|v| v.element == self.midspan.element)
+            .map(|v| v.scale)
+            .collect()
+    }
+}
+
 fn failed(what: &str, e: impl std::fmt::Display) -> ReproduceError {
     ReproduceError::Failed {
         what: what.to_string(),

@@ -115,13 +115,7 @@ fn fig1(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
 
 fn figs_2_3(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
     let m = &r.midspan;
-    let scales: Vec<f64> = r
-        .problem
-        .design_variables()
-        .into_iter()
-        .filter(|v| v.element == m.element)
-        .map(|v| v.scale)
-        .collect();
+    let scales = r.midspan_scales();
     for (output, (file, title)) in MIDSPAN_OUTPUTS.iter().zip([
         (
             "fig2_tip_flap_derivatives",

@@ -369,13 +369,7 @@ fn fig1(r: &Results, out: &mut Vec<Statement>) {
 
 fn figs_2_3(r: &Results, out: &mut Vec<Statement>) {
     let m = &r.midspan;
-    let scales: Vec<f64> = r
-        .problem
-        .design_variables()
-        .into_iter()
-        .filter(|v| v.element == m.element)
-        .map(|v| v.scale)
-        .collect();
+    let scales = r.midspan_scales();
     for (output, what) in [
         (
             "tip_flap_0deg",
