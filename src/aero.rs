@@ -162,6 +162,23 @@ pub fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
         * (0.5 * aero.apparent_mass)
 }
 
+/// The apparent-mass energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed
+/// form, with the rates' directions of [`crate::structure::element::rate_directions`].
+pub fn apparent_mass_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
+    aero: &AeroSection,
+    motion: &SectionMotion<S>,
+    directions: &[[Vec3<S>; 3]; 6],
+) -> [S; 6] {
+    let (normal, rotation) = apparent_mass_rates(aero, motion);
+    let mid = aero.mid_chord();
+    let spin = aero.chord * aero.chord / 32.0;
+    directions.map(|[d0, da, _]| {
+        let d_mid: Vec3<S> = std::array::from_fn(|i| d0[i] + da[i] * mid);
+        (normal * dot(&d_mid, &motion.b) + rotation * dot(&da, &motion.b) * spin)
+            * aero.apparent_mass
+    })
+}
+
 /// Normal velocity of the mid-chord and turning rate of the chord, relative to the
 /// rotating frame.
 fn apparent_mass_rates<S: DualNum<Primitive = f64> + Copy>(

@@ -10,10 +10,10 @@ use crate::flight::Trim;
 use crate::hub_loads::{self, Harmonic, HubLoads};
 use crate::modes::ModeSummary;
 use crate::problem::Problem;
-use nalgebra::DVector;
 
 use crate::response::{
-    BladeLoadsAt, Factorised, ForwardFlight, NewtonSettings, NewtonStep, ResponseError, Solution,
+    AccelerationAt, BladeLoadsAt, ForwardFlight, NewtonSettings, NewtonStep, ResponseError,
+    Solution,
 };
 use crate::stability::Stability;
 
@@ -127,7 +127,7 @@ pub struct Analysis {
     pub hub_loads: HubLoads,
     /// The modal accelerations and factorised modal mass matrices at the force-summation
     /// points (what the hub loads were computed with; the sensitivities reuse them).
-    pub accelerations: Vec<(DVector<f64>, Factorised)>,
+    pub accelerations: Vec<AccelerationAt>,
     /// The blade loads with their state derivatives at the force-summation points.
     pub blade_loads: Vec<BladeLoadsAt>,
 }

@@ -300,6 +300,51 @@ pub fn kinetic_energy<S: DualNum<Primitive = f64> + Copy>(
         * 0.5
 }
 
+/// The section's rates' directions: for each rate variable ḟ_r (u̇, v̇, v̇′, ẇ, ẇ′, φ̇, in
+/// the order of the rate fields), ∂/∂ḟ_r of the elastic axis's velocity and of the rates
+/// of a and b, in hub axes. The velocities are linear in the rates, so these depend on the
+/// displacements only; they are what turns the kinetic energy's quadratic form into its
+/// gradient in the rates in closed form.
+pub fn rate_directions<S: DualNum<Primitive = f64> + Copy>(
+    f: &[S; FIELDS],
+    station: &Station<S>,
+) -> [[Vec3<S>; 3]; 6] {
+    use field::*;
+    let theta = station.pitch + f[PHI];
+    let (s1, c1) = (theta.sin(), theta.cos());
+    let (o, l) = (S::zero(), S::one());
+    let a = [-f[V1] * c1 - f[W1] * s1, c1, s1];
+    let b = [f[V1] * s1 - f[W1] * c1, -s1, c1];
+    let minus_a = a.map(|x| -x);
+    let zero = [o; 3];
+    let blade: [[Vec3<S>; 3]; 6] = [
+        [[l, o, o], zero, zero],
+        [[o, l, o], zero, zero],
+        [zero, [-c1, o, o], [s1, o, o]],
+        [[o, o, l], zero, zero],
+        [zero, [-s1, o, o], [-c1, o, o]],
+        // A twist rate turns a towards b and b towards −a.
+        [zero, b, minus_a],
+    ];
+    blade.map(|r| r.map(|x| precone(&x, station)))
+}
+
+/// The kinetic energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed form
+/// from the section motion: ∂T/∂ḟ_r = Σ (∂V/∂ḟ_r)·(∂T/∂V) over the velocities v₀, v_a, v_b
+/// of [`kinetic_energy`]. Linear in the mass moments, like the energy.
+pub fn kinetic_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
+    m: &SectionMotion<S>,
+    directions: &[[Vec3<S>; 3]; 6],
+    moments: &MassMoments<S>,
+) -> [S; 6] {
+    // ∂T/∂v₀, ∂T/∂v_a, ∂T/∂v_b.
+    let p0: Vec3<S> = std::array::from_fn(|i| moments.mass * m.v0[i] + moments.first * m.va[i]);
+    let pa: Vec3<S> =
+        std::array::from_fn(|i| moments.first * m.v0[i] + moments.chordwise * m.va[i]);
+    let pb: Vec3<S> = m.vb.map(|x| x * moments.flapwise);
+    directions.map(|[d0, da, db]| dot(&d0, &p0) + dot(&da, &pa) + dot(&db, &pb))
+}
+
 /// Linear momentum ∫ρV dA and angular momentum about the hub centre ∫ρ r × V dA per unit
 /// length (or of a point mass), inertial, in rotating axes: what force summation needs.
 pub fn momentum<S: DualNum<Primitive = f64> + Copy>(
@@ -354,6 +399,38 @@ pub fn strain_density<S: DualNum<Primitive = f64> + Copy>(
         + section.ei_flap * kappa_flap * kappa_flap
         + section.gj * f[PHI1] * f[PHI1])
         * 0.5
+}
+
+/// The strain energy's gradient in the fields, in closed form: through the axial strain
+/// ε, the two curvatures and the twist rate, whose derivatives are short.
+pub fn strain_gradient<S: DualNum<Primitive = f64> + Copy>(
+    f: &[S; FIELDS],
+    section: &Section<S>,
+    station: &Station<S>,
+) -> [S; FIELDS] {
+    use field::*;
+    let theta = station.pitch + f[PHI];
+    let (s1, c1) = (theta.sin(), theta.cos());
+    let eps = f[U1] + (f[V1] * f[V1] + f[W1] * f[W1]) * 0.5;
+    let kappa_lag = f[V2] * c1 + f[W2] * s1;
+    let kappa_flap = -f[V2] * s1 + f[W2] * c1;
+    let ea = section.ea;
+    let ka2 = ea * section.k_a * section.k_a;
+    let twist = station.twist_rate * f[PHI1] * 2.0 + f[PHI1] * f[PHI1];
+    // ∂U/∂ε, ∂U/∂κ_lag, ∂U/∂κ_flap, ∂U/∂φ′.
+    let normal = ea * eps - ea * section.tension_offset * kappa_lag + ka2 * twist * 0.5;
+    let lag = section.ei_lag * kappa_lag - ea * section.tension_offset * eps;
+    let flap = section.ei_flap * kappa_flap;
+    let mut g = [S::zero(); FIELDS];
+    g[U1] = normal;
+    g[V1] = normal * f[V1];
+    g[W1] = normal * f[W1];
+    g[V2] = lag * c1 - flap * s1;
+    g[W2] = lag * s1 + flap * c1;
+    // ∂κ_lag/∂θ = κ_flap, ∂κ_flap/∂θ = −κ_lag.
+    g[PHI] = lag * kappa_flap - flap * kappa_lag;
+    g[PHI1] = ka2 * eps * (station.twist_rate + f[PHI1]) + section.gj * f[PHI1];
+    g
 }
 
 /// Lagrangian density L = T − U of a structural section.
@@ -924,6 +1001,56 @@ mod tests {
         assert!((f[field::V] - x.powi(3)).abs() < 1e-14);
         assert!((f[field::V1] - 3.0 * x * x).abs() < 1e-13);
         assert!((f[field::V2] - 6.0 * x).abs() < 1e-12);
+    }
+
+    /// A twisted, preconed section in a general state: every term of the closed forms
+    /// is exercised.
+    fn general_state() -> ([f64; FIELDS], Station<f64>, Section<f64>) {
+        let f: [f64; FIELDS] =
+            std::array::from_fn(|i| 0.03 * ((i as f64 + 1.0) * 1.7).sin() + 0.01 * i as f64);
+        let station = Station {
+            x: 0.63,
+            pitch: 0.14,
+            pitch_rate: -0.05,
+            twist_rate: -0.12,
+            precone: 0.035,
+            rotation: 1.0,
+        };
+        let section = Section {
+            mass: 1.1,
+            ei_flap: 0.0108,
+            ei_lag: 0.0268,
+            gj: 0.00615,
+            ea: 200.0,
+            k_a: 0.029,
+            k_m1: 0.0132,
+            k_m2: 0.0247,
+            cg_offset: 0.004,
+            tension_offset: 0.002,
+        };
+        (f, station, section)
+    }
+
+    #[test]
+    fn closed_form_gradients_equal_the_dual_ones() {
+        let (f, station, section) = general_state();
+        let mut dual = SVector::<f64, VARS>::zeros();
+        add_gradient(&mut dual, &f, &station, &Strain(section), 1.0);
+        let closed = strain_gradient(&f, &section, &station);
+        let scale = dual.amax();
+        for i in 0..FIELDS {
+            assert!((closed[i] - dual[i]).abs() <= 1e-14 * scale, "strain {i}");
+        }
+        let moments = section.mass_moments();
+        let mut dual = SVector::<f64, VARS>::zeros();
+        add_gradient(&mut dual, &f, &station, &Kinetic(moments), 1.0);
+        let motion = section_motion(&f, &station);
+        let closed = kinetic_rate_gradient(&motion, &rate_directions(&f, &station), &moments);
+        let scale = dual.amax();
+        for (r, g) in closed.iter().enumerate() {
+            let slot = field::RATE0 + r;
+            assert!((g - dual[slot]).abs() <= 1e-14 * scale, "rate {r}");
+        }
     }
 
     #[test]

@@ -34,6 +34,8 @@ use crate::structure::element::{
 use crate::structure::{BladeStructure, Property};
 use crate::time_element::{TimeMesh, TimeShape};
 
+mod derivative;
+
 /// Local inputs of the airloads besides the fields: pitch change, pitch rate, and the
 /// air velocity at the section in the rotating hub frame.
 pub const LOCALS: usize = 5;
@@ -574,6 +576,27 @@ struct TimePointTerms {
     j_rr: DMatrix<f64>,
     j_dt: DMatrix<f64>,
     j_rt: DMatrix<f64>,
+    /// At each spatial point, what the design derivatives need.
+    points: Vec<WeakFormPoint>,
+}
+
+/// The weak form's field forces at one spatial point of one time point.
+#[derive(Debug, Clone)]
+struct WeakFormPoint {
+    /// ∂L/∂f + Q.
+    force: [f64; FIELDS],
+    /// Their Jacobian in the fields.
+    jacobian: SMatrix<f64, FIELDS, FIELDS>,
+}
+
+/// The weak form linearised at every spatial point of every time point, kept from the
+/// last Newton Jacobian for the design derivatives at fixed state.
+#[derive(Debug, Clone)]
+pub struct WeakForm {
+    /// By time point, then spatial point of the model.
+    points: Vec<Vec<WeakFormPoint>>,
+    /// The blade loads at the weak form's time points (the trim equations' mean).
+    loads: Vec<BladeLoadsAt>,
 }
 
 /// Blade totals of the force-summation quantities at one time point and their
@@ -594,6 +617,38 @@ pub struct BladeLoadsAt {
     pub d_trim: DMatrix<f64>,
     /// The time shape functions of the point.
     pub shape: TimeShape,
+    /// At each spatial point of the model, the Jacobians in the fields and locals, kept
+    /// for the design derivatives.
+    points: Vec<PointLoads>,
+}
+
+/// The force-summation quantities of one spatial point differentiated in its fields and
+/// locals (the [`LOAD_VARS`] variables).
+#[derive(Debug, Clone)]
+struct PointLoads {
+    /// The [`LOAD_OUTPUTS`] quantities.
+    jacobian: SMatrix<f64, LOAD_OUTPUTS, LOAD_VARS>,
+    /// The airloads as generalised forces on u, v, w, φ.
+    airloads: SMatrix<f64, 4, LOAD_VARS>,
+}
+
+/// The equations of motion at one force-summation point of a state.
+pub struct AccelerationAt {
+    /// The modal accelerations p̈.
+    pub pddot: DVector<f64>,
+    /// The modal mass matrix ∂²L/∂ṗ², factorised.
+    pub mass: Factorised,
+    /// At each spatial point of the model, what the design derivatives need.
+    points: Vec<PointForces>,
+}
+
+/// The field forces at one spatial point of a force-summation point.
+struct PointForces {
+    /// ∂L/∂f + Q: the kinetic minus the elastic energy's gradient plus the airloads.
+    force: [f64; FIELDS],
+    /// The kinetic energy's (with the apparent mass) Hessian: rows the fields, columns
+    /// the [`element::VARS`] variables.
+    kinetic_hessian: SMatrix<f64, FIELDS, { element::VARS }>,
 }
 
 /// The converged periodic response and trim.
@@ -608,6 +663,8 @@ pub struct Solution {
     /// The converged Jacobian of the coupled system (unknowns: nodal values node by
     /// node, then the trim).
     pub jacobian: DMatrix<f64>,
+    /// The weak form linearised where the Jacobian was taken.
+    pub weak_form: WeakForm,
 }
 
 impl ForwardFlight {
@@ -785,7 +842,7 @@ impl ForwardFlight {
         trim: &Trim,
         psi: f64,
     ) -> DVector<f64> {
-        self.acceleration_with(&self.points, p, pdot, &trim.to_array(), psi)
+        self.acceleration_with(&self.points, p, pdot, &trim.to_array(), psi, &mut |_, _| {})
             .0
     }
 
@@ -799,6 +856,7 @@ impl ForwardFlight {
         pdot: &DVector<T>,
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
+        keep: &mut dyn FnMut(&[T; FIELDS], &element::DensityDerivatives<T>),
     ) -> (DVector<T>, DMatrix<T>) {
         let m = p.len();
         let mut r_d = DVector::zeros(m);
@@ -827,6 +885,7 @@ impl ForwardFlight {
                     g[slot] += q[k];
                 }
             }
+            keep(&g, &d);
             let w = T::from(point.weight);
             let gv = DVector::from_column_slice(&g);
             r_d += map.dp.transpose() * &gv * w;
@@ -948,7 +1007,10 @@ impl ForwardFlight {
         let (e, xi) = self.mesh.locate(psi);
         let shape = self.mesh.shape(e, xi, 0.0);
         let (p, pdot) = self.modal_state(nodal, &shape);
-        let pddot = pddot.unwrap_or_else(|| self.acceleration_with(points, &p, &pdot, trim, psi).0);
+        let pddot = pddot.unwrap_or_else(|| {
+            self.acceleration_with(points, &p, &pdot, trim, psi, &mut |_, _| {})
+                .0
+        });
         let trim_t: [num_dual::Dual<T>; TRIM_VARIABLES] = trim.map(num_dual::Dual::from_re);
         let azimuth = num_dual::Dual::<T>::new(T::from(psi), T::one());
         let mut totals = [num_dual::Dual::<T>::from_re(T::zero()); LOAD_OUTPUTS];
@@ -956,7 +1018,9 @@ impl ForwardFlight {
             let (map, fields, locals) =
                 self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
             // Only the momenta's rates are needed: the airloads are taken at their values.
-            let out = self.point_outputs(point, &fields, &locals, num_dual::Dual::from_re, false);
+            let out = self
+                .point_outputs(point, &fields, &locals, num_dual::Dual::from_re, false)
+                .0;
             for k in 0..LOAD_OUTPUTS {
                 totals[k] += out[k] * point.weight;
             }
@@ -995,13 +1059,29 @@ impl ForwardFlight {
         trim: &[T; TRIM_VARIABLES],
         accelerations: Option<&[DVector<T>]>,
     ) -> LoadHarmonics<T> {
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let history: Vec<[T; 6]> = shapes
+            .iter()
+            .enumerate()
+            .map(|(k, shape)| {
+                let given = accelerations.map(|a| a[k].clone());
+                self.root_loads_with(points, nodal, trim, shape.psi, given)
+            })
+            .collect();
+        self.harmonics_of(&shapes, &history)
+    }
+
+    /// The harmonics of a root-load time history on the force-summation points.
+    fn harmonics_of<T: DualNum<Primitive = f64> + Copy>(
+        &self,
+        shapes: &[TimeShape],
+        history: &[[T; 6]],
+    ) -> LoadHarmonics<T> {
         let nb = self.flight.blades;
         let fixed_orders = [nb, 2 * nb];
         let mut fixed = vec![([T::zero(); 6], [T::zero(); 6]); fixed_orders.len()];
         let mut rotating = vec![([T::zero(); 6], [T::zero(); 6]); 7];
-        for (k, shape) in self.mesh.points_with(&self.loads_rule).iter().enumerate() {
-            let given = accelerations.map(|a| a[k].clone());
-            let r = self.root_loads_with(points, nodal, trim, shape.psi, given);
+        for (shape, &r) in shapes.iter().zip(history) {
             let (s, c) = shape.psi.sin_cos();
             let mut turned = r;
             for block in 0..2 {
@@ -1053,7 +1133,8 @@ impl ForwardFlight {
         let m = self.modes_kept();
         let (p, pdot) = self.state_at(nodal, psi);
         let t = trim.to_array();
-        let (pddot, mass) = self.acceleration_with(&self.points, &p, &pdot, &t, psi);
+        let (pddot, mass) =
+            self.acceleration_with(&self.points, &p, &pdot, &t, psi, &mut |_, _| {});
         let mass = Factorised::new(&mass).expect("the modal mass matrix is finite");
         let lifted: Vec<SpatialPoint<Dual64>> = self
             .points
@@ -1164,30 +1245,35 @@ impl ForwardFlight {
         &self,
         nodal: &DMatrix<f64>,
         trim: &Trim,
-        accelerations: &[(DVector<f64>, Factorised)],
+        accelerations: &[AccelerationAt],
     ) -> LoadHarmonics<f64> {
-        let pddot: Vec<DVector<f64>> = accelerations.iter().map(|(a, _)| a.clone()).collect();
+        let pddot: Vec<DVector<f64>> = accelerations.iter().map(|a| a.pddot.clone()).collect();
         self.load_harmonics_with(&self.points, nodal, &trim.to_array(), Some(&pddot))
     }
 
     /// The accelerations and modal mass matrices at every force-summation point of a
     /// state, computed once and shared by the derivatives along every design variable.
-    pub fn accelerations(
-        &self,
-        nodal: &DMatrix<f64>,
-        trim: &Trim,
-    ) -> Vec<(DVector<f64>, Factorised)> {
+    pub fn accelerations(&self, nodal: &DMatrix<f64>, trim: &Trim) -> Vec<AccelerationAt> {
         let t = trim.to_array();
         self.mesh
             .points_with(&self.loads_rule)
             .iter()
             .map(|shape| {
                 let (p, pdot) = self.modal_state(nodal, shape);
-                let (pddot, mass) = self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi);
-                (
+                let mut points = Vec::with_capacity(self.points.len());
+                let mut keep = |g: &[f64; FIELDS], d: &element::DensityDerivatives<f64>| {
+                    points.push(PointForces {
+                        force: *g,
+                        kinetic_hessian: d.hessian.fixed_rows::<FIELDS>(0).into_owned(),
+                    })
+                };
+                let (pddot, mass) =
+                    self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi, &mut keep);
+                AccelerationAt {
                     pddot,
-                    Factorised::new(&mass).expect("the modal mass matrix is finite"),
-                )
+                    mass: Factorised::new(&mass).expect("the modal mass matrix is finite"),
+                    points,
+                }
             })
             .collect()
     }
@@ -1200,7 +1286,7 @@ impl ForwardFlight {
         &self,
         nodal: &DMatrix<f64>,
         trim: &Trim,
-        accelerations: &[(DVector<f64>, Factorised)],
+        accelerations: &[AccelerationAt],
     ) -> MotionHessians {
         use num_dual::Dual;
         let t = trim.to_array().map(Dual::from_re);
@@ -1209,7 +1295,7 @@ impl ForwardFlight {
             .points_with(&self.loads_rule)
             .iter()
             .zip(accelerations)
-            .map(|(shape, (pddot, _))| {
+            .map(|(shape, AccelerationAt { pddot, .. })| {
                 let (p, pdot) = self.modal_state(nodal, shape);
                 let azimuth = Dual::new(shape.psi, 1.0);
                 self.points
@@ -1247,7 +1333,7 @@ impl ForwardFlight {
         nodal: &DMatrix<f64>,
         trim: &Trim,
         d_state: &DVector<f64>,
-        accelerations: &[(DVector<f64>, Factorised)],
+        accelerations: &[AccelerationAt],
         hessians: Option<&MotionHessians>,
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
@@ -1264,7 +1350,7 @@ impl ForwardFlight {
             .iter()
             .zip(accelerations)
             .enumerate()
-            .map(|(k, (shape, (pddot, mass)))| {
+            .map(|(k, (shape, AccelerationAt { pddot, mass, .. }))| {
                 let (p, pdot) = self.modal_state(&nodal, shape);
                 let held = pddot.map(Dual64::from);
                 let at: Option<Vec<Option<&KineticHessian>>> = hessians
@@ -1369,6 +1455,7 @@ impl ForwardFlight {
             j_rr: DMatrix::zeros(m, m),
             j_dt: DMatrix::zeros(m, TRIM_VARIABLES),
             j_rt: DMatrix::zeros(m, TRIM_VARIABLES),
+            points: Vec::with_capacity(self.points.len()),
         };
         for point in &self.points {
             let map = self.field_map(point, p, pdot);
@@ -1405,6 +1492,10 @@ impl ForwardFlight {
             t.r_d += map.dp.transpose() * &gv * w;
             t.r_r += map.dv.transpose() * &gv * w;
             let a = DMatrix::from_fn(FIELDS, FIELDS, |i, j| d.hessian[(i, j)] + q_jac[(i, j)]);
+            t.points.push(WeakFormPoint {
+                force: g,
+                jacobian: SMatrix::from_fn(|i, j| a[(i, j)]),
+            });
             let (curve_pp, curve_pv) = self.field_curvature(point, &g);
             let a_dp = &a * &map.dp;
             let a_dv = &a * &map.dv;
@@ -1482,15 +1573,16 @@ impl ForwardFlight {
         locals: &[S; LOCALS],
         lift: fn(T) -> S,
         airloads: bool,
-    ) -> [S; LOAD_OUTPUTS] {
+    ) -> ([S; LOAD_OUTPUTS], [S; 4]) {
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(fields, &station);
         let mut out = [S::zero(); LOAD_OUTPUTS];
+        let mut generalised = [S::zero(); 4];
         let moments = match &point.body {
             Body::Section(section, _) => section.mass_moments(),
             Body::Point(moments) => *moments,
             // Massless and out of the air: the springs carry nothing to the hub.
-            Body::Hinge(_) => return out,
+            Body::Hinge(_) => return (out, generalised),
         };
         let (lin, ang) = element::momentum(&motion, &moments.map(lift));
         out[6..9].copy_from_slice(&lin);
@@ -1501,12 +1593,13 @@ impl ForwardFlight {
                 let loads = aero::section_loads(a, &motion, &air, self.precone);
                 out[0..3].copy_from_slice(&loads.force);
                 out[3..6].copy_from_slice(&loads.hub_moment);
+                generalised = loads.generalised;
             }
             let (lin, ang) = aero::apparent_mass_momentum(a, &motion);
             out[12..15].copy_from_slice(&lin);
             out[15..18].copy_from_slice(&ang);
         }
-        out
+        (out, generalised)
     }
 
     /// Force-summation quantities of the whole blade at a time point, with derivatives.
@@ -1522,6 +1615,7 @@ impl ForwardFlight {
         let mut d_p = DMatrix::zeros(LOAD_OUTPUTS, m);
         let mut d_pdot = DMatrix::zeros(LOAD_OUTPUTS, m);
         let mut d_trim = DMatrix::zeros(LOAD_OUTPUTS, TRIM_VARIABLES);
+        let mut points = Vec::with_capacity(self.points.len());
         for point in &self.points {
             let map = self.field_map(point, &p, &pdot);
             let f = map.f;
@@ -1529,7 +1623,25 @@ impl ForwardFlight {
             let v = seeded_vars(&f, &locals);
             let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
             let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
-            let out = self.point_outputs(point, &fields, &loc, DualSVec64::from, true);
+            let (out, generalised) =
+                self.point_outputs(point, &fields, &loc, DualSVec64::from, true);
+            let mut kept = PointLoads {
+                jacobian: SMatrix::zeros(),
+                airloads: SMatrix::zeros(),
+            };
+            let rows = out.iter().chain(&generalised).enumerate();
+            for (k, o) in rows {
+                if let Some(eps) = o.eps.0.as_ref() {
+                    for j in 0..LOAD_VARS {
+                        if k < LOAD_OUTPUTS {
+                            kept.jacobian[(k, j)] = eps[j];
+                        } else {
+                            kept.airloads[(k - LOAD_OUTPUTS, j)] = eps[j];
+                        }
+                    }
+                }
+            }
+            points.push(kept);
             let w = point.weight;
             for (k, o) in out.iter().enumerate() {
                 values[k] += w * o.re;
@@ -1563,6 +1675,7 @@ impl ForwardFlight {
             d_pdot,
             d_trim,
             shape: shape.clone(),
+            points,
         }
     }
 
@@ -1580,7 +1693,7 @@ impl ForwardFlight {
         for point in points {
             let f = self.field_map(point, &p, &pdot).f;
             let locals = self.locals_at(trim, point.x, shape.psi);
-            let out = self.point_outputs(point, &f, &locals, |x| x, true);
+            let out = self.point_outputs(point, &f, &locals, |x| x, true).0;
             for k in 0..LOAD_OUTPUTS {
                 values[k] += out[k] * point.weight;
             }
@@ -1793,14 +1906,26 @@ impl ForwardFlight {
         nodal: &DMatrix<f64>,
         trim: &Trim,
     ) -> (DVector<f64>, DMatrix<f64>) {
+        let (r, jac, _) = self.linearised_system(nodal, trim);
+        (r, jac)
+    }
+
+    /// [`Self::residual_and_jacobian`] with the weak form's linearisation at every point.
+    fn linearised_system(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+    ) -> (DVector<f64>, DMatrix<f64>, WeakForm) {
         let m = self.modes_kept();
         let n_resp = self.mesh.nodes() * m;
         let n = n_resp + TRIM_VARIABLES;
         let mut r = DVector::zeros(n);
         let mut jac = DMatrix::zeros(n, n);
+        let mut weak_form = Vec::new();
         for shape in self.mesh.quadrature_points() {
             let (p, pdot) = self.modal_state(nodal, &shape);
-            let t = self.time_point_terms(&shape, &p, &pdot, trim);
+            let mut t = self.time_point_terms(&shape, &p, &pdot, trim);
+            weak_form.push(std::mem::take(&mut t.points));
             let w = shape.weight;
             for (a, &node_a) in shape.nodes.iter().enumerate() {
                 let (na, ra) = (shape.value[a], shape.rate[a]);
@@ -1854,7 +1979,11 @@ impl ForwardFlight {
                 jac[(n_resp + i, n_resp + j)] = s;
             }
         }
-        (r, jac)
+        let weak_form = WeakForm {
+            points: weak_form,
+            loads,
+        };
+        (r, jac, weak_form)
     }
 
     /// Adds a step (nodal values node by node, then the trim) to a state.
@@ -1894,7 +2023,7 @@ impl ForwardFlight {
         let mut nodal = DMatrix::zeros(self.mesh.nodes(), self.modes_kept());
         let mut trim = flight::rigid_trim(&self.flight);
         let mut history = Vec::new();
-        let (mut r, mut jac) = self.residual_and_jacobian(&nodal, &trim);
+        let (mut r, mut jac, mut weak_form) = self.linearised_system(&nodal, &trim);
         for iteration in 0..=settings.max_iterations {
             let response = r.rows(0, n_resp).amax();
             let trim_residual = r.rows(n_resp, TRIM_VARIABLES).amax();
@@ -1914,6 +2043,7 @@ impl ForwardFlight {
                     nodal,
                     history,
                     jacobian: jac,
+                    weak_form,
                 });
             }
             if iteration == settings.max_iterations {
@@ -1937,7 +2067,7 @@ impl ForwardFlight {
             last.step = length * step.amax();
             last.step_length = length;
             (nodal, trim) = self.stepped(&nodal, &trim, &step, length);
-            (r, jac) = self.residual_and_jacobian(&nodal, &trim);
+            (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
         }
         Err(ResponseError::NotConverged { history })
     }
