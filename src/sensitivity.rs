@@ -27,11 +27,6 @@ use crate::problem::{DesignVariable, Problem};
 use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
 use crate::structure::DofKind;
 
-/// From this many design variables on, the energy densities' Hessians at every point are
-/// computed once and the design partials expanded about them (below, each variable's
-/// nested-dual pass is cheaper than the Hessians).
-pub const CACHED_FROM: usize = 12;
-
 /// How the derivatives are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Method {
@@ -190,20 +185,9 @@ pub fn direct_solves(
     let solution = &analysis.solution;
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
-    // The energy Hessians at every point cost about half an analysis and save each
-    // variable a nested-dual pass: worth it from about a dozen variables (measured).
-    let residual_hessians = (variables.len() >= CACHED_FROM)
-        .then(|| model.residual_hessians(&solution.nodal, &solution.trim));
     let partials: Vec<DVector<f64>> = tangents
         .iter()
-        .map(|t| {
-            model.residual_partial(
-                t,
-                &solution.nodal,
-                &solution.trim,
-                residual_hessians.as_ref(),
-            )
-        })
+        .map(|t| model.residual_partial_kept(t, solution))
         .collect();
     let states = partials
         .iter()
@@ -249,7 +233,6 @@ pub fn analytic_at(
         partials,
         states,
     } = direct_solves(&analysis, &variables)?;
-    let cached = variables.len() >= CACHED_FROM;
 
     let mut outputs: Vec<(String, Linearised)> = Vec::new();
     let zero_design = vec![0.0; variables.len()];
@@ -318,7 +301,9 @@ pub fn analytic_at(
     let (mean, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
     let design_mean: Vec<[f64; 6]> = tangents
         .iter()
-        .map(|t| model.mean_hub_loads_with(Some(t), &solution.nodal, &solution.trim))
+        .map(|t| {
+            model.mean_loads_partial(t, &solution.nodal, &solution.trim, &analysis.blade_loads)
+        })
         .collect();
     for (k, c) in COMPONENTS.iter().enumerate() {
         outputs.push((
@@ -342,19 +327,17 @@ pub fn analytic_at(
         .fixed_at(nb)
         .expect("the N_b/rev harmonic is computed");
     let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
-    let hessians = cached
-        .then(|| model.motion_hessians(&solution.nodal, &solution.trim, &analysis.accelerations));
     let vibratory_derivatives: Vec<_> = tangents
         .iter()
         .zip(&states)
         .map(|(t, dz)| {
-            model.load_harmonics_derivative(
+            model.load_harmonics_kept(
                 t,
                 &solution.nodal,
                 &solution.trim,
                 dz,
                 &analysis.accelerations,
-                hessians.as_ref(),
+                &analysis.blade_loads,
             )
         })
         .collect();

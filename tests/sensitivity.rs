@@ -132,9 +132,6 @@ fn all_thirty_baseline_design_variables_match_central_differences() {
     let fd = sensitivity::finite_difference(&p, 1e-4, &settings, &mut |_, _| {}).unwrap();
     let scales: Vec<f64> = p.design_variables().iter().map(|v| v.scale).collect();
     assert_eq!(scales.len(), 30);
-    // 30 variables take the path through the energy Hessians kept at every point (the
-    // six of the midspan tests do not): direct and adjoint agree on it as well.
-    assert!(scales.len() >= sensitivity::CACHED_FROM);
     let adjoint = sensitivity::analytic(&p, Method::Adjoint, &settings).unwrap();
     for (output, w) in sensitivity::disagreement(&analytic, &adjoint, &scales) {
         assert!(w <= 1e-10, "{output}: direct against adjoint {w:e}");

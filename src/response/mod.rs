@@ -419,141 +419,6 @@ pub struct Linearisation {
     mass: Factorised,
 }
 
-/// The kinetic energy's (with the air's apparent mass) gradient and Hessian at one point
-/// of the motion, each entry a dual number whose derivative part is its rate along the
-/// motion.
-pub struct KineticHessian(element::DensityDerivatives<Dual64>);
-
-impl KineticHessian {
-    /// Adds the kinetic energy's gradient along the motion at the variables
-    /// (`fields`, `station`) to `g`, by the first-order expansion about the point the
-    /// Hessian was taken at: exact in the derivative parts of T, whose values must be
-    /// the ones the Hessian was taken at (the mass moments unchanged).
-    fn add_gradient<T: Real>(
-        &self,
-        g: &mut nalgebra::SVector<num_dual::Dual<T>, { element::VARS }>,
-        fields: &[num_dual::Dual<T>; FIELDS],
-        station: &Station<num_dual::Dual<T>>,
-    ) {
-        let d = &self.0;
-        let slots = element::KINETIC_VARIABLES;
-        let value_of = |slot: usize| match slot {
-            PITCH => station.pitch,
-            PITCH_RATE => station.pitch_rate,
-            i => fields[i],
-        };
-        // The derivative parts of T alone: the variable less its plain value.
-        let change = slots.map(|slot| {
-            let x = value_of(slot);
-            (x.re - T::from(x.re.re()), x.eps - T::from(x.eps.re()))
-        });
-        for &a in &slots {
-            let mut value = T::from(d.gradient[a].re);
-            let mut rate = T::from(d.gradient[a].eps);
-            for (k, &b) in slots.iter().enumerate() {
-                let h = d.hessian[(a, b)];
-                value += change[k].0 * h.re;
-                rate += change[k].0 * h.eps + change[k].1 * h.re;
-            }
-            g[a] += num_dual::Dual::new(value, rate);
-        }
-    }
-}
-
-/// Derivatives of the energy densities at every spatial point (of the plain model) of
-/// every time point of a state, computed once and shared by every design variable.
-pub struct PointHessians<D> {
-    keys: Vec<(usize, u64, u8)>,
-    at: Vec<Vec<D>>,
-}
-
-/// [`KineticHessian`]s at the force-summation points.
-pub type MotionHessians = PointHessians<KineticHessian>;
-
-/// Gradients and Hessians of the kinetic minus the strain energy at the weak form's
-/// time points.
-pub type ResidualHessians = PointHessians<element::DensityDerivatives<f64>>;
-
-impl<D> PointHessians<D> {
-    /// For each point of a design tangent, the index of the same point of the plain model
-    /// if the design leaves alone its mass moments (and with `section`, its whole section):
-    /// a tangent may have a point mass more, when a zero non-structural mass is a design
-    /// variable.
-    fn for_points(&self, points: &[SpatialPoint<Dual64>], section: bool) -> Vec<Option<usize>> {
-        points
-            .iter()
-            .map(|point| {
-                let (moments, properties) = match &point.body {
-                    Body::Section(s, _) => (
-                        s.mass_moments(),
-                        vec![
-                            s.mass,
-                            s.ei_flap,
-                            s.ei_lag,
-                            s.gj,
-                            s.ea,
-                            s.k_a,
-                            s.k_m1,
-                            s.k_m2,
-                            s.cg_offset,
-                            s.tension_offset,
-                        ],
-                    ),
-                    Body::Point(m) => (*m, Vec::new()),
-                    // Massless, with springs no design variable changes.
-                    Body::Hinge(_) => (
-                        MassMoments::point(Dual64::from(0.0), Dual64::from(0.0)),
-                        Vec::new(),
-                    ),
-                };
-                let moved = [
-                    moments.mass,
-                    moments.first,
-                    moments.chordwise,
-                    moments.flapwise,
-                ]
-                .iter()
-                .chain(if section {
-                    properties.iter()
-                } else {
-                    [].iter()
-                })
-                .any(|x| x.eps != 0.0);
-                let key = point_key(point);
-                (!moved)
-                    .then(|| self.keys.iter().position(|k| *k == key))
-                    .flatten()
-            })
-            .collect()
-    }
-}
-
-/// Adds the gradient of a density at the variables (`f`, `station`) to `g`, by the
-/// first-order expansion about the point its derivatives `d` were taken at: exact in the
-/// derivative parts of T, whose values must be the ones `d` was taken at.
-fn expand_gradient<T: Real>(
-    d: &element::DensityDerivatives<f64>,
-    g: &mut nalgebra::SVector<T, { element::VARS }>,
-    f: &[T; FIELDS],
-    station: &Station<T>,
-) {
-    let change: [T; element::VARS] = std::array::from_fn(|slot| {
-        let x = match slot {
-            PITCH => station.pitch,
-            PITCH_RATE => station.pitch_rate,
-            i => f[i],
-        };
-        x - T::from(x.re())
-    });
-    for a in 0..element::VARS {
-        let mut value = T::from(d.gradient[a]);
-        for (b, c) in change.iter().enumerate() {
-            value += *c * d.hessian[(a, b)];
-        }
-        g[a] += value;
-    }
-}
-
 /// Which point a spatial point is: element, local coordinate, and section, point mass
 /// or hinge.
 fn point_key<T: nalgebra::Scalar>(point: &SpatialPoint<T>) -> (usize, u64, u8) {
@@ -941,28 +806,22 @@ impl ForwardFlight {
         (p, pdot, pddot): (&DVector<T>, &DVector<T>, &DVector<T>),
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
-        hessians: Option<&[Option<&KineticHessian>]>,
     ) -> DVector<T> {
         use num_dual::Dual;
         let m = p.len();
         let mut e = DVector::zeros(m);
         let trim_t: [Dual<T>; TRIM_VARIABLES] = trim.map(Dual::from_re);
         let azimuth = Dual::<T>::new(T::from(psi), T::one());
-        for (s, point) in points.iter().enumerate() {
+        for point in points {
             let (map, fields, locals) = self.along_motion(point, p, pdot, pddot, &trim_t, azimuth);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
-            match hessians.and_then(|h| h[s]) {
-                Some(h) => h.add_gradient(&mut g, &fields, &station),
-                None => {
-                    let kinetic = KineticWithAir {
-                        moments: kinetic.moments.map(Dual::from_re),
-                        airfoil: kinetic.airfoil,
-                    };
-                    element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
-                }
-            }
+            let kinetic = KineticWithAir {
+                moments: kinetic.moments.map(Dual::from_re),
+                airfoil: kinetic.airfoil,
+            };
+            element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
             let values: [T; FIELDS] = std::array::from_fn(|i| map.f[i]);
             let local_values = locals.map(|l| l.re);
             let mut force: [T; FIELDS] = std::array::from_fn(|i| g[i].re);
@@ -1152,7 +1011,7 @@ impl ForwardFlight {
             let v_d = DVector::from_fn(m, |j, _| {
                 Dual64::new(pdot[j], if k == m + j { 1.0 } else { 0.0 })
             });
-            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi, None);
+            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi);
             let column = mass
                 .solve(&e.map(|x| -x.eps))
                 .expect("the modal mass matrix is positive definite");
@@ -1197,7 +1056,7 @@ impl ForwardFlight {
         let trim: [Dual64; TRIM_VARIABLES] =
             std::array::from_fn(|k| Dual64::new(t[k], d_state[n_resp + k]));
         let held = at.pddot.map(Dual64::from);
-        let e = self.motion_equation_with(&tangent.points, (&p, &pdot, &held), &trim, psi, None);
+        let e = self.motion_equation_with(&tangent.points, (&p, &pdot, &held), &trim, psi);
         let d_pddot = at
             .mass
             .solve(&e.map(|x| -x.eps))
@@ -1218,7 +1077,7 @@ impl ForwardFlight {
             let a_h = DVector::from_fn(m, |j, _| {
                 hyper(Dual64::new(at.pddot[j], d_pddot[j]), at.a[(m + j, k)])
             });
-            let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi, None);
+            let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi);
             let column = at
                 .mass
                 .solve(&e.map(|x| -x.eps1eps2))
@@ -1278,50 +1137,6 @@ impl ForwardFlight {
             .collect()
     }
 
-    /// The kinetic energy's gradient and Hessian along the motion (values and rates) at
-    /// every spatial point and force-summation point of a state with its accelerations:
-    /// computed once, they give the equations of motion's derivative along every design
-    /// variable that leaves a point's mass moments alone by matrix products.
-    pub fn motion_hessians(
-        &self,
-        nodal: &DMatrix<f64>,
-        trim: &Trim,
-        accelerations: &[AccelerationAt],
-    ) -> MotionHessians {
-        use num_dual::Dual;
-        let t = trim.to_array().map(Dual::from_re);
-        let at = self
-            .mesh
-            .points_with(&self.loads_rule)
-            .iter()
-            .zip(accelerations)
-            .map(|(shape, AccelerationAt { pddot, .. })| {
-                let (p, pdot) = self.modal_state(nodal, shape);
-                let azimuth = Dual::new(shape.psi, 1.0);
-                self.points
-                    .iter()
-                    .map(|point| {
-                        let (_, fields, locals) =
-                            self.along_motion(point, &p, &pdot, pddot, &t, azimuth);
-                        let station = self.station(point, locals[0], locals[1]);
-                        let kinetic = self.densities(point).0;
-                        let kinetic = KineticWithAir {
-                            moments: kinetic.moments.map(Dual::from_re),
-                            airfoil: kinetic.airfoil,
-                        };
-                        let mut d = element::DensityDerivatives::zeros();
-                        element::add_hessian(&mut d, &fields, &station, &kinetic, 1.0);
-                        KineticHessian(d)
-                    })
-                    .collect()
-            })
-            .collect();
-        PointHessians {
-            keys: self.points.iter().map(point_key).collect(),
-            at,
-        }
-    }
-
     /// The total derivative of the load harmonics along a design variable, given the
     /// derivative of the converged state (nodal values node by node, then the trim) and
     /// the state's accelerations: one evaluation in dual numbers that carries the design
@@ -1334,10 +1149,8 @@ impl ForwardFlight {
         trim: &Trim,
         d_state: &DVector<f64>,
         accelerations: &[AccelerationAt],
-        hessians: Option<&MotionHessians>,
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
-        let cached = hessians.map(|h| h.for_points(&tangent.points, false));
         let n_resp = self.mesh.nodes() * m;
         let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
             Dual64::new(nodal[(i, j)], d_state[i * m + j])
@@ -1349,19 +1162,14 @@ impl ForwardFlight {
         let pddot: Vec<DVector<Dual64>> = shapes
             .iter()
             .zip(accelerations)
-            .enumerate()
-            .map(|(k, (shape, AccelerationAt { pddot, mass, .. }))| {
+            .map(|(shape, AccelerationAt { pddot, mass, .. })| {
                 let (p, pdot) = self.modal_state(&nodal, shape);
                 let held = pddot.map(Dual64::from);
-                let at: Option<Vec<Option<&KineticHessian>>> = hessians
-                    .zip(cached.as_ref())
-                    .map(|(h, cached)| cached.iter().map(|c| c.map(|s| &h.at[k][s])).collect());
                 let e = self.motion_equation_with(
                     &tangent.points,
                     (&p, &pdot, &held),
                     &trim,
                     shape.psi,
-                    at.as_deref(),
                 );
                 let change = mass
                     .solve(&e.map(|x| -x.eps))
@@ -1529,25 +1337,19 @@ impl ForwardFlight {
         p: &DVector<T>,
         pdot: &DVector<T>,
         trim: &[T; TRIM_VARIABLES],
-        hessians: Option<&[Option<&element::DensityDerivatives<f64>>]>,
     ) -> (DVector<T>, DVector<T>) {
         let m = p.len();
         let (mut r_d, mut r_r) = (DVector::zeros(m), DVector::zeros(m));
-        for (s, point) in points.iter().enumerate() {
+        for point in points {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
             let locals = self.locals_at(trim, point.x, shape.psi);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<T, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
-            match hessians.and_then(|h| h[s]) {
-                Some(d) => expand_gradient(d, &mut g, &f, &station),
-                None => {
-                    element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
-                    if let Some(strain) = &strain {
-                        strain.add_gradient(&mut g, &f, &station, -1.0);
-                    }
-                }
+            element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
+            if let Some(strain) = &strain {
+                strain.add_gradient(&mut g, &f, &station, -1.0);
             }
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let q = self.generalised_airloads(point, airfoil, &f, &locals);
@@ -1767,48 +1569,11 @@ impl ForwardFlight {
         tangent: &DesignTangent,
         nodal: &DMatrix<f64>,
         trim: &Trim,
-        hessians: Option<&ResidualHessians>,
     ) -> DVector<f64> {
         let nodal = nodal.map(Dual64::from);
         let t = trim.to_array().map(Dual64::from);
-        let cached = hessians.map(|h| h.for_points(&tangent.points, true));
-        self.residual_with(&tangent.points, &nodal, &t, hessians.zip(cached.as_deref()))
+        self.residual_with(&tangent.points, &nodal, &t)
             .map(|x| x.eps)
-    }
-
-    /// The gradients and Hessians of the kinetic minus the strain energy at every spatial
-    /// point of every time point of the weak form at a state: computed once, they give
-    /// the residual's partial along every design variable that leaves a point's section
-    /// alone by matrix products.
-    pub fn residual_hessians(&self, nodal: &DMatrix<f64>, trim: &Trim) -> ResidualHessians {
-        let t = trim.to_array();
-        let at = self
-            .mesh
-            .quadrature_points()
-            .iter()
-            .map(|shape| {
-                let (p, pdot) = self.modal_state(nodal, shape);
-                self.points
-                    .iter()
-                    .map(|point| {
-                        let f = self.field_map(point, &p, &pdot).f;
-                        let locals = self.locals_at(&t, point.x, shape.psi);
-                        let station = self.station(point, locals[0], locals[1]);
-                        let (kinetic, strain) = self.densities(point);
-                        let mut d = element::DensityDerivatives::zeros();
-                        element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
-                        if let Some(strain) = &strain {
-                            strain.add_hessian(&mut d, &f, &station, -1.0);
-                        }
-                        d
-                    })
-                    .collect()
-            })
-            .collect();
-        PointHessians {
-            keys: self.points.iter().map(point_key).collect(),
-            at,
-        }
     }
 
     /// Mean fixed-frame hub loads on the force-summation rule (the mean that
@@ -1852,7 +1617,7 @@ impl ForwardFlight {
 
     /// Residual of the coupled system at (nodal, trim).
     pub fn residual(&self, nodal: &DMatrix<f64>, trim: &Trim) -> DVector<f64> {
-        self.residual_with(&self.points, nodal, &trim.to_array(), None)
+        self.residual_with(&self.points, nodal, &trim.to_array())
     }
 
     /// Residual of the coupled system for the points `points` in any number type: with
@@ -1863,18 +1628,14 @@ impl ForwardFlight {
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,
         trim: &[T; TRIM_VARIABLES],
-        hessians: Option<(&ResidualHessians, &[Option<usize>])>,
     ) -> DVector<T> {
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
         let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
         let shapes = self.mesh.quadrature_points();
-        for (k, shape) in shapes.iter().enumerate() {
+        for shape in &shapes {
             let (p, pdot) = self.modal_state(nodal, shape);
-            let at: Option<Vec<Option<&element::DensityDerivatives<f64>>>> =
-                hessians.map(|(h, cached)| cached.iter().map(|c| c.map(|s| &h.at[k][s])).collect());
-            let (r_d, r_r) =
-                self.time_point_residual(points, shape, &p, &pdot, trim, at.as_deref());
+            let (r_d, r_r) = self.time_point_residual(points, shape, &p, &pdot, trim);
             for (a, &node) in shape.nodes.iter().enumerate() {
                 for i in 0..m {
                     r[node * m + i] +=

@@ -1,0 +1,69 @@
+//! The design derivatives from the linearisations the analysis keeps (the fast path the
+//! sensitivities take) equal the dual-number passes through the whole model, for all 30
+//! baseline design variables: residual partial, mean-load partial and the load
+//! harmonics' total derivative. Both are exact, so they agree to round-off; 1e-11 of the
+//! largest component leaves room for the different order of the sums.
+
+use rotoropt::analysis::Analysis;
+use rotoropt::problem::Problem;
+use rotoropt::response::{LoadHarmonics, NewtonSettings};
+use rotoropt::sensitivity;
+
+fn worst(fast: &[f64], reference: &[f64]) -> f64 {
+    let scale = reference.iter().fold(0f64, |m, v| m.max(v.abs()));
+    let diff = fast
+        .iter()
+        .zip(reference)
+        .fold(0f64, |m, (a, b)| m.max((a - b).abs()));
+    if scale == 0.0 { diff } else { diff / scale }
+}
+
+fn flat(h: &LoadHarmonics<f64>) -> Vec<f64> {
+    h.fixed
+        .iter()
+        .chain(&h.rotating)
+        .flat_map(|(c, s)| c.iter().chain(s.iter()).copied().collect::<Vec<_>>())
+        .collect()
+}
+
+#[test]
+fn kept_linearisations_equal_the_dual_passes() {
+    let p = Problem::from_json(
+        include_str!("../problems/lim-chopra-baseline.json"),
+        "problems/lim-chopra-baseline.json",
+    )
+    .unwrap();
+    let variables = p.design_variables();
+    assert_eq!(variables.len(), 30);
+    let settings = NewtonSettings {
+        max_iterations: 40,
+        tolerance: 1e-12,
+    };
+    let a = Analysis::run(&p, &settings).unwrap();
+    let (model, s) = (&a.model, &a.solution);
+    let solves = sensitivity::direct_solves(&a, &variables).unwrap();
+    for (j, tangent) in solves.tangents.iter().enumerate() {
+        let name = variables[j].name();
+        let fast = model.residual_partial_kept(tangent, s);
+        let reference = model.residual_partial(tangent, &s.nodal, &s.trim);
+        let w = worst(fast.as_slice(), reference.as_slice());
+        assert!(w <= 1e-11, "{name}: residual partial {w:e}");
+        let fast = model.mean_loads_partial(tangent, &s.nodal, &s.trim, &a.blade_loads);
+        let reference = model.mean_hub_loads_with(Some(tangent), &s.nodal, &s.trim);
+        let w = worst(&fast, &reference);
+        assert!(w <= 1e-11, "{name}: mean loads {w:e}");
+        let dz = &solves.states[j];
+        let fast = model.load_harmonics_kept(
+            tangent,
+            &s.nodal,
+            &s.trim,
+            dz,
+            &a.accelerations,
+            &a.blade_loads,
+        );
+        let reference =
+            model.load_harmonics_derivative(tangent, &s.nodal, &s.trim, dz, &a.accelerations);
+        let w = worst(&flat(&fast), &flat(&reference));
+        assert!(w <= 1e-11, "{name}: load harmonics {w:e}");
+    }
+}
