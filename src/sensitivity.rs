@@ -185,9 +185,10 @@ pub fn direct_solves(
     let solution = &analysis.solution;
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
+    let bases = model.weak_form_linearisation(solution);
     let partials: Vec<DVector<f64>> = tangents
         .iter()
-        .map(|t| model.residual_partial_kept(t, solution))
+        .map(|t| model.residual_partial_kept(t, solution, &bases))
         .collect();
     let states = partials
         .iter()
@@ -299,10 +300,18 @@ pub fn analytic_at(
         ));
     }
     let (mean, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
+    let mean_linearisation =
+        model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
     let design_mean: Vec<[f64; 6]> = tangents
         .iter()
         .map(|t| {
-            model.mean_loads_partial(t, &solution.nodal, &solution.trim, &analysis.blade_loads)
+            model.mean_loads_partial(
+                t,
+                &mean_linearisation,
+                &solution.nodal,
+                &solution.trim,
+                &analysis.blade_loads,
+            )
         })
         .collect();
     for (k, c) in COMPONENTS.iter().enumerate() {
@@ -327,6 +336,12 @@ pub fn analytic_at(
         .fixed_at(nb)
         .expect("the N_b/rev harmonic is computed");
     let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
+    let linearisation = model.motion_linearisation(
+        &solution.nodal,
+        &solution.trim,
+        &analysis.accelerations,
+        &analysis.blade_loads,
+    );
     let vibratory_derivatives: Vec<_> = tangents
         .iter()
         .zip(&states)
@@ -338,6 +353,7 @@ pub fn analytic_at(
                 dz,
                 &analysis.accelerations,
                 &analysis.blade_loads,
+                &linearisation,
             )
         })
         .collect();

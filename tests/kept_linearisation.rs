@@ -42,13 +42,17 @@ fn kept_linearisations_equal_the_dual_passes() {
     let a = Analysis::run(&p, &settings).unwrap();
     let (model, s) = (&a.model, &a.solution);
     let solves = sensitivity::direct_solves(&a, &variables).unwrap();
+    let bases = model.weak_form_linearisation(s);
+    let mean = model.mean_linearisation(&s.nodal, &s.trim, &a.blade_loads);
+    let linearisation =
+        model.motion_linearisation(&s.nodal, &s.trim, &a.accelerations, &a.blade_loads);
     for (j, tangent) in solves.tangents.iter().enumerate() {
         let name = variables[j].name();
-        let fast = model.residual_partial_kept(tangent, s);
+        let fast = model.residual_partial_kept(tangent, s, &bases);
         let reference = model.residual_partial(tangent, &s.nodal, &s.trim);
         let w = worst(fast.as_slice(), reference.as_slice());
         assert!(w <= 1e-11, "{name}: residual partial {w:e}");
-        let fast = model.mean_loads_partial(tangent, &s.nodal, &s.trim, &a.blade_loads);
+        let fast = model.mean_loads_partial(tangent, &mean, &s.nodal, &s.trim, &a.blade_loads);
         let reference = model.mean_hub_loads_with(Some(tangent), &s.nodal, &s.trim);
         let w = worst(&fast, &reference);
         assert!(w <= 1e-11, "{name}: mean loads {w:e}");
@@ -60,6 +64,7 @@ fn kept_linearisations_equal_the_dual_passes() {
             dz,
             &a.accelerations,
             &a.blade_loads,
+            &linearisation,
         );
         let reference =
             model.load_harmonics_derivative(tangent, &s.nodal, &s.trim, dz, &a.accelerations);

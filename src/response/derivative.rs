@@ -13,6 +13,10 @@
 //! the stiffnesses a design variable moves, so their gradients at the changed section
 //! are gradients at the section's derivative.
 
+// The loops over fields, modes and outputs index several arrays at once, as the formulas
+// they implement do.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector, SMatrix};
 use num_dual::{Dual, Dual64, DualSVec64, DualVec};
 
@@ -38,6 +42,11 @@ struct FieldsAlong {
     /// δ(S p) and δ(S ṗ).
     dsp: Vec<f64>,
     dsv: Vec<f64>,
+    /// Scratch: S p̈, δS p, δS ṗ, δS p̈.
+    sa: Vec<f64>,
+    ds_p: Vec<f64>,
+    ds_v: Vec<f64>,
+    ds_a: Vec<f64>,
 }
 
 /// The modal state along the motion at a time point and its change.
@@ -53,15 +62,8 @@ impl FieldsAlong {
     /// The field map of [`ForwardFlight::field_map`] and its rate along the motion, with
     /// their derivatives, from the point's plain data (the dual numbers' values) and its
     /// change (their derivative parts).
-    fn new(point: &SpatialPoint<Dual64>, s: &StateAlong) -> Self {
-        let m = s.p.len();
-        let (d, r, base, fs) = (
-            &point.displacement,
-            &point.rate,
-            &point.base,
-            &point.foreshortening,
-        );
-        let mut out = FieldsAlong {
+    fn new(m: usize) -> Self {
+        FieldsAlong {
             f: [0.0; FIELDS],
             df: [0.0; FIELDS],
             fdot: [0.0; FIELDS],
@@ -70,54 +72,77 @@ impl FieldsAlong {
             sv: vec![0.0; m],
             dsp: vec![0.0; m],
             dsv: vec![0.0; m],
-        };
-        for i in 0..10 {
-            let (mut f, mut df, mut fd, mut dfd) = (base[i].re, base[i].eps, 0.0, 0.0);
-            for j in 0..m {
-                let x = d[(i, j)];
-                f += x.re * s.p[j];
-                df += x.eps * s.p[j] + x.re * s.dp[j];
-                fd += x.re * s.pdot[j];
-                dfd += x.eps * s.pdot[j] + x.re * s.dpdot[j];
-            }
-            (out.f[i], out.df[i], out.fdot[i], out.dfdot[i]) = (f, df, fd, dfd);
+            sa: vec![0.0; m],
+            ds_p: vec![0.0; m],
+            ds_v: vec![0.0; m],
+            ds_a: vec![0.0; m],
         }
-        for i in 0..6 {
-            let (mut f, mut df, mut fd, mut dfd) = (0.0, 0.0, 0.0, 0.0);
-            for j in 0..m {
-                let x = r[(i, j)];
-                f += x.re * s.pdot[j];
-                df += x.eps * s.pdot[j] + x.re * s.dpdot[j];
-                fd += x.re * s.pddot[j];
-                dfd += x.eps * s.pddot[j];
+    }
+
+    /// Fills in the fields of `point` in the state `s` (its buffers are reused: the
+    /// derivatives visit every point of every time point for every design variable).
+    fn fill(&mut self, point: &SpatialPoint<Dual64>, s: &StateAlong) {
+        let m = s.p.len();
+        let (d, r, base, fs) = (
+            &point.displacement,
+            &point.rate,
+            &point.base,
+            &point.foreshortening,
+        );
+        let out = self;
+
+        // The matrices are stored by columns: one column per mode.
+        for i in 0..10 {
+            (out.f[i], out.df[i], out.fdot[i], out.dfdot[i]) = (base[i].re, base[i].eps, 0.0, 0.0);
+        }
+        for (j, column) in d.as_slice().chunks_exact(10).enumerate() {
+            let (p, dp, v, dv) = (s.p[j], s.dp[j], s.pdot[j], s.dpdot[j]);
+            for (i, x) in column.iter().enumerate() {
+                out.f[i] += x.re * p;
+                out.df[i] += x.eps * p + x.re * dp;
+                out.fdot[i] += x.re * v;
+                out.dfdot[i] += x.eps * v + x.re * dv;
             }
-            let k = field::RATE0 + i;
-            (out.f[k], out.df[k], out.fdot[k], out.dfdot[k]) = (f, df, fd, dfd);
+        }
+        for k in field::RATE0..FIELDS {
+            (out.f[k], out.df[k], out.fdot[k], out.dfdot[k]) = (0.0, 0.0, 0.0, 0.0);
+        }
+        for (j, column) in r.as_slice().chunks_exact(6).enumerate() {
+            let (v, dv, a) = (s.pdot[j], s.dpdot[j], s.pddot[j]);
+            for (i, x) in column.iter().enumerate() {
+                let k = field::RATE0 + i;
+                out.f[k] += x.re * v;
+                out.df[k] += x.eps * v + x.re * dv;
+                out.fdot[k] += x.re * a;
+                out.dfdot[k] += x.eps * a;
+            }
         }
         // Foreshortening: u −= ½pᵀSp, u′ −= ½(v′² + w′²), u̇ −= pᵀSṗ.
-        let mut sa = vec![0.0; m];
-        let (mut ds_p, mut ds_v, mut ds_a) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
-        for i in 0..m {
-            for j in 0..m {
-                let x = fs[(i, j)];
-                out.sp[i] += x.re * s.p[j];
-                out.sv[i] += x.re * s.pdot[j];
-                sa[i] += x.re * s.pddot[j];
-                ds_p[i] += x.eps * s.p[j];
-                ds_v[i] += x.eps * s.pdot[j];
-                ds_a[i] += x.eps * s.pddot[j];
-                out.dsp[i] += x.re * s.dp[j];
-                out.dsv[i] += x.re * s.dpdot[j];
+        let (sa, ds_p, ds_v, ds_a) = (&mut out.sa, &mut out.ds_p, &mut out.ds_v, &mut out.ds_a);
+        // S is symmetric: its column i is its row i.
+        for (i, row) in fs.as_slice().chunks_exact(m).enumerate() {
+            let (mut sp, mut sv, mut a, mut dsp, mut dsv, mut dsa, mut sdp, mut sdv) =
+                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            for (j, x) in row.iter().enumerate() {
+                sp += x.re * s.p[j];
+                sv += x.re * s.pdot[j];
+                a += x.re * s.pddot[j];
+                dsp += x.eps * s.p[j];
+                dsv += x.eps * s.pdot[j];
+                dsa += x.eps * s.pddot[j];
+                sdp += x.re * s.dp[j];
+                sdv += x.re * s.dpdot[j];
             }
-            out.dsp[i] += ds_p[i];
-            out.dsv[i] += ds_v[i];
+            (out.sp[i], out.sv[i], sa[i]) = (sp, sv, a);
+            (ds_p[i], ds_v[i], ds_a[i]) = (dsp, dsv, dsa);
+            (out.dsp[i], out.dsv[i]) = (sdp + dsp, sdv + dsv);
         }
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         let (p, v, dp, dv) = (s.p, s.pdot, s.dp, s.dpdot);
         let psp = dot(p, &out.sp);
-        let d_psp_half = dot(&out.sp, dp) + 0.5 * dot(p, &ds_p);
+        let d_psp_half = dot(&out.sp, dp) + 0.5 * dot(p, ds_p);
         let psv = dot(p, &out.sv);
-        let d_psv = dot(&out.sv, dp) + dot(&out.sp, dv) + dot(p, &ds_v);
+        let d_psv = dot(&out.sv, dp) + dot(&out.sp, dv) + dot(p, ds_v);
         let (u, u1, r0) = (field::U, field::U1, field::RATE0);
         out.f[u] -= 0.5 * psp;
         out.df[u] -= d_psp_half;
@@ -125,8 +150,8 @@ impl FieldsAlong {
         out.dfdot[u] -= d_psv;
         out.f[r0] -= psv;
         out.df[r0] -= d_psv;
-        out.fdot[r0] -= dot(v, &out.sv) + dot(p, &sa);
-        out.dfdot[r0] -= 2.0 * dot(&out.sv, dv) + dot(v, &ds_v) + dot(&sa, dp) + dot(p, &ds_a);
+        out.fdot[r0] -= dot(v, &out.sv) + dot(p, sa);
+        out.dfdot[r0] -= 2.0 * dot(&out.sv, dv) + dot(v, ds_v) + dot(sa, dp) + dot(p, ds_a);
         let (v1, w1) = (out.f[field::V1], out.f[field::W1]);
         let (dv1, dw1) = (out.df[field::V1], out.df[field::W1]);
         let (v1d, w1d) = (out.fdot[field::V1], out.fdot[field::W1]);
@@ -135,7 +160,6 @@ impl FieldsAlong {
         out.df[u1] -= v1 * dv1 + w1 * dw1;
         out.fdot[u1] -= v1 * v1d + w1 * w1d;
         out.dfdot[u1] -= dv1 * v1d + v1 * dv1d + dw1 * w1d + w1 * dw1d;
-        out
     }
 
     /// Adds `w`·δ((∂f/∂p)ᵀ x) = w·(δ(∂f/∂p)ᵀ x + (∂f/∂p)ᵀ δx) to `out`.
@@ -146,16 +170,16 @@ impl FieldsAlong {
         w: f64,
         out: &mut [f64],
     ) {
-        let d = &point.displacement;
         let (u, u1, r0) = (field::U, field::U1, field::RATE0);
         let (v1, w1) = (self.f[field::V1], self.f[field::W1]);
         let (dv1, dw1) = (self.df[field::V1], self.df[field::W1]);
-        for (j, o) in out.iter_mut().enumerate() {
+        let columns = point.displacement.as_slice().chunks_exact(10);
+        for (j, (o, column)) in out.iter_mut().zip(columns).enumerate() {
             let mut sum = 0.0;
-            for i in 0..10 {
-                sum += d[(i, j)].eps * x[i] + d[(i, j)].re * dx[i];
+            for (i, d) in column.iter().enumerate() {
+                sum += d.eps * x[i] + d.re * dx[i];
             }
-            let (dv1j, dw1j) = (d[(field::V1, j)], d[(field::W1, j)]);
+            let (dv1j, dw1j) = (column[field::V1], column[field::W1]);
             sum -= self.dsp[j] * x[u] + self.sp[j] * dx[u];
             sum -= (dv1 * dv1j.re + v1 * dv1j.eps + dw1 * dw1j.re + w1 * dw1j.eps) * x[u1]
                 + (v1 * dv1j.re + w1 * dw1j.re) * dx[u1];
@@ -172,18 +196,89 @@ impl FieldsAlong {
         w: f64,
         out: &mut [f64],
     ) {
-        let r = &point.rate;
         let r0 = field::RATE0;
-        for (j, o) in out.iter_mut().enumerate() {
+        let columns = point.rate.as_slice().chunks_exact(6);
+        for (j, (o, column)) in out.iter_mut().zip(columns).enumerate() {
             let mut sum = 0.0;
-            for i in 0..6 {
-                sum += r[(i, j)].eps * x[r0 + i] + r[(i, j)].re * dx[r0 + i];
+            for (i, r) in column.iter().enumerate() {
+                sum += r.eps * x[r0 + i] + r.re * dx[r0 + i];
             }
             sum -= self.dsp[j] * x[r0] + self.sp[j] * dx[r0];
             *o += w * sum;
         }
     }
 }
+
+/// Seeds of the linearisation of the momenta: the fields, the pitch and the pitch rate.
+const SEEDS: usize = element::VARS;
+
+/// Length of a point's local inputs y = (f, ℓ, ḟ, ℓ̇): the fields and locals, then their
+/// rates along the motion.
+const Y: usize = 2 * LOAD_VARS;
+
+/// Where the rates start in y.
+const RATES: usize = LOAD_VARS;
+
+/// The kinetic energy's gradient in the six rates and the section momenta of a point.
+struct Momenta<S> {
+    rates: [S; 6],
+    linear: [S; 3],
+    angular: [S; 3],
+    linear_am: [S; 3],
+    angular_am: [S; 3],
+}
+
+/// The equations of motion and the root loads at one spatial point of one
+/// force-summation point, linearised in the point's inputs y (weighted by the point's
+/// quadrature weight).
+struct MotionPoint {
+    /// ∂E/∂y, m rows of [`Y`].
+    d_motion: Vec<[f64; Y]>,
+    /// ∂L/∂y for the six root loads.
+    d_loads: [[f64; Y]; 6],
+    /// The kinetic gradient's rate Ġ at the rate fields (zero elsewhere).
+    gdot: [f64; FIELDS],
+    /// The kinetic gradient at u̇.
+    g0: f64,
+    /// The field forces ∂L/∂f + Q.
+    force: [f64; FIELDS],
+    /// The kinetic gradient per unit mass moment.
+    bases: KineticBases,
+}
+
+/// [`ForwardFlight::motion_linearisation`]: by force-summation point, then spatial point
+/// of the model; with the locals along the motion.
+pub struct MotionLinearisation {
+    points: Vec<Vec<MotionPoint>>,
+    locals: LocalsAlong,
+}
+
+/// The gradients of the kinetic energy per unit of each mass moment at a point
+/// ([`element::kinetic_basis_gradients`]).
+type KineticBases = [nalgebra::SVector<f64, { element::VARS }>; 4];
+
+/// What [`ForwardFlight::residual_partial_kept`] needs besides the solution, computed
+/// once for all design variables: the [`KineticBases`] at every spatial point of every
+/// time point of the weak form (a variable's change of a section's mass moments changes
+/// its kinetic gradient by these) and the trim equations' mean hub loads linearised.
+pub struct WeakFormLinearisation {
+    bases: Vec<Vec<KineticBases>>,
+    mean: MeanLinearisation,
+}
+
+/// One spatial point's share of the mean hub loads' linearisation: their derivatives
+/// with respect to the point's data (base fields, displacement and rate fields per mode,
+/// foreshortening matrix) and mass moments, summed over the time points.
+struct MeanCoefficients {
+    base: [[f64; 6]; 10],
+    displacement: Vec<[f64; 6]>,
+    rate: Vec<[f64; 6]>,
+    foreshortening: Vec<[f64; 6]>,
+    moments: [[f64; 6]; 4],
+}
+
+/// [`ForwardFlight::mean_linearisation`]: by spatial point of the model.
+pub struct MeanLinearisation(Vec<MeanCoefficients>);
 
 /// Whether a design moves a point's section or mass moments.
 fn moved(point: &SpatialPoint<Dual64>) -> bool {
@@ -220,7 +315,62 @@ fn add_product<const C: usize>(y: &mut [f64; FIELDS], a: &SMatrix<f64, FIELDS, C
     }
 }
 
+/// The locals (pitch, pitch rate, air velocity) and their rates along the motion at a
+/// point, with their derivatives in the trim.
+struct LocalsAt {
+    value: [f64; LOCALS],
+    rate: [f64; LOCALS],
+    d_value: SMatrix<f64, LOCALS, TRIM_VARIABLES>,
+    d_rate: SMatrix<f64, LOCALS, TRIM_VARIABLES>,
+}
+
+/// [`LocalsAt`] at every spatial point of the model at every force-summation point of a
+/// trim: they depend on the trim alone, so all design variables share them.
+pub struct LocalsAlong(Vec<Vec<LocalsAt>>);
+
 impl ForwardFlight {
+    /// The locals along the motion at every force-summation point, for
+    /// [`Self::load_harmonics_kept`].
+    pub fn locals_along(&self, trim: &Trim) -> LocalsAlong {
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        LocalsAlong(
+            shapes
+                .iter()
+                .map(|shape| {
+                    self.points
+                        .iter()
+                        .map(|point| self.locals_along_at(trim, point.x, shape.psi))
+                        .collect()
+                })
+                .collect(),
+        )
+    }
+
+    fn locals_along_at(&self, trim: &Trim, x: f64, psi: f64) -> LocalsAt {
+        let t = trim.to_array();
+        // The trim seeded in its own directions, the azimuth carrying the rate.
+        let seeded: [Dual<DualSVec64<TRIM_VARIABLES>>; TRIM_VARIABLES] = std::array::from_fn(|i| {
+            let mut d = DualVec::from_re(t[i]);
+            d.eps = num_dual::Derivative::derivative_generic(
+                nalgebra::Const::<TRIM_VARIABLES>,
+                nalgebra::U1,
+                i,
+            );
+            Dual::from_re(d)
+        });
+        let azimuth = Dual::new(DualSVec64::from_re(psi), DualSVec64::from_re(1.0));
+        let along = self.locals_at(&seeded, x, azimuth);
+        let jacobian = |parts: [&DualSVec64<TRIM_VARIABLES>; LOCALS]| {
+            SMatrix::from_fn(|i, j| parts[i].eps.0.as_ref().map_or(0.0, |e| e[j]))
+        };
+        LocalsAt {
+            value: along.map(|x| x.re.re),
+            rate: along.map(|x| x.eps.re),
+            d_value: jacobian(std::array::from_fn(|i| &along[i].re)),
+            d_rate: jacobian(std::array::from_fn(|i| &along[i].eps)),
+        }
+    }
+
     /// For each point of a design tangent, the index of the same point of the plain
     /// model: none for a point mass that only the design adds (zero at the baseline).
     fn plain_indices(&self, tangent: &DesignTangent) -> Vec<Option<usize>> {
@@ -244,21 +394,33 @@ impl ForwardFlight {
         &self,
         point: &SpatialPoint<Dual64>,
         f: &[f64; FIELDS],
-        pitch: f64,
-        pitch_rate: f64,
+        (pitch, pitch_rate): (f64, f64),
+        bases: Option<&KineticBases>,
         out: &mut [f64; FIELDS],
     ) {
-        let station = self.station(point, pitch, pitch_rate);
         let moments = match &point.body {
             Body::Section(s, _) => s.mass_moments(),
             Body::Point(m) => *m,
             Body::Hinge(_) => return,
         };
-        let mut g = nalgebra::SVector::<f64, { element::VARS }>::zeros();
-        let change = moments.map(|x| x.eps);
-        element::add_gradient(&mut g, f, &station, &element::Kinetic(change), 1.0);
-        for (o, gi) in out.iter_mut().zip(g.iter()) {
-            *o += gi;
+        let own;
+        let bases = match bases {
+            Some(b) => b,
+            None => {
+                own = element::kinetic_basis_gradients(f, &self.station(point, pitch, pitch_rate));
+                &own
+            }
+        };
+        let change = [
+            moments.mass,
+            moments.first,
+            moments.chordwise,
+            moments.flapwise,
+        ];
+        for (basis, moment) in bases.iter().zip(change) {
+            for (o, gi) in out.iter_mut().zip(basis.iter()) {
+                *o += moment.eps * gi;
+            }
         }
         if let Body::Section(section, _) = &point.body {
             let fd = f.map(Dual64::from);
@@ -270,6 +432,31 @@ impl ForwardFlight {
         }
     }
 
+    /// The weak form's [`WeakFormLinearisation`] at a solution.
+    pub fn weak_form_linearisation(&self, solution: &super::Solution) -> WeakFormLinearisation {
+        let t = solution.trim.to_array();
+        let bases = self
+            .mesh
+            .quadrature_points()
+            .iter()
+            .map(|shape| {
+                let (p, pdot) = self.modal_state(&solution.nodal, shape);
+                self.points
+                    .iter()
+                    .map(|point| {
+                        let f = self.field_map(point, &p, &pdot).f;
+                        let locals = self.locals_at(&t, point.x, shape.psi);
+                        let station = self.station(point, locals[0], locals[1]);
+                        element::kinetic_basis_gradients(&f, &station)
+                    })
+                    .collect()
+            })
+            .collect();
+        let loads = &solution.weak_form.loads;
+        let mean = self.mean_linearisation(&solution.nodal, &solution.trim, loads);
+        WeakFormLinearisation { bases, mean }
+    }
+
     /// The partial derivative of the coupled residual with respect to a design variable
     /// at fixed state, from the weak form's linearisation kept in the solution: equal to
     /// [`Self::residual_partial`] without a pass through the section kinematics.
@@ -277,12 +464,14 @@ impl ForwardFlight {
         &self,
         tangent: &DesignTangent,
         solution: &super::Solution,
+        linearisation: &WeakFormLinearisation,
     ) -> DVector<f64> {
         let nodal = &solution.nodal;
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
         let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
         let plain = self.plain_indices(tangent);
+        let mut fields = FieldsAlong::new(m);
         let zero = vec![0.0; m];
         let t = solution.trim.to_array();
         let shapes = self.mesh.quadrature_points();
@@ -297,7 +486,7 @@ impl ForwardFlight {
             };
             let (mut r_d, mut r_r) = (vec![0.0; m], vec![0.0; m]);
             for (s, point) in tangent.points.iter().enumerate() {
-                let fields = FieldsAlong::new(point, &state);
+                fields.fill(point, &state);
                 let (mut g, mut dg) = ([0.0; FIELDS], [0.0; FIELDS]);
                 if let Some(c) = plain[s] {
                     let kept = &solution.weak_form.points[k][c];
@@ -306,7 +495,9 @@ impl ForwardFlight {
                 }
                 if moved(point) {
                     let locals = self.locals_at(&t, point.x, shape.psi);
-                    self.section_force_change(point, &fields.f, locals[0], locals[1], &mut dg);
+                    let kept = plain[s].map(|c| &linearisation.bases[k][c]);
+                    let pitch = (locals[0], locals[1]);
+                    self.section_force_change(point, &fields.f, pitch, kept, &mut dg);
                 }
                 let w = point.weight;
                 fields.add_displacement_transpose(point, (&g, &dg), w, &mut r_d);
@@ -320,7 +511,8 @@ impl ForwardFlight {
             }
         }
         let loads = &solution.weak_form.loads;
-        let d_mean = self.mean_loads_partial(tangent, nodal, &solution.trim, loads);
+        let d_mean =
+            self.mean_loads_partial(tangent, &linearisation.mean, nodal, &solution.trim, loads);
         let (mean, _) = crate::hub_loads::mean_hub_loads(self, loads);
         let (_, d_residual) = super::trim_equations(&self.flight, &mean, &solution.trim);
         for i in 0..TRIM_VARIABLES {
@@ -329,19 +521,185 @@ impl ForwardFlight {
         r
     }
 
+    /// The mean hub loads on the time points of `loads` (fixed state) linearised in
+    /// every spatial point's data and mass moments, for [`Self::mean_loads_partial`]: the
+    /// data a design changes do not depend on time, so the sum over the time points is
+    /// taken once for all design variables.
+    pub fn mean_linearisation(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        loads: &[BladeLoadsAt],
+    ) -> MeanLinearisation {
+        let m = nodal.ncols();
+        let t = trim.to_array();
+        let mut points: Vec<MeanCoefficients> = self
+            .points
+            .iter()
+            .map(|_| MeanCoefficients {
+                base: [[0.0; 6]; 10],
+                displacement: vec![[0.0; 6]; 10 * m],
+                rate: vec![[0.0; 6]; 6 * m],
+                foreshortening: vec![[0.0; 6]; m * m],
+                moments: [[0.0; 6]; 4],
+            })
+            .collect();
+        for at in loads {
+            let (p, pdot) = self.modal_state(nodal, &at.shape);
+            let w = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
+            for ((point, kept), out) in self.points.iter().zip(&at.points).zip(&mut points) {
+                let f = self.field_map(point, &p, &pdot).f;
+                // ∂mean/∂f at this point, with u′'s foreshortening folded into v′ and w′.
+                let mut c = [[0.0; 6]; FIELDS];
+                for (i, ci) in c.iter_mut().enumerate() {
+                    for (o, co) in ci.iter_mut().enumerate() {
+                        *co = point.weight
+                            * (0..super::LOAD_OUTPUTS)
+                                .map(|q| w[(o, q)] * kept.jacobian[(q, i)])
+                                .sum::<f64>();
+                    }
+                }
+                for o in 0..6 {
+                    let cu1 = c[field::U1][o];
+                    c[field::V1][o] -= cu1 * f[field::V1];
+                    c[field::W1][o] -= cu1 * f[field::W1];
+                }
+                for o in 0..6 {
+                    for i in 0..10 {
+                        out.base[i][o] += c[i][o];
+                        for j in 0..m {
+                            out.displacement[i * m + j][o] += c[i][o] * p[j];
+                        }
+                    }
+                    for r in 0..6 {
+                        for j in 0..m {
+                            out.rate[r * m + j][o] += c[field::RATE0 + r][o] * pdot[j];
+                        }
+                    }
+                    let (cu, cr) = (c[field::U][o], c[field::RATE0][o]);
+                    for i in 0..m {
+                        for j in 0..m {
+                            out.foreshortening[i * m + j][o] -=
+                                0.5 * cu * p[i] * p[j] + cr * p[i] * pdot[j];
+                        }
+                    }
+                }
+                if matches!(point.body, Body::Hinge(_)) {
+                    continue;
+                }
+                // The momenta per unit mass moment (the airloads do not depend on them).
+                let locals = self.locals_at(&t, point.x, at.psi);
+                let motion =
+                    element::section_motion(&f, &self.station(point, locals[0], locals[1]));
+                for (b, basis) in out.moments.iter_mut().enumerate() {
+                    let unit = |k: usize| if k == b { 1.0 } else { 0.0 };
+                    let moments = MassMoments {
+                        mass: unit(0),
+                        first: unit(1),
+                        chordwise: unit(2),
+                        flapwise: unit(3),
+                    };
+                    let (lin, ang) = element::momentum(&motion, &moments);
+                    for (o, x) in basis.iter_mut().enumerate() {
+                        *x += point.weight
+                            * (0..3)
+                                .map(|q| w[(o, 6 + q)] * lin[q] + w[(o, 9 + q)] * ang[q])
+                                .sum::<f64>();
+                    }
+                }
+            }
+        }
+        MeanLinearisation(points)
+    }
+
     /// The partial derivative of the mean hub loads on the time points of `loads` with
-    /// respect to a design variable at fixed state, from the blade loads' Jacobians.
+    /// respect to a design variable at fixed state, from their linearisation
+    /// ([`Self::mean_linearisation`]): equal to [`Self::mean_hub_loads_with`] with the
+    /// tangent on the force-summation points.
     pub fn mean_loads_partial(
         &self,
         tangent: &DesignTangent,
+        linearisation: &MeanLinearisation,
         nodal: &DMatrix<f64>,
         trim: &Trim,
         loads: &[BladeLoadsAt],
     ) -> [f64; 6] {
         let m = nodal.ncols();
         let plain = self.plain_indices(tangent);
+        let mut mean = [0.0; 6];
+        let mut add = |coefficient: &[f64; 6], change: f64| {
+            for (x, c) in mean.iter_mut().zip(coefficient) {
+                *x += c * change;
+            }
+        };
+        for (s, point) in tangent.points.iter().enumerate() {
+            let moments = match &point.body {
+                Body::Section(sec, _) => Some(sec.mass_moments()),
+                Body::Point(pm) => Some(*pm),
+                Body::Hinge(_) => None,
+            };
+            let Some(c) = plain[s] else {
+                // A point mass only the design adds: its momenta at its moments' change.
+                if let Some(moments) = moments {
+                    let change = moments.map(|x| x.eps);
+                    for (o, c) in self
+                        .added_point_mean(point, &change, nodal, trim, loads)
+                        .iter()
+                        .enumerate()
+                    {
+                        add(&std::array::from_fn(|i| if i == o { 1.0 } else { 0.0 }), *c);
+                    }
+                }
+                continue;
+            };
+            let k = &linearisation.0[c];
+            for i in 0..10 {
+                add(&k.base[i], point.base[i].eps);
+            }
+            for (j, column) in point.displacement.as_slice().chunks_exact(10).enumerate() {
+                for (i, x) in column.iter().enumerate() {
+                    add(&k.displacement[i * m + j], x.eps);
+                }
+            }
+            for (j, column) in point.rate.as_slice().chunks_exact(6).enumerate() {
+                for (r, x) in column.iter().enumerate() {
+                    add(&k.rate[r * m + j], x.eps);
+                }
+            }
+            for (j, column) in point.foreshortening.as_slice().chunks_exact(m).enumerate() {
+                for (i, x) in column.iter().enumerate() {
+                    add(&k.foreshortening[i * m + j], x.eps);
+                }
+            }
+            if let Some(moments) = moments {
+                let change = [
+                    moments.mass,
+                    moments.first,
+                    moments.chordwise,
+                    moments.flapwise,
+                ];
+                for (basis, x) in k.moments.iter().zip(change) {
+                    add(basis, x.eps);
+                }
+            }
+        }
+        mean
+    }
+
+    /// The mean hub loads of a point mass's momenta at mass moments `moments`, on the
+    /// time points of `loads`.
+    fn added_point_mean(
+        &self,
+        point: &SpatialPoint<Dual64>,
+        moments: &MassMoments<f64>,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        loads: &[BladeLoadsAt],
+    ) -> [f64; 6] {
+        let m = nodal.ncols();
         let zero = vec![0.0; m];
         let t = trim.to_array();
+        let mut fields = FieldsAlong::new(m);
         let mut mean = [0.0; 6];
         for at in loads {
             let (p, pdot) = self.modal_state(nodal, &at.shape);
@@ -352,55 +710,270 @@ impl ForwardFlight {
                 dp: &zero,
                 dpdot: &zero,
             };
-            let mut change = [0.0; super::LOAD_OUTPUTS];
-            for (s, point) in tangent.points.iter().enumerate() {
-                let fields = FieldsAlong::new(point, &state);
-                if let Some(c) = plain[s] {
-                    let j = &at.points[c].jacobian;
-                    for (o, ch) in change.iter_mut().enumerate() {
-                        let mut sum = 0.0;
-                        for (i, df) in fields.df.iter().enumerate() {
-                            sum += j[(o, i)] * df;
-                        }
-                        *ch += point.weight * sum;
-                    }
-                }
-                if moved(point) {
-                    // The momenta are linear in the mass moments; the airloads do not
-                    // depend on them.
-                    let locals = self.locals_at(&t, point.x, at.psi);
-                    let station = self.station(point, locals[0], locals[1]);
-                    let motion = element::section_motion(&fields.f, &station);
-                    let moments = match &point.body {
-                        Body::Section(s, _) => s.mass_moments(),
-                        Body::Point(m) => *m,
-                        Body::Hinge(_) => continue,
-                    };
-                    let (lin, ang) = element::momentum(&motion, &moments.map(|x| x.eps));
-                    for i in 0..3 {
-                        change[6 + i] += point.weight * lin[i];
-                        change[9 + i] += point.weight * ang[i];
-                    }
-                }
-            }
+            fields.fill(point, &state);
+            let locals = self.locals_at(&t, point.x, at.psi);
+            let station = self.station(point, locals[0], locals[1]);
+            let (lin, ang) =
+                element::momentum(&element::section_motion(&fields.f, &station), moments);
             let w = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
-            for (i, mi) in mean.iter_mut().enumerate() {
-                for (k, ch) in change.iter().enumerate() {
-                    *mi += w[(i, k)] * ch;
-                }
+            for (o, x) in mean.iter_mut().enumerate() {
+                *x += point.weight
+                    * (0..3)
+                        .map(|q| w[(o, 6 + q)] * lin[q] + w[(o, 9 + q)] * ang[q])
+                        .sum::<f64>();
             }
         }
         mean
     }
 
+    /// The equations of motion and the root loads linearised at every spatial point of
+    /// every force-summation point of the analysis, for [`Self::load_harmonics_kept`]:
+    /// computed once, shared by all design variables.
+    ///
+    /// The rates of the momenta along the motion (the kinetic energy's gradient in the
+    /// rates for the equations of motion, the section momenta for the root loads) are
+    /// differentiated in the fields and locals by one evaluation of their closed forms in
+    /// first-order dual numbers nested in a dual number along the motion; the field
+    /// forces' Jacobian comes from the kinetic Hessian kept by the accelerations, the
+    /// closed-form elastic gradient in dual numbers and the airloads' Jacobian kept by
+    /// the blade loads.
+    pub fn motion_linearisation(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        accelerations: &[AccelerationAt],
+        loads: &[BladeLoadsAt],
+    ) -> MotionLinearisation {
+        let m = nodal.ncols();
+        let locals = self.locals_along(trim);
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let points = shapes
+            .iter()
+            .enumerate()
+            .map(|(k, shape)| {
+                let (p, pdot) = self.modal_state(nodal, shape);
+                let acc = &accelerations[k];
+                self.points
+                    .iter()
+                    .enumerate()
+                    .map(|(c, point)| {
+                        self.motion_point(
+                            point,
+                            (&p, &pdot, &acc.pddot),
+                            &locals.0[k][c],
+                            &acc.points[c],
+                            &loads[k].points[c],
+                            m,
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        MotionLinearisation { points, locals }
+    }
+
+    fn motion_point(
+        &self,
+        point: &SpatialPoint<f64>,
+        (p, pdot, pddot): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
+        locals: &LocalsAt,
+        forces: &super::PointForces,
+        kept: &super::PointLoads,
+        m: usize,
+    ) -> MotionPoint {
+        type Seeded = Dual<DualSVec64<SEEDS>>;
+        let map = self.field_map(point, p, pdot);
+        let fdot = &map.dp * pdot + &map.dv * pddot;
+        let seed = |value: f64, rate: f64, slot: usize| {
+            let mut d = DualVec::from_re(value);
+            d.eps = num_dual::Derivative::derivative_generic(
+                nalgebra::Const::<SEEDS>,
+                nalgebra::U1,
+                slot,
+            );
+            Seeded::new(d, DualSVec64::from_re(rate))
+        };
+        let fields: [Seeded; FIELDS] = std::array::from_fn(|i| seed(map.f[i], fdot[i], i));
+        let (l, ldot) = (locals.value, locals.rate);
+        let station = self.station(
+            point,
+            seed(l[0], ldot[0], element::PITCH),
+            seed(l[1], ldot[1], element::PITCH_RATE),
+        );
+        // ∂/∂y of a value and of its rate along the motion.
+        let value_row = |x: &Seeded| -> [f64; Y] {
+            let mut row = [0.0; Y];
+            if let Some(e) = x.re.eps.0.as_ref() {
+                for j in 0..FIELDS {
+                    row[j] = e[j];
+                }
+                row[FIELDS] = e[element::PITCH];
+                row[FIELDS + 1] = e[element::PITCH_RATE];
+            }
+            row
+        };
+        let rate_row = |x: &Seeded| -> [f64; Y] {
+            let mut row = [0.0; Y];
+            if let Some(e) = x.eps.eps.0.as_ref() {
+                for j in 0..FIELDS {
+                    row[j] = e[j];
+                }
+                row[FIELDS] = e[element::PITCH];
+                row[FIELDS + 1] = e[element::PITCH_RATE];
+            }
+            if let Some(e) = x.re.eps.0.as_ref() {
+                for j in 0..FIELDS {
+                    row[RATES + j] = e[j];
+                }
+                row[RATES + FIELDS] = e[element::PITCH];
+                row[RATES + FIELDS + 1] = e[element::PITCH_RATE];
+            }
+            row
+        };
+        let momenta = self.momenta(point, &fields, &station, Seeded::from, true);
+        // The field forces' Jacobian: kinetic Hessian, minus the elastic one, plus the
+        // airloads'.
+        let mut d_force = [[0.0; Y]; FIELDS];
+        for (i, row) in d_force.iter_mut().enumerate() {
+            for j in 0..FIELDS {
+                row[j] = forces.kinetic_hessian[(i, j)];
+            }
+            row[FIELDS] = forces.kinetic_hessian[(i, element::PITCH)];
+            row[FIELDS + 1] = forces.kinetic_hessian[(i, element::PITCH_RATE)];
+        }
+        match &point.body {
+            Body::Section(section, airfoil) => {
+                let seeded_section = section.map(DualSVec64::<SEEDS>::from);
+                let f: [DualSVec64<SEEDS>; FIELDS] = std::array::from_fn(|i| fields[i].re);
+                let st = self.station(point, station.pitch.re, station.pitch_rate.re);
+                let strain = element::strain_gradient(&f, &seeded_section, &st);
+                for (row, g) in d_force.iter_mut().zip(&strain) {
+                    let elastic = value_row(&Seeded::from_re(*g));
+                    for (r, e) in row.iter_mut().zip(elastic) {
+                        *r -= e;
+                    }
+                }
+                if airfoil.is_some() {
+                    for (k, &slot) in super::AIRLOAD_SLOTS.iter().enumerate() {
+                        for j in 0..LOAD_VARS {
+                            d_force[slot][j] += kept.airloads[(k, j)];
+                        }
+                    }
+                }
+            }
+            Body::Hinge(h) => {
+                d_force[field::V1][field::V1] -= h.lag;
+                d_force[field::W1][field::W1] -= h.flap;
+            }
+            Body::Point(_) => {}
+        }
+        let w = point.weight;
+        // ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y − (∂f/∂p)ᵀ ∂g/∂y].
+        let sv = &point.foreshortening * pdot;
+        let rate_rows: Vec<[f64; Y]> = momenta.rates.iter().map(rate_row).collect();
+        let g0_row = value_row(&momenta.rates[0]);
+        let mut d_motion = vec![[0.0; Y]; m];
+        for (j, out) in d_motion.iter_mut().enumerate() {
+            for (y, o) in out.iter_mut().enumerate() {
+                let mut sum = -sv[j] * g0_row[y];
+                for (r, row) in rate_rows.iter().enumerate() {
+                    sum += map.dv[(field::RATE0 + r, j)] * row[y];
+                }
+                for (i, row) in d_force.iter().enumerate() {
+                    sum -= map.dp[(i, j)] * row[y];
+                }
+                *o = w * sum;
+            }
+        }
+        // ∂L/∂y = w [∂f_aero/∂y − k × ∂P/∂y − ∂Ṗ/∂y − ∂ṗ_am/∂y], forces then moments.
+        let mut d_loads = [[0.0; Y]; 6];
+        for block in 0..2 {
+            let (own, air) = if block == 0 {
+                (&momenta.linear, &momenta.linear_am)
+            } else {
+                (&momenta.angular, &momenta.angular_am)
+            };
+            let values = [value_row(&own[0]), value_row(&own[1])];
+            for i in 0..3 {
+                let (own_rate, air_rate) = (rate_row(&own[i]), rate_row(&air[i]));
+                for y in 0..Y {
+                    let aero = if y < LOAD_VARS {
+                        kept.jacobian[(3 * block + i, y)]
+                    } else {
+                        0.0
+                    };
+                    let k_cross = match i {
+                        0 => -values[1][y],
+                        1 => values[0][y],
+                        _ => 0.0,
+                    };
+                    d_loads[3 * block + i][y] = w * (aero - k_cross - own_rate[y] - air_rate[y]);
+                }
+            }
+        }
+        let mut gdot = [0.0; FIELDS];
+        for (r, x) in momenta.rates.iter().enumerate() {
+            gdot[field::RATE0 + r] = x.eps.re;
+        }
+        let plain_station = self.station(point, l[0], l[1]);
+        MotionPoint {
+            d_motion,
+            d_loads,
+            gdot,
+            g0: momenta.rates[0].re.re,
+            force: forces.force,
+            bases: element::kinetic_basis_gradients(&map.f, &plain_station),
+        }
+    }
+
+    /// The kinetic energy's gradient in the rates and the section momenta (with the
+    /// apparent mass's, where `air`) of a point, in any number type.
+    fn momenta<S: num_dual::DualNum<Primitive = f64> + Copy, T: super::Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        fields: &[S; FIELDS],
+        station: &element::Station<S>,
+        lift: impl Fn(T) -> S + Copy,
+        air: bool,
+    ) -> Momenta<S> {
+        let zero = [S::zero(); 3];
+        let mut out = Momenta {
+            rates: [S::zero(); 6],
+            linear: zero,
+            angular: zero,
+            linear_am: zero,
+            angular_am: zero,
+        };
+        let (moments, airfoil) = match &point.body {
+            Body::Section(s, a) => (s.mass_moments().map(lift), *a),
+            Body::Point(pm) => (pm.map(lift), None),
+            Body::Hinge(_) => return out,
+        };
+        let motion = element::section_motion(fields, station);
+        let directions = element::rate_directions(fields, station);
+        out.rates = element::kinetic_rate_gradient(&motion, &directions, &moments);
+        (out.linear, out.angular) = element::momentum(&motion, &moments);
+        if let (Some(a), true) = (&airfoil, air) {
+            let am = aero::apparent_mass_rate_gradient(a, &motion, &directions);
+            for (g, x) in out.rates.iter_mut().zip(am) {
+                *g += x;
+            }
+            (out.linear_am, out.angular_am) = aero::apparent_mass_momentum(a, &motion);
+        }
+        out
+    }
+
     /// The total derivative of the load harmonics along a design variable, given the
     /// derivative of the converged state (nodal values node by node, then the trim), from
-    /// the analysis's accelerations and blade loads: equal to
+    /// the analysis's linearisation ([`Self::motion_linearisation`]): equal to
     /// [`Self::load_harmonics_derivative`].
     ///
     /// At each force-summation point the equations of motion's change at p̈ held gives
     /// the accelerations' change δp̈ = −M⁻¹δE; the root loads' change follows with the
-    /// momenta's dependence on p̈ (∂P/∂ṗ, from the blade loads) for δp̈.
+    /// momenta's dependence on p̈ (∂P/∂ṗ, from the blade loads) for δp̈. A design's
+    /// change of a section's mass moments enters through the momenta at the changed
+    /// moments (they are linear in them), evaluated along the motion in dual numbers.
+    #[allow(clippy::too_many_arguments)]
     pub fn load_harmonics_kept(
         &self,
         tangent: &DesignTangent,
@@ -409,25 +982,18 @@ impl ForwardFlight {
         d_state: &DVector<f64>,
         accelerations: &[AccelerationAt],
         loads: &[BladeLoadsAt],
+        linearisation: &MotionLinearisation,
     ) -> LoadHarmonics<f64> {
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
         let plain = self.plain_indices(tangent);
+        let mut fields = FieldsAlong::new(m);
         let d_nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| d_state[i * m + j]);
-        let d_trim: [f64; TRIM_VARIABLES] = std::array::from_fn(|k| d_state[n_resp + k]);
-        let t = trim.to_array();
-        // The trim seeded in its own directions, the azimuth carrying the rate.
-        let seeded: [Dual<DualSVec64<TRIM_VARIABLES>>; TRIM_VARIABLES] = std::array::from_fn(|i| {
-            let mut d = DualVec::from_re(t[i]);
-            d.eps = num_dual::Derivative::derivative_generic(
-                nalgebra::Const::<TRIM_VARIABLES>,
-                nalgebra::U1,
-                i,
-            );
-            Dual::from_re(d)
-        });
+        let d_trim = SMatrix::<f64, TRIM_VARIABLES, 1>::from_fn(|k, _| d_state[n_resp + k]);
         let shapes = self.mesh.points_with(&self.loads_rule);
+        let zeros = [0.0; FIELDS];
         let mut history = Vec::with_capacity(shapes.len());
+        let mut de = vec![0.0; m];
         for (k, shape) in shapes.iter().enumerate() {
             let acc = &accelerations[k];
             let at = &loads[k];
@@ -440,174 +1006,111 @@ impl ForwardFlight {
                 dp: dp.as_slice(),
                 dpdot: dpdot.as_slice(),
             };
-            let azimuth = Dual::new(DualSVec64::from_re(shape.psi), DualSVec64::from_re(1.0));
-            let mut de = vec![0.0; m];
-            // Totals of the 18 force-summation quantities: values' and rates' changes.
-            let mut d_totals = [0.0; super::LOAD_OUTPUTS];
-            let mut d_rates = [0.0; super::LOAD_OUTPUTS];
-            let mut momenta = [0.0; super::LOAD_OUTPUTS];
+            de.iter_mut().for_each(|x| *x = 0.0);
+            let mut d_loads = [0.0; 6];
             for (s, point) in tangent.points.iter().enumerate() {
-                let fields = FieldsAlong::new(point, &state);
-                // Locals and their rates, with their changes through the trim.
-                let along = self.locals_at(&seeded, point.x, azimuth);
-                let change = |x: &DualSVec64<TRIM_VARIABLES>| {
-                    x.eps.0.as_ref().map_or(0.0, |e| {
-                        (0..TRIM_VARIABLES).map(|j| e[j] * d_trim[j]).sum::<f64>()
-                    })
-                };
-                let l: [f64; LOCALS] = along.map(|x| x.re.re);
-                let dl: [f64; LOCALS] = along.map(|x| change(&x.re));
-                let ldot: [f64; LOCALS] = along.map(|x| x.eps.re);
-                let dldot: [f64; LOCALS] = along.map(|x| change(&x.eps));
-                let both = |v: f64, dv: f64, r: f64, dr: f64| {
-                    Dual::new(Dual64::new(v, dv), Dual64::new(r, dr))
-                };
-                let f2: [Dual<Dual64>; FIELDS] = std::array::from_fn(|i| {
-                    both(fields.f[i], fields.df[i], fields.fdot[i], fields.dfdot[i])
-                });
-                let station = self.station(
-                    point,
-                    both(l[0], dl[0], ldot[0], dldot[0]),
-                    both(l[1], dl[1], ldot[1], dldot[1]),
-                );
-                let motion = element::section_motion(&f2, &station);
-                let lift = |x: Dual64| Dual::from_re(x);
-                let (moments, airfoil) = match &point.body {
-                    Body::Section(s, a) => (s.mass_moments().map(lift), *a),
-                    Body::Point(pm) => (pm.map(lift), None),
-                    Body::Hinge(_) => (MassMoments::point(Dual::from(0.0), Dual::from(0.0)), None),
-                };
-                // The kinetic gradient in the rates, G, along the motion.
-                let directions = element::rate_directions(&f2, &station);
-                let mut rates = element::kinetic_rate_gradient(&motion, &directions, &moments);
-                let (mut lin, mut ang) = element::momentum(&motion, &moments);
-                let (mut lin_am, mut ang_am) = ([Dual::from(0.0); 3], [Dual::from(0.0); 3]);
-                if let Some(a) = &airfoil {
-                    let air = aero::apparent_mass_rate_gradient(a, &motion, &directions);
-                    for (g, x) in rates.iter_mut().zip(air) {
-                        *g += x;
-                    }
-                    (lin_am, ang_am) = aero::apparent_mass_momentum(a, &motion);
-                }
-                if matches!(point.body, Body::Hinge(_)) {
-                    (lin, ang) = ([Dual::from(0.0); 3], [Dual::from(0.0); 3]);
-                }
+                fields.fill(point, &state);
                 let w = point.weight;
-                // The field forces' change: the kinetic Hessian, the elastic gradient in
-                // dual numbers, the airloads' Jacobian; and the design's section change.
-                let (mut g, mut dg) = ([0.0; FIELDS], [0.0; FIELDS]);
-                let x_change: [f64; element::VARS] = std::array::from_fn(|i| match i {
-                    element::PITCH => dl[0],
-                    element::PITCH_RATE => dl[1],
-                    i => fields.df[i],
-                });
                 if let Some(c) = plain[s] {
-                    let kept = &acc.points[c];
-                    g = kept.force;
-                    add_product(&mut dg, &kept.kinetic_hessian, &x_change);
-                    let q = &at.points[c].airloads;
-                    let mut y = [0.0; LOAD_VARS];
-                    y[..FIELDS].copy_from_slice(&fields.df);
-                    y[FIELDS..].copy_from_slice(&dl);
-                    for (slot_index, &slot) in super::AIRLOAD_SLOTS.iter().enumerate() {
-                        dg[slot] += (0..LOAD_VARS)
-                            .map(|j| q[(slot_index, j)] * y[j])
+                    let kept = &linearisation.points[k][c];
+                    let locals = &linearisation.locals.0[k][c];
+                    let (dl, dldot) = (locals.d_value * d_trim, locals.d_rate * d_trim);
+                    let mut dy = [0.0; Y];
+                    dy[..FIELDS].copy_from_slice(&fields.df);
+                    dy[RATES..RATES + FIELDS].copy_from_slice(&fields.dfdot);
+                    for i in 0..LOCALS {
+                        dy[FIELDS + i] = dl[i];
+                        dy[RATES + FIELDS + i] = dldot[i];
+                    }
+                    for (j, (e, row)) in de.iter_mut().zip(&kept.d_motion).enumerate() {
+                        let sum: f64 = row.iter().zip(&dy).map(|(a, b)| a * b).sum();
+                        *e += sum - w * fields.dsv[j] * kept.g0;
+                    }
+                    // The field map's change against the kept values: (δ∂f/∂ṗ)ᵀĠ and
+                    // −(δ∂f/∂p)ᵀg.
+                    fields.add_rate_transpose(point, (&kept.gdot, &zeros), w, &mut de);
+                    let minus_force = kept.force.map(|x| -x);
+                    fields.add_displacement_transpose(point, (&minus_force, &zeros), w, &mut de);
+                    for (i, d) in d_loads.iter_mut().enumerate() {
+                        *d += kept.d_loads[i]
+                            .iter()
+                            .zip(&dy)
+                            .map(|(a, b)| a * b)
                             .sum::<f64>();
                     }
-                    let jac = &at.points[c].jacobian;
-                    for o in 0..6 {
-                        d_totals[o] += w * (0..LOAD_VARS).map(|j| jac[(o, j)] * y[j]).sum::<f64>();
-                    }
-                }
-                let fd: [Dual64; FIELDS] =
-                    std::array::from_fn(|i| Dual64::new(fields.f[i], fields.df[i]));
-                match &point.body {
-                    Body::Section(section, _) => {
-                        let st =
-                            self.station(point, Dual64::new(l[0], dl[0]), Dual64::new(l[1], dl[1]));
-                        let strain = element::strain_gradient(&fd, section, &st);
-                        for (o, x) in dg.iter_mut().zip(strain) {
-                            *o -= x.eps;
-                        }
-                    }
-                    Body::Hinge(h) => {
-                        dg[field::V1] -= h.lag * fields.df[field::V1];
-                        dg[field::W1] -= h.flap * fields.df[field::W1];
-                    }
-                    Body::Point(_) => {}
                 }
                 if moved(point) {
-                    // The kinetic part only: the strain part is in the dual elastic
-                    // gradient above.
-                    let station = self.station(point, l[0], l[1]);
-                    let change = match &point.body {
-                        Body::Section(sec, _) => sec.mass_moments().map(|x| x.eps),
-                        Body::Point(pm) => pm.map(|x| x.eps),
-                        Body::Hinge(_) => unreachable!("a hinge has no moments to move"),
+                    // A point only the design adds has its own locals.
+                    let own;
+                    let locals = match plain[s] {
+                        Some(c) => &linearisation.locals.0[k][c],
+                        None => {
+                            own = self.locals_along_at(trim, point.x, shape.psi);
+                            &own
+                        }
                     };
-                    let mut gk = nalgebra::SVector::<f64, { element::VARS }>::zeros();
-                    element::add_gradient(
-                        &mut gk,
-                        &fields.f,
-                        &station,
-                        &element::Kinetic(change),
-                        1.0,
-                    );
-                    for i in 0..FIELDS {
-                        dg[i] += gk[i];
-                    }
-                }
-                // E = Σ w [(∂f/∂ṗ)ᵀ Ġ − (Sṗ) G_u̇ − (∂f/∂p)ᵀ g].
-                let mut gdot = [0.0; FIELDS];
-                let mut dgdot = [0.0; FIELDS];
-                for (r, x) in rates.iter().enumerate() {
-                    gdot[field::RATE0 + r] = x.eps.re;
-                    dgdot[field::RATE0 + r] = x.eps.eps;
-                }
-                fields.add_rate_transpose(point, (&gdot, &dgdot), w, &mut de);
-                let (g0, dg0) = (rates[0].re.re, rates[0].re.eps);
-                for (j, e) in de.iter_mut().enumerate() {
-                    *e -= w * (fields.dsv[j] * g0 + fields.sv[j] * dg0);
-                }
-                let (minus_g, minus_dg) = (g.map(|x| -x), dg.map(|x| -x));
-                fields.add_displacement_transpose(point, (&minus_g, &minus_dg), w, &mut de);
-                for i in 0..3 {
-                    d_totals[6 + i] += w * lin[i].re.eps;
-                    d_totals[9 + i] += w * ang[i].re.eps;
-                    d_totals[12 + i] += w * lin_am[i].re.eps;
-                    d_totals[15 + i] += w * ang_am[i].re.eps;
-                    d_rates[6 + i] += w * lin[i].eps.eps;
-                    d_rates[9 + i] += w * ang[i].eps.eps;
-                    d_rates[12 + i] += w * lin_am[i].eps.eps;
-                    d_rates[15 + i] += w * ang_am[i].eps.eps;
-                    momenta[6 + i] += w * lin[i].re.re;
-                    momenta[9 + i] += w * ang[i].re.re;
+                    let bases = plain[s].map(|c| &linearisation.points[k][c].bases);
+                    let section = (locals, bases);
+                    self.add_section_change(point, &fields, section, w, &mut de, &mut d_loads);
                 }
             }
             let d_pddot = acc
                 .mass
                 .solve(&DVector::from_iterator(m, de.iter().map(|x| -x)))
                 .expect("the modal mass matrix is positive definite");
-            let mut d_loads = [0.0; 6];
-            for block in 0..2 {
+            for (row, d) in d_loads.iter_mut().enumerate() {
+                let (block, i) = (row / 3, row % 3);
                 let o = 3 * block;
-                let d_cross = [-d_totals[7 + o], d_totals[6 + o], 0.0];
-                for i in 0..3 {
-                    let through_pddot: f64 = (0..m)
-                        .map(|j| {
-                            (at.d_pdot[(6 + o + i, j)] + at.d_pdot[(12 + o + i, j)]) * d_pddot[j]
-                        })
-                        .sum();
-                    d_loads[o + i] = d_totals[o + i]
-                        - d_cross[i]
-                        - d_rates[6 + o + i]
-                        - d_rates[12 + o + i]
-                        - through_pddot;
-                }
+                *d -= (0..m)
+                    .map(|j| (at.d_pdot[(6 + o + i, j)] + at.d_pdot[(12 + o + i, j)]) * d_pddot[j])
+                    .sum::<f64>();
             }
-            let _ = momenta;
             history.push(d_loads);
         }
         self.harmonics_of(&shapes, &history)
+    }
+
+    /// Adds what a design's change of a point's mass moments and stiffnesses does to the
+    /// equations of motion and the root loads at fixed fields: the momenta and the field
+    /// forces at the derivative parts (both linear in them).
+    fn add_section_change(
+        &self,
+        point: &SpatialPoint<Dual64>,
+        fields: &FieldsAlong,
+        (locals, bases): (&LocalsAt, Option<&KineticBases>),
+        w: f64,
+        de: &mut [f64],
+        d_loads: &mut [f64; 6],
+    ) {
+        let (l, ldot) = (locals.value, locals.rate);
+        let f: [Dual<f64>; FIELDS] =
+            std::array::from_fn(|i| Dual::new(fields.f[i], fields.fdot[i]));
+        let station = self.station(point, Dual::new(l[0], ldot[0]), Dual::new(l[1], ldot[1]));
+        let change = self.momenta(point, &f, &station, |x: Dual64| Dual::from_re(x.eps), false);
+        let mut force = [0.0; FIELDS];
+        self.section_force_change(point, &fields.f, (l[0], l[1]), bases, &mut force);
+        let mut gdot = [0.0; FIELDS];
+        for (r, x) in change.rates.iter().enumerate() {
+            gdot[field::RATE0 + r] = x.eps;
+        }
+        let zeros = [0.0; FIELDS];
+        // With zero values, the transposes below are the plain (∂f/∂ṗ)ᵀ and (∂f/∂p)ᵀ.
+        fields.add_rate_transpose(point, (&zeros, &gdot), w, de);
+        for (j, e) in de.iter_mut().enumerate() {
+            *e -= w * fields.sv[j] * change.rates[0].re;
+        }
+        let minus_force = force.map(|x| -x);
+        fields.add_displacement_transpose(point, (&zeros, &minus_force), w, de);
+        for block in 0..2 {
+            let own = if block == 0 {
+                &change.linear
+            } else {
+                &change.angular
+            };
+            let k_cross = [-own[1].re, own[0].re, 0.0];
+            for i in 0..3 {
+                d_loads[3 * block + i] -= w * (k_cross[i] + own[i].eps);
+            }
+        }
     }
 }

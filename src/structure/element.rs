@@ -293,11 +293,49 @@ pub fn kinetic_energy<S: DualNum<Primitive = f64> + Copy>(
     m: &SectionMotion<S>,
     moments: &MassMoments<S>,
 ) -> S {
-    (moments.mass * dot(&m.v0, &m.v0)
-        + moments.first * dot(&m.v0, &m.va) * 2.0
-        + moments.chordwise * dot(&m.va, &m.va)
-        + moments.flapwise * dot(&m.vb, &m.vb))
-        * 0.5
+    let [mass, first, chordwise, flapwise] = kinetic_bases(m);
+    moments.mass * mass
+        + moments.first * first
+        + moments.chordwise * chordwise
+        + moments.flapwise * flapwise
+}
+
+/// The kinetic energy per unit of each mass moment (mass, first, chordwise and flapwise
+/// second moment): the energy is linear in the moments, T = Σ moment × basis.
+pub fn kinetic_bases<S: DualNum<Primitive = f64> + Copy>(m: &SectionMotion<S>) -> [S; 4] {
+    [
+        dot(&m.v0, &m.v0) * 0.5,
+        dot(&m.v0, &m.va),
+        dot(&m.va, &m.va) * 0.5,
+        dot(&m.vb, &m.vb) * 0.5,
+    ]
+}
+
+/// The gradients of the four [`kinetic_bases`] in the [`VARS`] variables at a state, by
+/// one evaluation in first-order dual numbers: with them, the kinetic energy's gradient
+/// at any mass moments is a sum of four vectors.
+pub fn kinetic_basis_gradients(
+    f: &[f64; FIELDS],
+    station: &Station<f64>,
+) -> [SVector<f64, VARS>; 4] {
+    const N: usize = KINETIC_VARIABLES.len();
+    let value_of = |slot: usize| variable_value(f, station, slot);
+    let seed = |k: usize| {
+        let mut d = DualN::<f64, N>::from_re(value_of(KINETIC_VARIABLES[k]));
+        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, k);
+        d
+    };
+    let (fields, st) = density_inputs(f, station, &KINETIC_VARIABLES, seed, DualN::from_re);
+    let bases = kinetic_bases(&section_motion(&fields, &st));
+    bases.map(|b| {
+        let mut g = SVector::<f64, VARS>::zeros();
+        if let Some(eps) = b.eps.0.as_ref() {
+            for (k, &slot) in KINETIC_VARIABLES.iter().enumerate() {
+                g[slot] = eps[k];
+            }
+        }
+        g
+    })
 }
 
 /// The section's rates' directions: for each rate variable ḟ_r (u̇, v̇, v̇′, ẇ, ẇ′, φ̇, in
@@ -1044,6 +1082,13 @@ mod tests {
         let moments = section.mass_moments();
         let mut dual = SVector::<f64, VARS>::zeros();
         add_gradient(&mut dual, &f, &station, &Kinetic(moments), 1.0);
+        let [a, b, c, d] = kinetic_basis_gradients(&f, &station);
+        let summed =
+            a * moments.mass + b * moments.first + c * moments.chordwise + d * moments.flapwise;
+        assert!(
+            (summed - dual).amax() <= 1e-14 * dual.amax(),
+            "kinetic bases"
+        );
         let motion = section_motion(&f, &station);
         let closed = kinetic_rate_gradient(&motion, &rate_directions(&f, &station), &moments);
         let scale = dual.amax();
