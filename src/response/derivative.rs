@@ -18,7 +18,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::{DMatrix, DVector, SMatrix};
-use num_dual::{Dual, Dual64, DualSVec64, DualVec};
+use num_dual::{Dual, Dual64, DualSVec64, DualVec, HyperDual64};
 
 use super::{
     AccelerationAt, BladeLoadsAt, Body, DesignTangent, ForwardFlight, LOAD_VARS, LOCALS,
@@ -208,9 +208,6 @@ impl FieldsAlong {
         }
     }
 }
-
-/// Seeds of the linearisation of the momenta: the fields, the pitch and the pitch rate.
-const SEEDS: usize = element::VARS;
 
 /// Length of a point's local inputs y = (f, ℓ, ḟ, ℓ̇): the fields and locals, then their
 /// rates along the motion.
@@ -781,56 +778,53 @@ impl ForwardFlight {
         kept: &super::PointLoads,
         m: usize,
     ) -> MotionPoint {
-        type Seeded = Dual<DualSVec64<SEEDS>>;
         let map = self.field_map(point, p, pdot);
         let fdot = &map.dp * pdot + &map.dv * pddot;
-        let seed = |value: f64, rate: f64, slot: usize| {
-            let mut d = DualVec::from_re(value);
-            d.eps = num_dual::Derivative::derivative_generic(
-                nalgebra::Const::<SEEDS>,
-                nalgebra::U1,
-                slot,
-            );
-            Seeded::new(d, DualSVec64::from_re(rate))
-        };
-        let fields: [Seeded; FIELDS] = std::array::from_fn(|i| seed(map.f[i], fdot[i], i));
         let (l, ldot) = (locals.value, locals.rate);
-        let station = self.station(
-            point,
-            seed(l[0], ldot[0], element::PITCH),
-            seed(l[1], ldot[1], element::PITCH_RATE),
-        );
-        // ∂/∂y of a value and of its rate along the motion.
-        let value_row = |x: &Seeded| -> [f64; Y] {
+        // One hyper-dual evaluation per kinetic variable: ε₁ along the variable, ε₂ along
+        // the motion, so ε₁ε₂ is the rate's derivative (plain hyper-dual numbers are cheap
+        // to copy, where vectors of derivatives are not).
+        let slot_value = |slot: usize| match slot {
+            element::PITCH => (l[0], ldot[0]),
+            element::PITCH_RATE => (l[1], ldot[1]),
+            i => (map.f[i], fdot[i]),
+        };
+        let evaluations: Vec<Momenta<HyperDual64>> = element::KINETIC_VARIABLES
+            .iter()
+            .map(|&seed| {
+                let h = |slot: usize| {
+                    let (v, r) = slot_value(slot);
+                    HyperDual64::new(v, if slot == seed { 1.0 } else { 0.0 }, r, 0.0)
+                };
+                let fields: [HyperDual64; FIELDS] = std::array::from_fn(h);
+                let station = self.station(point, h(element::PITCH), h(element::PITCH_RATE));
+                self.momenta(point, &fields, &station, HyperDual64::from, true)
+            })
+            .collect();
+        // Where a variable sits in y.
+        let column = |slot: usize| match slot {
+            element::PITCH => FIELDS,
+            element::PITCH_RATE => FIELDS + 1,
+            i => i,
+        };
+        // ∂/∂y of a value, and of its rate along the motion.
+        let value_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
             let mut row = [0.0; Y];
-            if let Some(e) = x.re.eps.0.as_ref() {
-                for j in 0..FIELDS {
-                    row[j] = e[j];
-                }
-                row[FIELDS] = e[element::PITCH];
-                row[FIELDS + 1] = e[element::PITCH_RATE];
+            for (e, &slot) in evaluations.iter().zip(&element::KINETIC_VARIABLES) {
+                row[column(slot)] = get(e).eps1;
             }
             row
         };
-        let rate_row = |x: &Seeded| -> [f64; Y] {
+        let rate_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
             let mut row = [0.0; Y];
-            if let Some(e) = x.eps.eps.0.as_ref() {
-                for j in 0..FIELDS {
-                    row[j] = e[j];
-                }
-                row[FIELDS] = e[element::PITCH];
-                row[FIELDS + 1] = e[element::PITCH_RATE];
-            }
-            if let Some(e) = x.re.eps.0.as_ref() {
-                for j in 0..FIELDS {
-                    row[RATES + j] = e[j];
-                }
-                row[RATES + FIELDS] = e[element::PITCH];
-                row[RATES + FIELDS + 1] = e[element::PITCH_RATE];
+            for (e, &slot) in evaluations.iter().zip(&element::KINETIC_VARIABLES) {
+                let x = get(e);
+                row[column(slot)] = x.eps1eps2;
+                row[RATES + column(slot)] = x.eps1;
             }
             row
         };
-        let momenta = self.momenta(point, &fields, &station, Seeded::from, true);
+        let momenta = &evaluations[0];
         // The field forces' Jacobian: kinetic Hessian, minus the elastic one, plus the
         // airloads'.
         let mut d_force = [[0.0; Y]; FIELDS];
@@ -843,14 +837,15 @@ impl ForwardFlight {
         }
         match &point.body {
             Body::Section(section, airfoil) => {
-                let seeded_section = section.map(DualSVec64::<SEEDS>::from);
-                let f: [DualSVec64<SEEDS>; FIELDS] = std::array::from_fn(|i| fields[i].re);
-                let st = self.station(point, station.pitch.re, station.pitch_rate.re);
-                let strain = element::strain_gradient(&f, &seeded_section, &st);
-                for (row, g) in d_force.iter_mut().zip(&strain) {
-                    let elastic = value_row(&Seeded::from_re(*g));
-                    for (r, e) in row.iter_mut().zip(elastic) {
-                        *r -= e;
+                let section = section.map(Dual64::from);
+                for slot in element::STRAIN_VARIABLES {
+                    let d =
+                        |s: usize| Dual64::new(slot_value(s).0, if s == slot { 1.0 } else { 0.0 });
+                    let f: [Dual64; FIELDS] = std::array::from_fn(d);
+                    let st = self.station(point, d(element::PITCH), Dual64::from(l[1]));
+                    let strain = element::strain_gradient(&f, &section, &st);
+                    for (row, g) in d_force.iter_mut().zip(&strain) {
+                        row[column(slot)] -= g.eps;
                     }
                 }
                 if airfoil.is_some() {
@@ -870,8 +865,8 @@ impl ForwardFlight {
         let w = point.weight;
         // ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y − (∂f/∂p)ᵀ ∂g/∂y].
         let sv = &point.foreshortening * pdot;
-        let rate_rows: Vec<[f64; Y]> = momenta.rates.iter().map(rate_row).collect();
-        let g0_row = value_row(&momenta.rates[0]);
+        let rate_rows: Vec<[f64; Y]> = (0..6).map(|r| rate_row(&|e| e.rates[r])).collect();
+        let g0_row = value_row(&|e| e.rates[0]);
         let mut d_motion = vec![[0.0; Y]; m];
         for (j, out) in d_motion.iter_mut().enumerate() {
             for (y, o) in out.iter_mut().enumerate() {
@@ -888,14 +883,23 @@ impl ForwardFlight {
         // ∂L/∂y = w [∂f_aero/∂y − k × ∂P/∂y − ∂Ṗ/∂y − ∂ṗ_am/∂y], forces then moments.
         let mut d_loads = [[0.0; Y]; 6];
         for block in 0..2 {
-            let (own, air) = if block == 0 {
-                (&momenta.linear, &momenta.linear_am)
-            } else {
-                (&momenta.angular, &momenta.angular_am)
+            let own = |e: &Momenta<HyperDual64>, i: usize| {
+                if block == 0 {
+                    e.linear[i]
+                } else {
+                    e.angular[i]
+                }
             };
-            let values = [value_row(&own[0]), value_row(&own[1])];
+            let air = |e: &Momenta<HyperDual64>, i: usize| {
+                if block == 0 {
+                    e.linear_am[i]
+                } else {
+                    e.angular_am[i]
+                }
+            };
+            let values = [value_row(&|e| own(e, 0)), value_row(&|e| own(e, 1))];
             for i in 0..3 {
-                let (own_rate, air_rate) = (rate_row(&own[i]), rate_row(&air[i]));
+                let (own_rate, air_rate) = (rate_row(&|e| own(e, i)), rate_row(&|e| air(e, i)));
                 for y in 0..Y {
                     let aero = if y < LOAD_VARS {
                         kept.jacobian[(3 * block + i, y)]
@@ -913,14 +917,14 @@ impl ForwardFlight {
         }
         let mut gdot = [0.0; FIELDS];
         for (r, x) in momenta.rates.iter().enumerate() {
-            gdot[field::RATE0 + r] = x.eps.re;
+            gdot[field::RATE0 + r] = x.eps2;
         }
         let plain_station = self.station(point, l[0], l[1]);
         MotionPoint {
             d_motion,
             d_loads,
             gdot,
-            g0: momenta.rates[0].re.re,
+            g0: momenta.rates[0].re,
             force: forces.force,
             bases: element::kinetic_basis_gradients(&map.f, &plain_station),
         }

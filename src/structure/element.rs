@@ -18,7 +18,7 @@
 //! every design derivative consistent with one energy expression.
 
 use nalgebra::{SMatrix, SVector};
-use num_dual::{Dual2Vec, DualNum, hessian};
+use num_dual::{Dual2Vec, Dual64, DualNum, hessian};
 
 /// Number of degrees of freedom of one beam element.
 pub const ELEMENT_DOFS: usize = 15;
@@ -318,24 +318,30 @@ pub fn kinetic_basis_gradients(
     f: &[f64; FIELDS],
     station: &Station<f64>,
 ) -> [SVector<f64, VARS>; 4] {
-    const N: usize = KINETIC_VARIABLES.len();
-    let value_of = |slot: usize| variable_value(f, station, slot);
-    let seed = |k: usize| {
-        let mut d = DualN::<f64, N>::from_re(value_of(KINETIC_VARIABLES[k]));
-        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, k);
-        d
-    };
-    let (fields, st) = density_inputs(f, station, &KINETIC_VARIABLES, seed, DualN::from_re);
-    let bases = kinetic_bases(&section_motion(&fields, &st));
-    bases.map(|b| {
-        let mut g = SVector::<f64, VARS>::zeros();
-        if let Some(eps) = b.eps.0.as_ref() {
-            for (k, &slot) in KINETIC_VARIABLES.iter().enumerate() {
-                g[slot] = eps[k];
-            }
+    // One directional derivative per variable: plain dual numbers are cheap to copy,
+    // where a vector of fourteen derivatives is not.
+    let mut out = [SVector::<f64, VARS>::zeros(); 4];
+    for slot in KINETIC_VARIABLES {
+        let seed = |k: usize| {
+            let value = variable_value(f, station, KINETIC_VARIABLES[k]);
+            Dual64::new(
+                value,
+                if KINETIC_VARIABLES[k] == slot {
+                    1.0
+                } else {
+                    0.0
+                },
+            )
+        };
+        let (fields, st) = density_inputs(f, station, &KINETIC_VARIABLES, seed, Dual64::from_re);
+        for (g, b) in out
+            .iter_mut()
+            .zip(kinetic_bases(&section_motion(&fields, &st)))
+        {
+            g[slot] = b.eps;
         }
-        g
-    })
+    }
+    out
 }
 
 /// The section's rates' directions: for each rate variable ḟ_r (u̇, v̇, v̇′, ẇ, ẇ′, φ̇, in
