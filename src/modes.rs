@@ -11,14 +11,15 @@
 //! ½(φᵢᵀdMφᵢ)φᵢ. With all 9N modes of the discrete system this is exact, not a
 //! truncation (it is Nelson's result written in the full modal basis).
 
+use std::sync::OnceLock;
+
 use faer::{Mat, Side};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::problem::ModeCounts;
-use crate::structure::element::{ELEMENT_DOFS, ElementMatrices};
-use crate::structure::{BladeStructure, DofKind, GlobalMatrices, Property};
-use num_dual::Dual64;
+use crate::structure::element::{AxialTangent, ELEMENT_DOFS, ElementMatrices, ElementMoments};
+use crate::structure::{Assembly, BladeStructure, DofKind, GlobalMatrices, Property, solve_dense};
 
 /// One natural mode of the rotating blade.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -220,68 +221,148 @@ pub fn matrix_derivatives(
     property: Property,
     rotation: f64,
 ) -> MatrixDerivatives {
-    PlainElements::new(structure, rotation).derivatives(element, property)
+    let equilibrium = structure.rotating_matrices(rotation).equilibrium;
+    PlainElements::new(structure, rotation, equilibrium).derivatives(element, property)
 }
 
-/// The element matrices of a structure in plain numbers at rest and about its stretched
-/// equilibrium, computed once and shared by the derivatives along every design variable:
-/// only the seeded element and the elements whose share of the equilibrium moves have
-/// derivatives (the equilibrium moves only with the centrifugal load, so a stiffness
-/// variable touches its own element alone), and the others are taken from here.
+/// What the derivatives of the global matrices along every design variable share: the
+/// structure, its stretched equilibrium, and, once a variable moves the equilibrium, the
+/// axial stiffness at rest and each element's [`AxialTangent`] about the
+/// equilibrium.
+///
+/// A design variable changes the matrices of its own element at a fixed state, which by
+/// the linearity of the Lagrangian in the element's moments are the element matrices of
+/// the moments' derivatives, in plain numbers; and it moves the equilibrium, by
+/// K_uu du₀ = df_u − dK_uu u₀ at rest (the derivative of the stretch's linear solve),
+/// which changes every element's matrices by its axial tangent times du₀.
 pub struct PlainElements<'a> {
     structure: &'a BladeStructure<f64>,
     rotation: f64,
-    /// Per element: (its dofs of the state, its matrices there), at rest and stretched.
-    states: Vec<Vec<([f64; ELEMENT_DOFS], ElementMatrices<f64>)>>,
+    /// The stretched equilibrium q₀.
+    equilibrium: DVector<f64>,
+    /// The global axial dofs.
+    axial: Vec<usize>,
+    /// K_uu at rest.
+    axial_stiffness: OnceLock<DMatrix<f64>>,
+    /// Each element's axial tangent about q₀.
+    axial_tangents: OnceLock<Vec<AxialTangent>>,
 }
 
 impl<'a> PlainElements<'a> {
-    /// The plain element matrices of `structure` at rotor speed `rotation`.
-    pub fn new(structure: &'a BladeStructure<f64>, rotation: f64) -> Self {
-        let equilibrium = structure.rotating_matrices(rotation).equilibrium;
-        let zero = DVector::zeros(equilibrium.len());
-        let states = (0..structure.elements.len())
-            .map(|e| {
-                [&zero, &equilibrium]
-                    .map(|q| {
-                        let local = structure.gather(e, q);
-                        let m = structure.elements[e].matrices(&local, structure.precone, rotation);
-                        (local, m)
-                    })
-                    .into()
-            })
-            .collect();
+    /// The shared data of `structure` at rotor speed `rotation`, whose stretched
+    /// equilibrium is `equilibrium`.
+    pub fn new(
+        structure: &'a BladeStructure<f64>,
+        rotation: f64,
+        equilibrium: DVector<f64>,
+    ) -> Self {
         PlainElements {
             structure,
             rotation,
-            states,
+            equilibrium,
+            axial: structure.axial_dofs(),
+            axial_stiffness: OnceLock::new(),
+            axial_tangents: OnceLock::new(),
         }
     }
 
-    /// [`matrix_derivatives`] with the plain elements reused.
-    pub fn derivatives(&self, element: usize, property: Property) -> MatrixDerivatives {
-        let seeded = self.structure.seeded(element, property);
-        let dual = seeded.rotating_matrices_with(&|e, local| {
-            let re = local.map(|x| x.re);
-            let plain = (e != element && local.iter().all(|x| x.eps == 0.0))
-                .then(|| self.states[e].iter().find(|(q, _)| *q == re))
-                .flatten();
-            match plain {
-                Some((_, m)) => ElementMatrices {
-                    mass: m.mass.map(Dual64::from),
-                    coupling: m.coupling.map(Dual64::from),
-                    stiffness: m.stiffness.map(Dual64::from),
-                    force: m.force.map(Dual64::from),
-                },
-                None => seeded.elements[e].matrices(local, seeded.precone, self.rotation),
-            }
+    /// The element matrices' derivative at element dofs `q` for the moment derivatives
+    /// `moments` of element `element`.
+    fn element_derivative(
+        &self,
+        element: usize,
+        q: &[f64; ELEMENT_DOFS],
+        moments: &ElementMoments<f64>,
+    ) -> ElementMatrices<f64> {
+        self.structure.elements[element].matrices_with(
+            q,
+            self.structure.precone,
+            self.rotation,
+            moments,
+        )
+    }
+
+    /// Derivative of the stretched equilibrium given the seeded element's matrices'
+    /// derivative at rest: zero when they leave the axial load alone.
+    fn equilibrium_derivative(
+        &self,
+        element: usize,
+        at_rest: &ElementMatrices<f64>,
+    ) -> Option<DVector<f64>> {
+        let map = self.structure.dof_map(element);
+        let q0 = self.structure.gather(element, &self.equilibrium);
+        let mut rhs = DVector::zeros(self.axial.len());
+        for (i, gi) in map.iter().enumerate() {
+            let Some(k) = gi.and_then(|g| self.axial.iter().position(|&a| a == g)) else {
+                continue;
+            };
+            rhs[k] += at_rest.force[i]
+                - (0..ELEMENT_DOFS)
+                    .map(|j| at_rest.stiffness[(i, j)] * q0[j])
+                    .sum::<f64>();
+        }
+        if rhs.iter().all(|x| *x == 0.0) {
+            return None;
+        }
+        let k_uu = self.axial_stiffness.get_or_init(|| {
+            let zero = DVector::zeros(self.structure.dofs());
+            let (at_rest, _) = self.structure.assemble(&zero, &|e, local| {
+                self.structure.elements[e].matrices(local, self.structure.precone, self.rotation)
+            });
+            at_rest
+                .stiffness
+                .select_rows(&self.axial)
+                .select_columns(&self.axial)
         });
-        let eps = |m: &DMatrix<num_dual::Dual64>| m.map(|x| x.eps);
+        // The same solver as the stretch itself.
+        let du0 = solve_dense(k_uu.clone(), rhs);
+        let mut dq0 = DVector::zeros(self.equilibrium.len());
+        for (k, &i) in self.axial.iter().enumerate() {
+            dq0[i] = du0[k];
+        }
+        Some(dq0)
+    }
+
+    /// [`matrix_derivatives`] with the shared data reused.
+    pub fn derivatives(&self, element: usize, property: Property) -> MatrixDerivatives {
+        let s = self.structure;
+        let moments = s.seeded(element, property).elements[element]
+            .moments()
+            .derivative();
+        let n = s.dofs();
+        let mut sum = Assembly::zeros(n);
+        let at_rest = self.element_derivative(element, &[0.0; ELEMENT_DOFS], &moments);
+        let stretched = s.gather(element, &self.equilibrium);
+        sum.add(
+            &s.dof_map(element),
+            &self.element_derivative(element, &stretched, &moments),
+        );
+        let equilibrium = self.equilibrium_derivative(element, &at_rest);
+        if let Some(dq0) = &equilibrium {
+            let tangents = self.axial_tangents.get_or_init(|| {
+                (0..s.elements.len())
+                    .map(|e| {
+                        s.elements[e].axial_tangent(
+                            &s.gather(e, &self.equilibrium),
+                            s.precone,
+                            self.rotation,
+                        )
+                    })
+                    .collect()
+            });
+            for (e, tangent) in tangents.iter().enumerate() {
+                let dq = s.gather(e, dq0);
+                if dq.iter().any(|x| *x != 0.0) {
+                    sum.add(&s.dof_map(e), &tangent.along(&dq));
+                }
+            }
+        }
+        let d = sum.into_matrices(equilibrium.unwrap_or_else(|| DVector::zeros(n)));
         MatrixDerivatives {
-            mass: eps(&dual.mass),
-            gyroscopic: eps(&dual.gyroscopic),
-            stiffness: eps(&dual.stiffness),
-            equilibrium: dual.equilibrium.map(|x| x.eps),
+            mass: d.mass,
+            gyroscopic: d.gyroscopic,
+            stiffness: d.stiffness,
+            equilibrium: d.equilibrium,
         }
     }
 }
@@ -311,36 +392,53 @@ pub struct ModeDerivative {
 }
 
 /// Exact derivatives of the kept modes given the matrix derivatives.
+///
+/// The projections φⱼᵀ(dK − λᵢdM)φᵢ of every mode on every kept one, and the expansion
+/// of the shape derivatives over all modes, are matrix products.
 pub fn mode_derivatives(
     modes: &ModeSet,
     d: &MatrixDerivatives,
 ) -> Result<Vec<ModeDerivative>, ModesError> {
     let scale = modes.all.last().map_or(1.0, |m| m.eigenvalue.abs());
-    modes
-        .kept
-        .iter()
-        .map(|&i| {
-            let mi = &modes.all[i];
-            let rhs = &d.stiffness * &mi.shape - (&d.mass * &mi.shape) * mi.eigenvalue;
-            let d_eigenvalue = mi.shape.dot(&rhs);
-            let mut shape = &mi.shape * (-0.5 * mi.shape.dot(&(&d.mass * &mi.shape)));
-            for (j, mj) in modes.all.iter().enumerate() {
-                if j == i {
-                    continue;
-                }
+    let n = modes.matrices.mass.nrows();
+    let all = DMatrix::from_fn(n, modes.all.len(), |i, j| modes.all[j].shape[i]);
+    let kept = all.select_columns(&modes.kept);
+    let mass_kept = &d.mass * &kept;
+    let mut rhs = &d.stiffness * &kept;
+    for (k, &i) in modes.kept.iter().enumerate() {
+        rhs.column_mut(k)
+            .axpy(-modes.all[i].eigenvalue, &mass_kept.column(k), 1.0);
+    }
+    let projections = all.transpose() * &rhs;
+    let mut coefficients = DMatrix::zeros(modes.all.len(), modes.kept.len());
+    for (k, &i) in modes.kept.iter().enumerate() {
+        let mi = &modes.all[i];
+        for (j, mj) in modes.all.iter().enumerate() {
+            coefficients[(j, k)] = if j == i {
+                -0.5 * kept.column(k).dot(&mass_kept.column(k))
+            } else {
                 let gap = mi.eigenvalue - mj.eigenvalue;
                 if gap.abs() <= 1e-12 * scale {
                     return Err(ModesError::Repeated(i + 1, j + 1));
                 }
-                shape += &mj.shape * (mj.shape.dot(&rhs) / gap);
-            }
-            Ok(ModeDerivative {
+                projections[(j, k)] / gap
+            };
+        }
+    }
+    let shapes = &all * coefficients;
+    Ok(modes
+        .kept
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let d_eigenvalue = projections[(i, k)];
+            ModeDerivative {
                 eigenvalue: d_eigenvalue,
-                frequency: d_eigenvalue / (2.0 * mi.frequency_per_rev),
-                shape,
-            })
+                frequency: d_eigenvalue / (2.0 * modes.all[i].frequency_per_rev),
+                shape: shapes.column(k).into_owned(),
+            }
         })
-        .collect()
+        .collect())
 }
 
 /// One row of the modes table, as `rotoropt modes --json` prints it.

@@ -246,6 +246,43 @@ fn map_point<T: Real, S: nalgebra::Scalar>(
     }
 }
 
+/// The shape-matrix rows of the displacement fields.
+const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+
+/// The shape-matrix rows of the slopes v′ and w′, which the foreshortening integrates.
+const SLOPE_ROWS: [usize; 2] = [field::V1, field::W1];
+
+/// The rows of a global matrix at an element's dofs (zero where the root is held).
+fn element_rows<T: Real>(
+    map: &[Option<usize>; element::ELEMENT_DOFS],
+    global: &DMatrix<T>,
+) -> DMatrix<T> {
+    DMatrix::from_fn(element::ELEMENT_DOFS, global.ncols(), |i, j| {
+        map[i].map_or(T::zero(), |g| global[(g, j)])
+    })
+}
+
+/// Rows `rows` of a shape matrix times `local` (element dofs × k), skipping the shape
+/// matrix's zeros: each row has at most four entries.
+fn shape_times(
+    b: &SMatrix<f64, 10, { element::ELEMENT_DOFS }>,
+    rows: &[usize],
+    local: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(rows.len(), local.ncols());
+    for (r, &row) in rows.iter().enumerate() {
+        for c in 0..element::ELEMENT_DOFS {
+            let coefficient = b[(row, c)];
+            if coefficient != 0.0 {
+                for j in 0..local.ncols() {
+                    out[(r, j)] += coefficient * local[(c, j)];
+                }
+            }
+        }
+    }
+    out
+}
+
 /// The spatial points of a blade: every Gauss point of every element, and each
 /// non-structural mass that `with_point_mass` keeps, with their modal shape functions and
 /// the foreshortening matrix from the root.
@@ -264,14 +301,13 @@ fn build_points<T: Real>(
             T::from(b[(rows[r], c)])
         })
     };
-    const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
     // ∫(Φ_v′ᵀΦ_v′ + Φ_w′ᵀΦ_w′)dx over one element from its start to ξ = upto. The slopes
     // are quadratic in ξ, their products quartic: three Gauss points are exact.
     let slope_gram = |length: f64, local_basis: &DMatrix<T>, upto: f64| {
         let mut total = DMatrix::zeros(m, m);
         for (xi, w) in gauss_legendre(3) {
             let b = element::shape_matrix(xi * upto, length);
-            let slopes = lift(&b, &[field::V1, field::W1]) * local_basis;
+            let slopes = lift(&b, &SLOPE_ROWS) * local_basis;
             total += slopes.transpose() * slopes * T::from(w * upto * length);
         }
         total
@@ -281,9 +317,7 @@ fn build_points<T: Real>(
     for (e, model) in elements.iter().enumerate() {
         let length = model.length;
         let map = structure.dof_map(e);
-        let local_basis = DMatrix::from_fn(element::ELEMENT_DOFS, m, |i, j| {
-            map[i].map_or(T::zero(), |g| basis[(g, j)])
-        });
+        let local_basis = element_rows(&map, basis);
         let local_q0 = DVector::from_fn(element::ELEMENT_DOFS, |i, _| {
             map[i].map_or(T::zero(), |g| equilibrium[g])
         });
@@ -324,10 +358,7 @@ fn build_points<T: Real>(
             lag: h.lag_spring.unwrap_or(0.0),
             flap: h.flap_spring.unwrap_or(0.0),
         };
-        let map = structure.dof_map(0);
-        let local_basis = DMatrix::from_fn(element::ELEMENT_DOFS, m, |i, j| {
-            map[i].map_or(T::zero(), |g| basis[(g, j)])
-        });
+        let local_basis = element_rows(&structure.dof_map(0), basis);
         let b = element::shape_matrix(0.0, elements[0].length);
         points.push(SpatialPoint {
             foreshortening: DMatrix::zeros(m, m),
@@ -1317,7 +1348,7 @@ impl ForwardFlight {
                     moments: section.mass_moments(),
                     airfoil: *airfoil,
                 },
-                Some(Elastic::Beam(element::Strain(*section))),
+                Some(Elastic::Beam(element::Strain(section.stiffness_moments()))),
             ),
             Body::Point(moments) => (
                 KineticWithAir {
@@ -1604,47 +1635,149 @@ impl ForwardFlight {
         &self,
         variables: &[DesignVariable],
     ) -> Result<Vec<DesignTangent>, ModesError> {
-        let plain = modes::PlainElements::new(&self.modal_structure, 1.0);
+        let plain = modes::PlainElements::new(
+            &self.modal_structure,
+            1.0,
+            self.modes.matrices.equilibrium.clone(),
+        );
+        // The plain model's points with every non-structural mass, zero or not, so that
+        // a tangent that adds one finds its values here too.
+        let points = build_points(
+            &self.problem,
+            &self.elements,
+            &self.geometry(),
+            &self.basis,
+            &self.modes.matrices.equilibrium,
+            |_| true,
+        );
         variables
             .iter()
-            .map(|v| self.design_tangent(&plain, v))
+            .map(|v| self.design_tangent(&plain, &points, v))
             .collect()
+    }
+
+    /// The structure of the elements with zero collective, as the spatial points are
+    /// built from.
+    fn geometry(&self) -> BladeStructure<f64> {
+        BladeStructure {
+            elements: self.elements.clone(),
+            precone: self.precone,
+            hinge: self.modal_structure.hinge,
+        }
     }
 
     fn design_tangent(
         &self,
         plain: &modes::PlainElements,
+        points: &[SpatialPoint<f64>],
         variable: &DesignVariable,
     ) -> Result<DesignTangent, ModesError> {
         let property = Property::from(variable.kind);
         let d = plain.derivatives(variable.element, property);
         let shapes = modes::mode_derivatives(&self.modes, &d)?;
-        let basis = DMatrix::from_fn(self.basis.nrows(), self.basis.ncols(), |i, j| {
-            Dual64::new(self.basis[(i, j)], shapes[j].shape[i])
+        let d_basis = DMatrix::from_fn(self.basis.nrows(), self.basis.ncols(), |i, j| {
+            shapes[j].shape[i]
         });
-        let equilibrium = DVector::from_fn(self.basis.nrows(), |i, _| {
-            Dual64::new(self.modes.matrices.equilibrium[i], d.equilibrium[i])
-        });
-        let geometry = BladeStructure {
-            elements: self.elements.clone(),
-            precone: self.precone,
-            hinge: self.modal_structure.hinge,
-        };
-        let seeded = geometry.seeded(variable.element, property);
-        let points = build_points(
-            &self.problem,
-            &seeded.elements,
-            &geometry,
-            &basis,
-            &equilibrium,
-            |pm| pm.mass.re > 0.0 || pm.mass.eps != 0.0,
-        );
+        let seeded = self.geometry().seeded(variable.element, property);
         Ok(DesignTangent {
-            points,
-            basis,
-            equilibrium,
+            points: self.tangent_points(points, &seeded.elements, &d_basis, &d.equilibrium),
+            basis: self.basis.zip_map(&d_basis, Dual64::new),
+            equilibrium: self
+                .modes
+                .matrices
+                .equilibrium
+                .zip_map(&d.equilibrium, Dual64::new),
             frequencies: shapes.iter().map(|s| s.frequency).collect(),
         })
+    }
+
+    /// The spatial points of a design tangent, what [`build_points`] gives in dual
+    /// numbers for the `seeded` elements, basis Φ + ε dΦ and equilibrium q₀ + ε dq₀: the
+    /// values from the plain model's points `plain` (each non-structural mass included),
+    /// the derivative parts by the same projections of dΦ and dq₀ in plain numbers (the
+    /// foreshortening's by the product rule).
+    fn tangent_points(
+        &self,
+        plain: &[SpatialPoint<f64>],
+        seeded: &[ElementModel<Dual64>],
+        d_basis: &DMatrix<f64>,
+        d_equilibrium: &DVector<f64>,
+    ) -> Vec<SpatialPoint<Dual64>> {
+        let m = self.basis.ncols();
+        let rule = gauss_legendre(3);
+        let d_q0 = DMatrix::from_column_slice(d_equilibrium.len(), 1, d_equilibrium.as_slice());
+        let locals: Vec<_> = (0..self.elements.len())
+            .map(|e| {
+                let map = self.modal_structure.dof_map(e);
+                (
+                    element_rows(&map, &self.basis),
+                    element_rows(&map, d_basis),
+                    element_rows(&map, &d_q0),
+                )
+            })
+            .collect();
+        // Derivative of the slope Gram matrix of `build_points` over element e up to
+        // ξ = upto: Σ w (Φ′ᵀdΦ′ + dΦ′ᵀΦ′).
+        let d_gram = |e: usize, upto: f64| {
+            let (local, d_local, _) = &locals[e];
+            let length = self.elements[e].length;
+            let mut cross = DMatrix::zeros(m, m);
+            for &(xi, w) in &rule {
+                let b = element::shape_matrix(xi * upto, length);
+                let slopes = shape_times(&b, &SLOPE_ROWS, local);
+                let d_slopes = shape_times(&b, &SLOPE_ROWS, d_local);
+                cross += slopes.transpose() * d_slopes * (w * upto * length);
+            }
+            &cross + cross.transpose()
+        };
+        let mut d_inboard = vec![DMatrix::zeros(m, m)];
+        for e in 0..self.elements.len() {
+            let next = &d_inboard[e] + d_gram(e, 1.0);
+            d_inboard.push(next);
+        }
+        let dual = |value: &DMatrix<f64>, eps: &DMatrix<f64>| value.zip_map(eps, Dual64::new);
+        plain
+            .iter()
+            .filter_map(|point| {
+                let e = point.element;
+                let (_, d_local, d_local_q0) = &locals[e];
+                let b = element::shape_matrix(point.xi, self.elements[e].length);
+                let pm = seeded[e].point_mass;
+                let (body, d_base, d_foreshortening) = match point.body {
+                    Body::Section(_, airfoil) => (
+                        Body::Section(seeded[e].section, airfoil),
+                        shape_times(&b, &DISPLACEMENT_ROWS, d_local_q0),
+                        &d_inboard[e] + d_gram(e, point.xi),
+                    ),
+                    Body::Point(_) if pm.mass.re > 0.0 || pm.mass.eps != 0.0 => (
+                        Body::Point(MassMoments::point(pm.mass, pm.offset)),
+                        shape_times(&b, &DISPLACEMENT_ROWS, d_local_q0),
+                        &d_inboard[e] + d_gram(e, point.xi),
+                    ),
+                    Body::Point(_) => return None,
+                    // At the root, unstretched, and with nothing inboard to foreshorten.
+                    Body::Hinge(spring) => (
+                        Body::Hinge(spring),
+                        DMatrix::zeros(10, 1),
+                        DMatrix::zeros(m, m),
+                    ),
+                };
+                Some(SpatialPoint {
+                    weight: point.weight,
+                    element: e,
+                    xi: point.xi,
+                    x: point.x,
+                    displacement: dual(
+                        &point.displacement,
+                        &shape_times(&b, &DISPLACEMENT_ROWS, d_local),
+                    ),
+                    rate: dual(&point.rate, &shape_times(&b, &field::WITH_RATE, d_local)),
+                    base: std::array::from_fn(|r| Dual64::new(point.base[r], d_base[r])),
+                    foreshortening: dual(&point.foreshortening, &d_foreshortening),
+                    body,
+                })
+            })
+            .collect()
     }
 
     /// Partial derivative of the coupled residual with respect to a design variable at

@@ -18,7 +18,7 @@
 //! every design derivative consistent with one energy expression.
 
 use nalgebra::{SMatrix, SVector};
-use num_dual::{Dual2Vec, DualNum, hessian};
+use num_dual::{Dual2Vec, Dual64, DualNum, hessian};
 
 /// Number of degrees of freedom of one beam element.
 pub const ELEMENT_DOFS: usize = 15;
@@ -137,6 +137,18 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
             flapwise: m * self.k_m1 * self.k_m1,
         }
     }
+
+    /// The section's stiffness moments.
+    pub fn stiffness_moments(&self) -> StiffnessMoments<T> {
+        StiffnessMoments {
+            axial: self.ea,
+            axial_offset: self.ea * self.tension_offset,
+            axial_polar: self.ea * self.k_a * self.k_a,
+            lag: self.ei_lag,
+            flap: self.ei_flap,
+            torsion: self.gj,
+        }
+    }
 }
 
 impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
@@ -157,6 +169,38 @@ impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
             first: f(self.first),
             chordwise: f(self.chordwise),
             flapwise: f(self.flapwise),
+        }
+    }
+}
+
+/// Modulus-weighted moments of a section: what the strain energy needs. The strain
+/// energy is linear in them, as the kinetic energy is in the [`MassMoments`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StiffnessMoments<T> {
+    /// EA.
+    pub axial: T,
+    /// EA e_A: the tension axis's chordwise moment.
+    pub axial_offset: T,
+    /// EA k_A²: the tension–torsion moment.
+    pub axial_polar: T,
+    /// EI_z (lag).
+    pub lag: T,
+    /// EI_y (flap).
+    pub flap: T,
+    /// GJ.
+    pub torsion: T,
+}
+
+impl<T: Copy> StiffnessMoments<T> {
+    /// The moments in another number type.
+    pub fn map<S>(&self, f: impl Fn(T) -> S) -> StiffnessMoments<S> {
+        StiffnessMoments {
+            axial: f(self.axial),
+            axial_offset: f(self.axial_offset),
+            axial_polar: f(self.axial_polar),
+            lag: f(self.lag),
+            flap: f(self.flap),
+            torsion: f(self.torsion),
         }
     }
 }
@@ -335,7 +379,7 @@ pub fn cross<S: DualNum<Primitive = f64> + Copy>(a: &Vec3<S>, b: &Vec3<S>) -> Ve
 /// the same expression, and the tension is what the blade's own mass produces.
 pub fn strain_density<S: DualNum<Primitive = f64> + Copy>(
     f: &[S; FIELDS],
-    section: &Section<S>,
+    stiffness: &StiffnessMoments<S>,
     station: &Station<S>,
 ) -> S {
     use field::*;
@@ -344,15 +388,12 @@ pub fn strain_density<S: DualNum<Primitive = f64> + Copy>(
     let eps = f[U1] + (f[V1] * f[V1] + f[W1] * f[W1]) * 0.5;
     let kappa_lag = f[V2] * c1 + f[W2] * s1;
     let kappa_flap = -f[V2] * s1 + f[W2] * c1;
-    let ea = section.ea;
-    (ea * eps * eps - ea * section.tension_offset * eps * kappa_lag * 2.0
-        + ea * section.k_a
-            * section.k_a
-            * eps
-            * (station.twist_rate * f[PHI1] * 2.0 + f[PHI1] * f[PHI1])
-        + section.ei_lag * kappa_lag * kappa_lag
-        + section.ei_flap * kappa_flap * kappa_flap
-        + section.gj * f[PHI1] * f[PHI1])
+    let k = stiffness;
+    (k.axial * eps * eps - k.axial_offset * eps * kappa_lag * 2.0
+        + k.axial_polar * eps * (station.twist_rate * f[PHI1] * 2.0 + f[PHI1] * f[PHI1])
+        + k.lag * kappa_lag * kappa_lag
+        + k.flap * kappa_flap * kappa_flap
+        + k.torsion * f[PHI1] * f[PHI1])
         * 0.5
 }
 
@@ -362,7 +403,8 @@ pub fn lagrangian_density<S: DualNum<Primitive = f64> + Copy>(
     section: &Section<S>,
     station: &Station<S>,
 ) -> S {
-    kinetic_density(f, &section.mass_moments(), station) - strain_density(f, section, station)
+    kinetic_density(f, &section.mass_moments(), station)
+        - strain_density(f, &section.stiffness_moments(), station)
 }
 
 /// Gradient and Hessian of a density with respect to the [`VARS`] variables.
@@ -443,7 +485,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Density<T, 14> for Kinetic<T> {
 }
 
 /// The blade's strain energy density.
-pub struct Strain<T>(pub Section<T>);
+pub struct Strain<T>(pub StiffnessMoments<T>);
 
 impl<T: DualNum<Primitive = f64> + Copy> Density<T, 8> for Strain<T> {
     const SLOTS: [usize; 8] = STRAIN_VARIABLES;
@@ -587,17 +629,120 @@ impl<T: DualNum<Primitive = f64> + Copy> DensityDerivatives<T> {
     }
 }
 
-/// Gradient and Hessian of the structural Lagrangian density (kinetic minus strain) of a
-/// section in all [`VARS`] variables.
-pub fn structural_derivatives<T: DualNum<Primitive = f64> + Copy>(
-    f: &[T; FIELDS],
-    station: &Station<T>,
-    section: &Section<T>,
-) -> DensityDerivatives<T> {
-    let mut d = DensityDerivatives::zeros();
-    add_hessian(&mut d, f, station, &Kinetic(section.mass_moments()), 1.0);
-    add_hessian(&mut d, f, station, &Strain(*section), -1.0);
-    d
+/// A part of a structural section's Lagrangian density, by what it is linear in.
+#[derive(Debug, Clone, Copy)]
+enum Part<T> {
+    /// The kinetic energy (taken with +).
+    Kinetic(MassMoments<T>),
+    /// The strain energy (taken with −).
+    Strain(StiffnessMoments<T>),
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> Part<T> {
+    /// Adds the part's gradient and Hessian to `out`.
+    fn add_to(&self, out: &mut DensityDerivatives<T>, f: &[T; FIELDS], station: &Station<T>) {
+        match self {
+            Part::Kinetic(m) => add_hessian(out, f, station, &Kinetic(*m), 1.0),
+            Part::Strain(k) => add_hessian(out, f, station, &Strain(*k), -1.0),
+        }
+    }
+
+    /// Whether the part depends on the variable `slot`.
+    fn depends_on(&self, slot: usize) -> bool {
+        match self {
+            Part::Kinetic(_) => KINETIC_VARIABLES.contains(&slot),
+            Part::Strain(_) => STRAIN_VARIABLES.contains(&slot),
+        }
+    }
+
+    /// The part in another number type.
+    fn map<S: Copy>(&self, f: impl Fn(T) -> S) -> Part<S> {
+        match self {
+            Part::Kinetic(m) => Part::Kinetic(m.map(f)),
+            Part::Strain(k) => Part::Strain(k.map(f)),
+        }
+    }
+}
+
+/// What an element's Lagrangian is linear in: the mass and stiffness moments of its
+/// section and the mass moments of its point mass. A part left out (`None`) contributes
+/// nothing.
+///
+/// By the linearity, the derivative of the element matrices along a design change at a
+/// fixed state is the element matrices with the moments' derivatives in place of the
+/// moments ([`ElementMoments::derivative`], [`ElementModel::matrices_with`]): exact, and
+/// in plain numbers.
+#[derive(Debug, Clone, Copy)]
+pub struct ElementMoments<T> {
+    /// Mass moments of the section.
+    pub section: Option<MassMoments<T>>,
+    /// Stiffness moments of the section.
+    pub stiffness: Option<StiffnessMoments<T>>,
+    /// Mass moments of the point mass.
+    pub point: Option<MassMoments<T>>,
+}
+
+impl ElementMoments<f64> {
+    /// The same moments with each part that is all zero left out, so that it costs nothing.
+    pub fn without_zeros(self) -> Self {
+        ElementMoments {
+            section: self.section.filter(|m| *m != m.map(|_| 0.0)),
+            stiffness: self.stiffness.filter(|k| *k != k.map(|_| 0.0)),
+            point: self.point.filter(|m| *m != m.map(|_| 0.0)),
+        }
+    }
+}
+
+impl ElementMoments<Dual64> {
+    /// The moments' derivative parts (the parts that do not change left out).
+    pub fn derivative(&self) -> ElementMoments<f64> {
+        let eps = |x: Dual64| x.eps;
+        ElementMoments {
+            section: self.section.map(|m| m.map(eps)),
+            stiffness: self.stiffness.map(|k| k.map(eps)),
+            point: self.point.map(|m| m.map(eps)),
+        }
+        .without_zeros()
+    }
+}
+
+/// The fields the axial dofs enter: u and u′.
+pub const AXIAL_FIELDS: [usize; 2] = [field::U, field::U1];
+
+/// How an element's matrices about a state change with its axial dofs: at each
+/// quadrature point, the derivatives of the density's gradient and Hessian with respect
+/// to the fields the axial dofs enter ([`AXIAL_FIELDS`]). Computed once, they give the
+/// change along any move of the axial dofs (what the stretched equilibrium does when a
+/// design variable changes the centrifugal load) by products.
+pub struct AxialTangent {
+    /// Per point: shape matrix, weight, and the derivatives along each axial field.
+    points: Vec<(
+        SMatrix<f64, 10, ELEMENT_DOFS>,
+        f64,
+        [DensityDerivatives<f64>; AXIAL_FIELDS.len()],
+    )>,
+}
+
+impl AxialTangent {
+    /// The derivative of the element matrices along the change `dq` of the element's dofs,
+    /// which must move its axial dofs alone.
+    pub fn along(&self, dq: &[f64; ELEMENT_DOFS]) -> ElementMatrices<f64> {
+        let mut out = ElementMatrices::zeros();
+        for (b, weight, along) in &self.points {
+            let df = fields_at(b, dq, &[0.0; ELEMENT_DOFS]);
+            debug_assert!(
+                (0..10).all(|r| AXIAL_FIELDS.contains(&r) || df[r] == 0.0),
+                "a change of more than the axial dofs"
+            );
+            let mut d = DensityDerivatives::zeros();
+            for (k, &slot) in AXIAL_FIELDS.iter().enumerate() {
+                d.gradient += along[k].gradient * df[slot];
+                d.hessian += along[k].hessian * df[slot];
+            }
+            accumulate(&mut out, b, &d, *weight);
+        }
+        out
+    }
 }
 
 /// Shape-function matrix of the element at local coordinate ξ ∈ [0, 1]: rows are the
@@ -853,6 +998,37 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
         }
     }
 
+    /// What the element's Lagrangian is linear in, every part present.
+    pub fn moments(&self) -> ElementMoments<T> {
+        let pm = self.point_mass;
+        ElementMoments {
+            section: Some(self.section.mass_moments()),
+            stiffness: Some(self.section.stiffness_moments()),
+            point: Some(MassMoments::point(pm.mass, pm.offset)),
+        }
+    }
+
+    /// The quadrature of the element with the parts of the density at each point, as
+    /// (ξ, weight, parts): the Gauss points with the section, then the point mass.
+    fn quadrature(&self, moments: &ElementMoments<T>) -> Vec<(f64, f64, Vec<Part<T>>)> {
+        let section: Vec<Part<T>> = [
+            moments.section.map(Part::Kinetic),
+            moments.stiffness.map(Part::Strain),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        gauss_points()
+            .iter()
+            .map(|&(xi, w)| (xi, w * self.length, section.clone()))
+            .chain(
+                moments
+                    .point
+                    .map(|m| (self.point_mass.station, 1.0, vec![Part::Kinetic(m)])),
+            )
+            .collect()
+    }
+
     /// Mass, coupling and stiffness matrices and the force vector of the element,
     /// expanded about element dofs `q` (at rest).
     pub fn matrices(
@@ -861,27 +1037,76 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
         precone: f64,
         rotation: f64,
     ) -> ElementMatrices<T> {
+        self.matrices_with(q, precone, rotation, &self.moments())
+    }
+
+    /// [`Self::matrices`] with the Lagrangian's moments `moments` in place of the
+    /// element's own.
+    pub fn matrices_with(
+        &self,
+        q: &[T; ELEMENT_DOFS],
+        precone: f64,
+        rotation: f64,
+        moments: &ElementMoments<T>,
+    ) -> ElementMatrices<T> {
         let zero = [T::zero(); ELEMENT_DOFS];
         let mut out = ElementMatrices::zeros();
         let still = T::zero();
-        for &(xi, w) in gauss_points() {
+        for (xi, weight, parts) in self.quadrature(moments) {
             let b = shape_matrix(xi, self.length);
             let f = fields_at(&b, q, &zero);
             let station = self.station(xi, precone, rotation, still, still);
-            let d = structural_derivatives(&f, &station, &self.section);
-            accumulate(&mut out, &b, &d, w * self.length);
-        }
-        {
-            let pm = self.point_mass;
-            let b = shape_matrix(pm.station, self.length);
-            let f = fields_at(&b, q, &zero);
-            let station = self.station(pm.station, precone, rotation, still, still);
             let mut d = DensityDerivatives::zeros();
-            let moments = MassMoments::point(pm.mass, pm.offset);
-            add_hessian(&mut d, &f, &station, &Kinetic(moments), 1.0);
-            accumulate(&mut out, &b, &d, 1.0);
+            for part in &parts {
+                part.add_to(&mut d, &f, &station);
+            }
+            accumulate(&mut out, &b, &d, weight);
         }
         out
+    }
+}
+
+impl ElementModel<f64> {
+    /// The [`AxialTangent`] of the element about element dofs `q` (at rest).
+    pub fn axial_tangent(
+        &self,
+        q: &[f64; ELEMENT_DOFS],
+        precone: f64,
+        rotation: f64,
+    ) -> AxialTangent {
+        let lift = Dual64::from;
+        let points = self
+            .quadrature(&self.moments().without_zeros())
+            .into_iter()
+            .map(|(xi, weight, parts)| {
+                let b = shape_matrix(xi, self.length);
+                let f = fields_at(&b, q, &[0.0; ELEMENT_DOFS]).map(lift);
+                let s = self.station(xi, precone, rotation, 0.0, 0.0);
+                let station = Station {
+                    x: s.x,
+                    pitch: lift(s.pitch),
+                    pitch_rate: lift(s.pitch_rate),
+                    twist_rate: lift(s.twist_rate),
+                    precone,
+                    rotation,
+                };
+                let along = AXIAL_FIELDS.map(|slot| {
+                    let mut seeded = f;
+                    seeded[slot].eps = 1.0;
+                    let mut d = DensityDerivatives::zeros();
+                    // A part that does not depend on the field has no derivative along it.
+                    for part in parts.iter().filter(|p| p.depends_on(slot)) {
+                        part.map(lift).add_to(&mut d, &seeded, &station);
+                    }
+                    DensityDerivatives {
+                        gradient: d.gradient.map(|x| x.eps),
+                        hessian: d.hessian.map(|x| x.eps),
+                    }
+                });
+                (b, weight, along)
+            })
+            .collect();
+        AxialTangent { points }
     }
 }
 

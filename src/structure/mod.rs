@@ -394,44 +394,31 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
 
     /// Assembles M, S − Sᵀ, K and the force ∂L/∂q about the global state `q` (at rest),
     /// each element's matrices from `element_matrices(element, its dofs of q)`.
-    fn assemble(
+    pub(crate) fn assemble(
         &self,
         q: &DVector<T>,
         element_matrices: &dyn Fn(usize, &[T; ELEMENT_DOFS]) -> ElementMatrices<T>,
     ) -> (GlobalMatrices<T>, DVector<T>) {
-        let n = self.dofs();
-        let mut mass = DMatrix::from_element(n, n, T::zero());
-        let mut coupling = DMatrix::from_element(n, n, T::zero());
-        let mut stiffness = DMatrix::from_element(n, n, T::zero());
-        let mut force = DVector::from_element(n, T::zero());
+        let mut sum = Assembly::zeros(self.dofs());
         for e in 0..self.elements.len() {
             let local = self.gather(e, q);
-            let m = element_matrices(e, &local);
-            let map = self.dof_map(e);
-            for (i, gi) in map.iter().enumerate() {
-                let Some(gi) = *gi else { continue };
-                force[gi] += m.force[i];
-                for (j, gj) in map.iter().enumerate() {
-                    let Some(gj) = *gj else { continue };
-                    mass[(gi, gj)] += m.mass[(i, j)];
-                    coupling[(gi, gj)] += m.coupling[(i, j)];
-                    stiffness[(gi, gj)] += m.stiffness[(i, j)];
-                }
-            }
+            sum.add(&self.dof_map(e), &element_matrices(e, &local));
         }
         for (g, _, spring) in self.hinge_dofs() {
-            stiffness[(g, g)] += T::from(spring);
+            sum.stiffness[(g, g)] += T::from(spring);
         }
-        let gyroscopic = &coupling - coupling.transpose();
-        (
-            GlobalMatrices {
-                mass,
-                gyroscopic,
-                stiffness,
-                equilibrium: q.clone(),
-            },
-            force,
-        )
+        let force = sum.force.clone();
+        (sum.into_matrices(q.clone()), force)
+    }
+
+    /// The axial dofs (u), in global order.
+    pub fn axial_dofs(&self) -> Vec<usize> {
+        self.dof_kinds()
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| **k == DofKind::Axial)
+            .map(|(i, _)| i)
+            .collect()
     }
 
     /// The global matrices about the centrifugally stretched equilibrium at rotor speed
@@ -456,13 +443,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
         let n = self.dofs();
         let zero = DVector::from_element(n, T::zero());
         let (at_rest, force) = self.assemble(&zero, element_matrices);
-        let axial: Vec<usize> = self
-            .dof_kinds()
-            .iter()
-            .enumerate()
-            .filter(|(_, k)| **k == DofKind::Axial)
-            .map(|(i, _)| i)
-            .collect();
+        let axial = self.axial_dofs();
         let k_uu = DMatrix::from_fn(axial.len(), axial.len(), |i, j| {
             at_rest.stiffness[(axial[i], axial[j])]
         });
@@ -473,6 +454,54 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
             q0[i] = u0[k];
         }
         self.assemble(&q0, element_matrices).0
+    }
+}
+
+/// Element matrices summed into global ones: M, S, K and the force.
+pub struct Assembly<T: nalgebra::Scalar> {
+    /// M.
+    pub mass: DMatrix<T>,
+    /// S (the gyroscopic matrix is S − Sᵀ).
+    pub coupling: DMatrix<T>,
+    /// K.
+    pub stiffness: DMatrix<T>,
+    /// ∂L/∂q.
+    pub force: DVector<T>,
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> Assembly<T> {
+    /// All zero, over `n` dofs.
+    pub fn zeros(n: usize) -> Self {
+        Assembly {
+            mass: DMatrix::from_element(n, n, T::zero()),
+            coupling: DMatrix::from_element(n, n, T::zero()),
+            stiffness: DMatrix::from_element(n, n, T::zero()),
+            force: DVector::from_element(n, T::zero()),
+        }
+    }
+
+    /// Adds one element's matrices, its dofs at `map` (a held dof dropped).
+    pub fn add(&mut self, map: &[Option<usize>; ELEMENT_DOFS], m: &ElementMatrices<T>) {
+        for (i, gi) in map.iter().enumerate() {
+            let Some(gi) = *gi else { continue };
+            self.force[gi] += m.force[i];
+            for (j, gj) in map.iter().enumerate() {
+                let Some(gj) = *gj else { continue };
+                self.mass[(gi, gj)] += m.mass[(i, j)];
+                self.coupling[(gi, gj)] += m.coupling[(i, j)];
+                self.stiffness[(gi, gj)] += m.stiffness[(i, j)];
+            }
+        }
+    }
+
+    /// The global matrices, taken about `equilibrium`.
+    pub fn into_matrices(self, equilibrium: DVector<T>) -> GlobalMatrices<T> {
+        GlobalMatrices {
+            gyroscopic: &self.coupling - self.coupling.transpose(),
+            mass: self.mass,
+            stiffness: self.stiffness,
+            equilibrium,
+        }
     }
 }
 
