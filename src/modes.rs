@@ -18,7 +18,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::problem::ModeCounts;
-use crate::structure::element::{AxialTangent, ELEMENT_DOFS, ElementMatrices, ElementMoments};
+use crate::structure::element::{AxialTangent, ElementMatrices};
 use crate::structure::{Assembly, BladeStructure, DofKind, GlobalMatrices, Property, solve_dense};
 
 /// One natural mode of the rotating blade.
@@ -221,20 +221,22 @@ pub fn matrix_derivatives(
     property: Property,
     rotation: f64,
 ) -> MatrixDerivatives {
-    let equilibrium = structure.rotating_matrices(rotation).equilibrium;
-    PlainElements::new(structure, rotation, equilibrium).derivatives(element, property)
+    let matrices = structure.rotating_matrices(rotation);
+    PlainElements::new(structure, rotation, &matrices).derivatives(element, property)
 }
 
 /// What the derivatives of the global matrices along every design variable share: the
-/// structure, its stretched equilibrium, and, once a variable moves the equilibrium, the
-/// axial stiffness at rest and each element's [`AxialTangent`] about the
-/// equilibrium.
+/// structure, its stretched equilibrium and axial stiffness, and, once a variable moves
+/// the equilibrium, each element's [`AxialTangent`] about it.
 ///
-/// A design variable changes the matrices of its own element at a fixed state, which by
-/// the linearity of the Lagrangian in the element's moments are the element matrices of
-/// the moments' derivatives, in plain numbers; and it moves the equilibrium, by
-/// K_uu du₀ = df_u − dK_uu u₀ at rest (the derivative of the stretch's linear solve),
-/// which changes every element's matrices by its axial tangent times du₀.
+/// A design variable changes the matrices of its own element at a fixed state: by the
+/// linearity of the Lagrangian in the element's moments, these are the element matrices
+/// of the moments' derivatives, in plain numbers. It also moves the equilibrium. The
+/// energy is quadratic in u (which is what lets the stretch be one linear solve), so the
+/// axial force about q₀ is F_u = f_u − K_uu u₀ with K_uu independent of u, and
+/// differentiating F_u(q₀) = 0 gives K_uu du₀ = ∂F_u/∂D at q₀: the force of the same
+/// element derivative. Every element's matrices then change by its axial tangent times
+/// du₀.
 pub struct PlainElements<'a> {
     structure: &'a BladeStructure<f64>,
     rotation: f64,
@@ -242,80 +244,52 @@ pub struct PlainElements<'a> {
     equilibrium: DVector<f64>,
     /// The global axial dofs.
     axial: Vec<usize>,
-    /// K_uu at rest.
-    axial_stiffness: OnceLock<DMatrix<f64>>,
+    /// K_uu.
+    axial_stiffness: DMatrix<f64>,
     /// Each element's axial tangent about q₀.
     axial_tangents: OnceLock<Vec<AxialTangent>>,
 }
 
 impl<'a> PlainElements<'a> {
-    /// The shared data of `structure` at rotor speed `rotation`, whose stretched
-    /// equilibrium is `equilibrium`.
+    /// The shared data of `structure` at rotor speed `rotation`, whose matrices about its
+    /// stretched equilibrium are `matrices`.
     pub fn new(
         structure: &'a BladeStructure<f64>,
         rotation: f64,
-        equilibrium: DVector<f64>,
+        matrices: &GlobalMatrices<f64>,
     ) -> Self {
+        let axial = structure.axial_dofs();
         PlainElements {
             structure,
             rotation,
-            equilibrium,
-            axial: structure.axial_dofs(),
-            axial_stiffness: OnceLock::new(),
+            equilibrium: matrices.equilibrium.clone(),
+            axial_stiffness: matrices
+                .stiffness
+                .select_rows(&axial)
+                .select_columns(&axial),
+            axial,
             axial_tangents: OnceLock::new(),
         }
     }
 
-    /// The element matrices' derivative at element dofs `q` for the moment derivatives
-    /// `moments` of element `element`.
-    fn element_derivative(
-        &self,
-        element: usize,
-        q: &[f64; ELEMENT_DOFS],
-        moments: &ElementMoments<f64>,
-    ) -> ElementMatrices<f64> {
-        self.structure.elements[element].matrices_with(
-            q,
-            self.structure.precone,
-            self.rotation,
-            moments,
-        )
-    }
-
-    /// Derivative of the stretched equilibrium given the seeded element's matrices'
-    /// derivative at rest: zero when they leave the axial load alone.
+    /// Derivative of the stretched equilibrium given the derivative of the seeded
+    /// element's matrices about it: none when that leaves the axial force alone.
     fn equilibrium_derivative(
         &self,
         element: usize,
-        at_rest: &ElementMatrices<f64>,
+        stretched: &ElementMatrices<f64>,
     ) -> Option<DVector<f64>> {
-        let map = self.structure.dof_map(element);
-        let q0 = self.structure.gather(element, &self.equilibrium);
         let mut rhs = DVector::zeros(self.axial.len());
-        for (i, gi) in map.iter().enumerate() {
-            let Some(k) = gi.and_then(|g| self.axial.iter().position(|&a| a == g)) else {
-                continue;
-            };
-            rhs[k] += at_rest.force[i]
-                - (0..ELEMENT_DOFS)
-                    .map(|j| at_rest.stiffness[(i, j)] * q0[j])
-                    .sum::<f64>();
+        for (i, gi) in self.structure.dof_map(element).iter().enumerate() {
+            if let Some(k) = gi.and_then(|g| self.axial.iter().position(|&a| a == g)) {
+                rhs[k] += stretched.force[i];
+            }
         }
         if rhs.iter().all(|x| *x == 0.0) {
             return None;
         }
-        let k_uu = self.axial_stiffness.get_or_init(|| {
-            let zero = DVector::zeros(self.structure.dofs());
-            let (at_rest, _) = self.structure.assemble(&zero, &|e, local| {
-                self.structure.elements[e].matrices(local, self.structure.precone, self.rotation)
-            });
-            at_rest
-                .stiffness
-                .select_rows(&self.axial)
-                .select_columns(&self.axial)
-        });
         // The same solver as the stretch itself.
-        let du0 = solve_dense(k_uu.clone(), rhs);
+        let du0 = solve_dense(self.axial_stiffness.clone(), rhs);
         let mut dq0 = DVector::zeros(self.equilibrium.len());
         for (k, &i) in self.axial.iter().enumerate() {
             dq0[i] = du0[k];
@@ -331,13 +305,14 @@ impl<'a> PlainElements<'a> {
             .derivative();
         let n = s.dofs();
         let mut sum = Assembly::zeros(n);
-        let at_rest = self.element_derivative(element, &[0.0; ELEMENT_DOFS], &moments);
-        let stretched = s.gather(element, &self.equilibrium);
-        sum.add(
-            &s.dof_map(element),
-            &self.element_derivative(element, &stretched, &moments),
+        let stretched = s.elements[element].matrices_with(
+            &s.gather(element, &self.equilibrium),
+            s.precone,
+            self.rotation,
+            &moments,
         );
-        let equilibrium = self.equilibrium_derivative(element, &at_rest);
+        sum.add(&s.dof_map(element), &stretched);
+        let equilibrium = self.equilibrium_derivative(element, &stretched);
         if let Some(dq0) = &equilibrium {
             let tangents = self.axial_tangents.get_or_init(|| {
                 (0..s.elements.len())

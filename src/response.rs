@@ -1635,11 +1635,7 @@ impl ForwardFlight {
         &self,
         variables: &[DesignVariable],
     ) -> Result<Vec<DesignTangent>, ModesError> {
-        let plain = modes::PlainElements::new(
-            &self.modal_structure,
-            1.0,
-            self.modes.matrices.equilibrium.clone(),
-        );
+        let plain = modes::PlainElements::new(&self.modal_structure, 1.0, &self.modes.matrices);
         // The plain model's points with every non-structural mass, zero or not, so that
         // a tangent that adds one finds its values here too.
         let points = build_points(
@@ -2245,5 +2241,104 @@ impl Factorised {
             .solve_transpose_in_place_with_conj(faer::Conj::No, rhs.as_mut());
         let out = DVector::from_fn(self.n, |i, _| rhs[(i, 0)]);
         out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The largest difference between two lists of dual numbers, in value and in
+    /// derivative parts, each relative to the largest of its kind.
+    fn relative_errors(a: &[Dual64], b: &[Dual64]) -> (f64, f64) {
+        let worst = |part: fn(&Dual64) -> f64| {
+            let scale = a.iter().chain(b).fold(0.0_f64, |m, x| m.max(part(x).abs()));
+            let error = a
+                .iter()
+                .zip(b)
+                .fold(0.0_f64, |m, (x, y)| m.max((part(x) - part(y)).abs()));
+            if scale == 0.0 { 0.0 } else { error / scale }
+        };
+        (worst(|x| x.re), worst(|x| x.eps))
+    }
+
+    /// The design tangents' points (the plain points' values, derivative parts projected
+    /// in plain numbers) against the generic point builder run in dual numbers on the
+    /// tangent's basis and equilibrium, the path they replace. A blade with precone
+    /// (so that c.g. offsets move the stretch), offsets, and non-structural masses on
+    /// some elements only (so that a zero one adds a point) exercises every case. The two
+    /// sum the same terms in different orders: agreement to round-off (observed below 1e-14
+    /// of the largest entry of each quantity; 1e-12 leaves a margin).
+    #[test]
+    fn tangent_points_equal_the_dual_build() {
+        let mut problem = Problem::from_json(
+            include_str!("../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        problem.rotor.precone_deg = 2.5;
+        for (i, e) in problem.blade.elements.iter_mut().enumerate() {
+            e.cg_offset = 0.002 - 0.0012 * i as f64;
+            e.nsm = if i % 2 == 1 { 0.02 } else { 0.0 };
+            e.nsm_offset = 0.003;
+        }
+        let model = ForwardFlight::new(&problem).unwrap();
+        let variables = problem.design_variables();
+        let tangents = model.design_tangents(&variables).unwrap();
+        let geometry = model.geometry();
+        for (v, tangent) in variables.iter().zip(&tangents) {
+            let seeded = geometry.seeded(v.element, Property::from(v.kind));
+            let reference = build_points(
+                &problem,
+                &seeded.elements,
+                &geometry,
+                &tangent.basis,
+                &tangent.equilibrium,
+                |pm| pm.mass.re > 0.0 || pm.mass.eps != 0.0,
+            );
+            assert_eq!(tangent.points.len(), reference.len(), "{v:?}");
+            let gather = |points: &[SpatialPoint<Dual64>]| -> Vec<Vec<Dual64>> {
+                let mut parts = vec![Vec::new(); 5];
+                for p in points {
+                    parts[0].extend(p.displacement.iter());
+                    parts[1].extend(p.rate.iter());
+                    parts[2].extend(p.base.iter());
+                    parts[3].extend(p.foreshortening.iter());
+                    let mass = |m: MassMoments<Dual64>| [m.mass, m.first, m.chordwise, m.flapwise];
+                    match &p.body {
+                        Body::Section(s, _) => {
+                            let k = s.stiffness_moments();
+                            parts[4].extend(mass(s.mass_moments()));
+                            parts[4].extend([
+                                k.axial,
+                                k.axial_offset,
+                                k.axial_polar,
+                                k.lag,
+                                k.flap,
+                                k.torsion,
+                            ]);
+                        }
+                        Body::Point(m) => parts[4].extend(mass(*m)),
+                        Body::Hinge(_) => {}
+                    }
+                }
+                parts
+            };
+            for (a, b) in tangent.points.iter().zip(&reference) {
+                assert_eq!(point_key(a), point_key(b), "{v:?}");
+            }
+            let names = ["displacement", "rate", "base", "foreshortening", "body"];
+            for ((name, a), b) in names
+                .iter()
+                .zip(gather(&tangent.points))
+                .zip(gather(&reference))
+            {
+                let (value, derivative) = relative_errors(&a, &b);
+                assert!(
+                    value <= 1e-12 && derivative <= 1e-12,
+                    "{v:?} {name}: value {value:e}, derivative {derivative:e}"
+                );
+            }
+        }
     }
 }

@@ -171,3 +171,44 @@ fn frequency_and_mode_shape_derivatives_match_central_differences() {
         }
     }
 }
+
+/// The matrix derivatives as they are computed (the element matrices of the moments'
+/// derivatives, the equilibrium's move through the elements' axial tangents) against the
+/// whole stretched assembly redone in dual numbers, the path they replace: for every
+/// property of every element of the general blade the two sum the same terms in
+/// different orders, so they agree to round-off (below 1e-14 of the largest entry;
+/// 1e-12 leaves a margin). Entries that are zero in exact arithmetic come out as
+/// round-off in the dual assembly (~1e-26), hence the absolute floor.
+#[test]
+fn matrix_derivatives_equal_the_dual_assembly() {
+    let p = general_blade();
+    let s = structure(&p);
+    for element in 0..p.blade.elements.len() {
+        for property in Property::ALL {
+            let fast = modes::matrix_derivatives(&s, element, property, 1.0);
+            let dual = s.seeded(element, property).rotating_matrices(1.0);
+            let eps = |m: &DMatrix<num_dual::Dual64>| m.map(|x| x.eps);
+            let equilibrium = DMatrix::from_iterator(
+                dual.equilibrium.len(),
+                1,
+                dual.equilibrium.iter().map(|x| x.eps),
+            );
+            let fast_equilibrium =
+                DMatrix::from_column_slice(fast.equilibrium.len(), 1, fast.equilibrium.as_slice());
+            for (name, a, b) in [
+                ("M", fast.mass.clone(), eps(&dual.mass)),
+                ("G", fast.gyroscopic.clone(), eps(&dual.gyroscopic)),
+                ("K", fast.stiffness.clone(), eps(&dual.stiffness)),
+                ("q0", fast_equilibrium, equilibrium),
+            ] {
+                let scale = max_abs(&a).max(max_abs(&b));
+                let error = max_abs(&(&a - &b));
+                assert!(
+                    error <= 1e-12 * scale + 1e-18,
+                    "d{name}/d{}[{element}]: error {error:e}, scale {scale:e}",
+                    property.name()
+                );
+            }
+        }
+    }
+}

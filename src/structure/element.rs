@@ -850,6 +850,37 @@ pub fn gauss_points() -> &'static [(f64, f64)] {
     RULE.get_or_init(|| crate::quadrature::gauss_legendre(4))
 }
 
+/// The shape-matrix rows of the ten displacement fields.
+const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+
+/// The nonzero entries of one column of a shape matrix among some of its rows, as
+/// (position among those rows, entry), in ascending order.
+#[derive(Clone, Copy)]
+struct Entries {
+    len: usize,
+    at: [(usize, f64); 10],
+}
+
+impl Entries {
+    fn of(b: &SMatrix<f64, 10, ELEMENT_DOFS>, col: usize, rows: &[usize]) -> Self {
+        let mut out = Entries {
+            len: 0,
+            at: [(0, 0.0); 10],
+        };
+        for (k, &row) in rows.iter().enumerate() {
+            if b[(row, col)] != 0.0 {
+                out.at[out.len] = (k, b[(row, col)]);
+                out.len += 1;
+            }
+        }
+        out
+    }
+
+    fn get(&self) -> &[(usize, f64)] {
+        &self.at[..self.len]
+    }
+}
+
 /// Contributions of a density's derivatives at one point to the element matrices, with
 /// weight `weight` (quadrature weight × length, or 1 for a point mass).
 ///
@@ -861,30 +892,29 @@ pub fn accumulate<T: DualNum<Primitive = f64> + Copy>(
     d: &DensityDerivatives<T>,
     weight: f64,
 ) {
-    let rate_row = |k: usize| field::WITH_RATE[k];
-    // Project H onto dofs through B: Bᵀ H B, with the rate fields using the same rows.
+    // Each column of B has two or three entries: the products run over those alone, in
+    // ascending row order (the sums are the dense ones less their zero terms).
+    let displacement: [Entries; ELEMENT_DOFS] =
+        std::array::from_fn(|col| Entries::of(b, col, &DISPLACEMENT_ROWS));
+    let rate: [Entries; ELEMENT_DOFS] =
+        std::array::from_fn(|col| Entries::of(b, col, &field::WITH_RATE));
+    // H B with the displacement rows of B, and with its rate rows (those needed below).
     let mut hb_disp = [[T::zero(); ELEMENT_DOFS]; FIELDS];
     for (i, row) in hb_disp.iter_mut().enumerate() {
-        for (col, slot) in row.iter_mut().enumerate() {
+        for (slot, entries) in row.iter_mut().zip(&displacement) {
             let mut sum = T::zero();
-            for r in 0..10 {
-                let coefficient = b[(r, col)];
-                if coefficient != 0.0 {
-                    sum += d.hessian[(i, r)] * coefficient;
-                }
+            for &(r, coefficient) in entries.get() {
+                sum += d.hessian[(i, r)] * coefficient;
             }
             *slot = sum;
         }
     }
-    let mut hb_rate = [[T::zero(); ELEMENT_DOFS]; FIELDS];
-    for (i, row) in hb_rate.iter_mut().enumerate() {
-        for (col, slot) in row.iter_mut().enumerate() {
+    let mut hb_rate = [[T::zero(); ELEMENT_DOFS]; 6];
+    for (kk, row) in hb_rate.iter_mut().enumerate() {
+        for (slot, entries) in row.iter_mut().zip(&rate) {
             let mut sum = T::zero();
-            for k in 0..6 {
-                let coefficient = b[(rate_row(k), col)];
-                if coefficient != 0.0 {
-                    sum += d.hessian[(i, field::RATE0 + k)] * coefficient;
-                }
+            for &(k, coefficient) in entries.get() {
+                sum += d.hessian[(field::RATE0 + kk, field::RATE0 + k)] * coefficient;
             }
             *slot = sum;
         }
@@ -894,29 +924,20 @@ pub fn accumulate<T: DualNum<Primitive = f64> + Copy>(
             let mut k = T::zero();
             let mut s = T::zero();
             let mut m = T::zero();
-            for r in 0..10 {
-                let coefficient = b[(r, row)];
-                if coefficient != 0.0 {
-                    k += hb_disp[r][col] * coefficient;
-                }
+            for &(r, coefficient) in displacement[row].get() {
+                k += hb_disp[r][col] * coefficient;
             }
-            for kk in 0..6 {
-                let coefficient = b[(rate_row(kk), row)];
-                if coefficient != 0.0 {
-                    s += hb_disp[field::RATE0 + kk][col] * coefficient;
-                    m += hb_rate[field::RATE0 + kk][col] * coefficient;
-                }
+            for &(kk, coefficient) in rate[row].get() {
+                s += hb_disp[field::RATE0 + kk][col] * coefficient;
+                m += hb_rate[kk][col] * coefficient;
             }
             matrices.stiffness[(row, col)] -= k * weight;
             matrices.coupling[(row, col)] += s * weight;
             matrices.mass[(row, col)] += m * weight;
         }
         let mut g = T::zero();
-        for r in 0..10 {
-            let coefficient = b[(r, row)];
-            if coefficient != 0.0 {
-                g += d.gradient[r] * coefficient;
-            }
+        for &(r, coefficient) in displacement[row].get() {
+            g += d.gradient[r] * coefficient;
         }
         matrices.force[row] += g * weight;
     }
