@@ -869,15 +869,25 @@ impl ForwardFlight {
         let g0_row = value_row(&|e| e.rates[0]);
         let mut d_motion = vec![[0.0; Y]; m];
         for (j, out) in d_motion.iter_mut().enumerate() {
-            for (y, o) in out.iter_mut().enumerate() {
-                let mut sum = -sv[j] * g0_row[y];
-                for (r, row) in rate_rows.iter().enumerate() {
-                    sum += map.dv[(field::RATE0 + r, j)] * row[y];
+            let (dv, dp) = (map.dv.column(j), map.dp.column(j));
+            for (r, row) in rate_rows.iter().enumerate() {
+                let c = w * dv[field::RATE0 + r];
+                for (o, x) in out.iter_mut().zip(row) {
+                    *o += c * x;
                 }
-                for (i, row) in d_force.iter().enumerate() {
-                    sum -= map.dp[(i, j)] * row[y];
+            }
+            // The field forces and G_u̇ depend on the fields and locals, not their rates.
+            let c = -w * sv[j];
+            for (o, x) in out[..LOAD_VARS].iter_mut().zip(&g0_row[..LOAD_VARS]) {
+                *o += c * x;
+            }
+            for (i, row) in d_force.iter().enumerate() {
+                let c = -w * dp[i];
+                if c != 0.0 {
+                    for (o, x) in out[..LOAD_VARS].iter_mut().zip(&row[..LOAD_VARS]) {
+                        *o += c * x;
+                    }
                 }
-                *o = w * sum;
             }
         }
         // ∂L/∂y = w [∂f_aero/∂y − k × ∂P/∂y − ∂Ṗ/∂y − ∂ṗ_am/∂y], forces then moments.

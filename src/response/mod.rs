@@ -2163,7 +2163,7 @@ mod tests {
     #[test]
     fn tangent_points_equal_the_dual_build() {
         let mut problem = Problem::from_json(
-            include_str!("../problems/lim-chopra-baseline.json"),
+            include_str!("../../problems/lim-chopra-baseline.json"),
             "problems/lim-chopra-baseline.json",
         )
         .unwrap();

@@ -1325,7 +1325,13 @@ mod tests {
     fn closed_form_gradients_equal_the_dual_ones() {
         let (f, station, section) = general_state();
         let mut dual = SVector::<f64, VARS>::zeros();
-        add_gradient(&mut dual, &f, &station, &Strain(section), 1.0);
+        add_gradient(
+            &mut dual,
+            &f,
+            &station,
+            &Strain(section.stiffness_moments()),
+            1.0,
+        );
         let closed = strain_gradient(&f, &section, &station);
         let scale = dual.amax();
         for i in 0..FIELDS {
