@@ -414,6 +414,9 @@ pub fn rate_directions<S: DualNum<Primitive = f64> + Copy>(
         // A twist rate turns a towards b and b towards −a.
         [zero, b, minus_a],
     ];
+    if station.precone == 0.0 {
+        return blade;
+    }
     blade.map(|r| r.map(|x| precone(&x, station)))
 }
 
