@@ -425,6 +425,16 @@ impl<T: Copy> LoadHarmonics<T> {
     }
 }
 
+/// What the derivative parts of the design tangents' points need from the plain model,
+/// computed once for all the design variables: per point, its shape matrix and its slope
+/// moments QΦ (empty at the hinge, which nothing foreshortens), and each element's over
+/// its whole length.
+struct Projections {
+    shapes: Vec<SMatrix<f64, 10, { element::ELEMENT_DOFS }>>,
+    slope_moments: Vec<DMatrix<f64>>,
+    element_slope_moments: Vec<DMatrix<f64>>,
+}
+
 /// The forward-flight model's data differentiated with respect to one design variable.
 pub struct DesignTangent {
     points: Vec<SpatialPoint<Dual64>>,
@@ -1646,9 +1656,10 @@ impl ForwardFlight {
             &self.modes.matrices.equilibrium,
             |_| true,
         );
+        let projections = self.projections(&points);
         variables
             .iter()
-            .map(|v| self.design_tangent(&plain, &points, v))
+            .map(|v| self.design_tangent(&plain, &points, &projections, v))
             .collect()
     }
 
@@ -1666,6 +1677,7 @@ impl ForwardFlight {
         &self,
         plain: &modes::PlainElements,
         points: &[SpatialPoint<f64>],
+        projections: &Projections,
         variable: &DesignVariable,
     ) -> Result<DesignTangent, ModesError> {
         let property = Property::from(variable.kind);
@@ -1676,7 +1688,13 @@ impl ForwardFlight {
         });
         let seeded = self.geometry().seeded(variable.element, property);
         Ok(DesignTangent {
-            points: self.tangent_points(points, &seeded.elements, &d_basis, &d.equilibrium),
+            points: self.tangent_points(
+                points,
+                projections,
+                &seeded.elements,
+                &d_basis,
+                &d.equilibrium,
+            ),
             basis: self.basis.zip_map(&d_basis, Dual64::new),
             equilibrium: self
                 .modes
@@ -1687,69 +1705,96 @@ impl ForwardFlight {
         })
     }
 
+    /// The [`Projections`] of the plain points `plain`.
+    fn projections(&self, plain: &[SpatialPoint<f64>]) -> Projections {
+        let rule = gauss_legendre(3);
+        let locals: Vec<_> = (0..self.elements.len())
+            .map(|e| element_rows(&self.modal_structure.dof_map(e), &self.basis))
+            .collect();
+        // Q Φ with Q = Σ w SᵀS over element e up to ξ = upto, S the slope rows of the
+        // shape matrix at the Gauss points of [`build_points`]' slope Gram matrix ΦᵀQΦ.
+        let slope_moments = |e: usize, upto: f64| {
+            let length = self.elements[e].length;
+            let mut total = DMatrix::zeros(element::ELEMENT_DOFS, self.basis.ncols());
+            for &(xi, w) in &rule {
+                let b = element::shape_matrix(xi * upto, length);
+                let slopes =
+                    DMatrix::from_fn(2, element::ELEMENT_DOFS, |r, c| b[(SLOPE_ROWS[r], c)]);
+                total += slopes.transpose() * (&slopes * &locals[e]) * (w * upto * length);
+            }
+            total
+        };
+        Projections {
+            shapes: plain
+                .iter()
+                .map(|p| element::shape_matrix(p.xi, self.elements[p.element].length))
+                .collect(),
+            slope_moments: plain
+                .iter()
+                .map(|p| match p.body {
+                    Body::Hinge(_) => DMatrix::zeros(0, 0),
+                    _ => slope_moments(p.element, p.xi),
+                })
+                .collect(),
+            element_slope_moments: (0..self.elements.len())
+                .map(|e| slope_moments(e, 1.0))
+                .collect(),
+        }
+    }
+
     /// The spatial points of a design tangent, what [`build_points`] gives in dual
     /// numbers for the `seeded` elements, basis Φ + ε dΦ and equilibrium q₀ + ε dq₀: the
     /// values from the plain model's points `plain` (each non-structural mass included),
     /// the derivative parts by the same projections of dΦ and dq₀ in plain numbers (the
-    /// foreshortening's by the product rule).
+    /// foreshortening's, d(ΦᵀQΦ) = (QΦ)ᵀdΦ + dΦᵀ(QΦ), from the slope moments QΦ of
+    /// `projections`).
     fn tangent_points(
         &self,
         plain: &[SpatialPoint<f64>],
+        projections: &Projections,
         seeded: &[ElementModel<Dual64>],
         d_basis: &DMatrix<f64>,
         d_equilibrium: &DVector<f64>,
     ) -> Vec<SpatialPoint<Dual64>> {
         let m = self.basis.ncols();
-        let rule = gauss_legendre(3);
         let d_q0 = DMatrix::from_column_slice(d_equilibrium.len(), 1, d_equilibrium.as_slice());
         let locals: Vec<_> = (0..self.elements.len())
             .map(|e| {
                 let map = self.modal_structure.dof_map(e);
-                (
-                    element_rows(&map, &self.basis),
-                    element_rows(&map, d_basis),
-                    element_rows(&map, &d_q0),
-                )
+                (element_rows(&map, d_basis), element_rows(&map, &d_q0))
             })
             .collect();
-        // Derivative of the slope Gram matrix of `build_points` over element e up to
-        // ξ = upto: Σ w (Φ′ᵀdΦ′ + dΦ′ᵀΦ′).
-        let d_gram = |e: usize, upto: f64| {
-            let (local, d_local, _) = &locals[e];
-            let length = self.elements[e].length;
-            let mut cross = DMatrix::zeros(m, m);
-            for &(xi, w) in &rule {
-                let b = element::shape_matrix(xi * upto, length);
-                let slopes = shape_times(&b, &SLOPE_ROWS, local);
-                let d_slopes = shape_times(&b, &SLOPE_ROWS, d_local);
-                cross += slopes.transpose() * d_slopes * (w * upto * length);
-            }
+        let d_gram = |slope_moments: &DMatrix<f64>, e: usize| {
+            let cross = slope_moments.tr_mul(&locals[e].0);
             &cross + cross.transpose()
         };
         let mut d_inboard = vec![DMatrix::zeros(m, m)];
-        for e in 0..self.elements.len() {
-            let next = &d_inboard[e] + d_gram(e, 1.0);
+        for (e, moments) in projections.element_slope_moments.iter().enumerate() {
+            let next = &d_inboard[e] + d_gram(moments, e);
             d_inboard.push(next);
         }
         let dual = |value: &DMatrix<f64>, eps: &DMatrix<f64>| value.zip_map(eps, Dual64::new);
         plain
             .iter()
-            .filter_map(|point| {
+            .zip(projections.shapes.iter().zip(&projections.slope_moments))
+            .filter_map(|(point, (b, slope_moments))| {
                 let e = point.element;
-                let (_, d_local, d_local_q0) = &locals[e];
-                let b = element::shape_matrix(point.xi, self.elements[e].length);
+                let (d_local, d_local_q0) = &locals[e];
                 let pm = seeded[e].point_mass;
+                let stretched = |body| {
+                    (
+                        body,
+                        shape_times(b, &DISPLACEMENT_ROWS, d_local_q0),
+                        &d_inboard[e] + d_gram(slope_moments, e),
+                    )
+                };
                 let (body, d_base, d_foreshortening) = match point.body {
-                    Body::Section(_, airfoil) => (
-                        Body::Section(seeded[e].section, airfoil),
-                        shape_times(&b, &DISPLACEMENT_ROWS, d_local_q0),
-                        &d_inboard[e] + d_gram(e, point.xi),
-                    ),
-                    Body::Point(_) if pm.mass.re > 0.0 || pm.mass.eps != 0.0 => (
-                        Body::Point(MassMoments::point(pm.mass, pm.offset)),
-                        shape_times(&b, &DISPLACEMENT_ROWS, d_local_q0),
-                        &d_inboard[e] + d_gram(e, point.xi),
-                    ),
+                    Body::Section(_, airfoil) => {
+                        stretched(Body::Section(seeded[e].section, airfoil))
+                    }
+                    Body::Point(_) if pm.mass.re > 0.0 || pm.mass.eps != 0.0 => {
+                        stretched(Body::Point(MassMoments::point(pm.mass, pm.offset)))
+                    }
                     Body::Point(_) => return None,
                     // At the root, unstretched, and with nothing inboard to foreshorten.
                     Body::Hinge(spring) => (
@@ -1765,9 +1810,9 @@ impl ForwardFlight {
                     x: point.x,
                     displacement: dual(
                         &point.displacement,
-                        &shape_times(&b, &DISPLACEMENT_ROWS, d_local),
+                        &shape_times(b, &DISPLACEMENT_ROWS, d_local),
                     ),
-                    rate: dual(&point.rate, &shape_times(&b, &field::WITH_RATE, d_local)),
+                    rate: dual(&point.rate, &shape_times(b, &field::WITH_RATE, d_local)),
                     base: std::array::from_fn(|r| Dual64::new(point.base[r], d_base[r])),
                     foreshortening: dual(&point.foreshortening, &d_foreshortening),
                     body,
