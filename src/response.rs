@@ -29,7 +29,7 @@ use crate::modes::{self, ModeSet, ModesError};
 use crate::problem::{DesignVariable, InflowModel, Problem};
 use crate::quadrature::gauss_legendre;
 use crate::structure::element::{
-    self, ElementModel, FIELDS, MassMoments, PITCH, PITCH_RATE, Station, field,
+    self, DISPLACEMENT_ROWS, ElementModel, FIELDS, MassMoments, PITCH, PITCH_RATE, Station, field,
 };
 use crate::structure::{BladeStructure, Property};
 use crate::time_element::{TimeMesh, TimeShape};
@@ -245,9 +245,6 @@ fn map_point<T: Real, S: nalgebra::Scalar>(
         },
     }
 }
-
-/// The shape-matrix rows of the displacement fields.
-const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 
 /// The shape-matrix rows of the slopes v′ and w′, which the foreshortening integrates.
 const SLOPE_ROWS: [usize; 2] = [field::V1, field::W1];

@@ -851,7 +851,7 @@ pub fn gauss_points() -> &'static [(f64, f64)] {
 }
 
 /// The shape-matrix rows of the ten displacement fields.
-const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+pub const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 
 /// The nonzero entries of one column of a shape matrix among some of its rows, as
 /// (position among those rows, entry), in ascending order.
