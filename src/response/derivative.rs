@@ -42,11 +42,20 @@ struct FieldsAlong {
     /// δ(S p) and δ(S ṗ).
     dsp: Vec<f64>,
     dsv: Vec<f64>,
-    /// Scratch: S p̈, δS p, δS ṗ, δS p̈.
+    /// S p̈; scratch: δS p, δS ṗ, δS p̈.
     sa: Vec<f64>,
     ds_p: Vec<f64>,
     ds_v: Vec<f64>,
     ds_a: Vec<f64>,
+}
+
+/// The plain part of [`FieldsAlong`] at one point of one time point.
+struct PlainFields {
+    f: [f64; FIELDS],
+    fdot: [f64; FIELDS],
+    sp: Vec<f64>,
+    sv: Vec<f64>,
+    sa: Vec<f64>,
 }
 
 /// The modal state along the motion at a time point and its change.
@@ -81,7 +90,9 @@ impl FieldsAlong {
 
     /// Fills in the fields of `point` in the state `s` (its buffers are reused: the
     /// derivatives visit every point of every time point for every design variable).
-    fn fill(&mut self, point: &SpatialPoint<Dual64>, s: &StateAlong) {
+    /// The plain part (the dual numbers' values: the same for every design variable) is
+    /// taken from `plain` where given.
+    fn fill(&mut self, point: &SpatialPoint<Dual64>, s: &StateAlong, plain: Option<&PlainFields>) {
         let m = s.p.len();
         let (d, r, base, fs) = (
             &point.displacement,
@@ -90,76 +101,122 @@ impl FieldsAlong {
             &point.foreshortening,
         );
         let out = self;
-
+        match plain {
+            Some(kept) => {
+                (out.f, out.fdot) = (kept.f, kept.fdot);
+                out.sp.copy_from_slice(&kept.sp);
+                out.sv.copy_from_slice(&kept.sv);
+                out.sa.copy_from_slice(&kept.sa);
+            }
+            None => out.fill_plain(point, s),
+        }
         // The matrices are stored by columns: one column per mode.
         for i in 0..10 {
-            (out.f[i], out.df[i], out.fdot[i], out.dfdot[i]) = (base[i].re, base[i].eps, 0.0, 0.0);
+            (out.df[i], out.dfdot[i]) = (base[i].eps, 0.0);
         }
         for (j, column) in d.as_slice().chunks_exact(10).enumerate() {
             let (p, dp, v, dv) = (s.p[j], s.dp[j], s.pdot[j], s.dpdot[j]);
             for (i, x) in column.iter().enumerate() {
-                out.f[i] += x.re * p;
                 out.df[i] += x.eps * p + x.re * dp;
-                out.fdot[i] += x.re * v;
                 out.dfdot[i] += x.eps * v + x.re * dv;
             }
         }
         for k in field::RATE0..FIELDS {
-            (out.f[k], out.df[k], out.fdot[k], out.dfdot[k]) = (0.0, 0.0, 0.0, 0.0);
+            (out.df[k], out.dfdot[k]) = (0.0, 0.0);
         }
         for (j, column) in r.as_slice().chunks_exact(6).enumerate() {
             let (v, dv, a) = (s.pdot[j], s.dpdot[j], s.pddot[j]);
             for (i, x) in column.iter().enumerate() {
                 let k = field::RATE0 + i;
-                out.f[k] += x.re * v;
                 out.df[k] += x.eps * v + x.re * dv;
-                out.fdot[k] += x.re * a;
                 out.dfdot[k] += x.eps * a;
             }
         }
         // Foreshortening: u −= ½pᵀSp, u′ −= ½(v′² + w′²), u̇ −= pᵀSṗ.
-        let (sa, ds_p, ds_v, ds_a) = (&mut out.sa, &mut out.ds_p, &mut out.ds_v, &mut out.ds_a);
+        let (ds_p, ds_v, ds_a) = (&mut out.ds_p, &mut out.ds_v, &mut out.ds_a);
         // S is symmetric: its column i is its row i.
         for (i, row) in fs.as_slice().chunks_exact(m).enumerate() {
-            let (mut sp, mut sv, mut a, mut dsp, mut dsv, mut dsa, mut sdp, mut sdv) =
-                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            let (mut dsp, mut dsv, mut dsa, mut sdp, mut sdv) = (0.0, 0.0, 0.0, 0.0, 0.0);
             for (j, x) in row.iter().enumerate() {
-                sp += x.re * s.p[j];
-                sv += x.re * s.pdot[j];
-                a += x.re * s.pddot[j];
                 dsp += x.eps * s.p[j];
                 dsv += x.eps * s.pdot[j];
                 dsa += x.eps * s.pddot[j];
                 sdp += x.re * s.dp[j];
                 sdv += x.re * s.dpdot[j];
             }
-            (out.sp[i], out.sv[i], sa[i]) = (sp, sv, a);
             (ds_p[i], ds_v[i], ds_a[i]) = (dsp, dsv, dsa);
             (out.dsp[i], out.dsv[i]) = (sdp + dsp, sdv + dsv);
         }
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         let (p, v, dp, dv) = (s.p, s.pdot, s.dp, s.dpdot);
-        let psp = dot(p, &out.sp);
         let d_psp_half = dot(&out.sp, dp) + 0.5 * dot(p, ds_p);
-        let psv = dot(p, &out.sv);
         let d_psv = dot(&out.sv, dp) + dot(&out.sp, dv) + dot(p, ds_v);
         let (u, u1, r0) = (field::U, field::U1, field::RATE0);
-        out.f[u] -= 0.5 * psp;
         out.df[u] -= d_psp_half;
-        out.fdot[u] -= psv;
         out.dfdot[u] -= d_psv;
-        out.f[r0] -= psv;
         out.df[r0] -= d_psv;
-        out.fdot[r0] -= dot(v, &out.sv) + dot(p, sa);
-        out.dfdot[r0] -= 2.0 * dot(&out.sv, dv) + dot(v, ds_v) + dot(sa, dp) + dot(p, ds_a);
+        out.dfdot[r0] -= 2.0 * dot(&out.sv, dv) + dot(v, ds_v) + dot(&out.sa, dp) + dot(p, ds_a);
         let (v1, w1) = (out.f[field::V1], out.f[field::W1]);
         let (dv1, dw1) = (out.df[field::V1], out.df[field::W1]);
         let (v1d, w1d) = (out.fdot[field::V1], out.fdot[field::W1]);
         let (dv1d, dw1d) = (out.dfdot[field::V1], out.dfdot[field::W1]);
-        out.f[u1] -= 0.5 * (v1 * v1 + w1 * w1);
         out.df[u1] -= v1 * dv1 + w1 * dw1;
-        out.fdot[u1] -= v1 * v1d + w1 * w1d;
         out.dfdot[u1] -= dv1 * v1d + v1 * dv1d + dw1 * w1d + w1 * dw1d;
+    }
+
+    /// The plain part of [`Self::fill`]: the fields, their rates and S p, S ṗ, S p̈.
+    fn fill_plain(&mut self, point: &SpatialPoint<Dual64>, s: &StateAlong) {
+        let m = s.p.len();
+        let out = self;
+        for i in 0..10 {
+            (out.f[i], out.fdot[i]) = (point.base[i].re, 0.0);
+        }
+        for (j, column) in point.displacement.as_slice().chunks_exact(10).enumerate() {
+            for (i, x) in column.iter().enumerate() {
+                out.f[i] += x.re * s.p[j];
+                out.fdot[i] += x.re * s.pdot[j];
+            }
+        }
+        for k in field::RATE0..FIELDS {
+            (out.f[k], out.fdot[k]) = (0.0, 0.0);
+        }
+        for (j, column) in point.rate.as_slice().chunks_exact(6).enumerate() {
+            for (i, x) in column.iter().enumerate() {
+                out.f[field::RATE0 + i] += x.re * s.pdot[j];
+                out.fdot[field::RATE0 + i] += x.re * s.pddot[j];
+            }
+        }
+        for (i, row) in point.foreshortening.as_slice().chunks_exact(m).enumerate() {
+            let (mut sp, mut sv, mut sa) = (0.0, 0.0, 0.0);
+            for (j, x) in row.iter().enumerate() {
+                sp += x.re * s.p[j];
+                sv += x.re * s.pdot[j];
+                sa += x.re * s.pddot[j];
+            }
+            (out.sp[i], out.sv[i], out.sa[i]) = (sp, sv, sa);
+        }
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let (psp, psv) = (dot(s.p, &out.sp), dot(s.p, &out.sv));
+        let (u, u1, r0) = (field::U, field::U1, field::RATE0);
+        out.f[u] -= 0.5 * psp;
+        out.fdot[u] -= psv;
+        out.f[r0] -= psv;
+        out.fdot[r0] -= dot(s.pdot, &out.sv) + dot(s.p, &out.sa);
+        let (v1, w1) = (out.f[field::V1], out.f[field::W1]);
+        let (v1d, w1d) = (out.fdot[field::V1], out.fdot[field::W1]);
+        out.f[u1] -= 0.5 * (v1 * v1 + w1 * w1);
+        out.fdot[u1] -= v1 * v1d + w1 * w1d;
+    }
+
+    /// The plain part of a point's fields, to keep for [`Self::fill`].
+    fn plain(&self) -> PlainFields {
+        PlainFields {
+            f: self.f,
+            fdot: self.fdot,
+            sp: self.sp.clone(),
+            sv: self.sv.clone(),
+            sa: self.sa.clone(),
+        }
     }
 
     /// Adds `w`·δ((∂f/∂p)ᵀ x) = w·(δ(∂f/∂p)ᵀ x + (∂f/∂p)ᵀ δx) to `out`.
@@ -241,6 +298,8 @@ struct MotionPoint {
     force: [f64; FIELDS],
     /// The kinetic gradient per unit mass moment.
     bases: KineticBases,
+    /// The plain fields.
+    plain: PlainFields,
 }
 
 /// [`ForwardFlight::motion_linearisation`]: by force-summation point, then spatial point
@@ -260,6 +319,7 @@ type KineticBases = [nalgebra::SVector<f64, { element::VARS }>; 4];
 /// its kinetic gradient by these) and the trim equations' mean hub loads linearised.
 pub struct WeakFormLinearisation {
     bases: Vec<Vec<KineticBases>>,
+    plain: Vec<Vec<PlainFields>>,
     mean: MeanLinearisation,
 }
 
@@ -449,9 +509,39 @@ impl ForwardFlight {
                     .collect()
             })
             .collect();
+        let m = solution.nodal.ncols();
+        let lifted: Vec<SpatialPoint<Dual64>> = self
+            .points
+            .iter()
+            .map(|q| super::map_point(q, Dual64::from))
+            .collect();
+        let mut fields = FieldsAlong::new(m);
+        let zero = vec![0.0; m];
+        let plain = self
+            .mesh
+            .quadrature_points()
+            .iter()
+            .map(|shape| {
+                let (p, pdot) = self.modal_state(&solution.nodal, shape);
+                let state = StateAlong {
+                    p: p.as_slice(),
+                    pdot: pdot.as_slice(),
+                    pddot: &zero,
+                    dp: &zero,
+                    dpdot: &zero,
+                };
+                lifted
+                    .iter()
+                    .map(|point| {
+                        fields.fill_plain(point, &state);
+                        fields.plain()
+                    })
+                    .collect()
+            })
+            .collect();
         let loads = &solution.weak_form.loads;
         let mean = self.mean_linearisation(&solution.nodal, &solution.trim, loads);
-        WeakFormLinearisation { bases, mean }
+        WeakFormLinearisation { bases, plain, mean }
     }
 
     /// The partial derivative of the coupled residual with respect to a design variable
@@ -483,7 +573,8 @@ impl ForwardFlight {
             };
             let (mut r_d, mut r_r) = (vec![0.0; m], vec![0.0; m]);
             for (s, point) in tangent.points.iter().enumerate() {
-                fields.fill(point, &state);
+                let kept_plain = plain[s].map(|c| &linearisation.plain[k][c]);
+                fields.fill(point, &state, kept_plain);
                 let (mut g, mut dg) = ([0.0; FIELDS], [0.0; FIELDS]);
                 if let Some(c) = plain[s] {
                     let kept = &solution.weak_form.points[k][c];
@@ -707,7 +798,7 @@ impl ForwardFlight {
                 dp: &zero,
                 dpdot: &zero,
             };
-            fields.fill(point, &state);
+            fields.fill(point, &state, None);
             let locals = self.locals_at(&t, point.x, at.psi);
             let station = self.station(point, locals[0], locals[1]);
             let (lin, ang) =
@@ -781,6 +872,19 @@ impl ForwardFlight {
         let map = self.field_map(point, p, pdot);
         let fdot = &map.dp * pdot + &map.dv * pddot;
         let (l, ldot) = (locals.value, locals.rate);
+        let plain = {
+            let mut fields = FieldsAlong::new(m);
+            let zero = vec![0.0; m];
+            let state = StateAlong {
+                p: p.as_slice(),
+                pdot: pdot.as_slice(),
+                pddot: pddot.as_slice(),
+                dp: &zero,
+                dpdot: &zero,
+            };
+            fields.fill_plain(&super::map_point(point, Dual64::from), &state);
+            fields.plain()
+        };
         // One hyper-dual evaluation per kinetic variable: ε₁ along the variable, ε₂ along
         // the motion, so ε₁ε₂ is the rate's derivative (plain hyper-dual numbers are cheap
         // to copy, where vectors of derivatives are not).
@@ -937,6 +1041,7 @@ impl ForwardFlight {
             g0: momenta.rates[0].re,
             force: forces.force,
             bases: element::kinetic_basis_gradients(&map.f, &plain_station),
+            plain,
         }
     }
 
@@ -1023,7 +1128,8 @@ impl ForwardFlight {
             de.iter_mut().for_each(|x| *x = 0.0);
             let mut d_loads = [0.0; 6];
             for (s, point) in tangent.points.iter().enumerate() {
-                fields.fill(point, &state);
+                let kept_plain = plain[s].map(|c| &linearisation.points[k][c].plain);
+                fields.fill(point, &state, kept_plain);
                 let w = point.weight;
                 if let Some(c) = plain[s] {
                     let kept = &linearisation.points[k][c];
