@@ -275,6 +275,8 @@ const RATES: usize = LOAD_VARS;
 
 /// The kinetic energy's gradient in the six rates and the section momenta of a point.
 struct Momenta<S> {
+    /// The kinetic energy per unit mass moment ([`element::kinetic_bases`]).
+    bases: [S; 4],
     rates: [S; 6],
     linear: [S; 3],
     angular: [S; 3],
@@ -835,6 +837,8 @@ impl ForwardFlight {
         let m = nodal.ncols();
         let locals = self.locals_along(trim);
         let shapes = self.mesh.points_with(&self.loads_rule);
+        let lifted: Vec<SpatialPoint<Dual64>> =
+            self.points.iter().map(|q| super::map_point(q, Dual64::from)).collect();
         let points = shapes
             .iter()
             .enumerate()
@@ -846,7 +850,7 @@ impl ForwardFlight {
                     .enumerate()
                     .map(|(c, point)| {
                         self.motion_point(
-                            point,
+                            (point, &lifted[c]),
                             (&p, &pdot, &acc.pddot),
                             &locals.0[k][c],
                             &acc.points[c],
@@ -862,7 +866,7 @@ impl ForwardFlight {
 
     fn motion_point(
         &self,
-        point: &SpatialPoint<f64>,
+        (point, lifted): (&SpatialPoint<f64>, &SpatialPoint<Dual64>),
         (p, pdot, pddot): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
         locals: &LocalsAt,
         forces: &super::PointForces,
@@ -882,7 +886,7 @@ impl ForwardFlight {
                 dp: &zero,
                 dpdot: &zero,
             };
-            fields.fill_plain(&super::map_point(point, Dual64::from), &state);
+            fields.fill_plain(lifted, &state);
             fields.plain()
         };
         // One hyper-dual evaluation per kinetic variable: ε₁ along the variable, ε₂ along
@@ -1033,14 +1037,20 @@ impl ForwardFlight {
         for (r, x) in momenta.rates.iter().enumerate() {
             gdot[field::RATE0 + r] = x.eps2;
         }
-        let plain_station = self.station(point, l[0], l[1]);
+        // The kinetic bases' gradients are the evaluations' first directional derivatives.
+        let mut bases = [nalgebra::SVector::<f64, { element::VARS }>::zeros(); 4];
+        for (e, &slot) in evaluations.iter().zip(&element::KINETIC_VARIABLES) {
+            for (b, x) in bases.iter_mut().zip(&e.bases) {
+                b[slot] = x.eps1;
+            }
+        }
         MotionPoint {
             d_motion,
             d_loads,
             gdot,
             g0: momenta.rates[0].re,
             force: forces.force,
-            bases: element::kinetic_basis_gradients(&map.f, &plain_station),
+            bases,
             plain,
         }
     }
@@ -1057,6 +1067,7 @@ impl ForwardFlight {
     ) -> Momenta<S> {
         let zero = [S::zero(); 3];
         let mut out = Momenta {
+            bases: [S::zero(); 4],
             rates: [S::zero(); 6],
             linear: zero,
             angular: zero,
@@ -1070,6 +1081,7 @@ impl ForwardFlight {
         };
         let motion = element::section_motion(fields, station);
         let directions = element::rate_directions(fields, station);
+        out.bases = element::kinetic_bases(&motion);
         out.rates = element::kinetic_rate_gradient(&motion, &directions, &moments);
         (out.linear, out.angular) = element::momentum(&motion, &moments);
         if let (Some(a), true) = (&airfoil, air) {
