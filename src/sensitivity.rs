@@ -342,21 +342,15 @@ pub fn analytic_at(
         &analysis.accelerations,
         &analysis.blade_loads,
     );
-    let vibratory_derivatives: Vec<_> = tangents
-        .iter()
-        .zip(&states)
-        .map(|(t, dz)| {
-            model.load_harmonics_kept(
-                t,
-                &solution.nodal,
-                &solution.trim,
-                dz,
-                &analysis.accelerations,
-                &analysis.blade_loads,
-                &linearisation,
-            )
-        })
-        .collect();
+    let vibratory_derivatives = model.load_harmonics_kept(
+        &tangents,
+        &states,
+        &solution.nodal,
+        &solution.trim,
+        &analysis.accelerations,
+        &analysis.blade_loads,
+        &linearisation,
+    );
     let mut vibratory: Vec<(String, Gradient)> = Vec::new();
     for (k, c) in COMPONENTS.iter().enumerate() {
         let amplitude = cos[k].hypot(sin[k]);

@@ -46,6 +46,15 @@ fn kept_linearisations_equal_the_dual_passes() {
     let mean = model.mean_linearisation(&s.nodal, &s.trim, &a.blade_loads);
     let linearisation =
         model.motion_linearisation(&s.nodal, &s.trim, &a.accelerations, &a.blade_loads);
+    let harmonics = model.load_harmonics_kept(
+        &solves.tangents,
+        &solves.states,
+        &s.nodal,
+        &s.trim,
+        &a.accelerations,
+        &a.blade_loads,
+        &linearisation,
+    );
     for (j, tangent) in solves.tangents.iter().enumerate() {
         let name = variables[j].name();
         let fast = model.residual_partial_kept(tangent, s, &bases);
@@ -57,18 +66,10 @@ fn kept_linearisations_equal_the_dual_passes() {
         let w = worst(&fast, &reference);
         assert!(w <= 1e-11, "{name}: mean loads {w:e}");
         let dz = &solves.states[j];
-        let fast = model.load_harmonics_kept(
-            tangent,
-            &s.nodal,
-            &s.trim,
-            dz,
-            &a.accelerations,
-            &a.blade_loads,
-            &linearisation,
-        );
+        let fast = &harmonics[j];
         let reference =
             model.load_harmonics_derivative(tangent, &s.nodal, &s.trim, dz, &a.accelerations);
-        let w = worst(&flat(&fast), &flat(&reference));
+        let w = worst(&flat(fast), &flat(&reference));
         assert!(w <= 1e-11, "{name}: load harmonics {w:e}");
     }
 }

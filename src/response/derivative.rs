@@ -837,8 +837,11 @@ impl ForwardFlight {
         let m = nodal.ncols();
         let locals = self.locals_along(trim);
         let shapes = self.mesh.points_with(&self.loads_rule);
-        let lifted: Vec<SpatialPoint<Dual64>> =
-            self.points.iter().map(|q| super::map_point(q, Dual64::from)).collect();
+        let lifted: Vec<SpatialPoint<Dual64>> = self
+            .points
+            .iter()
+            .map(|q| super::map_point(q, Dual64::from))
+            .collect();
         let points = shapes
             .iter()
             .enumerate()
@@ -1094,10 +1097,11 @@ impl ForwardFlight {
         out
     }
 
-    /// The total derivative of the load harmonics along a design variable, given the
-    /// derivative of the converged state (nodal values node by node, then the trim), from
-    /// the analysis's linearisation ([`Self::motion_linearisation`]): equal to
-    /// [`Self::load_harmonics_derivative`].
+    /// The total derivatives of the load harmonics along design variables, given the
+    /// derivatives of the converged state (nodal values node by node, then the trim),
+    /// from the analysis's linearisation ([`Self::motion_linearisation`]): equal to
+    /// [`Self::load_harmonics_derivative`] for each. All variables are taken together,
+    /// point by point, so that each point's linearisation is read once.
     ///
     /// At each force-summation point the equations of motion's change at p̈ held gives
     /// the accelerations' change δp̈ = −M⁻¹δE; the root loads' change follows with the
@@ -1107,46 +1111,80 @@ impl ForwardFlight {
     #[allow(clippy::too_many_arguments)]
     pub fn load_harmonics_kept(
         &self,
-        tangent: &DesignTangent,
+        tangents: &[DesignTangent],
+        d_states: &[DVector<f64>],
         nodal: &DMatrix<f64>,
         trim: &Trim,
-        d_state: &DVector<f64>,
         accelerations: &[AccelerationAt],
         loads: &[BladeLoadsAt],
         linearisation: &MotionLinearisation,
-    ) -> LoadHarmonics<f64> {
+    ) -> Vec<LoadHarmonics<f64>> {
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
-        let plain = self.plain_indices(tangent);
-        let mut fields = FieldsAlong::new(m);
-        let d_nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| d_state[i * m + j]);
-        let d_trim = SMatrix::<f64, TRIM_VARIABLES, 1>::from_fn(|k, _| d_state[n_resp + k]);
         let shapes = self.mesh.points_with(&self.loads_rule);
-        let zeros = [0.0; FIELDS];
-        let mut history = Vec::with_capacity(shapes.len());
-        let mut de = vec![0.0; m];
-        for (k, shape) in shapes.iter().enumerate() {
-            let acc = &accelerations[k];
-            let at = &loads[k];
-            let (p, pdot) = self.modal_state(nodal, shape);
-            let (dp, dpdot) = self.modal_state(&d_nodal, shape);
-            let state = StateAlong {
+        let (nk, nv) = (shapes.len(), tangents.len());
+        let states: Vec<_> = shapes
+            .iter()
+            .map(|shape| self.modal_state(nodal, shape))
+            .collect();
+        // Each variable's state change at every force-summation point, and its trim change.
+        let changes: Vec<Vec<_>> = d_states
+            .iter()
+            .map(|dz| {
+                let d_nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| dz[i * m + j]);
+                shapes
+                    .iter()
+                    .map(|shape| self.modal_state(&d_nodal, shape))
+                    .collect()
+            })
+            .collect();
+        let d_trims: Vec<SMatrix<f64, TRIM_VARIABLES, 1>> = d_states
+            .iter()
+            .map(|dz| SMatrix::from_fn(|k, _| dz[n_resp + k]))
+            .collect();
+        let plain: Vec<Vec<Option<usize>>> =
+            tangents.iter().map(|t| self.plain_indices(t)).collect();
+        // By plain point, each variable's point there.
+        let at_plain: Vec<Vec<Option<usize>>> = plain
+            .iter()
+            .map(|indices| {
+                let mut out = vec![None; self.points.len()];
+                for (s, c) in indices.iter().enumerate() {
+                    if let Some(c) = c {
+                        out[*c] = Some(s);
+                    }
+                }
+                out
+            })
+            .collect();
+        let state = |k: usize, v: usize| {
+            let (p, pdot) = &states[k];
+            let (dp, dpdot) = &changes[v][k];
+            StateAlong {
                 p: p.as_slice(),
                 pdot: pdot.as_slice(),
-                pddot: acc.pddot.as_slice(),
+                pddot: accelerations[k].pddot.as_slice(),
                 dp: dp.as_slice(),
                 dpdot: dpdot.as_slice(),
-            };
-            de.iter_mut().for_each(|x| *x = 0.0);
-            let mut d_loads = [0.0; 6];
-            for (s, point) in tangent.points.iter().enumerate() {
-                let kept_plain = plain[s].map(|c| &linearisation.points[k][c].plain);
-                fields.fill(point, &state, kept_plain);
-                let w = point.weight;
-                if let Some(c) = plain[s] {
-                    let kept = &linearisation.points[k][c];
-                    let locals = &linearisation.locals.0[k][c];
-                    let (dl, dldot) = (locals.d_value * d_trim, locals.d_rate * d_trim);
+            }
+        };
+        let zeros = [0.0; FIELDS];
+        let mut fields = FieldsAlong::new(m);
+        // The equations of motion's and the root loads' changes by time point and variable.
+        let mut de = vec![vec![0.0; m]; nk * nv];
+        let mut d_loads = vec![[0.0; 6]; nk * nv];
+        // Point by point, so that a point's linearisation and each variable's data at it
+        // are read once for all variables and time points.
+        for c in 0..self.points.len() {
+            for k in 0..nk {
+                let kept = &linearisation.points[k][c];
+                let locals = &linearisation.locals.0[k][c];
+                for v in 0..nv {
+                    let Some(s) = at_plain[v][c] else { continue };
+                    let point = &tangents[v].points[s];
+                    fields.fill(point, &state(k, v), Some(&kept.plain));
+                    let w = point.weight;
+                    let (dl, dldot) = (locals.d_value * d_trims[v], locals.d_rate * d_trims[v]);
                     let mut dy = [0.0; Y];
                     dy[..FIELDS].copy_from_slice(&fields.df);
                     dy[RATES..RATES + FIELDS].copy_from_slice(&fields.dfdot);
@@ -1154,15 +1192,16 @@ impl ForwardFlight {
                         dy[FIELDS + i] = dl[i];
                         dy[RATES + FIELDS + i] = dldot[i];
                     }
+                    let (de, d_loads) = (&mut de[k * nv + v], &mut d_loads[k * nv + v]);
                     for (j, (e, row)) in de.iter_mut().zip(&kept.d_motion).enumerate() {
                         let sum: f64 = row.iter().zip(&dy).map(|(a, b)| a * b).sum();
                         *e += sum - w * fields.dsv[j] * kept.g0;
                     }
                     // The field map's change against the kept values: (δ∂f/∂ṗ)ᵀĠ and
                     // −(δ∂f/∂p)ᵀg.
-                    fields.add_rate_transpose(point, (&kept.gdot, &zeros), w, &mut de);
+                    fields.add_rate_transpose(point, (&kept.gdot, &zeros), w, de);
                     let minus_force = kept.force.map(|x| -x);
-                    fields.add_displacement_transpose(point, (&minus_force, &zeros), w, &mut de);
+                    fields.add_displacement_transpose(point, (&minus_force, &zeros), w, de);
                     for (i, d) in d_loads.iter_mut().enumerate() {
                         *d += kept.d_loads[i]
                             .iter()
@@ -1170,36 +1209,55 @@ impl ForwardFlight {
                             .map(|(a, b)| a * b)
                             .sum::<f64>();
                     }
-                }
-                if moved(point) {
-                    // A point only the design adds has its own locals.
-                    let own;
-                    let locals = match plain[s] {
-                        Some(c) => &linearisation.locals.0[k][c],
-                        None => {
-                            own = self.locals_along_at(trim, point.x, shape.psi);
-                            &own
-                        }
-                    };
-                    let bases = plain[s].map(|c| &linearisation.points[k][c].bases);
-                    let section = (locals, bases);
-                    self.add_section_change(point, &fields, section, w, &mut de, &mut d_loads);
+                    if moved(point) {
+                        let section = (locals, Some(&kept.bases));
+                        self.add_section_change(point, &fields, section, w, de, d_loads);
+                    }
                 }
             }
-            let d_pddot = acc
-                .mass
-                .solve(&DVector::from_iterator(m, de.iter().map(|x| -x)))
-                .expect("the modal mass matrix is positive definite");
-            for (row, d) in d_loads.iter_mut().enumerate() {
-                let (block, i) = (row / 3, row % 3);
-                let o = 3 * block;
-                *d -= (0..m)
-                    .map(|j| (at.d_pdot[(6 + o + i, j)] + at.d_pdot[(12 + o + i, j)]) * d_pddot[j])
-                    .sum::<f64>();
-            }
-            history.push(d_loads);
         }
-        self.harmonics_of(&shapes, &history)
+        // Points only a design adds (a point mass at zero non-structural mass): their
+        // section change alone, with their own locals.
+        for (v, tangent) in tangents.iter().enumerate() {
+            for (s, point) in tangent.points.iter().enumerate() {
+                if plain[v][s].is_some() || !moved(point) {
+                    continue;
+                }
+                for (k, shape) in shapes.iter().enumerate() {
+                    fields.fill(point, &state(k, v), None);
+                    let locals = self.locals_along_at(trim, point.x, shape.psi);
+                    let (de, d_loads) = (&mut de[k * nv + v], &mut d_loads[k * nv + v]);
+                    let section = (&locals, None);
+                    self.add_section_change(point, &fields, section, point.weight, de, d_loads);
+                }
+            }
+        }
+        (0..nv)
+            .map(|v| {
+                let history: Vec<[f64; 6]> = (0..nk)
+                    .map(|k| {
+                        let (acc, at) = (&accelerations[k], &loads[k]);
+                        let de = &de[k * nv + v];
+                        let d_pddot = acc
+                            .mass
+                            .solve(&DVector::from_iterator(m, de.iter().map(|x| -x)))
+                            .expect("the modal mass matrix is positive definite");
+                        let mut d = d_loads[k * nv + v];
+                        // Rows 6.. and 12.. are the blade's and the air's momenta.
+                        for (row, d) in d.iter_mut().enumerate() {
+                            *d -= (0..m)
+                                .map(|j| {
+                                    (at.d_pdot[(6 + row, j)] + at.d_pdot[(12 + row, j)])
+                                        * d_pddot[j]
+                                })
+                                .sum::<f64>();
+                        }
+                        d
+                    })
+                    .collect();
+                self.harmonics_of(&shapes, &history)
+            })
+            .collect()
     }
 
     /// Adds what a design's change of a point's mass moments and stiffnesses does to the
