@@ -322,7 +322,11 @@ type KineticBases = [nalgebra::SVector<f64, { element::VARS }>; 4];
 pub struct WeakFormLinearisation {
     bases: Vec<Vec<KineticBases>>,
     plain: Vec<Vec<PlainFields>>,
+    /// The pitch and pitch rate at each point.
+    pitch: Vec<Vec<(f64, f64)>>,
     mean: MeanLinearisation,
+    /// The trim equations' derivatives in the mean hub loads.
+    trim_jacobian: SMatrix<f64, TRIM_VARIABLES, 12>,
 }
 
 /// One spatial point's share of the mean hub loads' linearisation: their derivatives
@@ -541,9 +545,31 @@ impl ForwardFlight {
                     .collect()
             })
             .collect();
+        let pitch = self
+            .mesh
+            .quadrature_points()
+            .iter()
+            .map(|shape| {
+                self.points
+                    .iter()
+                    .map(|point| {
+                        let locals = self.locals_at(&t, point.x, shape.psi);
+                        (locals[0], locals[1])
+                    })
+                    .collect()
+            })
+            .collect();
         let loads = &solution.weak_form.loads;
         let mean = self.mean_linearisation(&solution.nodal, &solution.trim, loads);
-        WeakFormLinearisation { bases, plain, mean }
+        let (mean_loads, _) = crate::hub_loads::mean_hub_loads(self, loads);
+        let (_, trim_jacobian) = super::trim_equations(&self.flight, &mean_loads, &solution.trim);
+        WeakFormLinearisation {
+            bases,
+            plain,
+            pitch,
+            mean,
+            trim_jacobian,
+        }
     }
 
     /// The partial derivative of the coupled residual with respect to a design variable
@@ -584,9 +610,14 @@ impl ForwardFlight {
                     add_product(&mut dg, &kept.jacobian, &fields.df);
                 }
                 if moved(point) {
-                    let locals = self.locals_at(&t, point.x, shape.psi);
+                    let pitch = match plain[s] {
+                        Some(c) => linearisation.pitch[k][c],
+                        None => {
+                            let locals = self.locals_at(&t, point.x, shape.psi);
+                            (locals[0], locals[1])
+                        }
+                    };
                     let kept = plain[s].map(|c| &linearisation.bases[k][c]);
-                    let pitch = (locals[0], locals[1]);
                     self.section_force_change(point, &fields.f, pitch, kept, &mut dg);
                 }
                 let w = point.weight;
@@ -603,10 +634,10 @@ impl ForwardFlight {
         let loads = &solution.weak_form.loads;
         let d_mean =
             self.mean_loads_partial(tangent, &linearisation.mean, nodal, &solution.trim, loads);
-        let (mean, _) = crate::hub_loads::mean_hub_loads(self, loads);
-        let (_, d_residual) = super::trim_equations(&self.flight, &mean, &solution.trim);
         for i in 0..TRIM_VARIABLES {
-            r[n_resp + i] = (0..6).map(|j| d_residual[(i, j)] * d_mean[j]).sum();
+            r[n_resp + i] = (0..6)
+                .map(|j| linearisation.trim_jacobian[(i, j)] * d_mean[j])
+                .sum();
         }
         r
     }
