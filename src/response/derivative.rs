@@ -931,15 +931,33 @@ impl ForwardFlight {
             element::PITCH_RATE => (l[1], ldot[1]),
             i => (map.f[i], fdot[i]),
         };
-        let evaluations: Vec<Momenta<HyperDual64>> = element::KINETIC_VARIABLES
+        // The section turns with θ + φ and at θ̇ + φ̇ and is otherwise blind to the pitch:
+        // the pitch's and pitch rate's columns are the twist's and twist rate's.
+        let seeds: Vec<usize> = element::KINETIC_VARIABLES
+            .into_iter()
+            .filter(|&slot| slot != element::PITCH && slot != element::PITCH_RATE)
+            .collect();
+        let evaluation_of = |slot: usize| match slot {
+            element::PITCH => field::PHI,
+            element::PITCH_RATE => field::RATE0 + 5,
+            i => i,
+        };
+        let evaluations: Vec<Momenta<HyperDual64>> = seeds
             .iter()
             .map(|&seed| {
                 let h = |slot: usize| {
                     let (v, r) = slot_value(slot);
                     HyperDual64::new(v, if slot == seed { 1.0 } else { 0.0 }, r, 0.0)
                 };
+                // The pitch and pitch rate plain: their columns are taken from φ and φ̇.
                 let fields: [HyperDual64; FIELDS] = std::array::from_fn(h);
-                let station = self.station(point, h(element::PITCH), h(element::PITCH_RATE));
+                let (pitch, pitch_rate) =
+                    (slot_value(element::PITCH), slot_value(element::PITCH_RATE));
+                let station = self.station(
+                    point,
+                    HyperDual64::new(pitch.0, 0.0, pitch.1, 0.0),
+                    HyperDual64::new(pitch_rate.0, 0.0, pitch_rate.1, 0.0),
+                );
                 self.momenta(point, &fields, &station, HyperDual64::from, true)
             })
             .collect();
@@ -950,17 +968,24 @@ impl ForwardFlight {
             i => i,
         };
         // ∂/∂y of a value, and of its rate along the motion.
+        let evaluation = |slot: usize| {
+            let seed = evaluation_of(slot);
+            &evaluations[seeds
+                .iter()
+                .position(|&s| s == seed)
+                .expect("a seeded variable")]
+        };
         let value_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
             let mut row = [0.0; Y];
-            for (e, &slot) in evaluations.iter().zip(&element::KINETIC_VARIABLES) {
-                row[column(slot)] = get(e).eps1;
+            for slot in element::KINETIC_VARIABLES {
+                row[column(slot)] = get(evaluation(slot)).eps1;
             }
             row
         };
         let rate_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
             let mut row = [0.0; Y];
-            for (e, &slot) in evaluations.iter().zip(&element::KINETIC_VARIABLES) {
-                let x = get(e);
+            for slot in element::KINETIC_VARIABLES {
+                let x = get(evaluation(slot));
                 row[column(slot)] = x.eps1eps2;
                 row[RATES + column(slot)] = x.eps1;
             }
@@ -1073,8 +1098,8 @@ impl ForwardFlight {
         }
         // The kinetic bases' gradients are the evaluations' first directional derivatives.
         let mut bases = [nalgebra::SVector::<f64, { element::VARS }>::zeros(); 4];
-        for (e, &slot) in evaluations.iter().zip(&element::KINETIC_VARIABLES) {
-            for (b, x) in bases.iter_mut().zip(&e.bases) {
+        for slot in element::KINETIC_VARIABLES {
+            for (b, x) in bases.iter_mut().zip(&evaluation(slot).bases) {
                 b[slot] = x.eps1;
             }
         }
