@@ -1329,24 +1329,41 @@ impl ForwardFlight {
         d_loads: &mut [f64; 6],
     ) {
         let (l, ldot) = (locals.value, locals.rate);
+        let mut force = [0.0; FIELDS];
+        self.section_force_change(point, &fields.f, (l[0], l[1]), bases, &mut force);
+        let zeros = [0.0; FIELDS];
+        // With zero values, the transposes below are the plain (∂f/∂ṗ)ᵀ and (∂f/∂p)ᵀ.
+        let minus_force = force.map(|x| -x);
+        fields.add_displacement_transpose(point, (&zeros, &minus_force), w, de);
+        let moments = match &point.body {
+            Body::Section(s, _) => s.mass_moments(),
+            Body::Point(m) => *m,
+            Body::Hinge(_) => return,
+        };
+        // A stiffness moves no momentum.
+        if [
+            moments.mass,
+            moments.first,
+            moments.chordwise,
+            moments.flapwise,
+        ]
+        .iter()
+        .all(|x| x.eps == 0.0)
+        {
+            return;
+        }
         let f: [Dual<f64>; FIELDS] =
             std::array::from_fn(|i| Dual::new(fields.f[i], fields.fdot[i]));
         let station = self.station(point, Dual::new(l[0], ldot[0]), Dual::new(l[1], ldot[1]));
         let change = self.momenta(point, &f, &station, |x: Dual64| Dual::from_re(x.eps), false);
-        let mut force = [0.0; FIELDS];
-        self.section_force_change(point, &fields.f, (l[0], l[1]), bases, &mut force);
         let mut gdot = [0.0; FIELDS];
         for (r, x) in change.rates.iter().enumerate() {
             gdot[field::RATE0 + r] = x.eps;
         }
-        let zeros = [0.0; FIELDS];
-        // With zero values, the transposes below are the plain (∂f/∂ṗ)ᵀ and (∂f/∂p)ᵀ.
         fields.add_rate_transpose(point, (&zeros, &gdot), w, de);
         for (j, e) in de.iter_mut().enumerate() {
             *e -= w * fields.sv[j] * change.rates[0].re;
         }
-        let minus_force = force.map(|x| -x);
-        fields.add_displacement_transpose(point, (&zeros, &minus_force), w, de);
         for block in 0..2 {
             let own = if block == 0 {
                 &change.linear
