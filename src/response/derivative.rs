@@ -667,17 +667,19 @@ impl ForwardFlight {
             .collect();
         for at in loads {
             let (p, pdot) = self.modal_state(nodal, &at.shape);
-            let w = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
+            let weights = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
+            let w: [[f64; super::LOAD_OUTPUTS]; 6] =
+                std::array::from_fn(|o| std::array::from_fn(|q| weights[(o, q)]));
             for ((point, kept), out) in self.points.iter().zip(&at.points).zip(&mut points) {
                 let f = self.field_map(point, &p, &pdot).f;
                 // ∂mean/∂f at this point, with u′'s foreshortening folded into v′ and w′.
                 let mut c = [[0.0; 6]; FIELDS];
                 for (i, ci) in c.iter_mut().enumerate() {
-                    for (o, co) in ci.iter_mut().enumerate() {
-                        *co = point.weight
-                            * (0..super::LOAD_OUTPUTS)
-                                .map(|q| w[(o, q)] * kept.jacobian[(q, i)])
-                                .sum::<f64>();
+                    let column: [f64; super::LOAD_OUTPUTS] =
+                        std::array::from_fn(|q| kept.jacobian[(q, i)]);
+                    for (co, wo) in ci.iter_mut().zip(&w) {
+                        *co =
+                            point.weight * wo.iter().zip(&column).map(|(a, b)| a * b).sum::<f64>();
                     }
                 }
                 for o in 0..6 {
@@ -685,24 +687,28 @@ impl ForwardFlight {
                     c[field::V1][o] -= cu1 * f[field::V1];
                     c[field::W1][o] -= cu1 * f[field::W1];
                 }
-                for o in 0..6 {
-                    for i in 0..10 {
-                        out.base[i][o] += c[i][o];
-                        for j in 0..m {
-                            out.displacement[i * m + j][o] += c[i][o] * p[j];
-                        }
+                let add = |to: &mut [f64; 6], c: &[f64; 6], x: f64| {
+                    for (t, c) in to.iter_mut().zip(c) {
+                        *t += c * x;
                     }
-                    for r in 0..6 {
-                        for j in 0..m {
-                            out.rate[r * m + j][o] += c[field::RATE0 + r][o] * pdot[j];
-                        }
+                };
+                for i in 0..10 {
+                    add(&mut out.base[i], &c[i], 1.0);
+                    for j in 0..m {
+                        add(&mut out.displacement[i * m + j], &c[i], p[j]);
                     }
-                    let (cu, cr) = (c[field::U][o], c[field::RATE0][o]);
-                    for i in 0..m {
-                        for j in 0..m {
-                            out.foreshortening[i * m + j][o] -=
-                                0.5 * cu * p[i] * p[j] + cr * p[i] * pdot[j];
-                        }
+                }
+                for r in 0..6 {
+                    for j in 0..m {
+                        add(&mut out.rate[r * m + j], &c[field::RATE0 + r], pdot[j]);
+                    }
+                }
+                let (cu, cr) = (&c[field::U], &c[field::RATE0]);
+                for i in 0..m {
+                    for j in 0..m {
+                        let to = &mut out.foreshortening[i * m + j];
+                        add(to, cu, -0.5 * p[i] * p[j]);
+                        add(to, cr, -p[i] * pdot[j]);
                     }
                 }
                 if matches!(point.body, Body::Hinge(_)) {
@@ -724,7 +730,7 @@ impl ForwardFlight {
                     for (o, x) in basis.iter_mut().enumerate() {
                         *x += point.weight
                             * (0..3)
-                                .map(|q| w[(o, 6 + q)] * lin[q] + w[(o, 9 + q)] * ang[q])
+                                .map(|q| w[o][6 + q] * lin[q] + w[o][9 + q] * ang[q])
                                 .sum::<f64>();
                     }
                 }
