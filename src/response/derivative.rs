@@ -273,6 +273,26 @@ const Y: usize = 2 * LOAD_VARS;
 /// Where the rates start in y.
 const RATES: usize = LOAD_VARS;
 
+/// The entries of y the linearisation can depend on: the fields and locals, and the
+/// rates of the kinetic variables (the energy sees no rate of u′, v″, w″, φ′ or of the
+/// air velocity). The others' columns are zero, so products skip them.
+const ACTIVE: [usize; 35] = {
+    use field::*;
+    let mut out = [0; 35];
+    let mut i = 0;
+    while i < LOAD_VARS {
+        out[i] = i;
+        i += 1;
+    }
+    let rates = [U, V, V1, W, W1, PHI, RATE0, RATE0 + 1, RATE0 + 2, RATE0 + 3, RATE0 + 4, RATE0 + 5, FIELDS, FIELDS + 1];
+    let mut j = 0;
+    while j < rates.len() {
+        out[LOAD_VARS + j] = RATES + rates[j];
+        j += 1;
+    }
+    out
+};
+
 /// The kinetic energy's gradient in the six rates and the section momenta of a point.
 struct Momenta<S> {
     /// The kinetic energy per unit mass moment ([`element::kinetic_bases`]).
@@ -288,10 +308,10 @@ struct Momenta<S> {
 /// force-summation point, linearised in the point's inputs y (weighted by the point's
 /// quadrature weight).
 struct MotionPoint {
-    /// ∂E/∂y, m rows of [`Y`].
-    d_motion: Vec<[f64; Y]>,
-    /// ∂L/∂y for the six root loads.
-    d_loads: [[f64; Y]; 6],
+    /// ∂E/∂y, m rows over the [`ACTIVE`] entries.
+    d_motion: Vec<[f64; ACTIVE.len()]>,
+    /// ∂L/∂y for the six root loads, over the [`ACTIVE`] entries.
+    d_loads: [[f64; ACTIVE.len()]; 6],
     /// The kinetic gradient's rate Ġ at the rate fields (zero elsewhere).
     gdot: [f64; FIELDS],
     /// The kinetic gradient at u̇.
@@ -1109,9 +1129,10 @@ impl ForwardFlight {
                 b[slot] = x.eps1;
             }
         }
+        let active = |row: &[f64; Y]| std::array::from_fn(|i| row[ACTIVE[i]]);
         MotionPoint {
-            d_motion,
-            d_loads,
+            d_motion: d_motion.iter().map(active).collect(),
+            d_loads: d_loads.each_ref().map(active),
             gdot,
             g0: momenta.rates[0].re,
             force: forces.force,
@@ -1247,13 +1268,14 @@ impl ForwardFlight {
                     fields.fill(point, &state(k, v), Some(&kept.plain));
                     let w = point.weight;
                     let (dl, dldot) = (locals.d_value * d_trims[v], locals.d_rate * d_trims[v]);
-                    let mut dy = [0.0; Y];
-                    dy[..FIELDS].copy_from_slice(&fields.df);
-                    dy[RATES..RATES + FIELDS].copy_from_slice(&fields.dfdot);
+                    let mut full = [0.0; Y];
+                    full[..FIELDS].copy_from_slice(&fields.df);
+                    full[RATES..RATES + FIELDS].copy_from_slice(&fields.dfdot);
                     for i in 0..LOCALS {
-                        dy[FIELDS + i] = dl[i];
-                        dy[RATES + FIELDS + i] = dldot[i];
+                        full[FIELDS + i] = dl[i];
+                        full[RATES + FIELDS + i] = dldot[i];
                     }
+                    let dy: [f64; ACTIVE.len()] = std::array::from_fn(|i| full[ACTIVE[i]]);
                     let (de, d_loads) = (&mut de[k * nv + v], &mut d_loads[k * nv + v]);
                     for (j, (e, row)) in de.iter_mut().zip(&kept.d_motion).enumerate() {
                         let sum: f64 = row.iter().zip(&dy).map(|(a, b)| a * b).sum();
