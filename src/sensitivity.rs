@@ -186,10 +186,7 @@ pub fn direct_solves(
     let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
     let bases = model.weak_form_linearisation(solution);
-    let partials: Vec<DVector<f64>> = tangents
-        .iter()
-        .map(|t| model.residual_partial_kept(t, solution, &bases))
-        .collect();
+    let partials = model.residual_partials_kept(&tangents, solution, &bases);
     let states = partials
         .iter()
         .map(|b| lu.solve(&(-b)).ok_or(SensitivityError::Singular))

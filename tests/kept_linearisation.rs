@@ -55,9 +55,10 @@ fn kept_linearisations_equal_the_dual_passes() {
         &a.blade_loads,
         &linearisation,
     );
+    let partials = model.residual_partials_kept(&solves.tangents, s, &bases);
     for (j, tangent) in solves.tangents.iter().enumerate() {
         let name = variables[j].name();
-        let fast = model.residual_partial_kept(tangent, s, &bases);
+        let fast = &partials[j];
         let reference = model.residual_partial(tangent, &s.nodal, &s.trim);
         let w = worst(fast.as_slice(), reference.as_slice());
         assert!(w <= 1e-11, "{name}: residual partial {w:e}");

@@ -284,7 +284,22 @@ const ACTIVE: [usize; 35] = {
         out[i] = i;
         i += 1;
     }
-    let rates = [U, V, V1, W, W1, PHI, RATE0, RATE0 + 1, RATE0 + 2, RATE0 + 3, RATE0 + 4, RATE0 + 5, FIELDS, FIELDS + 1];
+    let rates = [
+        U,
+        V,
+        V1,
+        W,
+        W1,
+        PHI,
+        RATE0,
+        RATE0 + 1,
+        RATE0 + 2,
+        RATE0 + 3,
+        RATE0 + 4,
+        RATE0 + 5,
+        FIELDS,
+        FIELDS + 1,
+    ];
     let mut j = 0;
     while j < rates.len() {
         out[LOAD_VARS + j] = RATES + rates[j];
@@ -335,7 +350,7 @@ pub struct MotionLinearisation {
 /// ([`element::kinetic_basis_gradients`]).
 type KineticBases = [nalgebra::SVector<f64, { element::VARS }>; 4];
 
-/// What [`ForwardFlight::residual_partial_kept`] needs besides the solution, computed
+/// What [`ForwardFlight::residual_partials_kept`] needs besides the solution, computed
 /// once for all design variables: the [`KineticBases`] at every spatial point of every
 /// time point of the weak form (a variable's change of a section's mass moments changes
 /// its kinetic gradient by these) and the trim equations' mean hub loads linearised.
@@ -468,6 +483,22 @@ impl ForwardFlight {
             .collect()
     }
 
+    /// For each variable and each point of the plain model, the variable's point there.
+    fn by_plain_point(&self, plain: &[Vec<Option<usize>>]) -> Vec<Vec<Option<usize>>> {
+        plain
+            .iter()
+            .map(|indices| {
+                let mut out = vec![None; self.points.len()];
+                for (s, c) in indices.iter().enumerate() {
+                    if let Some(c) = c {
+                        out[*c] = Some(s);
+                    }
+                }
+                out
+            })
+            .collect()
+    }
+
     /// The change of the field forces ∂L/∂f that a design makes at fixed fields: its
     /// mass moments' and stiffnesses' derivatives. The kinetic energy is linear in the
     /// mass moments and the strain energy in the stiffnesses a design variable moves, so
@@ -592,74 +623,120 @@ impl ForwardFlight {
         }
     }
 
-    /// The partial derivative of the coupled residual with respect to a design variable
-    /// at fixed state, from the weak form's linearisation kept in the solution: equal to
-    /// [`Self::residual_partial`] without a pass through the section kinematics.
-    pub fn residual_partial_kept(
+    /// The partial derivatives of the coupled residual with respect to design variables at
+    /// fixed state, from the weak form's linearisation kept in the solution: equal to
+    /// [`Self::residual_partial`] for each, without a pass through the section
+    /// kinematics. All variables are taken together, point by point, so that each point's
+    /// linearisation is read once.
+    pub fn residual_partials_kept(
         &self,
-        tangent: &DesignTangent,
+        tangents: &[DesignTangent],
         solution: &super::Solution,
         linearisation: &WeakFormLinearisation,
-    ) -> DVector<f64> {
+    ) -> Vec<DVector<f64>> {
         let nodal = &solution.nodal;
         let m = nodal.ncols();
         let n_resp = self.mesh.nodes() * m;
-        let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
-        let plain = self.plain_indices(tangent);
-        let mut fields = FieldsAlong::new(m);
-        let zero = vec![0.0; m];
-        let t = solution.trim.to_array();
         let shapes = self.mesh.quadrature_points();
-        for (k, shape) in shapes.iter().enumerate() {
-            let (p, pdot) = self.modal_state(nodal, shape);
-            let state = StateAlong {
-                p: p.as_slice(),
-                pdot: pdot.as_slice(),
-                pddot: &zero,
-                dp: &zero,
-                dpdot: &zero,
-            };
-            let (mut r_d, mut r_r) = (vec![0.0; m], vec![0.0; m]);
-            for (s, point) in tangent.points.iter().enumerate() {
-                let kept_plain = plain[s].map(|c| &linearisation.plain[k][c]);
-                fields.fill(point, &state, kept_plain);
-                let (mut g, mut dg) = ([0.0; FIELDS], [0.0; FIELDS]);
-                if let Some(c) = plain[s] {
-                    let kept = &solution.weak_form.points[k][c];
-                    g = kept.force;
+        let (nk, nv) = (shapes.len(), tangents.len());
+        let plain: Vec<Vec<Option<usize>>> =
+            tangents.iter().map(|t| self.plain_indices(t)).collect();
+        let at_plain = self.by_plain_point(&plain);
+        let states: Vec<_> = shapes
+            .iter()
+            .map(|shape| self.modal_state(nodal, shape))
+            .collect();
+        let zero = vec![0.0; m];
+        let state = |k: usize| StateAlong {
+            p: states[k].0.as_slice(),
+            pdot: states[k].1.as_slice(),
+            pddot: &zero,
+            dp: &zero,
+            dpdot: &zero,
+        };
+        let t = solution.trim.to_array();
+        let mut fields = FieldsAlong::new(m);
+        // The weak form's terms' changes by time point and variable.
+        let mut r_d = vec![vec![0.0; m]; nk * nv];
+        let mut r_r = vec![vec![0.0; m]; nk * nv];
+        let mut add_point = |fields: &FieldsAlong,
+                             point: &SpatialPoint<Dual64>,
+                             (g, dg): (&[f64; FIELDS], &[f64; FIELDS]),
+                             at: usize| {
+            let w = point.weight;
+            fields.add_displacement_transpose(point, (g, dg), w, &mut r_d[at]);
+            fields.add_rate_transpose(point, (g, dg), w, &mut r_r[at]);
+        };
+        for c in 0..self.points.len() {
+            for k in 0..nk {
+                let kept = &solution.weak_form.points[k][c];
+                let state_k = state(k);
+                for (v, tangent) in tangents.iter().enumerate() {
+                    let Some(s) = at_plain[v][c] else { continue };
+                    let point = &tangent.points[s];
+                    fields.fill(point, &state_k, Some(&linearisation.plain[k][c]));
+                    let mut dg = [0.0; FIELDS];
                     add_product(&mut dg, &kept.jacobian, &fields.df);
+                    if moved(point) {
+                        let pitch = linearisation.pitch[k][c];
+                        let bases = Some(&linearisation.bases[k][c]);
+                        self.section_force_change(point, &fields.f, pitch, bases, &mut dg);
+                    }
+                    add_point(&fields, point, (&kept.force, &dg), k * nv + v);
                 }
-                if moved(point) {
-                    let pitch = match plain[s] {
-                        Some(c) => linearisation.pitch[k][c],
-                        None => {
-                            let locals = self.locals_at(&t, point.x, shape.psi);
-                            (locals[0], locals[1])
-                        }
-                    };
-                    let kept = plain[s].map(|c| &linearisation.bases[k][c]);
-                    self.section_force_change(point, &fields.f, pitch, kept, &mut dg);
-                }
-                let w = point.weight;
-                fields.add_displacement_transpose(point, (&g, &dg), w, &mut r_d);
-                fields.add_rate_transpose(point, (&g, &dg), w, &mut r_r);
             }
-            for (a, &node) in shape.nodes.iter().enumerate() {
-                for i in 0..m {
-                    r[node * m + i] +=
-                        (r_d[i] * shape.value[a] + r_r[i] * shape.rate[a]) * shape.weight;
+        }
+        // Points only a design adds: their section change alone.
+        for (v, tangent) in tangents.iter().enumerate() {
+            for (s, point) in tangent.points.iter().enumerate() {
+                if plain[v][s].is_some() || !moved(point) {
+                    continue;
+                }
+                for (k, shape) in shapes.iter().enumerate() {
+                    fields.fill(point, &state(k), None);
+                    let locals = self.locals_at(&t, point.x, shape.psi);
+                    let mut dg = [0.0; FIELDS];
+                    self.section_force_change(
+                        point,
+                        &fields.f,
+                        (locals[0], locals[1]),
+                        None,
+                        &mut dg,
+                    );
+                    add_point(&fields, point, (&[0.0; FIELDS], &dg), k * nv + v);
                 }
             }
         }
         let loads = &solution.weak_form.loads;
-        let d_mean =
-            self.mean_loads_partial(tangent, &linearisation.mean, nodal, &solution.trim, loads);
-        for i in 0..TRIM_VARIABLES {
-            r[n_resp + i] = (0..6)
-                .map(|j| linearisation.trim_jacobian[(i, j)] * d_mean[j])
-                .sum();
-        }
-        r
+        tangents
+            .iter()
+            .enumerate()
+            .map(|(v, tangent)| {
+                let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
+                for (k, shape) in shapes.iter().enumerate() {
+                    let (r_d, r_r) = (&r_d[k * nv + v], &r_r[k * nv + v]);
+                    for (a, &node) in shape.nodes.iter().enumerate() {
+                        for i in 0..m {
+                            r[node * m + i] +=
+                                (r_d[i] * shape.value[a] + r_r[i] * shape.rate[a]) * shape.weight;
+                        }
+                    }
+                }
+                let d_mean = self.mean_loads_partial(
+                    tangent,
+                    &linearisation.mean,
+                    nodal,
+                    &solution.trim,
+                    loads,
+                );
+                for i in 0..TRIM_VARIABLES {
+                    r[n_resp + i] = (0..6)
+                        .map(|j| linearisation.trim_jacobian[(i, j)] * d_mean[j])
+                        .sum();
+                }
+                r
+            })
+            .collect()
     }
 
     /// The mean hub loads on the time points of `loads` (fixed state) linearised in
@@ -1227,19 +1304,7 @@ impl ForwardFlight {
             .collect();
         let plain: Vec<Vec<Option<usize>>> =
             tangents.iter().map(|t| self.plain_indices(t)).collect();
-        // By plain point, each variable's point there.
-        let at_plain: Vec<Vec<Option<usize>>> = plain
-            .iter()
-            .map(|indices| {
-                let mut out = vec![None; self.points.len()];
-                for (s, c) in indices.iter().enumerate() {
-                    if let Some(c) = c {
-                        out[*c] = Some(s);
-                    }
-                }
-                out
-            })
-            .collect();
+        let at_plain = self.by_plain_point(&plain);
         let state = |k: usize, v: usize| {
             let (p, pdot) = &states[k];
             let (dp, dpdot) = &changes[v][k];
