@@ -49,6 +49,33 @@ struct FieldsAlong {
     ds_a: Vec<f64>,
 }
 
+/// A design tangent's point data, values and derivative parts apart (contiguous, for the
+/// products with the modal state): displacement fields (10 × m), rate fields (6 × m) and
+/// foreshortening (m × m) by columns, and the equilibrium's fields.
+struct PointData {
+    displacement: [Vec<f64>; 2],
+    rate: [Vec<f64>; 2],
+    foreshortening: [Vec<f64>; 2],
+    base: [[f64; 10]; 2],
+}
+
+impl PointData {
+    fn new(point: &SpatialPoint<Dual64>) -> Self {
+        let split = |x: &DMatrix<Dual64>| {
+            [
+                x.as_slice().iter().map(|d| d.re).collect(),
+                x.as_slice().iter().map(|d| d.eps).collect(),
+            ]
+        };
+        PointData {
+            displacement: split(&point.displacement),
+            rate: split(&point.rate),
+            foreshortening: split(&point.foreshortening),
+            base: [point.base.map(|d| d.re), point.base.map(|d| d.eps)],
+        }
+    }
+}
+
 /// The plain part of [`FieldsAlong`] at one point of one time point.
 struct PlainFields {
     f: [f64; FIELDS],
@@ -92,14 +119,8 @@ impl FieldsAlong {
     /// derivatives visit every point of every time point for every design variable).
     /// The plain part (the dual numbers' values: the same for every design variable) is
     /// taken from `plain` where given.
-    fn fill(&mut self, point: &SpatialPoint<Dual64>, s: &StateAlong, plain: Option<&PlainFields>) {
+    fn fill(&mut self, point: &PointData, s: &StateAlong, plain: Option<&PlainFields>) {
         let m = s.p.len();
-        let (d, r, base, fs) = (
-            &point.displacement,
-            &point.rate,
-            &point.base,
-            &point.foreshortening,
-        );
         let out = self;
         match plain {
             Some(kept) => {
@@ -111,38 +132,41 @@ impl FieldsAlong {
             None => out.fill_plain(point, s),
         }
         // The matrices are stored by columns: one column per mode.
-        for i in 0..10 {
-            (out.df[i], out.dfdot[i]) = (base[i].eps, 0.0);
-        }
-        for (j, column) in d.as_slice().chunks_exact(10).enumerate() {
+        let [d, dd] = &point.displacement;
+        let [r, dr] = &point.rate;
+        let [fs, dfs] = &point.foreshortening;
+        let (mut df, mut dfdot) = ([0.0; 10], [0.0; 10]);
+        df.copy_from_slice(&point.base[1]);
+        for (j, (x, dx)) in d.chunks_exact(10).zip(dd.chunks_exact(10)).enumerate() {
             let (p, dp, v, dv) = (s.p[j], s.dp[j], s.pdot[j], s.dpdot[j]);
-            for (i, x) in column.iter().enumerate() {
-                out.df[i] += x.eps * p + x.re * dp;
-                out.dfdot[i] += x.eps * v + x.re * dv;
+            for i in 0..10 {
+                df[i] += dx[i] * p + x[i] * dp;
+                dfdot[i] += dx[i] * v + x[i] * dv;
             }
         }
-        for k in field::RATE0..FIELDS {
-            (out.df[k], out.dfdot[k]) = (0.0, 0.0);
-        }
-        for (j, column) in r.as_slice().chunks_exact(6).enumerate() {
+        out.df[..10].copy_from_slice(&df);
+        out.dfdot[..10].copy_from_slice(&dfdot);
+        let (mut df, mut dfdot) = ([0.0; 6], [0.0; 6]);
+        for (j, (x, dx)) in r.chunks_exact(6).zip(dr.chunks_exact(6)).enumerate() {
             let (v, dv, a) = (s.pdot[j], s.dpdot[j], s.pddot[j]);
-            for (i, x) in column.iter().enumerate() {
-                let k = field::RATE0 + i;
-                out.df[k] += x.eps * v + x.re * dv;
-                out.dfdot[k] += x.eps * a;
+            for i in 0..6 {
+                df[i] += dx[i] * v + x[i] * dv;
+                dfdot[i] += dx[i] * a;
             }
         }
+        out.df[field::RATE0..].copy_from_slice(&df);
+        out.dfdot[field::RATE0..].copy_from_slice(&dfdot);
         // Foreshortening: u −= ½pᵀSp, u′ −= ½(v′² + w′²), u̇ −= pᵀSṗ.
         let (ds_p, ds_v, ds_a) = (&mut out.ds_p, &mut out.ds_v, &mut out.ds_a);
         // S is symmetric: its column i is its row i.
-        for (i, row) in fs.as_slice().chunks_exact(m).enumerate() {
+        for (i, (x, dx)) in fs.chunks_exact(m).zip(dfs.chunks_exact(m)).enumerate() {
             let (mut dsp, mut dsv, mut dsa, mut sdp, mut sdv) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for (j, x) in row.iter().enumerate() {
-                dsp += x.eps * s.p[j];
-                dsv += x.eps * s.pdot[j];
-                dsa += x.eps * s.pddot[j];
-                sdp += x.re * s.dp[j];
-                sdv += x.re * s.dpdot[j];
+            for j in 0..m {
+                dsp += dx[j] * s.p[j];
+                dsv += dx[j] * s.pdot[j];
+                dsa += dx[j] * s.pddot[j];
+                sdp += x[j] * s.dp[j];
+                sdv += x[j] * s.dpdot[j];
             }
             (ds_p[i], ds_v[i], ds_a[i]) = (dsp, dsv, dsa);
             (out.dsp[i], out.dsv[i]) = (sdp + dsp, sdv + dsv);
@@ -165,33 +189,33 @@ impl FieldsAlong {
     }
 
     /// The plain part of [`Self::fill`]: the fields, their rates and S p, S ṗ, S p̈.
-    fn fill_plain(&mut self, point: &SpatialPoint<Dual64>, s: &StateAlong) {
+    fn fill_plain(&mut self, point: &PointData, s: &StateAlong) {
         let m = s.p.len();
         let out = self;
         for i in 0..10 {
-            (out.f[i], out.fdot[i]) = (point.base[i].re, 0.0);
+            (out.f[i], out.fdot[i]) = (point.base[0][i], 0.0);
         }
-        for (j, column) in point.displacement.as_slice().chunks_exact(10).enumerate() {
+        for (j, column) in point.displacement[0].chunks_exact(10).enumerate() {
             for (i, x) in column.iter().enumerate() {
-                out.f[i] += x.re * s.p[j];
-                out.fdot[i] += x.re * s.pdot[j];
+                out.f[i] += x * s.p[j];
+                out.fdot[i] += x * s.pdot[j];
             }
         }
         for k in field::RATE0..FIELDS {
             (out.f[k], out.fdot[k]) = (0.0, 0.0);
         }
-        for (j, column) in point.rate.as_slice().chunks_exact(6).enumerate() {
+        for (j, column) in point.rate[0].chunks_exact(6).enumerate() {
             for (i, x) in column.iter().enumerate() {
-                out.f[field::RATE0 + i] += x.re * s.pdot[j];
-                out.fdot[field::RATE0 + i] += x.re * s.pddot[j];
+                out.f[field::RATE0 + i] += x * s.pdot[j];
+                out.fdot[field::RATE0 + i] += x * s.pddot[j];
             }
         }
-        for (i, row) in point.foreshortening.as_slice().chunks_exact(m).enumerate() {
+        for (i, row) in point.foreshortening[0].chunks_exact(m).enumerate() {
             let (mut sp, mut sv, mut sa) = (0.0, 0.0, 0.0);
             for (j, x) in row.iter().enumerate() {
-                sp += x.re * s.p[j];
-                sv += x.re * s.pdot[j];
-                sa += x.re * s.pddot[j];
+                sp += x * s.p[j];
+                sv += x * s.pdot[j];
+                sa += x * s.pddot[j];
             }
             (out.sp[i], out.sv[i], out.sa[i]) = (sp, sv, sa);
         }
@@ -222,7 +246,7 @@ impl FieldsAlong {
     /// Adds `w`·δ((∂f/∂p)ᵀ x) = w·(δ(∂f/∂p)ᵀ x + (∂f/∂p)ᵀ δx) to `out`.
     fn add_displacement_transpose(
         &self,
-        point: &SpatialPoint<Dual64>,
+        point: &PointData,
         (x, dx): (&[f64; FIELDS], &[f64; FIELDS]),
         w: f64,
         out: &mut [f64],
@@ -230,16 +254,18 @@ impl FieldsAlong {
         let (u, u1, r0) = (field::U, field::U1, field::RATE0);
         let (v1, w1) = (self.f[field::V1], self.f[field::W1]);
         let (dv1, dw1) = (self.df[field::V1], self.df[field::W1]);
-        let columns = point.displacement.as_slice().chunks_exact(10);
-        for (j, (o, column)) in out.iter_mut().zip(columns).enumerate() {
+        let [d, dd] = &point.displacement;
+        let columns = d.chunks_exact(10).zip(dd.chunks_exact(10));
+        for (j, (o, (column, d_column))) in out.iter_mut().zip(columns).enumerate() {
             let mut sum = 0.0;
-            for (i, d) in column.iter().enumerate() {
-                sum += d.eps * x[i] + d.re * dx[i];
+            for i in 0..10 {
+                sum += d_column[i] * x[i] + column[i] * dx[i];
             }
-            let (dv1j, dw1j) = (column[field::V1], column[field::W1]);
+            let (v1j, w1j) = (column[field::V1], column[field::W1]);
+            let (dv1j, dw1j) = (d_column[field::V1], d_column[field::W1]);
             sum -= self.dsp[j] * x[u] + self.sp[j] * dx[u];
-            sum -= (dv1 * dv1j.re + v1 * dv1j.eps + dw1 * dw1j.re + w1 * dw1j.eps) * x[u1]
-                + (v1 * dv1j.re + w1 * dw1j.re) * dx[u1];
+            sum -= (dv1 * v1j + v1 * dv1j + dw1 * w1j + w1 * dw1j) * x[u1]
+                + (v1 * v1j + w1 * w1j) * dx[u1];
             sum -= self.dsv[j] * x[r0] + self.sv[j] * dx[r0];
             *o += w * sum;
         }
@@ -248,17 +274,18 @@ impl FieldsAlong {
     /// Adds `w`·δ((∂f/∂ṗ)ᵀ x) to `out`.
     fn add_rate_transpose(
         &self,
-        point: &SpatialPoint<Dual64>,
+        point: &PointData,
         (x, dx): (&[f64; FIELDS], &[f64; FIELDS]),
         w: f64,
         out: &mut [f64],
     ) {
         let r0 = field::RATE0;
-        let columns = point.rate.as_slice().chunks_exact(6);
-        for (j, (o, column)) in out.iter_mut().zip(columns).enumerate() {
+        let [r, dr] = &point.rate;
+        let columns = r.chunks_exact(6).zip(dr.chunks_exact(6));
+        for (j, (o, (column, d_column))) in out.iter_mut().zip(columns).enumerate() {
             let mut sum = 0.0;
-            for (i, r) in column.iter().enumerate() {
-                sum += r.eps * x[r0 + i] + r.re * dx[r0 + i];
+            for i in 0..6 {
+                sum += d_column[i] * x[r0 + i] + column[i] * dx[r0 + i];
             }
             sum -= self.dsp[j] * x[r0] + self.sp[j] * dx[r0];
             *o += w * sum;
@@ -377,6 +404,14 @@ struct MeanCoefficients {
 
 /// [`ForwardFlight::mean_linearisation`]: by spatial point of the model.
 pub struct MeanLinearisation(Vec<MeanCoefficients>);
+
+/// Every design tangent's [`PointData`], by variable then point.
+fn point_data(tangents: &[DesignTangent]) -> Vec<Vec<PointData>> {
+    tangents
+        .iter()
+        .map(|t| t.points.iter().map(PointData::new).collect())
+        .collect()
+}
 
 /// Whether a design moves a point's section or mass moments.
 fn moved(point: &SpatialPoint<Dual64>) -> bool {
@@ -567,10 +602,10 @@ impl ForwardFlight {
             })
             .collect();
         let m = solution.nodal.ncols();
-        let lifted: Vec<SpatialPoint<Dual64>> = self
+        let lifted: Vec<PointData> = self
             .points
             .iter()
-            .map(|q| super::map_point(q, Dual64::from))
+            .map(|q| PointData::new(&super::map_point(q, Dual64::from)))
             .collect();
         let mut fields = FieldsAlong::new(m);
         let zero = vec![0.0; m];
@@ -642,6 +677,7 @@ impl ForwardFlight {
         let plain: Vec<Vec<Option<usize>>> =
             tangents.iter().map(|t| self.plain_indices(t)).collect();
         let at_plain = self.by_plain_point(&plain);
+        let data = point_data(tangents);
         let states: Vec<_> = shapes
             .iter()
             .map(|shape| self.modal_state(nodal, shape))
@@ -660,12 +696,11 @@ impl ForwardFlight {
         let mut r_d = vec![vec![0.0; m]; nk * nv];
         let mut r_r = vec![vec![0.0; m]; nk * nv];
         let mut add_point = |fields: &FieldsAlong,
-                             point: &SpatialPoint<Dual64>,
+                             (data, w): (&PointData, f64),
                              (g, dg): (&[f64; FIELDS], &[f64; FIELDS]),
                              at: usize| {
-            let w = point.weight;
-            fields.add_displacement_transpose(point, (g, dg), w, &mut r_d[at]);
-            fields.add_rate_transpose(point, (g, dg), w, &mut r_r[at]);
+            fields.add_displacement_transpose(data, (g, dg), w, &mut r_d[at]);
+            fields.add_rate_transpose(data, (g, dg), w, &mut r_r[at]);
         };
         for c in 0..self.points.len() {
             for k in 0..nk {
@@ -674,7 +709,7 @@ impl ForwardFlight {
                 for (v, tangent) in tangents.iter().enumerate() {
                     let Some(s) = at_plain[v][c] else { continue };
                     let point = &tangent.points[s];
-                    fields.fill(point, &state_k, Some(&linearisation.plain[k][c]));
+                    fields.fill(&data[v][s], &state_k, Some(&linearisation.plain[k][c]));
                     let mut dg = [0.0; FIELDS];
                     add_product(&mut dg, &kept.jacobian, &fields.df);
                     if moved(point) {
@@ -682,7 +717,8 @@ impl ForwardFlight {
                         let bases = Some(&linearisation.bases[k][c]);
                         self.section_force_change(point, &fields.f, pitch, bases, &mut dg);
                     }
-                    add_point(&fields, point, (&kept.force, &dg), k * nv + v);
+                    let at = (&data[v][s], point.weight);
+                    add_point(&fields, at, (&kept.force, &dg), k * nv + v);
                 }
             }
         }
@@ -693,7 +729,7 @@ impl ForwardFlight {
                     continue;
                 }
                 for (k, shape) in shapes.iter().enumerate() {
-                    fields.fill(point, &state(k), None);
+                    fields.fill(&data[v][s], &state(k), None);
                     let locals = self.locals_at(&t, point.x, shape.psi);
                     let mut dg = [0.0; FIELDS];
                     self.section_force_change(
@@ -703,7 +739,8 @@ impl ForwardFlight {
                         None,
                         &mut dg,
                     );
-                    add_point(&fields, point, (&[0.0; FIELDS], &dg), k * nv + v);
+                    let at = (&data[v][s], point.weight);
+                    add_point(&fields, at, (&[0.0; FIELDS], &dg), k * nv + v);
                 }
             }
         }
@@ -924,6 +961,7 @@ impl ForwardFlight {
         let zero = vec![0.0; m];
         let t = trim.to_array();
         let mut fields = FieldsAlong::new(m);
+        let data = PointData::new(point);
         let mut mean = [0.0; 6];
         for at in loads {
             let (p, pdot) = self.modal_state(nodal, &at.shape);
@@ -934,7 +972,7 @@ impl ForwardFlight {
                 dp: &zero,
                 dpdot: &zero,
             };
-            fields.fill(point, &state, None);
+            fields.fill(&data, &state, None);
             let locals = self.locals_at(&t, point.x, at.psi);
             let station = self.station(point, locals[0], locals[1]);
             let (lin, ang) =
@@ -971,10 +1009,10 @@ impl ForwardFlight {
         let m = nodal.ncols();
         let locals = self.locals_along(trim);
         let shapes = self.mesh.points_with(&self.loads_rule);
-        let lifted: Vec<SpatialPoint<Dual64>> = self
+        let lifted: Vec<PointData> = self
             .points
             .iter()
-            .map(|q| super::map_point(q, Dual64::from))
+            .map(|q| PointData::new(&super::map_point(q, Dual64::from)))
             .collect();
         let points = shapes
             .iter()
@@ -1003,7 +1041,7 @@ impl ForwardFlight {
 
     fn motion_point(
         &self,
-        (point, lifted): (&SpatialPoint<f64>, &SpatialPoint<Dual64>),
+        (point, lifted): (&SpatialPoint<f64>, &PointData),
         (p, pdot, pddot): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
         locals: &LocalsAt,
         forces: &super::PointForces,
@@ -1305,6 +1343,7 @@ impl ForwardFlight {
         let plain: Vec<Vec<Option<usize>>> =
             tangents.iter().map(|t| self.plain_indices(t)).collect();
         let at_plain = self.by_plain_point(&plain);
+        let data = point_data(tangents);
         let state = |k: usize, v: usize| {
             let (p, pdot) = &states[k];
             let (dp, dpdot) = &changes[v][k];
@@ -1330,7 +1369,8 @@ impl ForwardFlight {
                 for v in 0..nv {
                     let Some(s) = at_plain[v][c] else { continue };
                     let point = &tangents[v].points[s];
-                    fields.fill(point, &state(k, v), Some(&kept.plain));
+                    let data = &data[v][s];
+                    fields.fill(data, &state(k, v), Some(&kept.plain));
                     let w = point.weight;
                     let (dl, dldot) = (locals.d_value * d_trims[v], locals.d_rate * d_trims[v]);
                     let mut full = [0.0; Y];
@@ -1348,9 +1388,9 @@ impl ForwardFlight {
                     }
                     // The field map's change against the kept values: (δ∂f/∂ṗ)ᵀĠ and
                     // −(δ∂f/∂p)ᵀg.
-                    fields.add_rate_transpose(point, (&kept.gdot, &zeros), w, de);
+                    fields.add_rate_transpose(data, (&kept.gdot, &zeros), w, de);
                     let minus_force = kept.force.map(|x| -x);
-                    fields.add_displacement_transpose(point, (&minus_force, &zeros), w, de);
+                    fields.add_displacement_transpose(data, (&minus_force, &zeros), w, de);
                     for (i, d) in d_loads.iter_mut().enumerate() {
                         *d += kept.d_loads[i]
                             .iter()
@@ -1360,7 +1400,7 @@ impl ForwardFlight {
                     }
                     if moved(point) {
                         let section = (locals, Some(&kept.bases));
-                        self.add_section_change(point, &fields, section, w, de, d_loads);
+                        self.add_section_change((point, data), &fields, section, w, de, d_loads);
                     }
                 }
             }
@@ -1373,11 +1413,12 @@ impl ForwardFlight {
                     continue;
                 }
                 for (k, shape) in shapes.iter().enumerate() {
-                    fields.fill(point, &state(k, v), None);
+                    fields.fill(&data[v][s], &state(k, v), None);
                     let locals = self.locals_along_at(trim, point.x, shape.psi);
                     let (de, d_loads) = (&mut de[k * nv + v], &mut d_loads[k * nv + v]);
                     let section = (&locals, None);
-                    self.add_section_change(point, &fields, section, point.weight, de, d_loads);
+                    let at = (point, &data[v][s]);
+                    self.add_section_change(at, &fields, section, point.weight, de, d_loads);
                 }
             }
         }
@@ -1414,7 +1455,7 @@ impl ForwardFlight {
     /// forces at the derivative parts (both linear in them).
     fn add_section_change(
         &self,
-        point: &SpatialPoint<Dual64>,
+        (point, data): (&SpatialPoint<Dual64>, &PointData),
         fields: &FieldsAlong,
         (locals, bases): (&LocalsAt, Option<&KineticBases>),
         w: f64,
@@ -1427,7 +1468,7 @@ impl ForwardFlight {
         let zeros = [0.0; FIELDS];
         // With zero values, the transposes below are the plain (∂f/∂ṗ)ᵀ and (∂f/∂p)ᵀ.
         let minus_force = force.map(|x| -x);
-        fields.add_displacement_transpose(point, (&zeros, &minus_force), w, de);
+        fields.add_displacement_transpose(data, (&zeros, &minus_force), w, de);
         let moments = match &point.body {
             Body::Section(s, _) => s.mass_moments(),
             Body::Point(m) => *m,
@@ -1453,7 +1494,7 @@ impl ForwardFlight {
         for (r, x) in change.rates.iter().enumerate() {
             gdot[field::RATE0 + r] = x.eps;
         }
-        fields.add_rate_transpose(point, (&zeros, &gdot), w, de);
+        fields.add_rate_transpose(data, (&zeros, &gdot), w, de);
         for (j, e) in de.iter_mut().enumerate() {
             *e -= w * fields.sv[j] * change.rates[0].re;
         }
