@@ -70,4 +70,114 @@ fn main() {
             beyond / analysis.as_secs_f64()
         );
     }
+    phases(&base, &settings);
+}
+
+/// Where the 30-variable derivatives' time goes, phase by phase (medians of 5).
+fn phases(problem: &Problem, settings: &NewtonSettings) {
+    use rotoropt::analysis::Analysis;
+    let variables = problem.design_variables();
+    let analysis = Analysis::run(problem, settings).unwrap();
+    let (model, solution) = (&analysis.model, &analysis.solution);
+    let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
+    let time = |f: &mut dyn FnMut()| {
+        let samples = (0..5)
+            .map(|_| {
+                let start = Instant::now();
+                f();
+                start.elapsed()
+            })
+            .collect();
+        median(samples).as_secs_f64() * 1e3
+    };
+    let mut rows: Vec<(&str, f64)> = Vec::new();
+    rows.push((
+        "design tangents",
+        time(&mut || {
+            model.design_tangents(&variables).unwrap();
+        }),
+    ));
+    let weak = model.weak_form_linearisation(solution);
+    rows.push((
+        "weak form's linearisation (once)",
+        time(&mut || {
+            model.weak_form_linearisation(solution);
+        }),
+    ));
+    rows.push((
+        "residual partials",
+        time(&mut || {
+            model.residual_partials_kept(&solves.tangents, solution, &weak);
+        }),
+    ));
+    rows.push((
+        "direct solves (all of the above, factorisation, back-substitutions)",
+        time(&mut || {
+            sensitivity::direct_solves(&analysis, &variables).unwrap();
+        }),
+    ));
+    let mean = model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+    rows.push((
+        "mean loads' linearisation (once)",
+        time(&mut || {
+            model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+        }),
+    ));
+    rows.push((
+        "mean loads' partials",
+        time(&mut || {
+            for t in &solves.tangents {
+                model.mean_loads_partial(
+                    t,
+                    &mean,
+                    &solution.nodal,
+                    &solution.trim,
+                    &analysis.blade_loads,
+                );
+            }
+        }),
+    ));
+    let motion = model.motion_linearisation(
+        &solution.nodal,
+        &solution.trim,
+        &analysis.accelerations,
+        &analysis.blade_loads,
+    );
+    rows.push((
+        "motion linearisation (once)",
+        time(&mut || {
+            model.motion_linearisation(
+                &solution.nodal,
+                &solution.trim,
+                &analysis.accelerations,
+                &analysis.blade_loads,
+            );
+        }),
+    ));
+    rows.push((
+        "load harmonics' derivatives",
+        time(&mut || {
+            model.load_harmonics_kept(
+                &solves.tangents,
+                &solves.states,
+                &solution.nodal,
+                &solution.trim,
+                &analysis.accelerations,
+                &analysis.blade_loads,
+                &motion,
+            );
+        }),
+    ));
+    rows.push((
+        "one analysis",
+        time(&mut || {
+            Analysis::run(problem, settings).unwrap();
+        }),
+    ));
+    println!();
+    println!("| phase ({} design variables) | median |", variables.len());
+    println!("|---|---|");
+    for (name, ms) in rows {
+        println!("| {name} | {ms:.1} ms |");
+    }
 }

@@ -459,12 +459,12 @@ struct LocalsAt {
 
 /// [`LocalsAt`] at every spatial point of the model at every force-summation point of a
 /// trim: they depend on the trim alone, so all design variables share them.
-pub struct LocalsAlong(Vec<Vec<LocalsAt>>);
+struct LocalsAlong(Vec<Vec<LocalsAt>>);
 
 impl ForwardFlight {
     /// The locals along the motion at every force-summation point, for
     /// [`Self::load_harmonics_kept`].
-    pub fn locals_along(&self, trim: &Trim) -> LocalsAlong {
+    fn locals_along(&self, trim: &Trim) -> LocalsAlong {
         let shapes = self.mesh.points_with(&self.loads_rule);
         LocalsAlong(
             shapes

@@ -1180,6 +1180,9 @@ impl ForwardFlight {
     /// the state's accelerations: one evaluation in dual numbers that carries the design
     /// tangent and the state's derivative together, with the accelerations' derivative
     /// from the equations of motion δp̈ = −(∂²L/∂ṗ²)⁻¹δE (first derivatives only).
+    ///
+    /// A pass through the whole model for every variable: the reference that
+    /// [`Self::load_harmonics_kept`], which the sensitivities use, is tested against.
     pub fn load_harmonics_derivative(
         &self,
         tangent: &DesignTangent,
@@ -1734,7 +1737,8 @@ impl ForwardFlight {
     }
 
     /// Partial derivative of the coupled residual with respect to a design variable at
-    /// fixed state, from the model data's dual parts.
+    /// fixed state, from the model data's dual parts: the reference that
+    /// [`Self::residual_partials_kept`], which the sensitivities use, is tested against.
     pub fn residual_partial(
         &self,
         tangent: &DesignTangent,
