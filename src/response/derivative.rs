@@ -304,29 +304,15 @@ const RATES: usize = LOAD_VARS;
 /// rates of the kinetic variables (the energy sees no rate of u′, v″, w″, φ′ or of the
 /// air velocity). The others' columns are zero, so products skip them.
 const ACTIVE: [usize; 35] = {
-    use field::*;
+    assert!(element::PITCH == FIELDS && element::PITCH_RATE == FIELDS + 1);
     let mut out = [0; 35];
     let mut i = 0;
     while i < LOAD_VARS {
         out[i] = i;
         i += 1;
     }
-    let rates = [
-        U,
-        V,
-        V1,
-        W,
-        W1,
-        PHI,
-        RATE0,
-        RATE0 + 1,
-        RATE0 + 2,
-        RATE0 + 3,
-        RATE0 + 4,
-        RATE0 + 5,
-        FIELDS,
-        FIELDS + 1,
-    ];
+    // The pitch and pitch rate sit right after the fields in y as in the variables.
+    let rates = element::KINETIC_VARIABLES;
     let mut j = 0;
     while j < rates.len() {
         out[LOAD_VARS + j] = RATES + rates[j];
@@ -378,7 +364,7 @@ pub struct MotionLinearisation {
 type KineticBases = [nalgebra::SVector<f64, { element::VARS }>; 4];
 
 /// What [`ForwardFlight::residual_partials_kept`] needs besides the solution, computed
-/// once for all design variables: the [`KineticBases`] at every spatial point of every
+/// once for all design variables: the kinetic energy's gradients per unit mass moment at every spatial point of every
 /// time point of the weak form (a variable's change of a section's mass moments changes
 /// its kinetic gradient by these) and the trim equations' mean hub loads linearised.
 pub struct WeakFormLinearisation {

@@ -35,6 +35,7 @@ use crate::structure::{BladeStructure, Property};
 use crate::time_element::{TimeMesh, TimeShape};
 
 mod derivative;
+pub use derivative::{MeanLinearisation, MotionLinearisation, WeakFormLinearisation};
 
 /// Local inputs of the airloads besides the fields: pitch change, pitch rate, and the
 /// air velocity at the section in the rotating hub frame.
