@@ -1035,7 +1035,6 @@ impl ForwardFlight {
         m: usize,
     ) -> MotionPoint {
         let map = self.field_map(point, p, pdot);
-        let fdot = &map.dp * pdot + &map.dv * pddot;
         let (l, ldot) = (locals.value, locals.rate);
         let plain = {
             let mut fields = FieldsAlong::new(m);
@@ -1056,7 +1055,7 @@ impl ForwardFlight {
         let slot_value = |slot: usize| match slot {
             element::PITCH => (l[0], ldot[0]),
             element::PITCH_RATE => (l[1], ldot[1]),
-            i => (map.f[i], fdot[i]),
+            i => (plain.f[i], plain.fdot[i]),
         };
         // The section turns with θ + φ and at θ̇ + φ̇ and is otherwise blind to the pitch:
         // the pitch's and pitch rate's columns are the twist's and twist rate's.
@@ -1095,13 +1094,16 @@ impl ForwardFlight {
             i => i,
         };
         // ∂/∂y of a value, and of its rate along the motion.
-        let evaluation = |slot: usize| {
+        // Each variable's evaluation, looked up once.
+        let mut index = [0; element::VARS];
+        for slot in element::KINETIC_VARIABLES {
             let seed = evaluation_of(slot);
-            &evaluations[seeds
+            index[slot] = seeds
                 .iter()
                 .position(|&s| s == seed)
-                .expect("a seeded variable")]
-        };
+                .expect("a seeded variable");
+        }
+        let evaluation = |slot: usize| &evaluations[index[slot]];
         let value_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
@@ -1158,7 +1160,7 @@ impl ForwardFlight {
         }
         let w = point.weight;
         // ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y − (∂f/∂p)ᵀ ∂g/∂y].
-        let sv = &point.foreshortening * pdot;
+        let sv = &plain.sv;
         let rate_rows: Vec<[f64; Y]> = (0..6).map(|r| rate_row(&|e| e.rates[r])).collect();
         let g0_row = value_row(&|e| e.rates[0]);
         let mut d_motion = vec![[0.0; Y]; m];
