@@ -2,9 +2,10 @@
 //! analysis keeps: the weak form's field forces and their Jacobians at the last Newton
 //! Jacobian, the blade loads' Jacobians and the kinetic Hessians at the force-summation
 //! points. Each design variable then costs products with small matrices at every point
-//! instead of a dual-number pass through the section kinematics; only the rates of the
+//! instead of a dual-number pass through the section kinematics. The rates of the
 //! momenta along the motion (which need the kinetic energy's third derivatives) are
-//! evaluated along each variable, in closed form and in nested first-order dual numbers.
+//! linearised once per force-summation point, from their closed forms in hyper-dual
+//! numbers; only a point whose mass moments a variable moves is evaluated along it.
 //!
 //! A design variable changes the data of every point (the modes and the stretched
 //! equilibrium) and the section of its element's points (its mass moments or
@@ -95,9 +96,7 @@ struct StateAlong<'a> {
 }
 
 impl FieldsAlong {
-    /// The field map of [`ForwardFlight::field_map`] and its rate along the motion, with
-    /// their derivatives, from the point's plain data (the dual numbers' values) and its
-    /// change (their derivative parts).
+    /// Buffers for `m` modes.
     fn new(m: usize) -> Self {
         FieldsAlong {
             f: [0.0; FIELDS],
@@ -115,7 +114,9 @@ impl FieldsAlong {
         }
     }
 
-    /// Fills in the fields of `point` in the state `s` (its buffers are reused: the
+    /// Fills in the field map of [`ForwardFlight::field_map`] and its rate along the motion,
+    /// with their derivatives, from the point's plain data and its change, in the state
+    /// `s` (the buffers are reused: the
     /// derivatives visit every point of every time point for every design variable).
     /// The plain part (the dual numbers' values: the same for every design variable) is
     /// taken from `plain` where given.
@@ -399,28 +400,26 @@ fn point_data(tangents: &[DesignTangent]) -> Vec<Vec<PointData>> {
         .collect()
 }
 
-/// Whether a design moves a point's section or mass moments.
-fn moved(point: &SpatialPoint<Dual64>) -> bool {
+/// The derivative parts of a point's mass moments (none for a massless hinge).
+fn mass_change(point: &SpatialPoint<Dual64>) -> Option<MassMoments<f64>> {
     match &point.body {
-        Body::Section(s, _) => [
-            s.mass,
-            s.ei_flap,
-            s.ei_lag,
-            s.gj,
-            s.ea,
-            s.k_a,
-            s.k_m1,
-            s.k_m2,
-            s.cg_offset,
-            s.tension_offset,
-        ]
-        .iter()
-        .any(|x| x.eps != 0.0),
-        Body::Point(m) => [m.mass, m.first, m.chordwise, m.flapwise]
-            .iter()
-            .any(|x| x.eps != 0.0),
-        Body::Hinge(_) => false,
+        Body::Section(s, _) => Some(s.mass_moments().map(|x| x.eps)),
+        Body::Point(m) => Some(m.map(|x| x.eps)),
+        Body::Hinge(_) => None,
     }
+}
+
+/// Whether a design moves a point's mass moments or stiffnesses: all the energies see of
+/// its section.
+fn moved(point: &SpatialPoint<Dual64>) -> bool {
+    let stiffness = match &point.body {
+        Body::Section(s, _) => {
+            let k = s.stiffness_moments().map(|x| x.eps);
+            k != k.map(|_| 0.0)
+        }
+        _ => false,
+    };
+    stiffness || mass_change(point).is_some_and(|m| m != m.map(|_| 0.0))
 }
 
 /// `y += a x` for a matrix with the fields as rows.
@@ -533,10 +532,8 @@ impl ForwardFlight {
         bases: Option<&KineticBases>,
         out: &mut [f64; FIELDS],
     ) {
-        let moments = match &point.body {
-            Body::Section(s, _) => s.mass_moments(),
-            Body::Point(m) => *m,
-            Body::Hinge(_) => return,
+        let Some(moments) = mass_change(point) else {
+            return;
         };
         let own;
         let bases = match bases {
@@ -546,15 +543,9 @@ impl ForwardFlight {
                 &own
             }
         };
-        let change = [
-            moments.mass,
-            moments.first,
-            moments.chordwise,
-            moments.flapwise,
-        ];
-        for (basis, moment) in bases.iter().zip(change) {
+        for (basis, moment) in bases.iter().zip(moments.to_array()) {
             for (o, gi) in out.iter_mut().zip(basis.iter()) {
-                *o += moment.eps * gi;
+                *o += moment * gi;
             }
         }
         if let Body::Section(section, _) = &point.body {
@@ -570,23 +561,6 @@ impl ForwardFlight {
     /// The weak form's [`WeakFormLinearisation`] at a solution.
     pub fn weak_form_linearisation(&self, solution: &super::Solution) -> WeakFormLinearisation {
         let t = solution.trim.to_array();
-        let bases = self
-            .mesh
-            .quadrature_points()
-            .iter()
-            .map(|shape| {
-                let (p, pdot) = self.modal_state(&solution.nodal, shape);
-                self.points
-                    .iter()
-                    .map(|point| {
-                        let f = self.field_map(point, &p, &pdot).f;
-                        let locals = self.locals_at(&t, point.x, shape.psi);
-                        let station = self.station(point, locals[0], locals[1]);
-                        element::kinetic_basis_gradients(&f, &station)
-                    })
-                    .collect()
-            })
-            .collect();
         let m = solution.nodal.ncols();
         let lifted: Vec<PointData> = self
             .points
@@ -595,42 +569,29 @@ impl ForwardFlight {
             .collect();
         let mut fields = FieldsAlong::new(m);
         let zero = vec![0.0; m];
-        let plain = self
-            .mesh
-            .quadrature_points()
-            .iter()
-            .map(|shape| {
-                let (p, pdot) = self.modal_state(&solution.nodal, shape);
-                let state = StateAlong {
-                    p: p.as_slice(),
-                    pdot: pdot.as_slice(),
-                    pddot: &zero,
-                    dp: &zero,
-                    dpdot: &zero,
-                };
-                lifted
-                    .iter()
-                    .map(|point| {
-                        fields.fill_plain(point, &state);
-                        fields.plain()
-                    })
-                    .collect()
-            })
-            .collect();
-        let pitch = self
-            .mesh
-            .quadrature_points()
-            .iter()
-            .map(|shape| {
-                self.points
-                    .iter()
-                    .map(|point| {
-                        let locals = self.locals_at(&t, point.x, shape.psi);
-                        (locals[0], locals[1])
-                    })
-                    .collect()
-            })
-            .collect();
+        let (mut bases, mut plain, mut pitch) = (Vec::new(), Vec::new(), Vec::new());
+        for shape in self.mesh.quadrature_points() {
+            let (p, pdot) = self.modal_state(&solution.nodal, &shape);
+            let state = StateAlong {
+                p: p.as_slice(),
+                pdot: pdot.as_slice(),
+                pddot: &zero,
+                dp: &zero,
+                dpdot: &zero,
+            };
+            let (mut b, mut f, mut l) = (Vec::new(), Vec::new(), Vec::new());
+            for (point, data) in self.points.iter().zip(&lifted) {
+                fields.fill_plain(data, &state);
+                let locals = self.locals_at(&t, point.x, shape.psi);
+                let station = self.station(point, locals[0], locals[1]);
+                b.push(element::kinetic_basis_gradients(&fields.f, &station));
+                f.push(fields.plain());
+                l.push((locals[0], locals[1]));
+            }
+            bases.push(b);
+            plain.push(f);
+            pitch.push(l);
+        }
         let loads = &solution.weak_form.loads;
         let mean = self.mean_linearisation(&solution.nodal, &solution.trim, loads);
         let (mean_loads, _) = crate::hub_loads::mean_hub_loads(self, loads);
@@ -839,13 +800,9 @@ impl ForwardFlight {
                 let motion =
                     element::section_motion(&f, &self.station(point, locals[0], locals[1]));
                 for (b, basis) in out.moments.iter_mut().enumerate() {
-                    let unit = |k: usize| if k == b { 1.0 } else { 0.0 };
-                    let moments = MassMoments {
-                        mass: unit(0),
-                        first: unit(1),
-                        chordwise: unit(2),
-                        flapwise: unit(3),
-                    };
+                    let moments = MassMoments::from_array(std::array::from_fn(|k| {
+                        if k == b { 1.0 } else { 0.0 }
+                    }));
                     let (lin, ang) = element::momentum(&motion, &moments);
                     for (o, x) in basis.iter_mut().enumerate() {
                         *x += point.weight
@@ -880,22 +837,12 @@ impl ForwardFlight {
             }
         };
         for (s, point) in tangent.points.iter().enumerate() {
-            let moments = match &point.body {
-                Body::Section(sec, _) => Some(sec.mass_moments()),
-                Body::Point(pm) => Some(*pm),
-                Body::Hinge(_) => None,
-            };
+            let moments = mass_change(point);
             let Some(c) = plain[s] else {
                 // A point mass only the design adds: its momenta at its moments' change.
-                if let Some(moments) = moments {
-                    let change = moments.map(|x| x.eps);
-                    for (o, c) in self
-                        .added_point_mean(point, &change, nodal, trim, loads)
-                        .iter()
-                        .enumerate()
-                    {
-                        add(&std::array::from_fn(|i| if i == o { 1.0 } else { 0.0 }), *c);
-                    }
+                if let Some(change) = moments {
+                    let added = self.added_point_mean(point, &change, nodal, trim, loads);
+                    add(&added, 1.0);
                 }
                 continue;
             };
@@ -918,15 +865,9 @@ impl ForwardFlight {
                     add(&k.foreshortening[i * m + j], x.eps);
                 }
             }
-            if let Some(moments) = moments {
-                let change = [
-                    moments.mass,
-                    moments.first,
-                    moments.chordwise,
-                    moments.flapwise,
-                ];
-                for (basis, x) in k.moments.iter().zip(change) {
-                    add(basis, x.eps);
+            if let Some(change) = moments {
+                for (basis, x) in k.moments.iter().zip(change.to_array()) {
+                    add(basis, x);
                 }
             }
         }
@@ -980,8 +921,8 @@ impl ForwardFlight {
     ///
     /// The rates of the momenta along the motion (the kinetic energy's gradient in the
     /// rates for the equations of motion, the section momenta for the root loads) are
-    /// differentiated in the fields and locals by one evaluation of their closed forms in
-    /// first-order dual numbers nested in a dual number along the motion; the field
+    /// differentiated in the fields and locals by one hyper-dual evaluation of their
+    /// closed forms per kinetic variable (ε₁ along it, ε₂ along the motion); the field
     /// forces' Jacobian comes from the kinetic Hessian kept by the accelerations, the
     /// closed-form elastic gradient in dual numbers and the airloads' Jacobian kept by
     /// the blade loads.
@@ -1087,13 +1028,6 @@ impl ForwardFlight {
                 self.momenta(point, &fields, &station, HyperDual64::from, true)
             })
             .collect();
-        // Where a variable sits in y.
-        let column = |slot: usize| match slot {
-            element::PITCH => FIELDS,
-            element::PITCH_RATE => FIELDS + 1,
-            i => i,
-        };
-        // ∂/∂y of a value, and of its rate along the motion.
         // Each variable's evaluation, looked up once.
         let mut index = [0; element::VARS];
         for slot in element::KINETIC_VARIABLES {
@@ -1104,10 +1038,12 @@ impl ForwardFlight {
                 .expect("a seeded variable");
         }
         let evaluation = |slot: usize| &evaluations[index[slot]];
+        // ∂/∂y of a value, and of its rate along the motion: a variable's slot is its
+        // place in y (the pitch and pitch rate follow the fields in both, see ACTIVE).
         let value_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
-                row[column(slot)] = get(evaluation(slot)).eps1;
+                row[slot] = get(evaluation(slot)).eps1;
             }
             row
         };
@@ -1115,8 +1051,8 @@ impl ForwardFlight {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
                 let x = get(evaluation(slot));
-                row[column(slot)] = x.eps1eps2;
-                row[RATES + column(slot)] = x.eps1;
+                row[slot] = x.eps1eps2;
+                row[RATES + slot] = x.eps1;
             }
             row
         };
@@ -1125,11 +1061,9 @@ impl ForwardFlight {
         // airloads'.
         let mut d_force = [[0.0; Y]; FIELDS];
         for (i, row) in d_force.iter_mut().enumerate() {
-            for j in 0..FIELDS {
+            for j in 0..element::VARS {
                 row[j] = forces.kinetic_hessian[(i, j)];
             }
-            row[FIELDS] = forces.kinetic_hessian[(i, element::PITCH)];
-            row[FIELDS + 1] = forces.kinetic_hessian[(i, element::PITCH_RATE)];
         }
         match &point.body {
             Body::Section(section, airfoil) => {
@@ -1141,7 +1075,7 @@ impl ForwardFlight {
                     let st = self.station(point, d(element::PITCH), Dual64::from(l[1]));
                     let strain = element::strain_gradient(&f, &section, &st);
                     for (row, g) in d_force.iter_mut().zip(&strain) {
-                        row[column(slot)] -= g.eps;
+                        row[slot] -= g.eps;
                     }
                 }
                 if airfoil.is_some() {
@@ -1457,21 +1391,8 @@ impl ForwardFlight {
         // With zero values, the transposes below are the plain (∂f/∂ṗ)ᵀ and (∂f/∂p)ᵀ.
         let minus_force = force.map(|x| -x);
         fields.add_displacement_transpose(data, (&zeros, &minus_force), w, de);
-        let moments = match &point.body {
-            Body::Section(s, _) => s.mass_moments(),
-            Body::Point(m) => *m,
-            Body::Hinge(_) => return,
-        };
         // A stiffness moves no momentum.
-        if [
-            moments.mass,
-            moments.first,
-            moments.chordwise,
-            moments.flapwise,
-        ]
-        .iter()
-        .all(|x| x.eps == 0.0)
-        {
+        if mass_change(point).is_none_or(|m| m == m.map(|_| 0.0)) {
             return;
         }
         let f: [Dual<f64>; FIELDS] =

@@ -171,6 +171,21 @@ impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
             flapwise: f(self.flapwise),
         }
     }
+
+    /// Mass, first, chordwise and flapwise moment, in the order of [`kinetic_bases`].
+    pub fn to_array(&self) -> [T; 4] {
+        [self.mass, self.first, self.chordwise, self.flapwise]
+    }
+
+    /// The moments from [`Self::to_array`]'s order.
+    pub fn from_array([mass, first, chordwise, flapwise]: [T; 4]) -> Self {
+        MassMoments {
+            mass,
+            first,
+            chordwise,
+            flapwise,
+        }
+    }
 }
 
 /// Modulus-weighted moments of a section: what the strain energy needs. The strain
