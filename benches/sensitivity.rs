@@ -4,7 +4,9 @@
 //! one analysis and the analytic methods (which include their own analysis); one run
 //! each for the finite differences (which repeat 2n analyses).
 //!
-//! Run with `cargo bench --bench sensitivity`.
+//! Run with `cargo bench --bench sensitivity`. For profiling,
+//! `cargo bench --bench sensitivity -- phases` prints only the phase table (medians of
+//! 21), and `-- phases NAME` only the phases whose names contain NAME (medians of 101).
 
 use std::time::{Duration, Instant};
 
@@ -25,6 +27,13 @@ fn main() {
         max_iterations: 40,
         tolerance: 1e-12,
     };
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "phases") {
+        let only = args.get(i + 1).filter(|a| !a.starts_with('-'));
+        let runs = if only.is_some() { 101 } else { 21 };
+        phases(&base, &settings, runs, only.map(String::as_str));
+        return;
+    }
     println!(
         "| design variables | analysis | central differences | direct | adjoint | FD / direct | FD / (direct − analysis) | (direct − analysis) / analysis |"
     );
@@ -70,112 +79,92 @@ fn main() {
             beyond / analysis.as_secs_f64()
         );
     }
-    phases(&base, &settings);
+    phases(&base, &settings, 5, None);
 }
 
-/// Where the 30-variable derivatives' time goes, phase by phase (medians of 5).
-fn phases(problem: &Problem, settings: &NewtonSettings) {
+/// Where the 30-variable derivatives' time goes, phase by phase (medians of `runs`); only
+/// the phases whose names contain `only`, where given.
+fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Option<&str>) {
     use rotoropt::analysis::Analysis;
     let variables = problem.design_variables();
     let analysis = Analysis::run(problem, settings).unwrap();
     let (model, solution) = (&analysis.model, &analysis.solution);
     let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
-    let time = |f: &mut dyn FnMut()| {
-        let samples = (0..5)
+    let mut rows: Vec<(&str, f64)> = Vec::new();
+    let mut time = |name: &'static str, f: &mut dyn FnMut()| {
+        if only.is_some_and(|o| !name.contains(o)) {
+            return;
+        }
+        let samples = (0..runs)
             .map(|_| {
                 let start = Instant::now();
                 f();
                 start.elapsed()
             })
             .collect();
-        median(samples).as_secs_f64() * 1e3
+        rows.push((name, median(samples).as_secs_f64() * 1e3));
     };
-    let mut rows: Vec<(&str, f64)> = Vec::new();
-    rows.push((
-        "design tangents",
-        time(&mut || {
-            model.design_tangents(&variables).unwrap();
-        }),
-    ));
+    time("design tangents", &mut || {
+        model.design_tangents(&variables).unwrap();
+    });
     let weak = model.weak_form_linearisation(solution);
-    rows.push((
-        "weak form's linearisation (once)",
-        time(&mut || {
-            model.weak_form_linearisation(solution);
-        }),
-    ));
-    rows.push((
-        "residual partials",
-        time(&mut || {
-            model.residual_partials_kept(&solves.tangents, solution, &weak);
-        }),
-    ));
-    rows.push((
+    time("weak form's linearisation (once)", &mut || {
+        model.weak_form_linearisation(solution);
+    });
+    time("residual partials", &mut || {
+        model.residual_partials_kept(&solves.tangents, solution, &weak);
+    });
+    time(
         "direct solves (all of the above, factorisation, back-substitutions)",
-        time(&mut || {
+        &mut || {
             sensitivity::direct_solves(&analysis, &variables).unwrap();
-        }),
-    ));
-    let mean = model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
-    rows.push((
-        "mean loads' linearisation (once)",
-        time(&mut || {
-            model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
-        }),
-    ));
-    rows.push((
-        "mean loads' partials",
-        time(&mut || {
-            for t in &solves.tangents {
-                model.mean_loads_partial(
-                    t,
-                    &mean,
-                    &solution.nodal,
-                    &solution.trim,
-                    &analysis.blade_loads,
-                );
-            }
-        }),
-    ));
-    let motion = model.motion_linearisation(
-        &solution.nodal,
-        &solution.trim,
-        &analysis.accelerations,
-        &analysis.blade_loads,
+        },
     );
-    rows.push((
-        "motion linearisation (once)",
-        time(&mut || {
-            model.motion_linearisation(
+    let mean = model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+    time("mean loads' linearisation (once)", &mut || {
+        model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+    });
+    time("mean loads' partials", &mut || {
+        for t in &solves.tangents {
+            model.mean_loads_partial(
+                t,
+                &mean,
                 &solution.nodal,
                 &solution.trim,
-                &analysis.accelerations,
                 &analysis.blade_loads,
             );
-        }),
-    ));
-    rows.push((
-        "load harmonics' derivatives",
-        time(&mut || {
-            model.load_harmonics_kept(
-                &solves.tangents,
-                &solves.states,
-                &solution.nodal,
-                &solution.trim,
-                &analysis.accelerations,
-                &analysis.blade_loads,
-                &motion,
-            );
-        }),
-    ));
-    rows.push((
-        "one analysis",
-        time(&mut || {
-            Analysis::run(problem, settings).unwrap();
-        }),
-    ));
+        }
+    });
+    let linearise = || {
+        model.motion_linearisation(
+            &solution.nodal,
+            &solution.trim,
+            &analysis.accelerations,
+            &analysis.blade_loads,
+        )
+    };
+    let motion = linearise();
+    time("motion linearisation (once)", &mut || {
+        linearise();
+    });
+    time("load harmonics' derivatives", &mut || {
+        model.load_harmonics_kept(
+            &solves.tangents,
+            &solves.states,
+            &solution.nodal,
+            &solution.trim,
+            &analysis.accelerations,
+            &motion,
+        );
+    });
+    time("one analysis", &mut || {
+        Analysis::run(problem, settings).unwrap();
+    });
     println!();
-    println!("| phase ({} design variables) | median |", variables.len());
+    println!(
+        "| phase ({} design variables) | median of {runs} |",
+        variables.len()
+    );
     println!("|---|---|");
     for (name, ms) in rows {
         println!("| {name} | {ms:.1} ms |");

@@ -345,7 +345,6 @@ pub fn analytic_at(
         &solution.nodal,
         &solution.trim,
         &analysis.accelerations,
-        &analysis.blade_loads,
         &linearisation,
     );
     let mut vibratory: Vec<(String, Gradient)> = Vec::new();

@@ -52,7 +52,6 @@ fn kept_linearisations_equal_the_dual_passes() {
         &s.nodal,
         &s.trim,
         &a.accelerations,
-        &a.blade_loads,
         &linearisation,
     );
     let partials = model.residual_partials_kept(&solves.tangents, s, &bases);

@@ -159,15 +159,19 @@ impl FieldsAlong {
         out.dfdot[field::RATE0..].copy_from_slice(&dfdot);
         // Foreshortening: u −= ½pᵀSp, u′ −= ½(v′² + w′²), u̇ −= pᵀSṗ.
         let (ds_p, ds_v, ds_a) = (&mut out.ds_p, &mut out.ds_v, &mut out.ds_a);
-        // S is symmetric: its column i is its row i.
+        // S is symmetric: its column i is its row i. (The slices cut to m let the inner
+        // loop run without bounds checks.)
+        let (p, v, a) = (&s.p[..m], &s.pdot[..m], &s.pddot[..m]);
+        let (dp, dv) = (&s.dp[..m], &s.dpdot[..m]);
         for (i, (x, dx)) in fs.chunks_exact(m).zip(dfs.chunks_exact(m)).enumerate() {
             let (mut dsp, mut dsv, mut dsa, mut sdp, mut sdv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            let (x, dx) = (&x[..m], &dx[..m]);
             for j in 0..m {
-                dsp += dx[j] * s.p[j];
-                dsv += dx[j] * s.pdot[j];
-                dsa += dx[j] * s.pddot[j];
-                sdp += x[j] * s.dp[j];
-                sdv += x[j] * s.dpdot[j];
+                dsp += dx[j] * p[j];
+                dsv += dx[j] * v[j];
+                dsa += dx[j] * a[j];
+                sdp += x[j] * dp[j];
+                sdv += x[j] * dv[j];
             }
             (ds_p[i], ds_v[i], ds_a[i]) = (dsp, dsv, dsa);
             (out.dsp[i], out.dsv[i]) = (sdp + dsp, sdv + dsv);
@@ -337,10 +341,11 @@ struct Momenta<S> {
 /// force-summation point, linearised in the point's inputs y (weighted by the point's
 /// quadrature weight).
 struct MotionPoint {
-    /// ∂E/∂y, m rows over the [`ACTIVE`] entries.
-    d_motion: Vec<[f64; ACTIVE.len()]>,
-    /// ∂L/∂y for the six root loads, over the [`ACTIVE`] entries.
-    d_loads: [[f64; ACTIVE.len()]; 6],
+    /// The root loads' change per unit change of each [`ACTIVE`] entry of y, with the
+    /// accelerations' answer folded in: ∂L/∂y + Q ∂E/∂y, Q the time point's
+    /// [`MotionLinearisation::acceleration_loads`]. Six sums per change δy instead of
+    /// m + 6.
+    d_history: [[f64; 6]; ACTIVE.len()],
     /// The kinetic gradient's rate Ġ at the rate fields (zero elsewhere).
     gdot: [f64; FIELDS],
     /// The kinetic gradient at u̇.
@@ -358,6 +363,11 @@ struct MotionPoint {
 pub struct MotionLinearisation {
     points: Vec<Vec<MotionPoint>>,
     locals: LocalsAlong,
+    /// At each force-summation point, what a change δE of the equations of motion at
+    /// fixed accelerations does to the root loads once the accelerations answer it:
+    /// δp̈ = −M⁻¹δE moves the momenta by (∂P/∂ṗ) δp̈, and the loads are minus their rates,
+    /// so δL = Q δE with Q = (∂P/∂ṗ) M⁻¹ (6 × m).
+    acceleration_loads: Vec<DMatrix<f64>>,
 }
 
 /// The gradients of the kinetic energy per unit of each mass moment at a point
@@ -936,6 +946,26 @@ impl ForwardFlight {
         let m = nodal.ncols();
         let locals = self.locals_along(trim);
         let shapes = self.mesh.points_with(&self.loads_rule);
+        let acceleration_loads: Vec<DMatrix<f64>> = accelerations
+            .iter()
+            .zip(loads)
+            .map(|(acc, at)| {
+                // Rows 6.. and 12.. are the blade's and the air's momenta. M is symmetric:
+                // Q's rows are M⁻¹ times (∂P/∂ṗ)'s rows.
+                let rows: Vec<_> = (0..6)
+                    .map(|row| {
+                        let dp = DVector::from_fn(m, |j, _| {
+                            at.d_pdot[(6 + row, j)] + at.d_pdot[(12 + row, j)]
+                        });
+                        acc.mass
+                            .solve(&dp)
+                            .expect("the modal mass matrix is positive definite")
+                            .transpose()
+                    })
+                    .collect();
+                DMatrix::from_rows(&rows)
+            })
+            .collect();
         let lifted: Vec<PointData> = self
             .points
             .iter()
@@ -954,27 +984,32 @@ impl ForwardFlight {
                         self.motion_point(
                             (point, &lifted[c]),
                             (&p, &pdot, &acc.pddot),
+                            &acceleration_loads[k],
                             &locals.0[k][c],
                             &acc.points[c],
                             &loads[k].points[c],
-                            m,
                         )
                     })
                     .collect()
             })
             .collect();
-        MotionLinearisation { points, locals }
+        MotionLinearisation {
+            points,
+            locals,
+            acceleration_loads,
+        }
     }
 
     fn motion_point(
         &self,
         (point, lifted): (&SpatialPoint<f64>, &PointData),
         (p, pdot, pddot): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
+        acceleration_loads: &DMatrix<f64>,
         locals: &LocalsAt,
         forces: &super::PointForces,
         kept: &super::PointLoads,
-        m: usize,
     ) -> MotionPoint {
+        let m = p.len();
         let map = self.field_map(point, p, pdot);
         let (l, ldot) = (locals.value, locals.rate);
         let plain = {
@@ -1093,33 +1128,6 @@ impl ForwardFlight {
             Body::Point(_) => {}
         }
         let w = point.weight;
-        // ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y − (∂f/∂p)ᵀ ∂g/∂y].
-        let sv = &plain.sv;
-        let rate_rows: Vec<[f64; Y]> = (0..6).map(|r| rate_row(&|e| e.rates[r])).collect();
-        let g0_row = value_row(&|e| e.rates[0]);
-        let mut d_motion = vec![[0.0; Y]; m];
-        for (j, out) in d_motion.iter_mut().enumerate() {
-            let (dv, dp) = (map.dv.column(j), map.dp.column(j));
-            for (r, row) in rate_rows.iter().enumerate() {
-                let c = w * dv[field::RATE0 + r];
-                for (o, x) in out.iter_mut().zip(row) {
-                    *o += c * x;
-                }
-            }
-            // The field forces and G_u̇ depend on the fields and locals, not their rates.
-            let c = -w * sv[j];
-            for (o, x) in out[..LOAD_VARS].iter_mut().zip(&g0_row[..LOAD_VARS]) {
-                *o += c * x;
-            }
-            for (i, row) in d_force.iter().enumerate() {
-                let c = -w * dp[i];
-                if c != 0.0 {
-                    for (o, x) in out[..LOAD_VARS].iter_mut().zip(&row[..LOAD_VARS]) {
-                        *o += c * x;
-                    }
-                }
-            }
-        }
         // ∂L/∂y = w [∂f_aero/∂y − k × ∂P/∂y − ∂Ṗ/∂y − ∂ṗ_am/∂y], forces then moments.
         let mut d_loads = [[0.0; Y]; 6];
         for block in 0..2 {
@@ -1166,10 +1174,44 @@ impl ForwardFlight {
                 b[slot] = x.eps1;
             }
         }
-        let active = |row: &[f64; Y]| std::array::from_fn(|i| row[ACTIVE[i]]);
+        // The accelerations' share Q ∂E/∂y, with ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y
+        // − (∂f/∂p)ᵀ ∂g/∂y]: Q taken into the field map's columns first, so ∂E/∂y itself
+        // (m rows) is never formed.
+        let folded = |column: &dyn Fn(usize) -> f64| -> [f64; 6] {
+            std::array::from_fn(|row| {
+                w * (0..m)
+                    .map(|j| acceleration_loads[(row, j)] * column(j))
+                    .sum::<f64>()
+            })
+        };
+        let mut d_history = [[0.0; 6]; Y];
+        for (y, column) in d_history.iter_mut().enumerate() {
+            for (d, loads) in column.iter_mut().zip(&d_loads) {
+                *d = loads[y];
+            }
+        }
+        let mut add = |q: [f64; 6], row: &[f64]| {
+            for (column, x) in d_history.iter_mut().zip(row) {
+                for (d, q) in column.iter_mut().zip(&q) {
+                    *d += q * x;
+                }
+            }
+        };
+        for r in 0..6 {
+            let rate_row = rate_row(&|e| e.rates[r]);
+            add(folded(&|j| map.dv[(field::RATE0 + r, j)]), &rate_row);
+        }
+        // The field forces and G_u̇ depend on the fields and locals, not their rates.
+        let g0_row = value_row(&|e| e.rates[0]);
+        add(folded(&|j| -plain.sv[j]), &g0_row[..LOAD_VARS]);
+        for (i, row) in d_force.iter().enumerate() {
+            if (0..m).any(|j| map.dp[(i, j)] != 0.0) {
+                add(folded(&|j| -map.dp[(i, j)]), &row[..LOAD_VARS]);
+            }
+        }
+        let d_history = ACTIVE.map(|y| d_history[y]);
         MotionPoint {
-            d_motion: d_motion.iter().map(active).collect(),
-            d_loads: d_loads.each_ref().map(active),
+            d_history,
             gdot,
             g0: momenta.rates[0].re,
             force: forces.force,
@@ -1225,7 +1267,10 @@ impl ForwardFlight {
     ///
     /// At each force-summation point the equations of motion's change at p̈ held gives
     /// the accelerations' change δp̈ = −M⁻¹δE; the root loads' change follows with the
-    /// momenta's dependence on p̈ (∂P/∂ṗ, from the blade loads) for δp̈. A design's
+    /// momenta's dependence on p̈ (∂P/∂ṗ, from the blade loads) for δp̈. For the change
+    /// of the point's inputs y that is folded into the linearisation (six sums per point
+    /// and variable); the field map's and the section's own changes of δE go through
+    /// [`MotionLinearisation::acceleration_loads`] once per time point. A design's
     /// change of a section's mass moments enters through the momenta at the changed
     /// moments (they are linear in them), evaluated along the motion in dual numbers.
     #[allow(clippy::too_many_arguments)]
@@ -1236,7 +1281,6 @@ impl ForwardFlight {
         nodal: &DMatrix<f64>,
         trim: &Trim,
         accelerations: &[AccelerationAt],
-        loads: &[BladeLoadsAt],
         linearisation: &MotionLinearisation,
     ) -> Vec<LoadHarmonics<f64>> {
         let m = nodal.ncols();
@@ -1304,22 +1348,19 @@ impl ForwardFlight {
                     }
                     let dy: [f64; ACTIVE.len()] = std::array::from_fn(|i| full[ACTIVE[i]]);
                     let (de, d_loads) = (&mut de[k * nv + v], &mut d_loads[k * nv + v]);
-                    for (j, (e, row)) in de.iter_mut().zip(&kept.d_motion).enumerate() {
-                        let sum: f64 = row.iter().zip(&dy).map(|(a, b)| a * b).sum();
-                        *e += sum - w * fields.dsv[j] * kept.g0;
+                    for (column, x) in kept.d_history.iter().zip(&dy) {
+                        for (d, a) in d_loads.iter_mut().zip(column) {
+                            *d += a * x;
+                        }
+                    }
+                    for (e, dsv) in de.iter_mut().zip(&fields.dsv) {
+                        *e -= w * dsv * kept.g0;
                     }
                     // The field map's change against the kept values: (δ∂f/∂ṗ)ᵀĠ and
                     // −(δ∂f/∂p)ᵀg.
                     fields.add_rate_transpose(data, (&kept.gdot, &zeros), w, de);
                     let minus_force = kept.force.map(|x| -x);
                     fields.add_displacement_transpose(data, (&minus_force, &zeros), w, de);
-                    for (i, d) in d_loads.iter_mut().enumerate() {
-                        *d += kept.d_loads[i]
-                            .iter()
-                            .zip(&dy)
-                            .map(|(a, b)| a * b)
-                            .sum::<f64>();
-                    }
                     if moved(point) {
                         let section = (locals, Some(&kept.bases));
                         self.add_section_change((point, data), &fields, section, w, de, d_loads);
@@ -1348,21 +1389,11 @@ impl ForwardFlight {
             .map(|v| {
                 let history: Vec<[f64; 6]> = (0..nk)
                     .map(|k| {
-                        let (acc, at) = (&accelerations[k], &loads[k]);
+                        let q = &linearisation.acceleration_loads[k];
                         let de = &de[k * nv + v];
-                        let d_pddot = acc
-                            .mass
-                            .solve(&DVector::from_iterator(m, de.iter().map(|x| -x)))
-                            .expect("the modal mass matrix is positive definite");
                         let mut d = d_loads[k * nv + v];
-                        // Rows 6.. and 12.. are the blade's and the air's momenta.
                         for (row, d) in d.iter_mut().enumerate() {
-                            *d -= (0..m)
-                                .map(|j| {
-                                    (at.d_pdot[(6 + row, j)] + at.d_pdot[(12 + row, j)])
-                                        * d_pddot[j]
-                                })
-                                .sum::<f64>();
+                            *d += (0..m).map(|j| q[(row, j)] * de[j]).sum::<f64>();
                         }
                         d
                     })
