@@ -172,9 +172,10 @@ pub fn apparent_mass_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
     let (normal, rotation) = apparent_mass_rates(aero, motion);
     let mid = aero.mid_chord();
     let spin = aero.chord * aero.chord / 32.0;
-    directions.map(|[d0, da, _]| {
+    std::array::from_fn(|r| {
+        let [d0, da, _] = &directions[r];
         let d_mid: Vec3<S> = std::array::from_fn(|i| d0[i] + da[i] * mid);
-        (normal * dot(&d_mid, &motion.b) + rotation * dot(&da, &motion.b) * spin)
+        (normal * dot(&d_mid, &motion.b) + rotation * dot(da, &motion.b) * spin)
             * aero.apparent_mass
     })
 }

@@ -448,7 +448,11 @@ pub fn kinetic_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
     let pa: Vec3<S> =
         std::array::from_fn(|i| moments.first * m.v0[i] + moments.chordwise * m.va[i]);
     let pb: Vec3<S> = m.vb.map(|x| x * moments.flapwise);
-    directions.map(|[d0, da, db]| dot(&d0, &p0) + dot(&da, &pa) + dot(&db, &pb))
+    // By reference: mapping the array by value would copy all of it first.
+    std::array::from_fn(|r| {
+        let [d0, da, db] = &directions[r];
+        dot(d0, &p0) + dot(da, &pa) + dot(db, &pb)
+    })
 }
 
 /// Linear momentum ∫ρV dA and angular momentum about the hub centre ∫ρ r × V dA per unit
@@ -458,11 +462,13 @@ pub fn momentum<S: DualNum<Primitive = f64> + Copy>(
     moments: &MassMoments<S>,
 ) -> (Vec3<S>, Vec3<S>) {
     let linear: Vec3<S> = std::array::from_fn(|i| moments.mass * m.v0[i] + moments.first * m.va[i]);
+    let (r0_v0, r0_va) = (cross(&m.r0, &m.v0), cross(&m.r0, &m.va));
+    let (a_v0, a_va, b_vb) = (cross(&m.a, &m.v0), cross(&m.a, &m.va), cross(&m.b, &m.vb));
     let angular: Vec3<S> = std::array::from_fn(|i| {
-        moments.mass * cross(&m.r0, &m.v0)[i]
-            + moments.first * (cross(&m.r0, &m.va)[i] + cross(&m.a, &m.v0)[i])
-            + moments.chordwise * cross(&m.a, &m.va)[i]
-            + moments.flapwise * cross(&m.b, &m.vb)[i]
+        moments.mass * r0_v0[i]
+            + moments.first * (r0_va[i] + a_v0[i])
+            + moments.chordwise * a_va[i]
+            + moments.flapwise * b_vb[i]
     });
     (linear, angular)
 }
