@@ -86,13 +86,12 @@ struct PlainFields {
     sa: Vec<f64>,
 }
 
-/// The modal state along the motion at a time point and its change.
+/// The modal state along the motion at a time point and its change (δp, δṗ), if any.
 struct StateAlong<'a> {
     p: &'a [f64],
     pdot: &'a [f64],
     pddot: &'a [f64],
-    dp: &'a [f64],
-    dpdot: &'a [f64],
+    change: Option<(&'a [f64], &'a [f64])>,
 }
 
 impl FieldsAlong {
@@ -132,59 +131,82 @@ impl FieldsAlong {
             }
             None => out.fill_plain(point, s),
         }
-        // The matrices are stored by columns: one column per mode.
+        // The matrices are stored by columns: one column per mode. (The slices cut to m
+        // let the inner loops run without bounds checks.)
         let [d, dd] = &point.displacement;
         let [r, dr] = &point.rate;
         let [fs, dfs] = &point.foreshortening;
-        let (mut df, mut dfdot) = ([0.0; 10], [0.0; 10]);
-        df.copy_from_slice(&point.base[1]);
-        for (j, (x, dx)) in d.chunks_exact(10).zip(dd.chunks_exact(10)).enumerate() {
-            let (p, dp, v, dv) = (s.p[j], s.dp[j], s.pdot[j], s.dpdot[j]);
-            for i in 0..10 {
-                df[i] += dx[i] * p + x[i] * dp;
-                dfdot[i] += dx[i] * v + x[i] * dv;
-            }
-        }
-        out.df[..10].copy_from_slice(&df);
-        out.dfdot[..10].copy_from_slice(&dfdot);
-        let (mut df, mut dfdot) = ([0.0; 6], [0.0; 6]);
-        for (j, (x, dx)) in r.chunks_exact(6).zip(dr.chunks_exact(6)).enumerate() {
-            let (v, dv, a) = (s.pdot[j], s.dpdot[j], s.pddot[j]);
-            for i in 0..6 {
-                df[i] += dx[i] * v + x[i] * dv;
-                dfdot[i] += dx[i] * a;
-            }
-        }
-        out.df[field::RATE0..].copy_from_slice(&df);
-        out.dfdot[field::RATE0..].copy_from_slice(&dfdot);
-        // Foreshortening: u −= ½pᵀSp, u′ −= ½(v′² + w′²), u̇ −= pᵀSṗ.
-        let (ds_p, ds_v, ds_a) = (&mut out.ds_p, &mut out.ds_v, &mut out.ds_a);
-        // S is symmetric: its column i is its row i. (The slices cut to m let the inner
-        // loop run without bounds checks.)
         let (p, v, a) = (&s.p[..m], &s.pdot[..m], &s.pddot[..m]);
-        let (dp, dv) = (&s.dp[..m], &s.dpdot[..m]);
-        for (i, (x, dx)) in fs.chunks_exact(m).zip(dfs.chunks_exact(m)).enumerate() {
-            let (mut dsp, mut dsv, mut dsa, mut sdp, mut sdv) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            let (x, dx) = (&x[..m], &dx[..m]);
+        // The data's change at the state held: δD p, δR ṗ, δS p and so on.
+        let (mut df, mut dfdot) = (point.base[1], [0.0; 10]);
+        for (j, dx) in dd.chunks_exact(10).enumerate() {
+            for i in 0..10 {
+                df[i] += dx[i] * p[j];
+                dfdot[i] += dx[i] * v[j];
+            }
+        }
+        let (mut dr_f, mut dr_fdot) = ([0.0; 6], [0.0; 6]);
+        for (j, dx) in dr.chunks_exact(6).enumerate() {
+            for i in 0..6 {
+                dr_f[i] += dx[i] * v[j];
+                dr_fdot[i] += dx[i] * a[j];
+            }
+        }
+        // S is symmetric: its column i is its row i.
+        for (i, dx) in dfs.chunks_exact(m).enumerate() {
+            let dx = &dx[..m];
+            let (mut dsp, mut dsv, mut dsa) = (0.0, 0.0, 0.0);
             for j in 0..m {
                 dsp += dx[j] * p[j];
                 dsv += dx[j] * v[j];
                 dsa += dx[j] * a[j];
-                sdp += x[j] * dp[j];
-                sdv += x[j] * dv[j];
             }
-            (ds_p[i], ds_v[i], ds_a[i]) = (dsp, dsv, dsa);
-            (out.dsp[i], out.dsv[i]) = (sdp + dsp, sdv + dsv);
+            (out.ds_p[i], out.ds_v[i], out.ds_a[i]) = (dsp, dsv, dsa);
         }
+        out.dsp.copy_from_slice(&out.ds_p);
+        out.dsv.copy_from_slice(&out.ds_v);
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let (p, v, dp, dv) = (s.p, s.pdot, s.dp, s.dpdot);
-        let d_psp_half = dot(&out.sp, dp) + 0.5 * dot(p, ds_p);
-        let d_psv = dot(&out.sv, dp) + dot(&out.sp, dv) + dot(p, ds_v);
+        // Foreshortening: u −= ½pᵀSp, u′ −= ½(v′² + w′²), u̇ −= pᵀSṗ.
+        let mut d_psp_half = 0.5 * dot(p, &out.ds_p);
+        let mut d_psv = dot(p, &out.ds_v);
+        let mut d_rate = dot(v, &out.ds_v) + dot(p, &out.ds_a);
+        // The state's change at the data held: D δp, R δṗ, S δp and so on.
+        if let Some((dp, dv)) = s.change {
+            let (dp, dv) = (&dp[..m], &dv[..m]);
+            for (j, x) in d.chunks_exact(10).enumerate() {
+                for i in 0..10 {
+                    df[i] += x[i] * dp[j];
+                    dfdot[i] += x[i] * dv[j];
+                }
+            }
+            for (j, x) in r.chunks_exact(6).enumerate() {
+                for i in 0..6 {
+                    dr_f[i] += x[i] * dv[j];
+                }
+            }
+            for (i, x) in fs.chunks_exact(m).enumerate() {
+                let x = &x[..m];
+                let (mut sdp, mut sdv) = (0.0, 0.0);
+                for j in 0..m {
+                    sdp += x[j] * dp[j];
+                    sdv += x[j] * dv[j];
+                }
+                out.dsp[i] += sdp;
+                out.dsv[i] += sdv;
+            }
+            d_psp_half += dot(&out.sp, dp);
+            d_psv += dot(&out.sv, dp) + dot(&out.sp, dv);
+            d_rate += 2.0 * dot(&out.sv, dv) + dot(&out.sa, dp);
+        }
+        out.df[..10].copy_from_slice(&df);
+        out.dfdot[..10].copy_from_slice(&dfdot);
+        out.df[field::RATE0..].copy_from_slice(&dr_f);
+        out.dfdot[field::RATE0..].copy_from_slice(&dr_fdot);
         let (u, u1, r0) = (field::U, field::U1, field::RATE0);
         out.df[u] -= d_psp_half;
         out.dfdot[u] -= d_psv;
         out.df[r0] -= d_psv;
-        out.dfdot[r0] -= 2.0 * dot(&out.sv, dv) + dot(v, ds_v) + dot(&out.sa, dp) + dot(p, ds_a);
+        out.dfdot[r0] -= d_rate;
         let (v1, w1) = (out.f[field::V1], out.f[field::W1]);
         let (dv1, dw1) = (out.df[field::V1], out.df[field::W1]);
         let (v1d, w1d) = (out.fdot[field::V1], out.fdot[field::W1]);
@@ -248,11 +270,11 @@ impl FieldsAlong {
         }
     }
 
-    /// Adds `w`·δ((∂f/∂p)ᵀ x) = w·(δ(∂f/∂p)ᵀ x + (∂f/∂p)ᵀ δx) to `out`.
-    fn add_displacement_transpose(
+    /// Adds `w`·δ(∂f/∂p)ᵀ x to `out`: the field map's change against a fixed vector.
+    fn add_displacement_change_transpose(
         &self,
         point: &PointData,
-        (x, dx): (&[f64; FIELDS], &[f64; FIELDS]),
+        x: &[f64; FIELDS],
         w: f64,
         out: &mut [f64],
     ) {
@@ -264,35 +286,79 @@ impl FieldsAlong {
         for (j, (o, (column, d_column))) in out.iter_mut().zip(columns).enumerate() {
             let mut sum = 0.0;
             for i in 0..10 {
-                sum += d_column[i] * x[i] + column[i] * dx[i];
+                sum += d_column[i] * x[i];
             }
             let (v1j, w1j) = (column[field::V1], column[field::W1]);
             let (dv1j, dw1j) = (d_column[field::V1], d_column[field::W1]);
-            sum -= self.dsp[j] * x[u] + self.sp[j] * dx[u];
-            sum -= (dv1 * v1j + v1 * dv1j + dw1 * w1j + w1 * dw1j) * x[u1]
-                + (v1 * v1j + w1 * w1j) * dx[u1];
-            sum -= self.dsv[j] * x[r0] + self.sv[j] * dx[r0];
+            sum -= self.dsp[j] * x[u];
+            sum -= (dv1 * v1j + v1 * dv1j + dw1 * w1j + w1 * dw1j) * x[u1];
+            sum -= self.dsv[j] * x[r0];
             *o += w * sum;
         }
     }
 
-    /// Adds `w`·δ((∂f/∂ṗ)ᵀ x) to `out`.
-    fn add_rate_transpose(
+    /// Adds `w`·(∂f/∂p)ᵀ δx to `out`: the plain field map against a change.
+    fn add_displacement_transpose(
         &self,
         point: &PointData,
-        (x, dx): (&[f64; FIELDS], &[f64; FIELDS]),
+        dx: &[f64; FIELDS],
+        w: f64,
+        out: &mut [f64],
+    ) {
+        let (u, u1, r0) = (field::U, field::U1, field::RATE0);
+        let (v1, w1) = (self.f[field::V1], self.f[field::W1]);
+        for (j, (o, column)) in out
+            .iter_mut()
+            .zip(point.displacement[0].chunks_exact(10))
+            .enumerate()
+        {
+            let mut sum = 0.0;
+            for i in 0..10 {
+                sum += column[i] * dx[i];
+            }
+            sum -= self.sp[j] * dx[u];
+            sum -= (v1 * column[field::V1] + w1 * column[field::W1]) * dx[u1];
+            sum -= self.sv[j] * dx[r0];
+            *o += w * sum;
+        }
+    }
+
+    /// Adds `w`·δ(∂f/∂ṗ)ᵀ x to `out`.
+    fn add_rate_change_transpose(
+        &self,
+        point: &PointData,
+        x: &[f64; FIELDS],
         w: f64,
         out: &mut [f64],
     ) {
         let r0 = field::RATE0;
-        let [r, dr] = &point.rate;
-        let columns = r.chunks_exact(6).zip(dr.chunks_exact(6));
-        for (j, (o, (column, d_column))) in out.iter_mut().zip(columns).enumerate() {
+        for (j, (o, d_column)) in out
+            .iter_mut()
+            .zip(point.rate[1].chunks_exact(6))
+            .enumerate()
+        {
             let mut sum = 0.0;
             for i in 0..6 {
-                sum += d_column[i] * x[r0 + i] + column[i] * dx[r0 + i];
+                sum += d_column[i] * x[r0 + i];
             }
-            sum -= self.dsp[j] * x[r0] + self.sp[j] * dx[r0];
+            sum -= self.dsp[j] * x[r0];
+            *o += w * sum;
+        }
+    }
+
+    /// Adds `w`·(∂f/∂ṗ)ᵀ δx to `out`.
+    fn add_rate_transpose(&self, point: &PointData, dx: &[f64; FIELDS], w: f64, out: &mut [f64]) {
+        let r0 = field::RATE0;
+        for (j, (o, column)) in out
+            .iter_mut()
+            .zip(point.rate[0].chunks_exact(6))
+            .enumerate()
+        {
+            let mut sum = 0.0;
+            for i in 0..6 {
+                sum += column[i] * dx[r0 + i];
+            }
+            sum -= self.sp[j] * dx[r0];
             *o += w * sum;
         }
     }
@@ -586,8 +652,7 @@ impl ForwardFlight {
                 p: p.as_slice(),
                 pdot: pdot.as_slice(),
                 pddot: &zero,
-                dp: &zero,
-                dpdot: &zero,
+                change: None,
             };
             let (mut b, mut f, mut l) = (Vec::new(), Vec::new(), Vec::new());
             for (point, data) in self.points.iter().zip(&lifted) {
@@ -644,8 +709,7 @@ impl ForwardFlight {
             p: states[k].0.as_slice(),
             pdot: states[k].1.as_slice(),
             pddot: &zero,
-            dp: &zero,
-            dpdot: &zero,
+            change: None,
         };
         let t = solution.trim.to_array();
         let mut fields = FieldsAlong::new(m);
@@ -656,8 +720,11 @@ impl ForwardFlight {
                              (data, w): (&PointData, f64),
                              (g, dg): (&[f64; FIELDS], &[f64; FIELDS]),
                              at: usize| {
-            fields.add_displacement_transpose(data, (g, dg), w, &mut r_d[at]);
-            fields.add_rate_transpose(data, (g, dg), w, &mut r_r[at]);
+            // δ((∂f/∂p)ᵀ g) and δ((∂f/∂ṗ)ᵀ g): the map's change and the forces' change.
+            fields.add_displacement_change_transpose(data, g, w, &mut r_d[at]);
+            fields.add_displacement_transpose(data, dg, w, &mut r_d[at]);
+            fields.add_rate_change_transpose(data, g, w, &mut r_r[at]);
+            fields.add_rate_transpose(data, dg, w, &mut r_r[at]);
         };
         for c in 0..self.points.len() {
             for k in 0..nk {
@@ -906,8 +973,7 @@ impl ForwardFlight {
                 p: p.as_slice(),
                 pdot: pdot.as_slice(),
                 pddot: &zero,
-                dp: &zero,
-                dpdot: &zero,
+                change: None,
             };
             fields.fill(&data, &state, None);
             let locals = self.locals_at(&t, point.x, at.psi);
@@ -1014,13 +1080,11 @@ impl ForwardFlight {
         let (l, ldot) = (locals.value, locals.rate);
         let plain = {
             let mut fields = FieldsAlong::new(m);
-            let zero = vec![0.0; m];
             let state = StateAlong {
                 p: p.as_slice(),
                 pdot: pdot.as_slice(),
                 pddot: pddot.as_slice(),
-                dp: &zero,
-                dpdot: &zero,
+                change: None,
             };
             fields.fill_plain(lifted, &state);
             fields.plain()
@@ -1317,11 +1381,9 @@ impl ForwardFlight {
                 p: p.as_slice(),
                 pdot: pdot.as_slice(),
                 pddot: accelerations[k].pddot.as_slice(),
-                dp: dp.as_slice(),
-                dpdot: dpdot.as_slice(),
+                change: Some((dp.as_slice(), dpdot.as_slice())),
             }
         };
-        let zeros = [0.0; FIELDS];
         let mut fields = FieldsAlong::new(m);
         // The equations of motion's and the root loads' changes by time point and variable.
         let mut de = vec![vec![0.0; m]; nk * nv];
@@ -1358,9 +1420,9 @@ impl ForwardFlight {
                     }
                     // The field map's change against the kept values: (δ∂f/∂ṗ)ᵀĠ and
                     // −(δ∂f/∂p)ᵀg.
-                    fields.add_rate_transpose(data, (&kept.gdot, &zeros), w, de);
+                    fields.add_rate_change_transpose(data, &kept.gdot, w, de);
                     let minus_force = kept.force.map(|x| -x);
-                    fields.add_displacement_transpose(data, (&minus_force, &zeros), w, de);
+                    fields.add_displacement_change_transpose(data, &minus_force, w, de);
                     if moved(point) {
                         let section = (locals, Some(&kept.bases));
                         self.add_section_change((point, data), &fields, section, w, de, d_loads);
@@ -1418,10 +1480,8 @@ impl ForwardFlight {
         let (l, ldot) = (locals.value, locals.rate);
         let mut force = [0.0; FIELDS];
         self.section_force_change(point, &fields.f, (l[0], l[1]), bases, &mut force);
-        let zeros = [0.0; FIELDS];
-        // With zero values, the transposes below are the plain (∂f/∂ṗ)ᵀ and (∂f/∂p)ᵀ.
         let minus_force = force.map(|x| -x);
-        fields.add_displacement_transpose(data, (&zeros, &minus_force), w, de);
+        fields.add_displacement_transpose(data, &minus_force, w, de);
         // A stiffness moves no momentum.
         if mass_change(point).is_none_or(|m| m == m.map(|_| 0.0)) {
             return;
@@ -1434,7 +1494,7 @@ impl ForwardFlight {
         for (r, x) in change.rates.iter().enumerate() {
             gdot[field::RATE0 + r] = x.eps;
         }
-        fields.add_rate_transpose(data, (&zeros, &gdot), w, de);
+        fields.add_rate_transpose(data, &gdot, w, de);
         for (j, e) in de.iter_mut().enumerate() {
             *e -= w * fields.sv[j] * change.rates[0].re;
         }
