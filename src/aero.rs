@@ -164,7 +164,7 @@ pub fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
 
 /// The apparent-mass energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed
 /// form, with the rates' directions of [`crate::structure::element::rate_directions`].
-pub fn apparent_mass_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
+pub fn apparent_mass_rate_gradient<S: crate::lanes::Kinematic>(
     aero: &AeroSection,
     motion: &SectionMotion<S>,
     directions: &[[Vec3<S>; 3]; 6],
@@ -182,7 +182,7 @@ pub fn apparent_mass_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
 
 /// Normal velocity of the mid-chord and turning rate of the chord, relative to the
 /// rotating frame.
-fn apparent_mass_rates<S: DualNum<Primitive = f64> + Copy>(
+fn apparent_mass_rates<S: crate::lanes::Kinematic>(
     aero: &AeroSection,
     m: &SectionMotion<S>,
 ) -> (S, S) {
@@ -194,7 +194,7 @@ fn apparent_mass_rates<S: DualNum<Primitive = f64> + Copy>(
 /// Momentum and angular momentum about the hub (rotating axes) of the apparent mass:
 /// the air's share of the force summation, whose rate is taken in the rotating frame
 /// because the apparent-mass energy is.
-pub fn apparent_mass_momentum<S: DualNum<Primitive = f64> + Copy>(
+pub fn apparent_mass_momentum<S: crate::lanes::Kinematic>(
     aero: &AeroSection,
     m: &SectionMotion<S>,
 ) -> (Vec3<S>, Vec3<S>) {

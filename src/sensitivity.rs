@@ -187,10 +187,8 @@ pub fn direct_solves(
     let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
     let bases = model.weak_form_linearisation(solution);
     let partials = model.residual_partials_kept(&tangents, solution, &bases);
-    let states = partials
-        .iter()
-        .map(|b| lu.solve(&(-b)).ok_or(SensitivityError::Singular))
-        .collect::<Result<_, _>>()?;
+    let minus: Vec<DVector<f64>> = partials.iter().map(|b| -b).collect();
+    let states = lu.solve_many(&minus).ok_or(SensitivityError::Singular)?;
     Ok(DirectSolves {
         lu,
         tangents,

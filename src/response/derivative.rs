@@ -4,8 +4,9 @@
 //! points. Each design variable then costs products with small matrices at every point
 //! instead of a dual-number pass through the section kinematics. The rates of the
 //! momenta along the motion (which need the kinetic energy's third derivatives) are
-//! linearised once per force-summation point, from their closed forms in hyper-dual
-//! numbers; only a point whose mass moments a variable moves is evaluated along it.
+//! linearised once per force-summation point, from their closed forms in many-direction
+//! hyper-dual numbers; only a point whose mass moments a variable moves is evaluated
+//! along it.
 //!
 //! A design variable changes the data of every point (the modes and the stretched
 //! equilibrium) and the section of its element's points (its mass moments or
@@ -19,7 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::{DMatrix, DVector, SMatrix};
-use num_dual::{Dual, Dual64, DualSVec64, DualVec, HyperDual64};
+use num_dual::{Dual, Dual64, DualSVec64, DualVec};
 
 use super::{
     AccelerationAt, BladeLoadsAt, Body, DesignTangent, ForwardFlight, LOAD_VARS, LOCALS,
@@ -27,6 +28,7 @@ use super::{
 };
 use crate::aero;
 use crate::flight::{TRIM_VARIABLES, Trim};
+use crate::lanes::HyperDualLanes;
 use crate::structure::element::{self, FIELDS, MassMoments, field};
 
 /// The fields at a point of a design tangent along the motion, and their derivatives
@@ -391,6 +393,26 @@ const ACTIVE: [usize; 35] = {
     }
     out
 };
+
+/// The kinetic variables the momenta are linearised along: all but the pitch and pitch
+/// rate, whose columns are the twist's and twist rate's.
+const SEED_VARIABLES: [usize; SEEDS] = {
+    let mut out = [0; SEEDS];
+    let (mut i, mut j) = (0, 0);
+    while i < element::KINETIC_VARIABLES.len() {
+        let slot = element::KINETIC_VARIABLES[i];
+        if slot != element::PITCH && slot != element::PITCH_RATE {
+            out[j] = slot;
+            j += 1;
+        }
+        i += 1;
+    }
+    assert!(j == SEEDS);
+    out
+};
+
+/// How many [`SEED_VARIABLES`] there are.
+const SEEDS: usize = element::KINETIC_VARIABLES.len() - 2;
 
 /// The kinetic energy's gradient in the six rates and the section momenta of a point.
 struct Momenta<S> {
@@ -997,8 +1019,9 @@ impl ForwardFlight {
     ///
     /// The rates of the momenta along the motion (the kinetic energy's gradient in the
     /// rates for the equations of motion, the section momenta for the root loads) are
-    /// differentiated in the fields and locals by one hyper-dual evaluation of their
-    /// closed forms per kinetic variable (ε₁ along it, ε₂ along the motion); the field
+    /// differentiated in the fields and locals by one evaluation of their closed forms
+    /// in many-direction hyper-dual numbers ([`crate::lanes`]: an ε₁ per kinetic
+    /// variable, ε₂ along the motion); the field
     /// forces' Jacobian comes from the kinetic Hessian kept by the accelerations, the
     /// closed-form elastic gradient in dual numbers and the airloads' Jacobian kept by
     /// the blade loads.
@@ -1089,9 +1112,8 @@ impl ForwardFlight {
             fields.fill_plain(lifted, &state);
             fields.plain()
         };
-        // One hyper-dual evaluation per kinetic variable: ε₁ along the variable, ε₂ along
-        // the motion, so ε₁ε₂ is the rate's derivative (plain hyper-dual numbers are cheap
-        // to copy, where vectors of derivatives are not).
+        // One many-direction hyper-dual evaluation: ε₁ along each kinetic variable (its
+        // lane), ε₂ along the motion, so ε₁ε₂ is the rate's derivative.
         let slot_value = |slot: usize| match slot {
             element::PITCH => (l[0], ldot[0]),
             element::PITCH_RATE => (l[1], ldot[1]),
@@ -1099,63 +1121,54 @@ impl ForwardFlight {
         };
         // The section turns with θ + φ and at θ̇ + φ̇ and is otherwise blind to the pitch:
         // the pitch's and pitch rate's columns are the twist's and twist rate's.
-        let seeds: Vec<usize> = element::KINETIC_VARIABLES
-            .into_iter()
-            .filter(|&slot| slot != element::PITCH && slot != element::PITCH_RATE)
-            .collect();
+        let seeds = SEED_VARIABLES;
         let evaluation_of = |slot: usize| match slot {
             element::PITCH => field::PHI,
             element::PITCH_RATE => field::RATE0 + 5,
             i => i,
         };
-        let evaluations: Vec<Momenta<HyperDual64>> = seeds
-            .iter()
-            .map(|&seed| {
-                let h = |slot: usize| {
-                    let (v, r) = slot_value(slot);
-                    HyperDual64::new(v, if slot == seed { 1.0 } else { 0.0 }, r, 0.0)
-                };
-                // The pitch and pitch rate plain: their columns are taken from φ and φ̇.
-                let fields: [HyperDual64; FIELDS] = std::array::from_fn(h);
-                let (pitch, pitch_rate) =
-                    (slot_value(element::PITCH), slot_value(element::PITCH_RATE));
-                let station = self.station(
-                    point,
-                    HyperDual64::new(pitch.0, 0.0, pitch.1, 0.0),
-                    HyperDual64::new(pitch_rate.0, 0.0, pitch_rate.1, 0.0),
-                );
-                self.momenta(point, &fields, &station, HyperDual64::from, true)
-            })
-            .collect();
-        // Each variable's evaluation, looked up once.
-        let mut index = [0; element::VARS];
+        // One evaluation with a first direction per seed (its lane) and the motion as the
+        // second direction; each lane then reads as that seed's hyper-dual evaluation.
+        type Lanes = HyperDualLanes<SEEDS>;
+        let fields: [Lanes; FIELDS] = std::array::from_fn(|slot| {
+            let (v, r) = slot_value(slot);
+            let lane = seeds.iter().position(|&s| s == slot).unwrap_or(SEEDS);
+            Lanes::variable(v, lane, r)
+        });
+        // The pitch and pitch rate plain: their columns are taken from φ and φ̇.
+        let along = |(v, r): (f64, f64)| Lanes::variable(v, SEEDS, r);
+        let station = self.station(
+            point,
+            along(slot_value(element::PITCH)),
+            along(slot_value(element::PITCH_RATE)),
+        );
+        let momenta = self.momenta(point, &fields, &station, Lanes::from, true);
+        // Each variable's lane, looked up once.
+        let mut lane = [0; element::VARS];
         for slot in element::KINETIC_VARIABLES {
             let seed = evaluation_of(slot);
-            index[slot] = seeds
+            lane[slot] = seeds
                 .iter()
                 .position(|&s| s == seed)
                 .expect("a seeded variable");
         }
-        let evaluation = |slot: usize| &evaluations[index[slot]];
         // ∂/∂y of a value, and of its rate along the motion: a variable's slot is its
         // place in y (the pitch and pitch rate follow the fields in both, see ACTIVE).
-        let value_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
+        let value_row = |x: &Lanes| -> [f64; Y] {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
-                row[slot] = get(evaluation(slot)).eps1;
+                row[slot] = x.eps1[lane[slot]];
             }
             row
         };
-        let rate_row = |get: &dyn Fn(&Momenta<HyperDual64>) -> HyperDual64| -> [f64; Y] {
+        let rate_row = |x: &Lanes| -> [f64; Y] {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
-                let x = get(evaluation(slot));
-                row[slot] = x.eps1eps2;
-                row[RATES + slot] = x.eps1;
+                row[slot] = x.eps1eps2[lane[slot]];
+                row[RATES + slot] = x.eps1[lane[slot]];
             }
             row
         };
-        let momenta = &evaluations[0];
         // The field forces' Jacobian: kinetic Hessian, minus the elastic one, plus the
         // airloads'.
         let mut d_force = [[0.0; Y]; FIELDS];
@@ -1195,23 +1208,14 @@ impl ForwardFlight {
         // ∂L/∂y = w [∂f_aero/∂y − k × ∂P/∂y − ∂Ṗ/∂y − ∂ṗ_am/∂y], forces then moments.
         let mut d_loads = [[0.0; Y]; 6];
         for block in 0..2 {
-            let own = |e: &Momenta<HyperDual64>, i: usize| {
-                if block == 0 {
-                    e.linear[i]
-                } else {
-                    e.angular[i]
-                }
+            let (own, air) = if block == 0 {
+                (&momenta.linear, &momenta.linear_am)
+            } else {
+                (&momenta.angular, &momenta.angular_am)
             };
-            let air = |e: &Momenta<HyperDual64>, i: usize| {
-                if block == 0 {
-                    e.linear_am[i]
-                } else {
-                    e.angular_am[i]
-                }
-            };
-            let values = [value_row(&|e| own(e, 0)), value_row(&|e| own(e, 1))];
+            let values = [value_row(&own[0]), value_row(&own[1])];
             for i in 0..3 {
-                let (own_rate, air_rate) = (rate_row(&|e| own(e, i)), rate_row(&|e| air(e, i)));
+                let (own_rate, air_rate) = (rate_row(&own[i]), rate_row(&air[i]));
                 for y in 0..Y {
                     let aero = if y < LOAD_VARS {
                         kept.jacobian[(3 * block + i, y)]
@@ -1234,8 +1238,8 @@ impl ForwardFlight {
         // The kinetic bases' gradients are the evaluations' first directional derivatives.
         let mut bases = [nalgebra::SVector::<f64, { element::VARS }>::zeros(); 4];
         for slot in element::KINETIC_VARIABLES {
-            for (b, x) in bases.iter_mut().zip(&evaluation(slot).bases) {
-                b[slot] = x.eps1;
+            for (b, x) in bases.iter_mut().zip(&momenta.bases) {
+                b[slot] = x.eps1[lane[slot]];
             }
         }
         // The accelerations' share Q ∂E/∂y, with ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y
@@ -1262,11 +1266,11 @@ impl ForwardFlight {
             }
         };
         for r in 0..6 {
-            let rate_row = rate_row(&|e| e.rates[r]);
+            let rate_row = rate_row(&momenta.rates[r]);
             add(folded(&|j| map.dv[(field::RATE0 + r, j)]), &rate_row);
         }
         // The field forces and G_u̇ depend on the fields and locals, not their rates.
-        let g0_row = value_row(&|e| e.rates[0]);
+        let g0_row = value_row(&momenta.rates[0]);
         add(folded(&|j| -plain.sv[j]), &g0_row[..LOAD_VARS]);
         for (i, row) in d_force.iter().enumerate() {
             if (0..m).any(|j| map.dp[(i, j)] != 0.0) {
@@ -1286,7 +1290,7 @@ impl ForwardFlight {
 
     /// The kinetic energy's gradient in the rates and the section momenta (with the
     /// apparent mass's, where `air`) of a point, in any number type.
-    fn momenta<S: num_dual::DualNum<Primitive = f64> + Copy, T: super::Real>(
+    fn momenta<S: crate::lanes::Kinematic, T: super::Real>(
         &self,
         point: &SpatialPoint<T>,
         fields: &[S; FIELDS],
@@ -1316,7 +1320,7 @@ impl ForwardFlight {
         if let (Some(a), true) = (&airfoil, air) {
             let am = aero::apparent_mass_rate_gradient(a, &motion, &directions);
             for (g, x) in out.rates.iter_mut().zip(am) {
-                *g += x;
+                *g = *g + x;
             }
             (out.linear_am, out.angular_am) = aero::apparent_mass_momentum(a, &motion);
         }

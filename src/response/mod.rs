@@ -1223,7 +1223,7 @@ impl ForwardFlight {
             .map(|x| x.eps)
     }
 
-    fn station<S: DualNum<Primitive = f64> + Copy, T: Real>(
+    fn station<S: crate::lanes::Kinematic, T: Real>(
         &self,
         point: &SpatialPoint<T>,
         pitch: S,
@@ -2169,6 +2169,20 @@ impl Factorised {
         let x = self.lu.solve(&rhs);
         let out = DVector::from_fn(self.n, |i, _| x[(i, 0)]);
         out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+
+    /// Solves J x = b for each b at once (one pass over the factors for all of them);
+    /// `None` if a result is not finite.
+    pub fn solve_many(&self, bs: &[DVector<f64>]) -> Option<Vec<DVector<f64>>> {
+        use faer::linalg::solvers::Solve;
+        let rhs = faer::Mat::from_fn(self.n, bs.len(), |i, j| bs[j][i]);
+        let x = self.lu.solve(&rhs);
+        let out: Vec<_> = (0..bs.len())
+            .map(|j| DVector::from_fn(self.n, |i, _| x[(i, j)]))
+            .collect();
+        out.iter()
+            .all(|v| v.iter().all(|x| x.is_finite()))
+            .then_some(out)
     }
 
     /// Solves Jᵀ x = b (the adjoint); `None` if the result is not finite.

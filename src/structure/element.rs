@@ -17,6 +17,7 @@
 //! mass, gyroscopic and stiffness matrices, the nonlinear forces of the response and
 //! every design derivative consistent with one energy expression.
 
+use crate::lanes::Kinematic;
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual2Vec, Dual64, DualNum, hessian};
 
@@ -242,17 +243,13 @@ pub struct Station<T> {
 pub type Vec3<S> = [S; 3];
 
 /// Dot product.
-pub fn dot<S: DualNum<Primitive = f64> + Copy>(a: &Vec3<S>, b: &Vec3<S>) -> S {
+pub fn dot<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Velocity in the rotating hub frame of a vector field X given in the preconed blade
 /// frame: P Ẋ + Ω k × (P X).
-fn hub_velocity<S: DualNum<Primitive = f64> + Copy>(
-    x: &Vec3<S>,
-    xdot: &Vec3<S>,
-    station: &Station<S>,
-) -> Vec3<S> {
+fn hub_velocity<S: Kinematic>(x: &Vec3<S>, xdot: &Vec3<S>, station: &Station<S>) -> Vec3<S> {
     let px = precone(x, station);
     let pxd = precone(xdot, station);
     let om = station.rotation;
@@ -289,10 +286,7 @@ pub struct SectionMotion<S> {
 }
 
 /// The section's motion from the fields and the station.
-pub fn section_motion<S: DualNum<Primitive = f64> + Copy>(
-    f: &[S; FIELDS],
-    station: &Station<S>,
-) -> SectionMotion<S> {
+pub fn section_motion<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> SectionMotion<S> {
     use field::*;
     let theta = station.pitch + f[PHI];
     let (s1, c1) = (theta.sin(), theta.cos());
@@ -329,7 +323,7 @@ pub fn section_motion<S: DualNum<Primitive = f64> + Copy>(
 }
 
 /// A blade-frame vector in the rotating hub frame: tilted up by the precone.
-fn precone<S: DualNum<Primitive = f64> + Copy>(x: &Vec3<S>, station: &Station<S>) -> Vec3<S> {
+fn precone<S: Kinematic>(x: &Vec3<S>, station: &Station<S>) -> Vec3<S> {
     if station.precone == 0.0 {
         return *x;
     }
@@ -361,7 +355,7 @@ pub fn kinetic_energy<S: DualNum<Primitive = f64> + Copy>(
 
 /// The kinetic energy per unit of each mass moment (mass, first, chordwise and flapwise
 /// second moment): the energy is linear in the moments, T = Σ moment × basis.
-pub fn kinetic_bases<S: DualNum<Primitive = f64> + Copy>(m: &SectionMotion<S>) -> [S; 4] {
+pub fn kinetic_bases<S: Kinematic>(m: &SectionMotion<S>) -> [S; 4] {
     [
         dot(&m.v0, &m.v0) * 0.5,
         dot(&m.v0, &m.va),
@@ -408,10 +402,7 @@ pub fn kinetic_basis_gradients(
 /// of a and b, in hub axes. The velocities are linear in the rates, so these depend on the
 /// displacements only; they are what turns the kinetic energy's quadratic form into its
 /// gradient in the rates in closed form.
-pub fn rate_directions<S: DualNum<Primitive = f64> + Copy>(
-    f: &[S; FIELDS],
-    station: &Station<S>,
-) -> [[Vec3<S>; 3]; 6] {
+pub fn rate_directions<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> [[Vec3<S>; 3]; 6] {
     use field::*;
     let theta = station.pitch + f[PHI];
     let (s1, c1) = (theta.sin(), theta.cos());
@@ -438,7 +429,7 @@ pub fn rate_directions<S: DualNum<Primitive = f64> + Copy>(
 /// The kinetic energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed form
 /// from the section motion: ∂T/∂ḟ_r = Σ (∂V/∂ḟ_r)·(∂T/∂V) over the velocities v₀, v_a, v_b
 /// of [`kinetic_energy`]. Linear in the mass moments, like the energy.
-pub fn kinetic_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
+pub fn kinetic_rate_gradient<S: Kinematic>(
     m: &SectionMotion<S>,
     directions: &[[Vec3<S>; 3]; 6],
     moments: &MassMoments<S>,
@@ -457,7 +448,7 @@ pub fn kinetic_rate_gradient<S: DualNum<Primitive = f64> + Copy>(
 
 /// Linear momentum ∫ρV dA and angular momentum about the hub centre ∫ρ r × V dA per unit
 /// length (or of a point mass), inertial, in rotating axes: what force summation needs.
-pub fn momentum<S: DualNum<Primitive = f64> + Copy>(
+pub fn momentum<S: Kinematic>(
     m: &SectionMotion<S>,
     moments: &MassMoments<S>,
 ) -> (Vec3<S>, Vec3<S>) {
@@ -474,7 +465,7 @@ pub fn momentum<S: DualNum<Primitive = f64> + Copy>(
 }
 
 /// Cross product.
-pub fn cross<S: DualNum<Primitive = f64> + Copy>(a: &Vec3<S>, b: &Vec3<S>) -> Vec3<S> {
+pub fn cross<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> Vec3<S> {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
