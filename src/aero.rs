@@ -30,7 +30,7 @@ use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 
 use crate::problem::{InflowModel, Problem};
-use crate::structure::element::{SectionMotion, Vec3, cross, dot};
+use crate::structure::element::{SectionMotion, Vec3, cross, dot, per_rate, vector};
 
 /// Aerodynamic constants of a section, non-dimensional.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -107,9 +107,9 @@ pub fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     precone: f64,
 ) -> SectionLoads<S> {
     let m = motion;
-    let w: Vec3<S> = std::array::from_fn(|i| air[i] - m.v0[i]);
+    let w: Vec3<S> = vector(|i| air[i] - m.v0[i]);
     let eta34 = aero.three_quarter_chord();
-    let w34: Vec3<S> = std::array::from_fn(|i| w[i] - m.va[i] * eta34);
+    let w34: Vec3<S> = vector(|i| w[i] - m.va[i] * eta34);
     let w_a = dot(&w, &m.a);
     let w_b = dot(&w34, &m.b);
     let w_r = dot(&w, &m.e1);
@@ -129,10 +129,9 @@ pub fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     let half_chord = 0.5 * aero.chord;
     let moment = speed2 * (q * aero.chord * aero.moment) + normal_circulatory * aero.ac_offset
         - tangential * alpha_rate * (aero.apparent_mass * (0.5 - aero.theodorsen_a()) * half_chord);
-    let force: Vec3<S> =
-        std::array::from_fn(|i| m.a[i] * chordwise + m.b[i] * normal + m.e1[i] * radial);
+    let force: Vec3<S> = vector(|i| m.a[i] * chordwise + m.b[i] * normal + m.e1[i] * radial);
     let r_cross_f = cross(&m.r0, &force);
-    let hub_moment: Vec3<S> = std::array::from_fn(|i| r_cross_f[i] + m.e1[i] * moment);
+    let hub_moment: Vec3<S> = vector(|i| r_cross_f[i] + m.e1[i] * moment);
     // Virtual work F·δr₀ + M δφ, with δr₀ in the hub frame the preconed blade-frame
     // displacement: the blade-frame force components are Pᵀ F.
     let (sb, cb) = (precone.sin(), precone.cos());
@@ -172,9 +171,9 @@ pub fn apparent_mass_rate_gradient<S: crate::lanes::Kinematic>(
     let (normal, rotation) = apparent_mass_rates(aero, motion);
     let mid = aero.mid_chord();
     let spin = aero.chord * aero.chord / 32.0;
-    std::array::from_fn(|r| {
+    per_rate(|r| {
         let [d0, da, _] = &directions[r];
-        let d_mid: Vec3<S> = std::array::from_fn(|i| d0[i] + da[i] * mid);
+        let d_mid: Vec3<S> = vector(|i| d0[i] + da[i] * mid);
         (normal * dot(&d_mid, &motion.b) + rotation * dot(da, &motion.b) * spin)
             * aero.apparent_mass
     })
@@ -187,7 +186,7 @@ fn apparent_mass_rates<S: crate::lanes::Kinematic>(
     m: &SectionMotion<S>,
 ) -> (S, S) {
     let mid = aero.mid_chord();
-    let v_mid: Vec3<S> = std::array::from_fn(|i| m.r0_rate[i] + m.a_rate[i] * mid);
+    let v_mid: Vec3<S> = vector(|i| m.r0_rate[i] + m.a_rate[i] * mid);
     (dot(&v_mid, &m.b), dot(&m.a_rate, &m.b))
 }
 
@@ -201,11 +200,11 @@ pub fn apparent_mass_momentum<S: crate::lanes::Kinematic>(
     let (normal, rotation) = apparent_mass_rates(aero, m);
     let mid = aero.mid_chord();
     let p_normal = normal * aero.apparent_mass;
-    let linear: Vec3<S> = std::array::from_fn(|i| m.b[i] * p_normal);
-    let r_mid: Vec3<S> = std::array::from_fn(|i| m.r0[i] + m.a[i] * mid);
+    let linear: Vec3<S> = vector(|i| m.b[i] * p_normal);
+    let r_mid: Vec3<S> = vector(|i| m.r0[i] + m.a[i] * mid);
     let arm = cross(&r_mid, &linear);
     let spin = rotation * (aero.apparent_mass * aero.chord * aero.chord / 32.0);
-    let angular: Vec3<S> = std::array::from_fn(|i| arm[i] + m.e1[i] * spin);
+    let angular: Vec3<S> = vector(|i| arm[i] + m.e1[i] * spin);
     (linear, angular)
 }
 

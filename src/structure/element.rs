@@ -242,6 +242,20 @@ pub struct Station<T> {
 /// A 3-vector.
 pub type Vec3<S> = [S; 3];
 
+/// The 3-vector of components `f(0)`, `f(1)`, `f(2)`. Written out, where
+/// `std::array::from_fn` moves each component through memory: the kinematics run in
+/// number types of hundreds of bytes ([`crate::lanes`]).
+#[inline(always)]
+pub fn vector<S>(f: impl Fn(usize) -> S) -> Vec3<S> {
+    [f(0), f(1), f(2)]
+}
+
+/// The six rates' entries `f(0)`, …, `f(5)`, written out as [`vector`].
+#[inline(always)]
+pub fn per_rate<S>(f: impl Fn(usize) -> S) -> [S; 6] {
+    [f(0), f(1), f(2), f(3), f(4), f(5)]
+}
+
 /// Dot product.
 pub fn dot<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -322,7 +336,9 @@ pub fn section_motion<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> Se
     }
 }
 
-/// A blade-frame vector in the rotating hub frame: tilted up by the precone.
+/// A blade-frame vector in the rotating hub frame: tilted up by the precone. (Inlined:
+/// at zero precone the copy it returns then costs nothing.)
+#[inline(always)]
 fn precone<S: Kinematic>(x: &Vec3<S>, station: &Station<S>) -> Vec3<S> {
     if station.precone == 0.0 {
         return *x;
@@ -435,12 +451,11 @@ pub fn kinetic_rate_gradient<S: Kinematic>(
     moments: &MassMoments<S>,
 ) -> [S; 6] {
     // ∂T/∂v₀, ∂T/∂v_a, ∂T/∂v_b.
-    let p0: Vec3<S> = std::array::from_fn(|i| moments.mass * m.v0[i] + moments.first * m.va[i]);
-    let pa: Vec3<S> =
-        std::array::from_fn(|i| moments.first * m.v0[i] + moments.chordwise * m.va[i]);
+    let p0: Vec3<S> = vector(|i| moments.mass * m.v0[i] + moments.first * m.va[i]);
+    let pa: Vec3<S> = vector(|i| moments.first * m.v0[i] + moments.chordwise * m.va[i]);
     let pb: Vec3<S> = m.vb.map(|x| x * moments.flapwise);
     // By reference: mapping the array by value would copy all of it first.
-    std::array::from_fn(|r| {
+    per_rate(|r| {
         let [d0, da, db] = &directions[r];
         dot(d0, &p0) + dot(da, &pa) + dot(db, &pb)
     })
@@ -452,10 +467,10 @@ pub fn momentum<S: Kinematic>(
     m: &SectionMotion<S>,
     moments: &MassMoments<S>,
 ) -> (Vec3<S>, Vec3<S>) {
-    let linear: Vec3<S> = std::array::from_fn(|i| moments.mass * m.v0[i] + moments.first * m.va[i]);
+    let linear: Vec3<S> = vector(|i| moments.mass * m.v0[i] + moments.first * m.va[i]);
     let (r0_v0, r0_va) = (cross(&m.r0, &m.v0), cross(&m.r0, &m.va));
     let (a_v0, a_va, b_vb) = (cross(&m.a, &m.v0), cross(&m.a, &m.va), cross(&m.b, &m.vb));
-    let angular: Vec3<S> = std::array::from_fn(|i| {
+    let angular: Vec3<S> = vector(|i| {
         moments.mass * r0_v0[i]
             + moments.first * (r0_va[i] + a_v0[i])
             + moments.chordwise * a_va[i]
