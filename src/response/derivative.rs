@@ -1130,11 +1130,14 @@ impl ForwardFlight {
         // One evaluation with a first direction per seed (its lane) and the motion as the
         // second direction; each lane then reads as that seed's hyper-dual evaluation.
         type Lanes = HyperDualLanes<SEEDS>;
-        let fields: [Lanes; FIELDS] = std::array::from_fn(|slot| {
-            let (v, r) = slot_value(slot);
-            let lane = seeds.iter().position(|&s| s == slot).unwrap_or(SEEDS);
-            Lanes::variable(v, lane, r)
-        });
+        // Set in place: built by std::array::from_fn, each would be moved through memory.
+        let mut fields = [Lanes::constant(0.0); FIELDS];
+        for (slot, x) in fields.iter_mut().enumerate() {
+            (x.re, x.eps2) = slot_value(slot);
+        }
+        for (lane, &slot) in seeds.iter().enumerate() {
+            fields[slot].eps1[lane] = 1.0;
+        }
         // The pitch and pitch rate plain: their columns are taken from φ and φ̇.
         let along = |(v, r): (f64, f64)| Lanes::variable(v, SEEDS, r);
         let station = self.station(
