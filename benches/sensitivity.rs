@@ -1,8 +1,10 @@
 //! The paper's Fig. 4 measured here: the time for the derivatives of every output with
 //! respect to 1, 5, 10, 20 and 30 design variables by central differences, the direct
 //! and the adjoint method, in one run, with the ratios. Medians of 5 interleaved runs of
-//! one analysis and the analytic methods (which include their own analysis); one run
-//! each for the finite differences (which repeat 2n analyses).
+//! one analysis, the analytic methods (which include their own analysis) and the direct
+//! method's derivatives alone, from an analysis already run (`analytic_from`, what the
+//! optimiser pays for a gradient); one run each for the finite differences (which repeat
+//! 2n analyses).
 //!
 //! Run with `cargo bench --bench sensitivity`. For profiling,
 //! `cargo bench --bench sensitivity -- phases` prints only the phase table (medians of
@@ -35,9 +37,9 @@ fn main() {
         return;
     }
     println!(
-        "| design variables | analysis | central differences | direct | adjoint | FD / direct | FD / (direct − analysis) | (direct − analysis) / analysis |"
+        "| design variables | analysis | central differences | direct | adjoint | derivatives alone | FD / direct | FD / derivatives alone | derivatives alone / analysis |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for n in [1, 5, 10, 20, 30] {
         let mut p = base.clone();
         p.design_variables = all[..n].iter().map(|v| v.spec()).collect();
@@ -52,7 +54,9 @@ fn main() {
         // The machine is shared: the analysis, direct and adjoint runs are interleaved so
         // that each ratio compares runs made under the same load.
         let runs = 5;
-        let mut samples = (Vec::new(), Vec::new(), Vec::new());
+        let analysed = rotoropt::analysis::Analysis::run(&p, &settings).unwrap();
+        let variables = p.design_variables();
+        let mut samples = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..runs {
             samples.0.push(time(&|| {
                 rotoropt::analysis::Analysis::run(&p, &settings).unwrap();
@@ -63,20 +67,22 @@ fn main() {
             samples.2.push(time(&|| {
                 sensitivity::analytic(&p, Method::Adjoint, &settings).unwrap();
             }));
+            samples.3.push(time(&|| {
+                sensitivity::analytic_from(&analysed, &variables, Method::Direct, &[0.0]).unwrap();
+            }));
         }
-        let (analysis, direct, adjoint) = (median(samples.0), median(samples.1), median(samples.2));
-        // The analytic methods include their own analysis; what the derivatives add is
-        // the rest.
-        let beyond = direct.as_secs_f64() - analysis.as_secs_f64();
+        let [analysis, direct, adjoint, alone] =
+            [samples.0, samples.1, samples.2, samples.3].map(|s| median(s).as_secs_f64());
         println!(
-            "| {n} | {:.0} ms | {:.2} s | {:.2} s | {:.2} s | {:.1} | {:.0} | {:.2} |",
-            analysis.as_secs_f64() * 1e3,
+            "| {n} | {:.0} ms | {:.2} s | {:.2} s | {:.2} s | {:.1} ms | {:.1} | {:.0} | {:.2} |",
+            analysis * 1e3,
             fd.as_secs_f64(),
-            direct.as_secs_f64(),
-            adjoint.as_secs_f64(),
-            fd.as_secs_f64() / direct.as_secs_f64(),
-            fd.as_secs_f64() / beyond,
-            beyond / analysis.as_secs_f64()
+            direct,
+            adjoint,
+            alone * 1e3,
+            fd.as_secs_f64() / direct,
+            fd.as_secs_f64() / alone,
+            alone / analysis
         );
     }
     phases(&base, &settings, 5, None);

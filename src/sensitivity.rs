@@ -218,6 +218,21 @@ pub fn analytic_at(
         return Err(SensitivityError::NoDesignVariables);
     }
     let analysis = Analysis::run(problem, settings)?;
+    analytic_from(&analysis, &variables, method, azimuths_deg)
+}
+
+/// [`analytic_at`] from a trimmed analysis already run (of the problem whose design
+/// variables `variables` are): the derivatives alone, for a caller that has the
+/// analysis anyway (the optimiser evaluates a design before it asks for its gradients).
+pub fn analytic_from(
+    analysis: &Analysis,
+    variables: &[DesignVariable],
+    method: Method,
+    azimuths_deg: &[f64],
+) -> Result<Sensitivities, SensitivityError> {
+    if variables.is_empty() {
+        return Err(SensitivityError::NoDesignVariables);
+    }
     let model = &analysis.model;
     let solution = &analysis.solution;
     let m = model.modes_kept();
@@ -228,7 +243,7 @@ pub fn analytic_at(
         tangents,
         partials,
         states,
-    } = direct_solves(&analysis, &variables)?;
+    } = direct_solves(analysis, variables)?;
 
     let mut outputs: Vec<(String, Linearised)> = Vec::new();
     let zero_design = vec![0.0; variables.len()];

@@ -85,6 +85,41 @@ fn rotor_problem_gradients_match_central_differences() {
     assert_gradients_match_central_differences(&small_problem());
 }
 
+/// The gradients at the design evaluated last come from that evaluation's trimmed
+/// analyses (the optimiser asks for them where it has just evaluated): the same numbers
+/// as from analyses of their own, with no analysis run; at another design they are its
+/// own again.
+#[test]
+fn gradients_reuse_the_evaluated_designs_analyses() {
+    let p = small_problem();
+    let mut fresh = RotorProblem::new(&p).unwrap();
+    let x = fresh.start_values();
+    let before = fresh.analyses;
+    let alone = fresh.gradients(&x).unwrap();
+    let own = fresh.analyses - before;
+    // The forward-flight condition and the hover stability case each trim once.
+    assert_eq!(own, 2, "the gradients alone run their own analyses");
+    let mut reusing = RotorProblem::new(&p).unwrap();
+    reusing.evaluate(&x).unwrap();
+    let before = reusing.analyses;
+    let reused = reusing.gradients(&x).unwrap();
+    assert_eq!(
+        reusing.analyses, before,
+        "no analysis beyond the evaluation's"
+    );
+    assert_eq!(reused.objective, alone.objective);
+    assert_eq!(reused.inequality, alone.inequality);
+    // Evaluated elsewhere last: the gradients at x are x's, from analyses of their own.
+    let mut y = x.clone();
+    y[0] += 0.1 * p.design_variables()[0].scale;
+    reusing.evaluate(&y).unwrap();
+    let before = reusing.analyses;
+    let again = reusing.gradients(&x).unwrap();
+    assert_eq!(reusing.analyses - before, own);
+    assert_eq!(again.objective, alone.objective);
+    assert_eq!(again.inequality, alone.inequality);
+}
+
 /// Two flight conditions other than the problem's own, weighted 2:1.
 fn two_conditions(mut p: Problem) -> Problem {
     p.optimization.as_mut().unwrap().flight_conditions = vec![

@@ -16,6 +16,8 @@ pub use constraints::{Constraint, Damping, Reference, StabilityCase};
 pub use driver::{Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, run};
 pub use report::{ConditionSummary, ConstraintValue, LoadChange, Summary};
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Analysis;
@@ -102,8 +104,20 @@ pub struct RotorProblem {
     newton: NewtonSettings,
     gradients: GradientMethod,
     /// Trimmed analyses run (a finite-difference gradient counts its 2n + 1, an exact
-    /// one counts 1), for the history.
+    /// one 1 unless the design's evaluation left its analyses), for the history.
     pub analyses: usize,
+    /// The trimmed analyses of the design evaluated last: the optimiser asks for the
+    /// gradients where it has just evaluated, and the exact derivatives need nothing
+    /// from the analysis but the analysis.
+    evaluated: Option<Evaluated>,
+}
+
+/// The trimmed analyses of one design: one per flight condition, and one per stability
+/// case that has its own.
+struct Evaluated {
+    x: Vec<f64>,
+    conditions: Vec<Analysis>,
+    stability: BTreeMap<StabilityCase, Analysis>,
 }
 
 /// The flights of the objective with their weights: the problem's own flight unless
@@ -176,6 +190,7 @@ impl RotorProblem {
             },
             newton,
             gradients: GradientMethod::Analytic,
+            evaluated: None,
         })
     }
 
@@ -282,12 +297,14 @@ impl RotorProblem {
     /// The damping ratios of the stability cases the constraints need, at the design
     /// `problem` (the first condition's flight, whose trimmed analysis may be given);
     /// with their gradients if `gradients` (exact, or central differences with the
-    /// finite-difference method).
+    /// finite-difference method). The analyses of the cases with their own flight are
+    /// taken from `kept` where there, and left there when run for the values.
     fn damping(
         &mut self,
         problem: &Problem,
         analysis: Option<&Analysis>,
         gradients: bool,
+        kept: &mut BTreeMap<StabilityCase, Analysis>,
     ) -> Result<Damping, EvaluationError> {
         let fail = |e: &dyn std::fmt::Display| EvaluationError::new(e.to_string());
         let mut damping = Damping::new();
@@ -297,10 +314,26 @@ impl RotorProblem {
             let outputs = if gradients {
                 match self.gradients {
                     GradientMethod::Analytic => {
-                        self.analyses += 1;
-                        stability::sensitivity::damping_sensitivities(&p, &self.newton, steps)
-                            .map_err(|e| fail(&e))?
-                            .outputs()
+                        let own = match (case.0, analysis) {
+                            (StabilityFlight::ForwardFlight, Some(a)) => Some(a),
+                            _ => kept.get(&case),
+                        };
+                        let sensitivities = match own {
+                            Some(a) => stability::sensitivity::damping_sensitivities_from(
+                                a,
+                                &self.variables,
+                                steps,
+                            ),
+                            None => {
+                                self.analyses += 1;
+                                stability::sensitivity::damping_sensitivities(
+                                    &p,
+                                    &self.newton,
+                                    steps,
+                                )
+                            }
+                        };
+                        sensitivities.map_err(|e| fail(&e))?.outputs()
                     }
                     GradientMethod::FiniteDifference { relative_step } => {
                         self.analyses += 2 * self.variables.len() + 1;
@@ -321,13 +354,12 @@ impl RotorProblem {
                     }
                 }
             } else {
-                let computed;
                 let own = match (case.0, analysis) {
                     (StabilityFlight::ForwardFlight, Some(a)) => a,
                     _ => {
                         self.analyses += 1;
-                        computed = Analysis::run(&p, &self.newton).map_err(|e| fail(&e))?;
-                        &computed
+                        let computed = Analysis::run(&p, &self.newton).map_err(|e| fail(&e))?;
+                        kept.entry(case).insert_entry(computed).into_mut()
                     }
                 };
                 stability::sensitivity::output_values(&stability::stability(own, steps, false))
@@ -348,14 +380,23 @@ impl RotorProblem {
         Ok(damping)
     }
 
-    /// Sensitivities of the design in one condition, by the chosen method.
-    fn sensitivities(&mut self, problem: &Problem) -> Result<Sensitivities, EvaluationError> {
+    /// Sensitivities of the design in one condition, by the chosen method; the exact ones
+    /// from the condition's analysis where given.
+    fn sensitivities(
+        &mut self,
+        problem: &Problem,
+        analysis: Option<&Analysis>,
+    ) -> Result<Sensitivities, EvaluationError> {
         let fail = |e: sensitivity::SensitivityError| EvaluationError::new(e.to_string());
         match self.gradients {
-            GradientMethod::Analytic => {
-                self.analyses += 1;
-                sensitivity::analytic(problem, Method::Direct, &self.newton).map_err(fail)
+            GradientMethod::Analytic => match analysis {
+                Some(a) => sensitivity::analytic_from(a, &self.variables, Method::Direct, &[0.0]),
+                None => {
+                    self.analyses += 1;
+                    sensitivity::analytic(problem, Method::Direct, &self.newton)
+                }
             }
+            .map_err(fail),
             GradientMethod::FiniteDifference { relative_step } => {
                 self.analyses += 2 * self.variables.len() + 1;
                 sensitivity::finite_difference(problem, relative_step, &self.newton, &mut |_, _| {})
@@ -392,6 +433,9 @@ impl NlpProblem for RotorProblem {
     fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
         let mut loads = Vec::with_capacity(self.conditions.len());
         let mut inequality = Vec::new();
+        self.evaluated = None;
+        let mut analyses = Vec::with_capacity(self.conditions.len());
+        let mut stability = BTreeMap::new();
         for i in 0..self.conditions.len() {
             let problem = self.problem_in(x, &self.conditions[i]);
             self.analyses += 1;
@@ -403,14 +447,20 @@ impl NlpProblem for RotorProblem {
             // The constraints are the first condition's (the frequencies depend on the
             // flight only through the reference pitch of the modes).
             if i == 0 {
-                let damping = self.damping(&problem, Some(&analysis), false)?;
+                let damping = self.damping(&problem, Some(&analysis), false, &mut stability)?;
                 inequality = self
                     .constraints
                     .iter()
                     .map(|g| g.value(&problem, &analysis, &damping, &self.reference))
                     .collect::<Result<_, _>>()?;
             }
+            analyses.push(analysis);
         }
+        self.evaluated = Some(Evaluated {
+            x: x.to_vec(),
+            conditions: analyses,
+            stability,
+        });
         Ok(Values {
             objective: self.objective(&loads),
             equality: Vec::new(),
@@ -423,9 +473,12 @@ impl NlpProblem for RotorProblem {
         let nb = self.start.rotor.blades;
         let mut objective = vec![0.0; self.variables.len()];
         let mut inequality = Vec::new();
+        let mut evaluated = self.evaluated.take().filter(|e| e.x == x);
+        let mut no_stability = BTreeMap::new();
         for (i, weight) in wc.iter().enumerate() {
             let problem = self.problem_in(x, &self.conditions[i]);
-            let s = self.sensitivities(&problem)?;
+            let analysis = evaluated.as_ref().map(|e| &e.conditions[i]);
+            let s = self.sensitivities(&problem, analysis)?;
             let c = &self.conditions[i];
             for (k, name) in crate::analysis::COMPONENTS.iter().enumerate() {
                 let output = &s.outputs[&format!("{name}_{nb}p")];
@@ -435,7 +488,11 @@ impl NlpProblem for RotorProblem {
                 }
             }
             if i == 0 {
-                let damping = self.damping(&problem, None, true)?;
+                let (analysis, kept) = match &mut evaluated {
+                    Some(e) => (Some(&e.conditions[0]), &mut e.stability),
+                    None => (None, &mut no_stability),
+                };
+                let damping = self.damping(&problem, analysis, true, kept)?;
                 inequality = self
                     .constraints
                     .iter()
@@ -443,6 +500,7 @@ impl NlpProblem for RotorProblem {
                     .collect::<Result<_, _>>()?;
             }
         }
+        self.evaluated = evaluated;
         Ok(Jacobians {
             objective,
             equality: Vec::new(),

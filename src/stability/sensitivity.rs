@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Exponent, Samples, eigen, exponents, propagate, step_length};
 use crate::analysis::Analysis;
-use crate::problem::Problem;
+use crate::problem::{DesignVariable, Problem};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, DirectSolves, Gradient, SensitivityError};
 use crate::structure::DofKind;
@@ -217,9 +217,22 @@ pub fn damping_sensitivities(
         return Err(SensitivityError::NoDesignVariables.into());
     }
     let analysis = Analysis::run(problem, settings).map_err(SensitivityError::from)?;
-    let solves = sensitivity::direct_solves(&analysis, &variables)?;
+    damping_sensitivities_from(&analysis, &variables, steps)
+}
+
+/// [`damping_sensitivities`] from a trimmed analysis already run (of the problem whose
+/// design variables `variables` are).
+pub fn damping_sensitivities_from(
+    analysis: &Analysis,
+    variables: &[DesignVariable],
+    steps: usize,
+) -> Result<StabilitySensitivities, StabilitySensitivityError> {
+    if variables.is_empty() {
+        return Err(SensitivityError::NoDesignVariables.into());
+    }
+    let solves = sensitivity::direct_solves(analysis, variables)?;
     let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
-    stability_sensitivities(&analysis, &solves, &names, steps, false)
+    stability_sensitivities(analysis, &solves, &names, steps, false)
 }
 
 /// The name of a mode's output, e.g. `damping_ratio_lag_1`.
