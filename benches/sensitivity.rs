@@ -163,9 +163,12 @@ fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Optio
             &motion,
         );
     });
-    time("all the derivatives from the analysis (analytic_from)", &mut || {
-        sensitivity::analytic_from(&analysis, &variables, Method::Direct, &[0.0]).unwrap();
-    });
+    time(
+        "all the derivatives from the analysis (analytic_from)",
+        &mut || {
+            sensitivity::analytic_from(&analysis, &variables, Method::Direct, &[0.0]).unwrap();
+        },
+    );
     time("one analysis", &mut || {
         Analysis::run(problem, settings).unwrap();
     });

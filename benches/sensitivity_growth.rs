@@ -1,9 +1,10 @@
 //! How the cost of the exact design derivatives grows with the discretisation: the
 //! baseline (5 beam elements, 8 modes, 6 quartic time elements, 30 design variables) and
 //! variants with more or fewer beam elements, modes and time elements, one at a time.
-//! For each: one trimmed analysis, and what the derivatives of every output with respect
-//! to all the problem's design variables (the six kinds over every element) add to it by
-//! the direct method. Medians of 5 interleaved runs in one process, single thread.
+//! For each: one trimmed analysis, and the derivatives of every output with respect to
+//! all the problem's design variables (the six kinds over every element) by the direct
+//! method from that analysis (`sensitivity::analytic_from`). Medians of 5 interleaved
+//! runs in one process, single thread.
 //!
 //! Run with `cargo bench --bench sensitivity_growth`.
 
@@ -58,25 +59,26 @@ fn main() {
         ("time elements 8", time_elements(8)),
     ];
     println!(
-        "| case | beam elements | modes | time elements | unknowns | design variables | analysis | derivatives beyond the analysis | per variable | derivatives / analysis |"
+        "| case | beam elements | modes | time elements | unknowns | design variables | analysis | derivatives | per variable | derivatives / analysis |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let runs = 5;
     for (name, p) in cases {
         // Interleaved, so that both medians see the same load on the shared machine.
+        let analysed = Analysis::run(&p, &settings).unwrap();
+        let all = p.design_variables();
         let (mut analyses, mut directs) = (Vec::new(), Vec::new());
         for _ in 0..runs {
             analyses.push(time(&|| {
                 Analysis::run(&p, &settings).unwrap();
             }));
             directs.push(time(&|| {
-                sensitivity::analytic(&p, Method::Direct, &settings).unwrap();
+                sensitivity::analytic_from(&analysed, &all, Method::Direct, &[0.0]).unwrap();
             }));
         }
-        let (analysis, direct) = (median(analyses), median(directs));
-        let model = Analysis::run(&p, &settings).unwrap().model;
-        let variables = p.design_variables().len();
-        let derivatives = direct.saturating_sub(analysis);
+        let (analysis, derivatives) = (median(analyses), median(directs));
+        let model = &analysed.model;
+        let variables = all.len();
         println!(
             "| {name} | {} | {} | {} | {} | {variables} | {:.0} ms | {:.0} ms | {:.1} ms | {:.2} |",
             p.blade.elements.len(),
