@@ -1341,7 +1341,7 @@ impl ForwardFlight {
     /// momenta's dependence on p̈ (∂P/∂ṗ, from the blade loads) for δp̈. For the change
     /// of the point's inputs y that is folded into the linearisation (six sums per point
     /// and variable); the field map's and the section's own changes of δE go through
-    /// [`MotionLinearisation::acceleration_loads`] once per time point. A design's
+    /// the same fold, Q δE, once per time point. A design's
     /// change of a section's mass moments enters through the momenta at the changed
     /// moments (they are linear in them), evaluated along the motion in dual numbers.
     #[allow(clippy::too_many_arguments)]
