@@ -20,7 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::{DMatrix, DVector, SMatrix};
-use num_dual::{Dual, Dual64, DualSVec64, DualVec};
+use num_dual::{Dual, Dual64, DualSVec64};
 
 use super::{
     AccelerationAt, BladeLoadsAt, Body, DesignTangent, ForwardFlight, LOAD_VARS, LOCALS,
@@ -563,27 +563,15 @@ impl ForwardFlight {
     }
 
     fn locals_along_at(&self, trim: &Trim, x: f64, psi: f64) -> LocalsAt {
-        let t = trim.to_array();
         // The trim seeded in its own directions, the azimuth carrying the rate.
-        let seeded: [Dual<DualSVec64<TRIM_VARIABLES>>; TRIM_VARIABLES] = std::array::from_fn(|i| {
-            let mut d = DualVec::from_re(t[i]);
-            d.eps = num_dual::Derivative::derivative_generic(
-                nalgebra::Const::<TRIM_VARIABLES>,
-                nalgebra::U1,
-                i,
-            );
-            Dual::from_re(d)
-        });
+        let trim = super::seeded(trim.to_array()).map(Dual::from_re);
         let azimuth = Dual::new(DualSVec64::from_re(psi), DualSVec64::from_re(1.0));
-        let along = self.locals_at(&seeded, x, azimuth);
-        let jacobian = |parts: [&DualSVec64<TRIM_VARIABLES>; LOCALS]| {
-            SMatrix::from_fn(|i, j| parts[i].eps.0.as_ref().map_or(0.0, |e| e[j]))
-        };
+        let along = self.locals_at(&trim, x, azimuth);
         LocalsAt {
             value: along.map(|x| x.re.re),
             rate: along.map(|x| x.eps.re),
-            d_value: jacobian(std::array::from_fn(|i| &along[i].re)),
-            d_rate: jacobian(std::array::from_fn(|i| &along[i].eps)),
+            d_value: super::jacobian(&along.map(|x| x.re)),
+            d_rate: super::jacobian(&along.map(|x| x.eps)),
         }
     }
 

@@ -702,28 +702,8 @@ impl ForwardFlight {
         x: f64,
         psi: f64,
     ) -> ([f64; LOCALS], SMatrix<f64, LOCALS, TRIM_VARIABLES>) {
-        let t = trim.to_array();
-        let seeded: [DualSVec64<TRIM_VARIABLES>; TRIM_VARIABLES] = std::array::from_fn(|i| {
-            let mut d = DualVec::from_re(t[i]);
-            d.eps = num_dual::Derivative::derivative_generic(
-                nalgebra::Const::<TRIM_VARIABLES>,
-                nalgebra::U1,
-                i,
-            );
-            d
-        });
-        let out = self.locals_at(&seeded, x, psi);
-        let values = out.map(|v| v.re);
-        let mut jac = SMatrix::<f64, LOCALS, TRIM_VARIABLES>::zeros();
-        for (i, v) in out.iter().enumerate() {
-            let eps = v
-                .eps
-                .unwrap_generic(nalgebra::Const::<TRIM_VARIABLES>, nalgebra::U1);
-            for j in 0..TRIM_VARIABLES {
-                jac[(i, j)] = eps[j];
-            }
-        }
-        (values, jac)
+        let out = self.locals_at(&seeded(trim.to_array()), x, psi);
+        (out.map(|v| v.re), jacobian(&out))
     }
 
     /// [`locals_of`] at radius x and azimuth ψ for this flight condition and inflow model.
@@ -1329,10 +1309,8 @@ impl ForwardFlight {
                 let g = self.generalised_airloads(point, airfoil, &fields, &loc);
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
                     q_value[slot] = g[k].re;
-                    if let Some(eps) = g[k].eps.0.as_ref() {
-                        for j in 0..LOAD_VARS {
-                            q_jac[(slot, j)] = eps[j];
-                        }
+                    for (j, d) in derivatives(&g[k]).into_iter().enumerate() {
+                        q_jac[(slot, j)] = d;
                     }
                 }
             }
@@ -1475,13 +1453,11 @@ impl ForwardFlight {
             };
             let rows = out.iter().chain(&generalised).enumerate();
             for (k, o) in rows {
-                if let Some(eps) = o.eps.0.as_ref() {
-                    for j in 0..LOAD_VARS {
-                        if k < LOAD_OUTPUTS {
-                            kept.jacobian[(k, j)] = eps[j];
-                        } else {
-                            kept.airloads[(k - LOAD_OUTPUTS, j)] = eps[j];
-                        }
+                for (j, d) in derivatives(o).into_iter().enumerate() {
+                    if k < LOAD_OUTPUTS {
+                        kept.jacobian[(k, j)] = d;
+                    } else {
+                        kept.airloads[(k - LOAD_OUTPUTS, j)] = d;
                     }
                 }
             }
@@ -2037,15 +2013,37 @@ impl ForwardFlight {
     }
 }
 
+/// Each value a vector dual number seeded in its own direction: a Jacobian in `N`
+/// variables by one evaluation.
+fn seeded<const N: usize>(values: [f64; N]) -> [DualSVec64<N>; N] {
+    std::array::from_fn(|i| {
+        DualVec::new(
+            values[i],
+            num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, i),
+        )
+    })
+}
+
+/// The derivative part of a vector dual number (zeros where it carries none).
+fn derivatives<const N: usize>(x: &DualSVec64<N>) -> [f64; N] {
+    x.eps
+        .0
+        .as_ref()
+        .map_or([0.0; N], |e| std::array::from_fn(|j| e[j]))
+}
+
+/// The Jacobian of outputs evaluated on [`seeded`] variables: row i is output i's
+/// [`derivatives`].
+fn jacobian<const R: usize, const N: usize>(out: &[DualSVec64<N>; R]) -> SMatrix<f64, R, N> {
+    let rows = out.each_ref().map(derivatives);
+    SMatrix::from_fn(|i, j| rows[i][j])
+}
+
 /// Fields and locals as dual numbers, each seeded in its own direction.
 fn seeded_vars(f: &[f64; FIELDS], locals: &[f64; LOCALS]) -> [DualSVec64<LOAD_VARS>; LOAD_VARS] {
-    std::array::from_fn(|i| {
-        let value = if i < FIELDS { f[i] } else { locals[i - FIELDS] };
-        let mut d = DualVec::from_re(value);
-        d.eps =
-            num_dual::Derivative::derivative_generic(nalgebra::Const::<LOAD_VARS>, nalgebra::U1, i);
-        d
-    })
+    seeded(std::array::from_fn(|i| {
+        if i < FIELDS { f[i] } else { locals[i - FIELDS] }
+    }))
 }
 
 /// Pitch change, pitch rate and air velocity (rotating hub frame) at (x, ψ) from the trim.
@@ -2091,21 +2089,11 @@ pub fn trim_equations(
     trim: &Trim,
 ) -> ([f64; TRIM_VARIABLES], SMatrix<f64, TRIM_VARIABLES, 12>) {
     let t = trim.to_array();
-    let x: [DualSVec64<12>; 12] = std::array::from_fn(|i| {
-        let value = if i < 6 { mean[i] } else { t[i - 6] };
-        let mut d = DualVec::from_re(value);
-        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<12>, nalgebra::U1, i);
-        d
-    });
+    let x = seeded(std::array::from_fn(
+        |i| if i < 6 { mean[i] } else { t[i - 6] },
+    ));
     let out = trim_equations_of(flight, &x);
-    let mut jac = SMatrix::<f64, TRIM_VARIABLES, 12>::zeros();
-    for (i, o) in out.iter().enumerate() {
-        let eps = o.eps.unwrap_generic(nalgebra::Const::<12>, nalgebra::U1);
-        for j in 0..12 {
-            jac[(i, j)] = eps[j];
-        }
-    }
-    (out.map(|o| o.re), jac)
+    (out.map(|o| o.re), jacobian(&out))
 }
 
 /// The trim equations: vehicle force balance over the weight, roll and pitch moment
