@@ -333,36 +333,26 @@ impl FieldsAlong {
         w: f64,
         out: &mut [f64],
     ) {
-        let r0 = field::RATE0;
-        for (j, (o, d_column)) in out
-            .iter_mut()
-            .zip(point.rate[1].chunks_exact(6))
-            .enumerate()
-        {
-            let mut sum = 0.0;
-            for i in 0..6 {
-                sum += d_column[i] * x[r0 + i];
-            }
-            sum -= self.dsp[j] * x[r0];
-            *o += w * sum;
-        }
+        add_rate_columns(&point.rate[1], &self.dsp, x, w, out);
     }
 
     /// Adds `w`·(∂f/∂ṗ)ᵀ δx to `out`.
     fn add_rate_transpose(&self, point: &PointData, dx: &[f64; FIELDS], w: f64, out: &mut [f64]) {
-        let r0 = field::RATE0;
-        for (j, (o, column)) in out
-            .iter_mut()
-            .zip(point.rate[0].chunks_exact(6))
-            .enumerate()
-        {
-            let mut sum = 0.0;
-            for i in 0..6 {
-                sum += column[i] * dx[r0 + i];
-            }
-            sum -= self.sp[j] * dx[r0];
-            *o += w * sum;
+        add_rate_columns(&point.rate[0], &self.sp, dx, w, out);
+    }
+}
+
+/// Adds `w`·Aᵀx to `out` for the rate rows of a field map or of its change: A's column j
+/// is `columns`' j-th six rates, with −`s`ⱼ in u̇ (the foreshortening's, u̇ −= pᵀSṗ).
+fn add_rate_columns(columns: &[f64], s: &[f64], x: &[f64; FIELDS], w: f64, out: &mut [f64]) {
+    let r0 = field::RATE0;
+    for (j, (o, column)) in out.iter_mut().zip(columns.chunks_exact(6)).enumerate() {
+        let mut sum = 0.0;
+        for i in 0..6 {
+            sum += column[i] * x[r0 + i];
         }
+        sum -= s[j] * x[r0];
+        *o += w * sum;
     }
 }
 
