@@ -404,6 +404,31 @@ const SEED_VARIABLES: [usize; SEEDS] = {
 /// How many [`SEED_VARIABLES`] there are.
 const SEEDS: usize = element::KINETIC_VARIABLES.len() - 2;
 
+/// Each kinetic variable's lane among the [`SEED_VARIABLES`] (by its slot; zero for the
+/// others). The section turns with θ + φ and at θ̇ + φ̇ and is otherwise blind to the
+/// pitch: the pitch's and pitch rate's lanes are the twist's and twist rate's.
+const LANE: [usize; element::VARS] = {
+    let mut out = [0; element::VARS];
+    let mut i = 0;
+    while i < element::KINETIC_VARIABLES.len() {
+        let slot = element::KINETIC_VARIABLES[i];
+        let seed = if slot == element::PITCH {
+            field::PHI
+        } else if slot == element::PITCH_RATE {
+            field::RATE0 + 5
+        } else {
+            slot
+        };
+        let mut lane = 0;
+        while SEED_VARIABLES[lane] != seed {
+            lane += 1;
+        }
+        out[slot] = lane;
+        i += 1;
+    }
+    out
+};
+
 /// The kinetic energy's gradient in the six rates and the section momenta of a point.
 struct Momenta<S> {
     /// The kinetic energy per unit mass moment ([`element::kinetic_bases`]).
@@ -1097,14 +1122,6 @@ impl ForwardFlight {
             element::PITCH_RATE => (l[1], ldot[1]),
             i => (plain.f[i], plain.fdot[i]),
         };
-        // The section turns with θ + φ and at θ̇ + φ̇ and is otherwise blind to the pitch:
-        // the pitch's and pitch rate's columns are the twist's and twist rate's.
-        let seeds = SEED_VARIABLES;
-        let evaluation_of = |slot: usize| match slot {
-            element::PITCH => field::PHI,
-            element::PITCH_RATE => field::RATE0 + 5,
-            i => i,
-        };
         // One evaluation with a first direction per seed (its lane) and the motion as the
         // second direction; each lane then reads as that seed's hyper-dual evaluation.
         type Lanes = HyperDualLanes<SEEDS>;
@@ -1113,7 +1130,7 @@ impl ForwardFlight {
         for (slot, x) in fields.iter_mut().enumerate() {
             (x.re, x.eps2) = slot_value(slot);
         }
-        for (lane, &slot) in seeds.iter().enumerate() {
+        for (lane, &slot) in SEED_VARIABLES.iter().enumerate() {
             fields[slot].eps1[lane] = 1.0;
         }
         // The pitch and pitch rate plain: their columns are taken from φ and φ̇.
@@ -1124,29 +1141,20 @@ impl ForwardFlight {
             along(slot_value(element::PITCH_RATE)),
         );
         let momenta = self.momenta(point, &fields, &station, Lanes::from, true);
-        // Each variable's lane, looked up once.
-        let mut lane = [0; element::VARS];
-        for slot in element::KINETIC_VARIABLES {
-            let seed = evaluation_of(slot);
-            lane[slot] = seeds
-                .iter()
-                .position(|&s| s == seed)
-                .expect("a seeded variable");
-        }
         // ∂/∂y of a value, and of its rate along the motion: a variable's slot is its
         // place in y (the pitch and pitch rate follow the fields in both, see ACTIVE).
         let value_row = |x: &Lanes| -> [f64; Y] {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
-                row[slot] = x.eps1[lane[slot]];
+                row[slot] = x.eps1[LANE[slot]];
             }
             row
         };
         let rate_row = |x: &Lanes| -> [f64; Y] {
             let mut row = [0.0; Y];
             for slot in element::KINETIC_VARIABLES {
-                row[slot] = x.eps1eps2[lane[slot]];
-                row[RATES + slot] = x.eps1[lane[slot]];
+                row[slot] = x.eps1eps2[LANE[slot]];
+                row[RATES + slot] = x.eps1[LANE[slot]];
             }
             row
         };
@@ -1220,7 +1228,7 @@ impl ForwardFlight {
         let mut bases = [nalgebra::SVector::<f64, { element::VARS }>::zeros(); 4];
         for slot in element::KINETIC_VARIABLES {
             for (b, x) in bases.iter_mut().zip(&momenta.bases) {
-                b[slot] = x.eps1[lane[slot]];
+                b[slot] = x.eps1[LANE[slot]];
             }
         }
         // The accelerations' share Q ∂E/∂y, with ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y
