@@ -60,6 +60,8 @@ struct PointData {
     rate: [Vec<f64>; 2],
     foreshortening: [Vec<f64>; 2],
     base: [[f64; 10]; 2],
+    /// Whether the design moves the point's mass moments or stiffnesses ([`moved`]).
+    moved: bool,
 }
 
 impl PointData {
@@ -75,6 +77,7 @@ impl PointData {
             rate: split(&point.rate),
             foreshortening: split(&point.foreshortening),
             base: [point.base.map(|d| d.re), point.base.map(|d| d.eps)],
+            moved: moved(point),
         }
     }
 }
@@ -761,7 +764,7 @@ impl ForwardFlight {
                     fields.fill(&data[v][s], &state_k, Some(&linearisation.plain[k][c]));
                     let mut dg = [0.0; FIELDS];
                     add_product(&mut dg, &kept.jacobian, &fields.df);
-                    if moved(point) {
+                    if data[v][s].moved {
                         let pitch = linearisation.pitch[k][c];
                         let bases = Some(&linearisation.bases[k][c]);
                         self.section_force_change(point, &fields.f, pitch, bases, &mut dg);
@@ -774,7 +777,7 @@ impl ForwardFlight {
         // Points only a design adds: their section change alone.
         for (v, tangent) in tangents.iter().enumerate() {
             for (s, point) in tangent.points.iter().enumerate() {
-                if plain[v][s].is_some() || !moved(point) {
+                if plain[v][s].is_some() || !data[v][s].moved {
                     continue;
                 }
                 for (k, shape) in shapes.iter().enumerate() {
@@ -1416,7 +1419,7 @@ impl ForwardFlight {
                     fields.add_rate_change_transpose(data, &kept.gdot, w, de);
                     let minus_force = kept.force.map(|x| -x);
                     fields.add_displacement_change_transpose(data, &minus_force, w, de);
-                    if moved(point) {
+                    if data.moved {
                         let section = (locals, Some(&kept.bases));
                         self.add_section_change((point, data), &fields, section, w, de, d_loads);
                     }
@@ -1427,7 +1430,7 @@ impl ForwardFlight {
         // section change alone, with their own locals.
         for (v, tangent) in tangents.iter().enumerate() {
             for (s, point) in tangent.points.iter().enumerate() {
-                if plain[v][s].is_some() || !moved(point) {
+                if plain[v][s].is_some() || !data[v][s].moved {
                     continue;
                 }
                 for (k, shape) in shapes.iter().enumerate() {
