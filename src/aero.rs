@@ -98,6 +98,24 @@ pub struct SectionLoads<S> {
     pub generalised: [S; 4],
 }
 
+/// The section's angle of attack at the three-quarter chord, radians, from the same
+/// relative wind [`section_loads`] uses; `None` where the section moves backwards
+/// through the air (reverse flow), where an angle measured from the leading edge has no
+/// meaning for the linear airfoil.
+pub fn angle_of_attack(
+    aero: &AeroSection,
+    motion: &SectionMotion<f64>,
+    air: &Vec3<f64>,
+) -> Option<f64> {
+    let m = motion;
+    let w: Vec3<f64> = vector(|i| air[i] - m.v0[i]);
+    let eta34 = aero.three_quarter_chord();
+    let w34: Vec3<f64> = vector(|i| w[i] - m.va[i] * eta34);
+    let tangential = -dot(&w, &m.a);
+    let normal = dot(&w34, &m.b);
+    (tangential > 0.0).then(|| normal.atan2(tangential))
+}
+
 /// Quasi-steady section loads. `air` is the air velocity at the section in the rotating
 /// hub frame (free stream plus inflow, positive where the air goes).
 pub fn section_loads<S: DualNum<Primitive = f64> + Copy>(

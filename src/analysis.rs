@@ -111,6 +111,10 @@ pub struct AnalysisReport {
     pub modes: Vec<ModeSummary>,
     /// Residual history of the Newton iteration.
     pub residual_history: Vec<NewtonStep>,
+    /// Where the solution lies outside what the model is valid for (empty when it does
+    /// not): stall, reverse flow, advance ratio. See [`validity`].
+    #[serde(default)]
+    pub warnings: Vec<ValidityWarning>,
     /// The aeroelastic stability about the trimmed solution, when asked for (`analyze
     /// --stability`): with 720 Runge–Kutta steps it costs about 20 analyses.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -141,6 +145,7 @@ impl Analysis {
         let harmonics = model.load_harmonics_given(&solution.nodal, &solution.trim, &accelerations);
         let blade_loads = model.blade_loads(&solution.nodal, &solution.trim);
         let hub_loads = hub_loads::hub_loads_from(&model, &harmonics, &blade_loads);
+        check_trim_balance(&model, &solution, &hub_loads)?;
         Ok(Analysis {
             model,
             solution,
@@ -184,7 +189,164 @@ impl Analysis {
             root_load_harmonics: root,
             modes: self.model.modes.summary(),
             residual_history: self.solution.history.clone(),
+            warnings: validity(self),
             stability: None,
         }
     }
+}
+
+/// How far the force summation's mean hub loads may leave the trim equations unbalanced,
+/// as a share of the weight (forces, and moments about the c.g. over the weight) and of
+/// the thrust (the momentum inflow). The trim is solved with the weak form's quadrature
+/// and the loads are summed with a finer rule: on a time mesh that resolves the loads,
+/// the two agree to about 1e-4 of the weight (the baseline: see the tests), so 0.5% is
+/// far above round-off and far below a load anyone would act on.
+pub const TRIM_BALANCE_TOLERANCE: f64 = 0.005;
+
+/// The trim equations in the order [`crate::response::trim_equations_of`] returns them.
+const TRIM_EQUATIONS: [&str; 6] = [
+    "longitudinal force",
+    "lateral force",
+    "vertical force",
+    "rolling moment about the c.g.",
+    "pitching moment about the c.g.",
+    "momentum inflow",
+];
+
+/// A converged solution is trimmed only if the loads it reports balance the vehicle: the
+/// force summation's mean hub loads, put into the trim equations, must leave each below
+/// [`TRIM_BALANCE_TOLERANCE`].
+fn check_trim_balance(
+    model: &ForwardFlight,
+    solution: &Solution,
+    hub_loads: &HubLoads,
+) -> Result<(), ResponseError> {
+    let mean = hub_loads.fixed_at(0).expect("the mean is computed").cos;
+    let trim = solution.trim.to_array();
+    let x: [f64; 12] = std::array::from_fn(|i| if i < 6 { mean[i] } else { trim[i - 6] });
+    let imbalance = crate::response::trim_equations_of(&model.flight, &x);
+    let worst = (0..imbalance.len())
+        .max_by(|&a, &b| imbalance[a].abs().total_cmp(&imbalance[b].abs()))
+        .expect("six equations");
+    if imbalance[worst].abs() <= TRIM_BALANCE_TOLERANCE && imbalance.iter().all(|r| r.is_finite()) {
+        return Ok(());
+    }
+    Err(ResponseError::Unbalanced {
+        equation: TRIM_EQUATIONS[worst].to_string(),
+        imbalance: imbalance[worst],
+        tolerance: TRIM_BALANCE_TOLERANCE,
+    })
+}
+
+/// Where a solution lies outside what the model is valid for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValidityKind {
+    /// Section angles of attack beyond the linear airfoil's range over too much of the
+    /// disc: the model has no stall.
+    Stall,
+    /// Too much of the disc in reverse flow, where quasi-steady strip theory is crudest.
+    ReverseFlow,
+    /// An advance ratio beyond the range the trim and response were checked over.
+    AdvanceRatio,
+}
+
+/// A warning that a solution lies outside the model's validity: the numbers are what the
+/// model computes, but the model does not describe that flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ValidityWarning {
+    /// What is out of range.
+    pub kind: ValidityKind,
+    /// The value found (a share of the disc, or the advance ratio).
+    pub value: f64,
+    /// The limit it exceeds.
+    pub limit: f64,
+    /// The warning in words.
+    pub message: String,
+}
+
+/// The angle of attack up to which the linear airfoil (c_l = aα, no stall) stands for a
+/// real rotor section at low Mach number, degrees: rotor airfoils stall at 12° to 15°.
+pub const LINEAR_ANGLE_LIMIT_DEG: f64 = 12.0;
+
+/// The share of the disc (by area) that may lie beyond [`LINEAR_ANGLE_LIMIT_DEG`] before
+/// the solution is flagged: a few per cent near the root and the reverse-flow boundary is
+/// where every rotor sees large angles without stalling as a whole.
+pub const STALL_SHARE_LIMIT: f64 = 0.05;
+
+/// The share of the disc (by area) that may be in reverse flow before the solution is
+/// flagged: a circle of diameter μ, μ²/4 of the disc, so 5% is μ ≈ 0.45.
+pub const REVERSE_FLOW_SHARE_LIMIT: f64 = 0.05;
+
+/// The largest advance ratio the trim and response were checked over
+/// (`tests/forward_flight.rs` trims 0 to 0.4 at three thrusts).
+pub const CHECKED_ADVANCE_RATIO: f64 = 0.4;
+
+/// Azimuths at which the disc is sampled for [`validity`] (every 5°).
+const VALIDITY_AZIMUTHS: usize = 72;
+
+/// Whether the solution lies within the model's validity: the share of the disc (area
+/// r dr dψ) whose sections see angles of attack beyond [`LINEAR_ANGLE_LIMIT_DEG`], the
+/// share in reverse flow, and the advance ratio.
+pub fn validity(analysis: &Analysis) -> Vec<ValidityWarning> {
+    let model = &analysis.model;
+    let solution = &analysis.solution;
+    let (mut total, mut stalled, mut reverse) = (0.0, 0.0, 0.0);
+    let limit = LINEAR_ANGLE_LIMIT_DEG.to_radians();
+    for k in 0..VALIDITY_AZIMUTHS {
+        let psi = std::f64::consts::TAU * k as f64 / VALIDITY_AZIMUTHS as f64;
+        for flow in model.section_flows(&solution.nodal, &solution.trim, psi) {
+            let area = flow.weight * flow.x;
+            total += area;
+            match flow.angle_of_attack {
+                None => reverse += area,
+                Some(alpha) if alpha.abs() > limit => stalled += area,
+                Some(_) => {}
+            }
+        }
+    }
+    let mut warnings = Vec::new();
+    if total > 0.0 && stalled / total > STALL_SHARE_LIMIT {
+        let share = stalled / total;
+        warnings.push(ValidityWarning {
+            kind: ValidityKind::Stall,
+            value: share,
+            limit: STALL_SHARE_LIMIT,
+            message: format!(
+                "{:.0}% of the disc sees angles of attack beyond ±{LINEAR_ANGLE_LIMIT_DEG}° \
+                 (limit {:.0}%): the linear airfoil has no stall, so loads there are not \
+                 those of a real rotor (θ_0.75 = {:.1}°)",
+                100.0 * share,
+                100.0 * STALL_SHARE_LIMIT,
+                solution.trim.theta_75.to_degrees()
+            ),
+        });
+    }
+    if total > 0.0 && reverse / total > REVERSE_FLOW_SHARE_LIMIT {
+        let share = reverse / total;
+        warnings.push(ValidityWarning {
+            kind: ValidityKind::ReverseFlow,
+            value: share,
+            limit: REVERSE_FLOW_SHARE_LIMIT,
+            message: format!(
+                "{:.0}% of the disc is in reverse flow (limit {:.0}%): quasi-steady strip \
+                 theory is crudest there",
+                100.0 * share,
+                100.0 * REVERSE_FLOW_SHARE_LIMIT
+            ),
+        });
+    }
+    let mu = model.problem.flight.advance_ratio;
+    if mu > CHECKED_ADVANCE_RATIO {
+        warnings.push(ValidityWarning {
+            kind: ValidityKind::AdvanceRatio,
+            value: mu,
+            limit: CHECKED_ADVANCE_RATIO,
+            message: format!(
+                "advance ratio {mu} is beyond {CHECKED_ADVANCE_RATIO}, the range the trim and \
+                 response were checked over"
+            ),
+        });
+    }
+    warnings
 }

@@ -31,6 +31,7 @@ pub mod analysis;
 pub mod flight;
 pub mod hub_loads;
 pub mod lanes;
+pub mod limits;
 pub mod modes;
 pub mod optimization;
 pub mod plots;

@@ -4,7 +4,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use rotoropt::analysis::Analysis;
+use rotoropt::analysis::{Analysis, ValidityWarning};
+use rotoropt::limits;
 use rotoropt::modes::{self, ModeSummary};
 use rotoropt::plots::{self, LineChart, Series};
 use rotoropt::problem::Problem;
@@ -30,15 +31,79 @@ fn parse_scale(text: &str) -> Result<(Property, f64), String> {
     Ok((property, factor))
 }
 
+/// What every command's exit status means (printed after each `--help`).
+const EXIT_STATUS: &str = "Exit status:
+  0  success
+  1  the run failed: the trim or response did not converge, a solution is not trimmed \
+(its loads do not balance the vehicle), a --check disagrees, or optimize stopped without \
+meeting the KKT conditions (its iteration limit included); the residual history or the \
+reason is printed
+  2  bad input: the problem file, an option, a checkpoint or an --out directory, or a \
+run beyond the work and memory limits (--max-minutes, --max-memory-gb, --allow-large)";
+
 #[derive(Parser)]
 #[command(
     name = "rotoropt",
     version,
-    about = "Helicopter rotor blade analysis, sensitivities and optimisation for low vibration"
+    about = "Helicopter rotor blade analysis, sensitivities and optimisation for low vibration",
+    after_help = EXIT_STATUS
 )]
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Refuse a run whose estimated work exceeds this many minutes (on one core) [default:
+    /// 60]. The estimate comes from the problem's sizes before anything is computed.
+    #[arg(
+        long,
+        global = true,
+        value_name = "MINUTES",
+        allow_negative_numbers = true
+    )]
+    max_minutes: Option<f64>,
+    /// Refuse a run whose estimated peak memory exceeds this many GB [default: 4].
+    #[arg(long, global = true, value_name = "GB", allow_negative_numbers = true)]
+    max_memory_gb: Option<f64>,
+    /// Lift both limits: run whatever the problem asks for.
+    #[arg(long, global = true)]
+    allow_large: bool,
+}
+
+/// The limits of this run, set once from the command line before any command runs.
+static LIMITS: std::sync::OnceLock<rotoropt::limits::Limits> = std::sync::OnceLock::new();
+
+/// Refuses (exit 2) a run whose estimate exceeds the limits.
+fn within_limits(
+    estimate: &rotoropt::limits::Estimate,
+    file: &Path,
+    run: &str,
+) -> Result<(), CliError> {
+    let limits = LIMITS.get().copied().unwrap_or_default();
+    estimate
+        .check(&limits, &file.display().to_string(), run)
+        .map_err(CliError::Limit)
+}
+
+/// The limits from `--max-minutes`, `--max-memory-gb` and `--allow-large`.
+fn limits_from(cli: &Cli) -> Result<rotoropt::limits::Limits, CliError> {
+    use rotoropt::limits::Limits;
+    if cli.allow_large {
+        return Ok(Limits::NONE);
+    }
+    let mut limits = Limits::default();
+    for (option, value, unit, slot) in [
+        ("--max-minutes", cli.max_minutes, 60.0, &mut limits.seconds),
+        ("--max-memory-gb", cli.max_memory_gb, 1e9, &mut limits.bytes),
+    ] {
+        if let Some(v) = value {
+            if v.is_nan() || v <= 0.0 {
+                return Err(CliError::Usage(format!(
+                    "{option} {v}: must be a positive number (--allow-large lifts the limits)"
+                )));
+            }
+            *slot = v * unit;
+        }
+    }
+    Ok(limits)
 }
 
 /// How `rotoropt sensitivity` computes derivatives.
@@ -102,6 +167,7 @@ enum VaryArg {
 #[derive(Subcommand)]
 enum Command {
     /// Coupled rotating natural modes of the blade.
+    #[command(after_help = EXIT_STATUS)]
     Modes {
         /// The problem file.
         file: PathBuf,
@@ -120,6 +186,7 @@ enum Command {
     },
     /// Trim the rotor in forward flight, find the periodic blade response and the hub
     /// loads.
+    #[command(after_help = EXIT_STATUS)]
     Analyze {
         /// The problem file.
         file: PathBuf,
@@ -136,7 +203,7 @@ enum Command {
         #[arg(long, default_value_t = NewtonSettings::default().max_iterations)]
         max_iterations: usize,
         /// Convergence tolerance on the largest response and trim residual.
-        #[arg(long, default_value_t = NewtonSettings::default().tolerance)]
+        #[arg(long, default_value_t = NewtonSettings::default().tolerance, allow_negative_numbers = true)]
         tolerance: f64,
         /// Also the aeroelastic stability after the trim (Floquet or hover eigenanalysis;
         /// "stability" in --json). With 720 steps it costs about 20 trimmed analyses.
@@ -148,6 +215,7 @@ enum Command {
     },
     /// Exact derivatives of the trim, response, frequencies and hub loads with respect to
     /// the problem's design variables.
+    #[command(after_help = EXIT_STATUS)]
     Sensitivity {
         /// The problem file (with a design_variables section).
         file: PathBuf,
@@ -155,7 +223,7 @@ enum Command {
         #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
         method: MethodArg,
         /// Relative step of the finite differences (times each variable's scale).
-        #[arg(long, default_value_t = 1e-4)]
+        #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
         step: f64,
         /// Print JSON on stdout.
         #[arg(long)]
@@ -166,7 +234,7 @@ enum Command {
         check: bool,
         /// Tolerance of --check, relative to each output's largest scaled gradient
         /// component.
-        #[arg(long, default_value_t = 1e-5)]
+        #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
         check_tolerance: f64,
         /// Draw the paper's Figs. 2, 3, 8 and 9 as SVG bar charts here (derivatives by
         /// design variable and element, analytic beside central differences).
@@ -182,11 +250,17 @@ enum Command {
         steps: usize,
         /// Azimuth of the tip-response outputs, degrees (repeat for several; outputs
         /// tip_flap_<DEG>deg, ...).
-        #[arg(long = "azimuth", value_name = "DEG", default_values_t = [0.0])]
+        #[arg(
+            long = "azimuth",
+            value_name = "DEG",
+            default_values_t = [0.0],
+            allow_negative_numbers = true
+        )]
         azimuths: Vec<f64>,
     },
     /// Minimise the weighted N_b/rev hub loads over the design variables (SQP with
     /// Clarabel QP subproblems), under the problem's optimization section.
+    #[command(after_help = EXIT_STATUS)]
     Optimize {
         /// The problem file (with design_variables and optimization sections).
         file: PathBuf,
@@ -200,11 +274,12 @@ enum Command {
         #[arg(long, value_enum, default_value_t = GradientsArg::Analytic)]
         gradients: GradientsArg,
         /// Relative step of --gradients fd (times each variable's scale).
-        #[arg(long, default_value_t = 1e-4)]
+        #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
         step: f64,
     },
     /// Designs side by side: design properties, mass, inertia, frequencies, trim and hub
     /// loads, with the change against the first.
+    #[command(after_help = EXIT_STATUS)]
     Compare {
         /// Two or more problem files (the first is the reference).
         #[arg(num_args = 2.., required = true)]
@@ -218,12 +293,14 @@ enum Command {
     },
     /// Convergence of the 4P hub loads with time elements, Lagrange order and modes
     /// (a markdown table on stdout).
+    #[command(after_help = EXIT_STATUS)]
     Convergence {
         /// The problem file.
         file: PathBuf,
     },
     /// Aeroelastic stability about the trimmed periodic response: hover eigenanalysis,
     /// or Floquet theory in forward flight.
+    #[command(after_help = EXIT_STATUS)]
     Stability {
         /// The problem file.
         file: PathBuf,
@@ -236,6 +313,7 @@ enum Command {
     },
     /// A parametric study: one design property varied over a list of values, each case
     /// trimmed, with its hub loads, frequencies and Floquet stability, run in parallel.
+    #[command(after_help = EXIT_STATUS)]
     Sweep {
         /// The problem file.
         file: PathBuf,
@@ -248,7 +326,7 @@ enum Command {
         #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
         over: String,
         /// nsm_element: the added mass as a fraction of the blade mass [default: 0.05].
-        #[arg(long, value_name = "FRACTION")]
+        #[arg(long, value_name = "FRACTION", allow_negative_numbers = true)]
         nsm_fraction: Option<f64>,
         /// nsm_element: its chordwise offset y_ns/R from the elastic axis, positive
         /// forward (0.0055 is 15% chord for c/R = 0.055 with the axis at 25%)
@@ -273,6 +351,11 @@ enum Command {
     },
     /// Regenerate every result of Lim & Chopra (1990) — each figure as CSV/JSON and SVG —
     /// and REPORT.md, which puts each of the paper's statements beside our number.
+    ///
+    /// It costs about 2 minutes of wall time on a 2-core machine and uses every core (the
+    /// optimisation on one thread, the 66 sweep cases with their Floquet analyses and the
+    /// derivatives on the rest); it writes about 40 files.
+    #[command(after_help = EXIT_STATUS)]
     Reproduce {
         /// Where to write the results.
         #[arg(long, value_name = "DIR", default_value = "results/lim-chopra-1990")]
@@ -301,6 +384,8 @@ enum CliError {
     },
     #[error("{0}")]
     Usage(String),
+    #[error(transparent)]
+    Limit(rotoropt::limits::LimitError),
     #[error("{file}: {source}")]
     Sensitivity {
         file: String,
@@ -330,7 +415,9 @@ impl CliError {
     /// 2 for bad input, 1 for an analysis that failed.
     fn exit_code(&self) -> u8 {
         match self {
-            CliError::Problem(_) | CliError::Usage(_) | CliError::Sweep(_) => 2,
+            CliError::Problem(_) | CliError::Usage(_) | CliError::Sweep(_) | CliError::Limit(_) => {
+                2
+            }
             CliError::Optimization(e) if e.is_input() => 2,
             _ => 1,
         }
@@ -339,7 +426,21 @@ impl CliError {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = limits_from(&cli).and_then(|limits| {
+        LIMITS.set(limits).expect("the limits are set once");
+        run(cli.command)
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn run(command: Command) -> Result<(), CliError> {
+    match command {
         Command::Modes {
             file,
             json,
@@ -434,13 +535,6 @@ fn main() -> ExitCode {
             );
             Ok(())
         }
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(e.exit_code())
-        }
     }
 }
 
@@ -459,6 +553,7 @@ fn run_modes(
     }
     // Scaled values must still be physical (a factor of zero on a stiffness, say).
     problem.validate(&format!("{} (after --scale)", file.display()))?;
+    within_limits(&limits::modes(&problem, refine), file, "the modes")?;
     let problem = rotoropt::structure::refine(&problem, refine);
     let name = file.display().to_string();
     let structure =
@@ -524,9 +619,20 @@ fn run_analyze(
             settings.tolerance
         )));
     }
+    if settings.max_iterations == 0 {
+        return Err(CliError::Usage(
+            "--max-iterations 0: Newton needs at least one iteration".to_string(),
+        ));
+    }
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
+        check_floquet_steps(&problem, &name, "--steps", steps)?;
     }
+    let estimate = match stability_steps {
+        Some(steps) => limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
+        None => limits::analysis(&problem),
+    };
+    within_limits(&estimate, file, "the analysis")?;
     let started = std::time::Instant::now();
     let analysis = Analysis::run(&problem, settings).map_err(|source| CliError::Response {
         file: name.clone(),
@@ -534,6 +640,7 @@ fn run_analyze(
     })?;
     let elapsed = started.elapsed();
     let mut report = analysis.report();
+    warn(&name, &report.warnings);
     report.stability =
         stability_steps.map(|steps| rotoropt::stability::stability(&analysis, steps, false));
     if verbose {
@@ -610,9 +717,28 @@ fn run_sensitivity(
             "--azimuth {bad}: the azimuth must be a finite number of degrees"
         )));
     }
+    if problem.design_variables.is_empty() {
+        return Err(CliError::Problem(
+            rotoropt::problem::ProblemError::Invalid {
+                file: name.clone(),
+                path: "design_variables".to_string(),
+                value: "absent".to_string(),
+                allowed: "sensitivity differentiates with respect to the design variables: give \
+                      at least one"
+                    .to_string(),
+            },
+        ));
+    }
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
+        check_floquet_steps(&problem, &name, "--steps", steps)?;
     }
+    let finite_differences = method == MethodArg::Fd || check || plots.is_some();
+    within_limits(
+        &limits::sensitivity(&problem, finite_differences, stability_steps),
+        file,
+        "the sensitivities",
+    )?;
     let outputs = |analysis: &Analysis| {
         let mut values = sensitivity::output_values_at(analysis, azimuths);
         if let Some(steps) = stability_steps {
@@ -847,7 +973,30 @@ fn run_sweep(
             settings.floquet_steps
         )));
     }
+    if settings.newton.max_iterations == 0 {
+        return Err(CliError::Usage(
+            "--max-iterations 0: Newton needs at least one iteration".to_string(),
+        ));
+    }
+    let model =
+        rotoropt::response::ForwardFlight::new(&problem).map_err(|source| CliError::Response {
+            file: name.clone(),
+            source,
+        })?;
+    rotoropt::stability::check_steps(&model, settings.floquet_steps, false).map_err(|message| {
+        CliError::Usage(format!(
+            "{name}: --floquet-steps {}: {message}",
+            settings.floquet_steps
+        ))
+    })?;
     let values = sweep::parse_values(over)?;
+    let case = limits::stability(&problem, settings.floquet_steps, "--floquet-steps", false);
+    let count = values.len() as f64;
+    within_limits(
+        &case.repeated(count, limits::Driver::new("--over", over, count / 15.0)),
+        file,
+        "the sweep",
+    )?;
     let cases = sweep::cases(&problem, &name, variation, &values)?;
     let bar = indicatif::ProgressBar::new(cases.len() as u64);
     bar.set_style(
@@ -927,6 +1076,23 @@ fn run_reproduce(out: &Path) -> Result<(), CliError> {
 }
 
 /// Runge–Kutta steps a revolution below 16 resolve nothing.
+/// Refuses (exit 2) Floquet steps too coarse for the problem's kept modes, from its
+/// modes alone (before any trim is paid for).
+fn check_floquet_steps(
+    problem: &Problem,
+    name: &str,
+    option: &str,
+    steps: usize,
+) -> Result<(), CliError> {
+    let model =
+        rotoropt::response::ForwardFlight::new(problem).map_err(|source| CliError::Response {
+            file: name.to_string(),
+            source,
+        })?;
+    rotoropt::stability::check_steps(&model, steps, false)
+        .map_err(|message| CliError::Usage(format!("{name}: {option} {steps}: {message}")))
+}
+
 fn check_steps(steps: usize) -> Result<(), CliError> {
     if steps < 16 {
         return Err(CliError::Usage(format!(
@@ -940,12 +1106,19 @@ fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> 
     let problem = Problem::from_file(file)?;
     let name = file.display().to_string();
     check_steps(steps)?;
+    check_floquet_steps(&problem, &name, "--steps", steps)?;
+    within_limits(
+        &limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
+        file,
+        "the stability analysis",
+    )?;
     let analysis = Analysis::run(&problem, &NewtonSettings::default()).map_err(|source| {
         CliError::Response {
             file: name.clone(),
             source,
         }
     })?;
+    warn(&name, &rotoropt::analysis::validity(&analysis));
     let report = rotoropt::stability::stability(&analysis, steps, false);
     if json {
         emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
@@ -1010,6 +1183,19 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
         .iter()
         .map(|f| Problem::from_file(f))
         .collect::<Result<Vec<_>, _>>()?;
+    let estimate = problems
+        .iter()
+        .map(|p| {
+            limits::stability(
+                p,
+                COMPARE_FLOQUET_STEPS,
+                "(compare's Floquet)",
+                limits::is_hover(p),
+            )
+        })
+        .reduce(limits::Estimate::then)
+        .expect("clap asks for two files or more");
+    within_limits(&estimate, &files[0], "the comparison")?;
     // The objective and constraints are those of the first file with an optimisation
     // section, evaluated at every design's values of its design variables.
     let mut rotor = match problems
@@ -1035,6 +1221,7 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
             }
         })?;
         let report = analysis.report();
+        warn(&name, &report.warnings);
         let mut damping = std::collections::BTreeMap::new();
         for m in rotoropt::stability::stability(&analysis, COMPARE_FLOQUET_STEPS, false).modes {
             if m.kind != rotoropt::structure::DofKind::Axial {
@@ -1247,6 +1434,17 @@ fn run_optimize(
     use rotoropt::optimization::{self, RunOptions};
     use rotoropt::sqp::SqpStatus;
     let problem = Problem::from_file(file)?;
+    within_limits(
+        &limits::optimization(
+            &problem,
+            matches!(
+                gradients,
+                rotoropt::optimization::GradientMethod::FiniteDifference { .. }
+            ),
+        ),
+        file,
+        "the optimisation (at its iteration limit)",
+    )?;
     let name = file.display().to_string();
     let iterations = problem
         .optimization
@@ -1339,6 +1537,18 @@ fn run_convergence(file: &Path) -> Result<(), CliError> {
         cases.push(("modes".into(), d.time_elements, d.time_order, m));
     }
     cases.push(("reference".into(), 12, 6, modes(4, 4, 3, 2)));
+    let case_problem = |elements: usize, order: usize, m: &ModeCounts| {
+        let mut p = base.clone();
+        p.discretisation.time_elements = elements;
+        p.discretisation.time_order = order;
+        p.discretisation.modes = m.clone();
+        p
+    };
+    let estimate = cases
+        .iter()
+        .map(|(_, elements, order, m)| limits::analysis(&case_problem(*elements, *order, m)))
+        .fold(limits::analysis(&base), limits::Estimate::then);
+    within_limits(&estimate, file, "the convergence study")?;
     let progress = indicatif::ProgressBar::new(cases.len() as u64 + 1);
     progress.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
@@ -1346,10 +1556,7 @@ fn run_convergence(file: &Path) -> Result<(), CliError> {
     );
     let run =
         |elements: usize, order: usize, m: &ModeCounts| -> Result<Option<[f64; 6]>, CliError> {
-            let mut p = base.clone();
-            p.discretisation.time_elements = elements;
-            p.discretisation.time_order = order;
-            p.discretisation.modes = m.clone();
+            let p = case_problem(elements, order, m);
             p.validate(&name)?;
             // A discretisation too coarse to converge is a finding of the study, not an
             // error of the command.
@@ -1525,6 +1732,14 @@ fn draw_analysis(dir: &Path, analysis: &Analysis) -> Result<(), CliError> {
 
 /// Writes a block of output to stdout. A closed pipe (`rotoropt modes … | head`) is not
 /// an error of ours, so it is ignored rather than allowed to panic.
+/// Says on stderr where a solution lies outside the model's validity (the --json reports
+/// carry the same as `warnings`).
+fn warn(name: &str, warnings: &[ValidityWarning]) {
+    for w in warnings {
+        eprintln!("warning: {name}: {}", w.message);
+    }
+}
+
 fn emit(text: &str) {
     use std::io::Write;
     let mut stdout = std::io::stdout().lock();

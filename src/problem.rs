@@ -19,6 +19,118 @@ use serde::{Deserialize, Serialize};
 /// enough for lengths written with a few decimals (0.2 × 5).
 pub const LENGTH_TOLERANCE: f64 = 1e-9;
 
+/// The range a physical property may take, and why: wide enough for every meaningful
+/// extreme (a blade made rigid for a check, an inextensible one, a tiny chord), narrow
+/// enough that an absurd value (1e308, 1e-320, a slip of the exponent) is an input
+/// error naming the field rather than a misleading failure deep in the physics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PropertyRange {
+    /// Smallest value allowed.
+    pub low: f64,
+    /// Largest value allowed.
+    pub high: f64,
+    /// Why these limits, as the error message says it.
+    pub why: &'static str,
+}
+
+/// The ranges of the physical properties (non-dimensional, as in the problem file). Each
+/// field's schema description repeats its range.
+pub mod ranges {
+    use super::PropertyRange;
+
+    /// Lock number γ.
+    pub const LOCK_NUMBER: PropertyRange = PropertyRange {
+        low: 1e-3,
+        high: 30.0,
+        why: "real rotors lie between about 3 and 15; 1e-3 is a blade in near vacuum",
+    };
+    /// Chord c/R.
+    pub const CHORD: PropertyRange = PropertyRange {
+        low: 1e-3,
+        high: 0.5,
+        why: "strip theory needs a slender blade; 0.001 is a check blade of vanishing chord",
+    };
+    /// Number of blades N_b.
+    pub const BLADES: (usize, usize) = (1, 16);
+    /// Element length l/R.
+    pub const LENGTH: PropertyRange = PropertyRange {
+        low: 1e-4,
+        high: 1.0,
+        why: "a part of the blade of radius 1; shorter elements than 1e-4 R make the \
+              stiffness matrix singular to round-off",
+    };
+    /// Mass per length m/m0.
+    pub const MASS: PropertyRange = PropertyRange {
+        low: 1e-3,
+        high: 1e3,
+        why: "m0 is the reference mass per length, so sections lie near 1; beyond a factor \
+              of 1000 either way the reference is wrong",
+    };
+    /// Bending and torsion stiffnesses EI/(m0Ω²R⁴), GJ/(m0Ω²R⁴).
+    pub const BENDING: PropertyRange = PropertyRange {
+        low: 1e-6,
+        high: 1e3,
+        why: "real blades lie near 0.001 to 0.1; 1000 admits a blade made rigid for a \
+              check (the baseline's × 1000, or the unit classic beam)",
+    };
+    /// Axial stiffness EA/(m0Ω²R²).
+    pub const AXIAL: PropertyRange = PropertyRange {
+        low: 1.0,
+        high: 1e10,
+        why: "real blades lie near 100 to 10⁵; 1e10 is the inextensible limit",
+    };
+    /// Radii of gyration k_A/R, k_m1/R, k_m2/R.
+    pub const GYRATION: PropertyRange = PropertyRange {
+        low: 0.0,
+        high: 0.5,
+        why: "a radius of gyration of the section, a fraction of the chord",
+    };
+    /// Non-structural mass in m0·R.
+    pub const NSM: PropertyRange = PropertyRange {
+        low: 0.0,
+        high: 10.0,
+        why: "the blade's own mass is about 1 (m0·R); 10 is ten blades' worth at a point",
+    };
+    /// Hinge springs in m0Ω²R³ per radian.
+    pub const HINGE_SPRING: PropertyRange = PropertyRange {
+        low: 0.0,
+        high: 1e4,
+        why: "a spring of 1e4 already holds the root as a clamp does (ν ≈ 170/rev)",
+    };
+    /// Lift-curve slope per radian.
+    pub const LIFT_SLOPE: PropertyRange = PropertyRange {
+        low: 0.1,
+        high: 10.0,
+        why: "thin-airfoil theory gives 2π; real sections 5.5 to 7",
+    };
+    /// Weight coefficient over solidity C_W/σ.
+    pub const WEIGHT_COEFFICIENT: PropertyRange = PropertyRange {
+        low: 1e-5,
+        high: 0.2,
+        why: "real rotors fly at 0.05 to 0.12, stall near 0.15; 1e-4 is a check rotor \
+              carrying almost no load",
+    };
+    /// Mass and inertia ratio constraints.
+    pub const RATIO: PropertyRange = PropertyRange {
+        low: 1e-3,
+        high: 1e3,
+        why: "a ratio to the starting design's value",
+    };
+    /// The optimiser's KKT tolerance.
+    pub const KKT_TOLERANCE: PropertyRange = PropertyRange {
+        low: 1e-14,
+        high: 1.0,
+        why: "below 1e-14 round-off in the normalised objective hides the optimum",
+    };
+    /// A weight of the objective (a hub-load component or a flight condition).
+    pub const WEIGHT: PropertyRange = PropertyRange {
+        low: 0.0,
+        high: 1e12,
+        why: "weights are normalised by their sum: only their ratios matter, and a \
+              ratio beyond 1e12 is below the objective's round-off",
+    };
+}
+
 /// A complete rotoropt problem file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -47,7 +159,8 @@ pub struct Problem {
     pub optimization: Option<Optimization>,
 }
 
-/// Weights of the six N_b/rev hub-load components in the objective.
+/// Weights of the six N_b/rev hub-load components in the objective, each 0 to 1e12 (they
+/// are normalised by their sum, so only their ratios matter).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LoadWeights {
@@ -179,10 +292,10 @@ pub struct Optimization {
     /// Modal damping ratios kept at or above values.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub damping: Vec<DampingConstraint>,
-    /// Blade mass at most this times the starting design's.
+    /// Blade mass at most this times the starting design's (0.001 to 1000).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_mass_ratio: Option<f64>,
-    /// Autorotational inertia at least this times the starting design's.
+    /// Autorotational inertia at least this times the starting design's (0.001 to 1000).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_inertia_ratio: Option<f64>,
     /// Flight conditions over which the objective is summed, each normalised by the
@@ -194,7 +307,7 @@ pub struct Optimization {
     /// Most SQP iterations.
     #[serde(default = "default_iterations")]
     pub max_iterations: usize,
-    /// KKT stationarity tolerance (scaled variables, normalised objective).
+    /// KKT stationarity tolerance (scaled variables, normalised objective); 1e-14 to 1.
     #[serde(default = "default_kkt")]
     pub tolerance: f64,
     /// Initial move limit (trust radius) in scaled variables, where each variable's
@@ -210,10 +323,10 @@ pub struct Optimization {
 pub struct FlightCondition {
     /// Advance ratio μ = V/(ΩR).
     pub advance_ratio: f64,
-    /// Weight coefficient over solidity C_W/σ.
+    /// Weight coefficient over solidity C_W/σ; 1e-5 to 0.2.
     pub weight_coefficient_over_solidity: f64,
     /// Weight of this condition in the objective (the weights are normalised by their
-    /// sum).
+    /// sum); 0 to 1e12.
     #[serde(default = "one")]
     pub weight: f64,
 }
@@ -296,11 +409,13 @@ pub struct DesignVariableSpec {
     /// Which elements (0-based); absent means every element.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elements: Option<Vec<usize>>,
-    /// Lower bound on the property value.
+    /// Lower bound on the property value (within the property's own range; an offset
+    /// within the chord).
     pub lower: f64,
     /// Upper bound on the property value.
     pub upper: f64,
-    /// Typical size of the variable for the optimiser's scaling (default: upper − lower).
+    /// Typical size of the variable for the optimiser's scaling (default: upper − lower;
+    /// within a factor of 10⁶ of it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale: Option<f64>,
 }
@@ -356,10 +471,10 @@ pub enum HubType {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Hinge {
-    /// Flap hinge spring k_β (absent: no flap hinge).
+    /// Flap hinge spring k_β (absent: no flap hinge); 0 to 1e4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flap_spring: Option<f64>,
-    /// Lag hinge spring k_ζ (absent: no lag hinge).
+    /// Lag hinge spring k_ζ (absent: no lag hinge); 0 to 1e4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lag_spring: Option<f64>,
 }
@@ -368,13 +483,14 @@ pub struct Hinge {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Rotor {
-    /// Number of blades N_b.
+    /// Number of blades N_b, 1 to 16.
     pub blades: usize,
-    /// Lock number γ = ρacR⁴/I_b, with I_b = m0R³/3.
+    /// Lock number γ = ρacR⁴/I_b, with I_b = m0R³/3; 0.001 to 30 (real rotors lie
+    /// between about 3 and 15).
     pub lock_number: f64,
     /// Solidity σ = N_b c/(πR); must agree with `chord`.
     pub solidity: f64,
-    /// Chord c/R.
+    /// Chord c/R; 0.001 to 0.5 (strip theory needs a slender blade).
     pub chord: f64,
     /// Precone angle β_p, degrees (blade axis tilted up from the hub plane).
     #[serde(default)]
@@ -418,23 +534,27 @@ fn default_station() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ElementProperties {
-    /// Element length l/R.
+    /// Element length l/R; 1e-4 to 1 (the lengths add up to 1).
     pub length: f64,
-    /// Structural mass per length m/m0.
+    /// Structural mass per length m/m0; 0.001 to 1000 (m0 is the reference, so sections
+    /// lie near 1).
     pub mass: f64,
-    /// Flap bending stiffness EI_y/(m0Ω²R⁴).
+    /// Flap bending stiffness EI_y/(m0Ω²R⁴); 1e-6 to 1000 (real blades 0.001 to 0.1;
+    /// 1000 admits a blade made rigid for a check).
     pub ei_flap: f64,
-    /// Lag bending stiffness EI_z/(m0Ω²R⁴).
+    /// Lag bending stiffness EI_z/(m0Ω²R⁴); 1e-6 to 1000, as `ei_flap`.
     pub ei_lag: f64,
-    /// Torsional stiffness GJ/(m0Ω²R⁴).
+    /// Torsional stiffness GJ/(m0Ω²R⁴); 1e-6 to 1000, as `ei_flap`.
     pub gj: f64,
-    /// Axial stiffness EA/(m0Ω²R²).
+    /// Axial stiffness EA/(m0Ω²R²); 1 to 1e10 (real blades 100 to 10⁵; 1e10 is the
+    /// inextensible limit).
     pub ea: f64,
-    /// Polar radius of gyration of the modulus-weighted area k_A/R (tension–torsion).
+    /// Polar radius of gyration of the modulus-weighted area k_A/R (tension–torsion);
+    /// 0 to 0.5.
     pub k_a: f64,
-    /// Flapwise (thickness) mass radius of gyration k_m1/R.
+    /// Flapwise (thickness) mass radius of gyration k_m1/R; 0 to 0.5.
     pub k_m1: f64,
-    /// Chordwise mass radius of gyration k_m2/R.
+    /// Chordwise mass radius of gyration k_m2/R; 0 to 0.5 (not both zero).
     pub k_m2: f64,
     /// Section centre of gravity offset e_g/R.
     #[serde(default)]
@@ -450,7 +570,8 @@ pub struct ElementProperties {
     /// continuous between elements and zero at the root.
     #[serde(default)]
     pub pretwist_deg: f64,
-    /// Concentrated non-structural mass in the element, in units of m0·R.
+    /// Concentrated non-structural mass in the element, in units of m0·R; 0 to 10 (the
+    /// blade's own mass is about 1).
     #[serde(default)]
     pub nsm: f64,
     /// Chordwise offset y_ns/R of the non-structural mass.
@@ -466,7 +587,7 @@ pub struct ElementProperties {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Airfoil {
-    /// Lift-curve slope a, per radian.
+    /// Lift-curve slope a, per radian; 0.1 to 10 (thin-airfoil theory gives 2π).
     pub lift_slope: f64,
     /// Profile drag coefficient c_d0.
     pub drag: f64,
@@ -507,7 +628,8 @@ pub struct FuselageCg {
 pub struct Flight {
     /// Advance ratio μ = V/(ΩR).
     pub advance_ratio: f64,
-    /// Weight coefficient over solidity C_W/σ.
+    /// Weight coefficient over solidity C_W/σ; 1e-5 to 0.2 (real rotors fly at 0.05 to
+    /// 0.12).
     pub weight_coefficient_over_solidity: f64,
     /// Fuselage equivalent flat-plate area f/(πR²).
     pub flat_plate_area: f64,
@@ -618,15 +740,43 @@ impl Problem {
     /// Reads, parses and validates a problem file.
     pub fn from_file(path: &Path) -> Result<Problem, ProblemError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
+        let bytes = std::fs::read(path).map_err(|source| ProblemError::Io {
             file: file.clone(),
             source,
         })?;
-        Problem::from_json(&text, &file)
+        // A file too large to be a problem (a blade of a million elements is still a
+        // few hundred megabytes) is refused before it is parsed into memory.
+        const MAX_FILE_BYTES: usize = 256 << 20;
+        if bytes.len() > MAX_FILE_BYTES {
+            return Err(ProblemError::Invalid {
+                file,
+                path: ".".to_string(),
+                value: format!("{} MB", bytes.len() >> 20),
+                allowed: format!("a problem file may be at most {} MB", MAX_FILE_BYTES >> 20),
+            });
+        }
+        let text = std::str::from_utf8(&bytes).map_err(|error| {
+            let good = &bytes[..error.valid_up_to()];
+            let line = 1 + good.iter().filter(|&&b| b == b'\n').count();
+            let column = 1 + good.iter().rev().take_while(|&&b| b != b'\n').count();
+            ProblemError::Json {
+                file: file.clone(),
+                line,
+                column,
+                path: ".".to_string(),
+                message: format!(
+                    "not UTF-8 text (byte 0x{:02x}): a problem file is JSON in UTF-8",
+                    bytes[error.valid_up_to()]
+                ),
+            }
+        })?;
+        Problem::from_json(text, &file)
     }
 
     /// Parses and validates a problem from JSON text; `file` names its origin in errors.
     pub fn from_json(text: &str, file: &str) -> Result<Problem, ProblemError> {
+        // Editors on some systems save UTF-8 with a byte-order mark; it is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut deserializer = serde_json::Deserializer::from_str(text);
         let problem: Problem =
             serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
@@ -660,10 +810,18 @@ impl Problem {
     pub fn validate(&self, file: &str) -> Result<(), ProblemError> {
         let check = Checker { file };
         let rotor = &self.rotor;
-        check.at_least_usize("rotor.blades", rotor.blades, 1)?;
-        check.positive("rotor.lock_number", rotor.lock_number)?;
+        let (fewest, most) = ranges::BLADES;
+        check.at_least_usize("rotor.blades", rotor.blades, fewest)?;
+        if rotor.blades > most {
+            return Err(check.invalid(
+                "rotor.blades",
+                rotor.blades,
+                format!("must be from {fewest} to {most}"),
+            ));
+        }
+        check.range("rotor.lock_number", rotor.lock_number, &ranges::LOCK_NUMBER)?;
         check.within("rotor.solidity", rotor.solidity, 0.0, 1.0, false)?;
-        check.within("rotor.chord", rotor.chord, 0.0, 1.0, false)?;
+        check.positive("rotor.chord", rotor.chord)?;
         check.within("rotor.precone_deg", rotor.precone_deg, -15.0, 15.0, true)?;
         check.within("rotor.root_cutout", rotor.root_cutout, 0.0, 0.9, true)?;
         match (rotor.hub, &rotor.hinge) {
@@ -695,10 +853,10 @@ impl Problem {
                     ));
                 }
                 if let Some(k) = h.flap_spring {
-                    check.non_negative("rotor.hinge.flap_spring", k)?;
+                    check.range("rotor.hinge.flap_spring", k, &ranges::HINGE_SPRING)?;
                 }
                 if let Some(k) = h.lag_spring {
-                    check.non_negative("rotor.hinge.lag_spring", k)?;
+                    check.range("rotor.hinge.lag_spring", k, &ranges::HINGE_SPRING)?;
                 }
             }
             (HubType::Hingeless, None) => {}
@@ -707,7 +865,7 @@ impl Problem {
         if (implied - rotor.solidity).abs() > 0.01 * rotor.solidity {
             return Err(check.invalid(
                 "rotor.solidity",
-                rotor.solidity,
+                Short(rotor.solidity),
                 format!(
                     "must agree with N_b c/(πR) = {} × {} / π = {implied:.5} to 1% \
                      (is rotor.chord right?)",
@@ -715,6 +873,9 @@ impl Problem {
                 ),
             ));
         }
+        // After the solidity, whose message points at the likelier slip (the paper's
+        // c/R = 0.55 for 0.055).
+        check.range("rotor.chord", rotor.chord, &ranges::CHORD)?;
 
         let blade = &self.blade;
         check.within(
@@ -737,19 +898,19 @@ impl Problem {
         let trailing = -(1.0 - blade.elastic_axis_chord) * rotor.chord;
         for (i, e) in blade.elements.iter().enumerate() {
             let p = |name: &str| format!("blade.elements[{i}].{name}");
-            check.positive(&p("length"), e.length)?;
-            check.positive(&p("mass"), e.mass)?;
-            check.positive(&p("ei_flap"), e.ei_flap)?;
-            check.positive(&p("ei_lag"), e.ei_lag)?;
-            check.positive(&p("gj"), e.gj)?;
-            check.positive(&p("ea"), e.ea)?;
-            check.non_negative(&p("k_a"), e.k_a)?;
-            check.non_negative(&p("k_m1"), e.k_m1)?;
-            check.non_negative(&p("k_m2"), e.k_m2)?;
+            check.range(&p("length"), e.length, &ranges::LENGTH)?;
+            check.range(&p("mass"), e.mass, &ranges::MASS)?;
+            check.range(&p("ei_flap"), e.ei_flap, &ranges::BENDING)?;
+            check.range(&p("ei_lag"), e.ei_lag, &ranges::BENDING)?;
+            check.range(&p("gj"), e.gj, &ranges::BENDING)?;
+            check.range(&p("ea"), e.ea, &ranges::AXIAL)?;
+            check.range(&p("k_a"), e.k_a, &ranges::GYRATION)?;
+            check.range(&p("k_m1"), e.k_m1, &ranges::GYRATION)?;
+            check.range(&p("k_m2"), e.k_m2, &ranges::GYRATION)?;
             if e.k_m1 * e.k_m1 + e.k_m2 * e.k_m2 <= 0.0 {
                 return Err(check.invalid(
                     &p("k_m2"),
-                    e.k_m2,
+                    Short(e.k_m2),
                     "k_m1 and k_m2 cannot both be zero: the section would have no \
                      torsional inertia"
                         .to_string(),
@@ -764,7 +925,7 @@ impl Problem {
                 if !(trailing..=leading).contains(&value) {
                     return Err(check.invalid(
                         &p(name),
-                        value,
+                        Short(value),
                         format!(
                             "must lie within the chord: from {trailing} (trailing edge) to \
                              {leading} (leading edge), for c/R = {} with the elastic axis at \
@@ -776,14 +937,14 @@ impl Problem {
                 }
             }
             check.within(&p("pretwist_deg"), e.pretwist_deg, -45.0, 45.0, true)?;
-            check.non_negative(&p("nsm"), e.nsm)?;
+            check.range(&p("nsm"), e.nsm, &ranges::NSM)?;
             check.within(&p("nsm_station"), e.nsm_station, 0.0, 1.0, true)?;
         }
         let total: f64 = blade.elements.iter().map(|e| e.length).sum();
         if (total - 1.0).abs() > LENGTH_TOLERANCE {
             return Err(check.invalid(
                 "blade.elements[*].length",
-                total,
+                Short(total),
                 format!(
                     "the element lengths must add up to the blade length 1 (R), within {LENGTH_TOLERANCE}"
                 ),
@@ -791,8 +952,11 @@ impl Problem {
         }
 
         let airfoil = &self.airfoil;
-        check.positive("airfoil.lift_slope", airfoil.lift_slope)?;
-        check.within("airfoil.lift_slope", airfoil.lift_slope, 0.0, 10.0, true)?;
+        check.range(
+            "airfoil.lift_slope",
+            airfoil.lift_slope,
+            &ranges::LIFT_SLOPE,
+        )?;
         check.non_negative("airfoil.drag", airfoil.drag)?;
         check.within("airfoil.drag", airfoil.drag, 0.0, 0.5, true)?;
         check.within("airfoil.moment", airfoil.moment, -0.5, 0.5, true)?;
@@ -884,6 +1048,30 @@ impl Problem {
                     .to_string(),
             ));
         }
+        // The N_b/rev hub loads come from the rotating harmonics N_b − 1, N_b and N_b + 1,
+        // and a periodic response held at T distinct time nodes a revolution resolves
+        // harmonics up to (T − 1)/2 only: coarser, the weak form's quadrature and the
+        // force summation's disagree, and the trim balances loads the summation does not
+        // see.
+        let nodes = d.time_elements.saturating_mul(d.time_order);
+        let needed = 2 * (rotor.blades + 1) + 1;
+        if nodes < needed {
+            return Err(check.invalid(
+                "discretisation.time_elements",
+                d.time_elements,
+                format!(
+                    "with time_order {} that makes {nodes} time nodes a revolution; the {}/rev \
+                     hub loads need the rotating {}/rev harmonic, so at least {needed} nodes \
+                     (time_elements × time_order ≥ 2(N_b + 1) + 1; e.g. {} elements of order \
+                     {})",
+                    d.time_order,
+                    rotor.blades,
+                    rotor.blades + 1,
+                    needed.div_ceil(d.time_order),
+                    d.time_order
+                ),
+            ));
+        }
         self.validate_design_variables(&check, leading, trailing)?;
         self.validate_optimization(&check)
     }
@@ -901,7 +1089,11 @@ impl Problem {
         }
         let weights = o.objective.to_array();
         for (name, w) in ["fx", "fy", "fz", "mx", "my", "mz"].iter().zip(weights) {
-            check.non_negative(&format!("optimization.objective.{name}"), w)?;
+            check.range(
+                &format!("optimization.objective.{name}"),
+                w,
+                &ranges::WEIGHT,
+            )?;
         }
         if weights.iter().all(|&w| w == 0.0) {
             return Err(check.invalid(
@@ -940,7 +1132,11 @@ impl Problem {
             if let (Some(low), Some(high)) = (band.min, band.max)
                 && low >= high
             {
-                return Err(check.invalid(&p("min"), low, format!("must be below max = {high}")));
+                return Err(check.invalid(
+                    &p("min"),
+                    Short(low),
+                    format!("must be below max = {}", Short(high)),
+                ));
             }
         }
         for (i, d) in o.damping.iter().enumerate() {
@@ -958,7 +1154,7 @@ impl Problem {
         for (i, c) in o.flight_conditions.iter().enumerate() {
             let p = format!("optimization.flight_conditions[{i}]");
             check.flight_point(&p, c.advance_ratio, c.weight_coefficient_over_solidity)?;
-            check.non_negative(&format!("{p}.weight"), c.weight)?;
+            check.range(&format!("{p}.weight"), c.weight, &ranges::WEIGHT)?;
         }
         if !o.flight_conditions.is_empty() && o.flight_conditions.iter().all(|c| c.weight == 0.0) {
             return Err(check.invalid(
@@ -968,13 +1164,17 @@ impl Problem {
             ));
         }
         if let Some(r) = o.max_mass_ratio {
-            check.positive("optimization.max_mass_ratio", r)?;
+            check.range("optimization.max_mass_ratio", r, &ranges::RATIO)?;
         }
         if let Some(r) = o.min_inertia_ratio {
-            check.positive("optimization.min_inertia_ratio", r)?;
+            check.range("optimization.min_inertia_ratio", r, &ranges::RATIO)?;
         }
         check.at_least_usize("optimization.max_iterations", o.max_iterations, 1)?;
-        check.positive("optimization.tolerance", o.tolerance)?;
+        check.range(
+            "optimization.tolerance",
+            o.tolerance,
+            &ranges::KKT_TOLERANCE,
+        )?;
         check.within("optimization.move_limit", o.move_limit, 0.0, 1.0, false)?;
         Ok(())
     }
@@ -1010,21 +1210,28 @@ impl Problem {
             if !(spec.lower.is_finite() && spec.upper.is_finite() && spec.lower < spec.upper) {
                 return Err(check.invalid(
                     &p("lower"),
-                    spec.lower,
-                    format!("must be below upper = {}", spec.upper),
+                    Short(spec.lower),
+                    format!("must be below upper = {}", Short(spec.upper)),
                 ));
             }
+            // The bounds are values the property takes, so they obey its range.
+            let property_range = match spec.kind {
+                DesignKind::EiFlap | DesignKind::EiLag | DesignKind::Gj => Some(&ranges::BENDING),
+                DesignKind::Nsm => Some(&ranges::NSM),
+                DesignKind::NsmOffset | DesignKind::CgOffset => None,
+            };
+            if let Some(range) = property_range {
+                check.range(&p("lower"), spec.lower, range)?;
+                check.range(&p("upper"), spec.upper, range)?;
+            }
             match spec.kind {
-                DesignKind::EiFlap | DesignKind::EiLag | DesignKind::Gj => {
-                    check.positive(&p("lower"), spec.lower)?;
-                }
-                DesignKind::Nsm => check.non_negative(&p("lower"), spec.lower)?,
+                DesignKind::EiFlap | DesignKind::EiLag | DesignKind::Gj | DesignKind::Nsm => {}
                 DesignKind::NsmOffset | DesignKind::CgOffset => {
                     for (name, value) in [("lower", spec.lower), ("upper", spec.upper)] {
                         if !(trailing..=leading).contains(&value) {
                             return Err(check.invalid(
                                 &p(name),
-                                value,
+                                Short(value),
                                 format!(
                                     "an offset bound must lie within the chord, from {trailing} \
                                      to {leading}"
@@ -1035,7 +1242,21 @@ impl Problem {
                 }
             }
             if let Some(scale) = spec.scale {
+                // The optimiser works in x/scale: a scale far from the bounds' span makes
+                // its unit step meaningless (and 1e-320 overflows it).
+                let span = spec.upper - spec.lower;
                 check.positive(&p("scale"), scale)?;
+                if !(1e-6 * span..=1e6 * span).contains(&scale) {
+                    return Err(check.invalid(
+                        &p("scale"),
+                        Short(scale),
+                        format!(
+                            "must lie within a factor of 10⁶ of the bounds' span upper − lower \
+                             = {}",
+                            Short(span)
+                        ),
+                    ));
+                }
             }
         }
         for v in self.design_variables() {
@@ -1050,10 +1271,11 @@ impl Problem {
             if !(v.lower..=v.upper).contains(&value) {
                 return Err(check.invalid(
                     &format!("blade.elements[{}].{}", v.element, v.kind.name()),
-                    value,
+                    Short(value),
                     format!(
                         "lies outside its design-variable bounds [{}, {}]",
-                        v.lower, v.upper
+                        Short(v.lower),
+                        Short(v.upper)
                     ),
                 ));
             }
@@ -1113,7 +1335,7 @@ impl Checker<'_> {
         if value > 0.0 && value.is_finite() {
             Ok(())
         } else {
-            Err(self.invalid(path, value, "must be positive".to_string()))
+            Err(self.invalid(path, Short(value), "must be positive".to_string()))
         }
     }
 
@@ -1121,7 +1343,30 @@ impl Checker<'_> {
         if value >= 0.0 && value.is_finite() {
             Ok(())
         } else {
-            Err(self.invalid(path, value, "must be zero or positive".to_string()))
+            Err(self.invalid(path, Short(value), "must be zero or positive".to_string()))
+        }
+    }
+
+    /// A physical property: its sign first (the plainer message), then its range.
+    fn range(&self, path: &str, value: f64, range: &PropertyRange) -> Result<(), ProblemError> {
+        if range.low > 0.0 {
+            self.positive(path, value)?;
+        } else {
+            self.non_negative(path, value)?;
+        }
+        if (range.low..=range.high).contains(&value) {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                path,
+                Short(value),
+                format!(
+                    "must lie in [{}, {}]: {}",
+                    Short(range.low),
+                    Short(range.high),
+                    range.why
+                ),
+            ))
         }
     }
 
@@ -1144,8 +1389,8 @@ impl Checker<'_> {
             let (open, shut) = if closed { ("[", "]") } else { ("(", ")") };
             Err(self.invalid(
                 path,
-                value,
-                format!("must lie in {open}{low}, {high}{shut}"),
+                Short(value),
+                format!("must lie in {open}{}, {}{shut}", Short(low), Short(high)),
             ))
         }
     }
@@ -1154,12 +1399,10 @@ impl Checker<'_> {
     /// `{prefix}.weight_coefficient_over_solidity`), the same limits wherever given.
     fn flight_point(&self, prefix: &str, mu: f64, cw: f64) -> Result<(), ProblemError> {
         self.within(&format!("{prefix}.advance_ratio"), mu, 0.0, 0.6, true)?;
-        self.within(
+        self.range(
             &format!("{prefix}.weight_coefficient_over_solidity"),
             cw,
-            0.0,
-            0.2,
-            false,
+            &ranges::WEIGHT_COEFFICIENT,
         )
     }
 
@@ -1168,6 +1411,22 @@ impl Checker<'_> {
             Ok(())
         } else {
             Err(self.invalid(path, value, format!("must be at least {low}")))
+        }
+    }
+}
+
+/// A number as an error message shows it: short (1e308, not 309 digits), exact
+/// (the shortest text that reads back as the same number).
+#[derive(Debug, Clone, Copy)]
+pub struct Short(pub f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let magnitude = self.0.abs();
+        if magnitude != 0.0 && magnitude.is_finite() && !(1e-4..1e6).contains(&magnitude) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
         }
     }
 }

@@ -116,6 +116,10 @@ pub fn round_significant(v: f64) -> f64 {
         .expect("a formatted number parses")
 }
 
+/// The most cases one sweep may have (each is a trimmed analysis with its Floquet
+/// stability, about 2 s here: 10 000 is already half a day on two cores).
+pub const MAX_CASES: usize = 10_000;
+
 /// Reads a list of values: `start:stop:count` (count evenly spaced values, ends
 /// included, rounded by [`round_significant`]) or a comma list `a,b,c`.
 pub fn parse_values(spec: &str) -> Result<Vec<f64>, SweepError> {
@@ -151,6 +155,13 @@ pub fn parse_values(spec: &str) -> Result<Vec<f64>, SweepError> {
             if count < 2 {
                 return Err(fail(format!(
                     "the count {count} must be at least 2 (for one value, give just the value)"
+                )));
+            }
+            // Refused before the values are made: a count that cannot be meant must not
+            // allocate first and fail after.
+            if count > MAX_CASES {
+                return Err(fail(format!(
+                    "the count {count} is more than the {MAX_CASES} cases a sweep may have"
                 )));
             }
             if start == stop {

@@ -653,7 +653,7 @@ fn zero_and_negative_lock_number_are_rejected() {
 fn chord_and_solidity_out_of_range_are_rejected() {
     let mut problem = baseline();
     set(&mut problem, "/rotor/chord", json!(0.0));
-    expect_invalid(&problem, "rotor.chord", "0", &["must lie in (0, 1)"]);
+    expect_invalid(&problem, "rotor.chord", "0", &["must be positive"]);
 
     let mut problem = baseline();
     set(&mut problem, "/rotor/solidity", json!(-0.07));
@@ -695,7 +695,7 @@ fn flight_and_airfoil_out_of_range_are_rejected() {
         &problem,
         "flight.weight_coefficient_over_solidity",
         "0",
-        &["must lie in (0, 0.2)"],
+        &["must be positive"],
     );
 
     let mut problem = baseline();
@@ -1104,7 +1104,7 @@ fn flight_conditions_out_of_range_are_rejected() {
             "weight_coefficient_over_solidity",
             json!(0.0),
             "0",
-            "must lie in (0, 0.2)",
+            "must be positive",
         ),
         ("weight", json!(-1.0), "-1", "must be zero or positive"),
     ];

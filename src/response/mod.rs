@@ -123,6 +123,22 @@ pub enum ResponseError {
         /// The residual history.
         history: Vec<NewtonStep>,
     },
+    /// Newton converged, but the force summation's mean hub loads do not balance the
+    /// trim equations: the time mesh is too coarse for the loads, and the answer is not
+    /// a trimmed rotor.
+    #[error(
+        "the solution converged but is not trimmed: the force summation's mean hub loads leave the {equation} equation unbalanced by {:.2}% of the weight (tolerance {:.2}%); the time discretisation is too coarse for the loads (add time elements)",
+        100.0 * .imbalance.abs(),
+        100.0 * .tolerance
+    )]
+    Unbalanced {
+        /// The worst trim equation.
+        equation: String,
+        /// Its residual, over the weight (the thrust for the inflow equation).
+        imbalance: f64,
+        /// The tolerance it exceeds.
+        tolerance: f64,
+    },
     /// The Jacobian is singular.
     #[error("the coupled trim Jacobian is singular at iteration {iteration}: {}", format_history(.history))]
     Singular {
@@ -555,6 +571,17 @@ struct PointForces {
     kinetic_hessian: SMatrix<f64, FIELDS, { element::VARS }>,
 }
 
+/// The flow at one aerodynamic section ([`ForwardFlight::section_flows`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionFlow {
+    /// Radius x/R.
+    pub x: f64,
+    /// Spanwise quadrature weight (a length, in R).
+    pub weight: f64,
+    /// Angle of attack at the three-quarter chord, radians; `None` in reverse flow.
+    pub angle_of_attack: Option<f64>,
+}
+
 /// The converged periodic response and trim.
 #[derive(Debug, Clone)]
 pub struct Solution {
@@ -868,6 +895,34 @@ impl ForwardFlight {
             e += (map.dv.transpose() * g_rate - moving - map.dp.transpose() * g_value) * w;
         }
         e
+    }
+
+    /// The angle of attack of every aerodynamic section at azimuth ψ, with its radius and
+    /// spanwise quadrature weight (`None` in reverse flow): what the model's validity is
+    /// judged by.
+    pub fn section_flows(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> Vec<SectionFlow> {
+        let (e, xi) = self.mesh.locate(psi);
+        let shape = self.mesh.shape(e, xi, 0.0);
+        let (p, pdot) = self.modal_state(nodal, &shape);
+        let controls = trim.to_array();
+        self.points
+            .iter()
+            .filter_map(|point| {
+                let Body::Section(_, Some(airfoil)) = &point.body else {
+                    return None;
+                };
+                let map = self.field_map(point, &p, &pdot);
+                let locals: [f64; LOCALS] = self.locals_at(&controls, point.x, psi);
+                let station = self.station(point, locals[0], locals[1]);
+                let motion = element::section_motion(&map.f, &station);
+                let air = [locals[2], locals[3], locals[4]];
+                Some(SectionFlow {
+                    x: point.x,
+                    weight: point.weight,
+                    angle_of_attack: aero::angle_of_attack(airfoil, &motion, &air),
+                })
+            })
+            .collect()
     }
 
     /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments),

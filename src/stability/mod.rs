@@ -93,6 +93,58 @@ impl Samples {
     }
 }
 
+/// The largest ω h, the kept modes' highest frequency times the step, at which the
+/// transition matrix is still worth having. Classical Runge–Kutta is stable on the
+/// imaginary axis only for ω h < 2√2 ≈ 2.83: beyond it an undamped structural mode (the
+/// axial modes at 22 and 67 /rev) grows by the integrator alone and the report would call
+/// a stable blade unstable; 2.5 keeps a margin for the air's damping and the periodic
+/// coefficients' variation.
+pub const MAX_STEP_FREQUENCY: f64 = 2.5;
+
+/// The fewest Runge–Kutta steps a revolution that resolve every kept mode of `model`
+/// ([`MAX_STEP_FREQUENCY`]); 168 for the baseline, whose highest mode is axial 2 at
+/// 66.6 /rev.
+pub fn minimum_steps(model: &ForwardFlight) -> usize {
+    let highest = model
+        .modes
+        .kept
+        .iter()
+        .map(|&i| model.modes.all[i].frequency_per_rev)
+        .fold(0.0, f64::max);
+    ((std::f64::consts::TAU * highest / MAX_STEP_FREQUENCY).ceil() as usize).max(16)
+}
+
+/// Refuses a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
+/// kept modes (hover, an eigenanalysis, needs no steps).
+pub fn check_steps(model: &ForwardFlight, steps: usize, force_floquet: bool) -> Result<(), String> {
+    if model.flight.advance_ratio == 0.0 && !force_floquet {
+        return Ok(());
+    }
+    let needed = minimum_steps(model);
+    if steps >= needed {
+        return Ok(());
+    }
+    let (name, frequency) = model
+        .modes
+        .kept
+        .iter()
+        .map(|&i| &model.modes.all[i])
+        .max_by(|a, b| a.frequency_per_rev.total_cmp(&b.frequency_per_rev))
+        .map(|m| {
+            (
+                format!("{:?} {}", m.kind, m.kind_index).to_lowercase(),
+                m.frequency_per_rev,
+            )
+        })
+        .unwrap_or_default();
+    Err(format!(
+        "{steps} Runge–Kutta steps a revolution cannot resolve the kept mode {name} at \
+         {frequency:.1}/rev (the integrator is stable only for ω h < {MAX_STEP_FREQUENCY}, and \
+         beyond it a stable blade would be reported unstable): use at least {needed} steps, or \
+         keep fewer high modes"
+    ))
+}
+
 fn step_length(steps: usize) -> f64 {
     2.0 * std::f64::consts::PI / steps as f64
 }
