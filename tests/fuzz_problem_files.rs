@@ -547,18 +547,21 @@ fn targeted(
             set(document, vec![key("rotor"), key("blades")], text, raw);
         }
         _ => {
-            // A damping constraint reaches the Floquet analysis only through `optimize`.
+            // A damping constraint reaches the Floquet analysis only through `optimize`, and
+            // only in forward flight (hover is an eigenproblem and ignores the steps).
             if let Some(optimization) = document
                 .get_mut("optimization")
                 .and_then(Value::as_object_mut)
             {
                 let constraint = serde_json::json!({
-                    "mode": "lag", "index": 1, "min_damping_ratio": 0.01,
+                    "mode": "lag", "index": 1, "min_damping_ratio": 0.01, "flight": "forward_flight",
                 });
                 let mut constraint = constraint;
                 constraint["floquet_steps"] = raw.value("1000000000");
                 optimization.insert("damping".to_string(), Value::Array(vec![constraint]));
-                description.push("optimization.damping = [{… floquet_steps: 1e9}]".to_string());
+                description.push(
+                    "optimization.damping = [{forward_flight, floquet_steps: 1e9}]".to_string(),
+                );
                 return true;
             }
             set(
