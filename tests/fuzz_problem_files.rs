@@ -49,11 +49,9 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 
 /// Global work limits given to every run, so that valid-but-expensive cases are refused
-/// (exit 2 naming the field) instead of running into the per-case bound. Empty until the
-/// CLI has the options; then `&["--max-minutes", "0.05", "--max-memory-gb", "1"]` (3 s of
-/// estimated work, well inside the per-case bound, and 1 GB, well inside
-/// `ADDRESS_SPACE_KB`).
-const WORK_LIMITS: &[&str] = &[];
+/// (exit 2 naming the field) instead of running into the per-case bound: 3 s of estimated
+/// work, well inside the per-case bound, and 1 GB, well inside `ADDRESS_SPACE_KB`.
+const WORK_LIMITS: &[&str] = &["--max-minutes", "0.05", "--max-memory-gb", "1"];
 
 /// The seed when `ROTOROPT_FUZZ_SEED` is not set.
 const DEFAULT_SEED: u64 = 0x0013_F022_5EED;
@@ -1240,8 +1238,6 @@ fn run_and_check(
 }
 
 #[test]
-#[ignore = "fails until issue 13's fixes land (work limits, a position for invalid UTF-8); \
-            then drop this line and fill WORK_LIMITS"]
 fn mutated_problem_files_never_crash_and_every_refusal_names_the_field() {
     let seed: u64 = env_number("ROTOROPT_FUZZ_SEED").unwrap_or(DEFAULT_SEED);
     let cases: usize = env_number("ROTOROPT_FUZZ_CASES").unwrap_or(DEFAULT_CASES);
