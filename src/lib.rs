@@ -18,8 +18,9 @@
 //! [`stability`] gives the Floquet stability of a trimmed blade, [`sweep`] runs
 //! parametric studies of one design property in parallel, and [`reproduce`] regenerates
 //! the paper's results with a report that sets each of its statements beside ours.
-//! [`plots`] writes SVG; [`quadrature`] holds the Gauss rules; [`lanes`] the many-direction
-//! hyper-dual numbers the design derivatives linearise the momenta in.
+//! [`plots`] writes SVG; [`files`] writes files whole (a temporary renamed into place);
+//! [`quadrature`] holds the Gauss rules; [`lanes`] the many-direction hyper-dual numbers
+//! the design derivatives linearise the momenta in.
 //!
 //! Everything inside is non-dimensional (lengths by R, mass per length by m0, time by
 //! 1/Ω, so frequencies are in /rev). Angles in problem files are degrees, inside radians.
@@ -28,6 +29,7 @@
 
 pub mod aero;
 pub mod analysis;
+pub mod files;
 pub mod flight;
 pub mod hub_loads;
 pub mod lanes;

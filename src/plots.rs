@@ -105,6 +105,15 @@ fn segments(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
         .collect()
 }
 
+/// Writes a drawn chart to `path` whole (see [`crate::files::write_atomic`]): a run
+/// killed mid-plot leaves the previous plot or none, never half of one.
+fn write_svg(path: &Path, svg: &str) -> Result<(), PlotError> {
+    crate::files::write_atomic(path, svg.as_bytes()).map_err(|e| PlotError {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
 /// Writes `chart` to `path` as SVG. A point with a non-finite coordinate breaks its
 /// curve (it is not drawn, and its neighbours are not joined across it).
 pub fn line_chart(path: &Path, chart: &LineChart) -> Result<(), PlotError> {
@@ -122,7 +131,8 @@ pub fn line_chart_with_markers(
         file: file.clone(),
         message: e.to_string(),
     };
-    let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (800, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut ctx = ChartBuilder::on(&root)
         .caption(chart.title, ("sans-serif", 22))
@@ -212,7 +222,8 @@ pub fn line_chart_with_markers(
         .draw()
         .map_err(|e| fail(&e))?;
     root.present().map_err(|e| fail(&e))?;
-    Ok(())
+    drop((ctx, root));
+    write_svg(path, &svg)
 }
 
 /// A grouped bar chart: one group per category, one bar per series in each group.
@@ -247,7 +258,8 @@ pub fn bar_chart(path: &Path, chart: &BarChart) -> Result<(), PlotError> {
     // Many categories get a wider chart and labels turned upright.
     let width = (100 + 34 * groups as u32).max(800);
     let crowded = groups > 10;
-    let root = SVGBackend::new(path, (width, 600)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (width, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut ctx = ChartBuilder::on(&root)
         .caption(chart.title, ("sans-serif", 22))
@@ -297,7 +309,8 @@ pub fn bar_chart(path: &Path, chart: &BarChart) -> Result<(), PlotError> {
         .draw()
         .map_err(|e| fail(&e))?;
     root.present().map_err(|e| fail(&e))?;
-    Ok(())
+    drop((ctx, root));
+    write_svg(path, &svg)
 }
 
 /// The paper's Fig. 1: harmonics 1P–6P of one blade's radial and vertical root shears and
