@@ -82,6 +82,7 @@ fn optimise(problem: &Problem, gradients: GradientMethod, tag: &str) -> Optimiza
     let options = RunOptions {
         out: out.clone(),
         resume: false,
+        force: false,
         gradients,
     };
     let outcome = run(problem, tag, &options, &mut |r| {

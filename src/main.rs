@@ -190,12 +190,20 @@ enum Command {
     Optimize {
         /// The problem file (with design_variables and optimization sections).
         file: PathBuf,
-        /// Directory for the checkpoint, the history, the optimum and the plots.
+        /// Directory for the checkpoint, the history, the optimum and the plots. The run
+        /// locks it (DIR/.lock) and writes every file whole (a temporary renamed into
+        /// place); a directory that holds an earlier run is refused without --resume or
+        /// --force.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Continue the run checkpointed in --out.
+        /// Continue the run checkpointed in --out (refused if the checkpoint is of
+        /// another problem file or other gradients).
         #[arg(long)]
         resume: bool,
+        /// Start afresh in an --out that holds an earlier run, removing that run's files
+        /// (only those an optimize run writes).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         /// analytic: exact sensitivities; fd: central differences (for comparison).
         #[arg(long, value_enum, default_value_t = GradientsArg::Analytic)]
         gradients: GradientsArg,
@@ -372,10 +380,11 @@ fn main() -> ExitCode {
             file,
             out,
             resume,
+            force,
             gradients,
             step,
         } => gradient_method(gradients, step)
-            .and_then(|method| run_optimize(&file, &out, resume, method)),
+            .and_then(|method| run_optimize(&file, &out, resume, force, method)),
         Command::Compare { files, json, plots } => run_compare(&files, json, plots.as_deref()),
         Command::Sensitivity {
             file,
@@ -1242,6 +1251,7 @@ fn run_optimize(
     file: &Path,
     out: &Path,
     resume: bool,
+    force: bool,
     gradients: rotoropt::optimization::GradientMethod,
 ) -> Result<(), CliError> {
     use rotoropt::optimization::{self, RunOptions};
@@ -1260,6 +1270,7 @@ fn run_optimize(
     let options = RunOptions {
         out: out.to_path_buf(),
         resume,
+        force,
         gradients,
     };
     let outcome = optimization::run(&problem, &name, &options, &mut |record| {

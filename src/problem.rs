@@ -249,6 +249,16 @@ pub enum DesignKind {
 }
 
 impl DesignKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [DesignKind; 6] = [
+        DesignKind::Nsm,
+        DesignKind::NsmOffset,
+        DesignKind::CgOffset,
+        DesignKind::EiFlap,
+        DesignKind::EiLag,
+        DesignKind::Gj,
+    ];
+
     /// The element property's name in the problem file.
     pub fn name(self) -> &'static str {
         match self {

@@ -241,6 +241,7 @@ fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
     let options = |dir: &std::path::Path, resume| RunOptions {
         out: dir.to_path_buf(),
         resume,
+        force: false,
         gradients: GradientMethod::Analytic,
     };
     let whole_dir = scratch("whole");

@@ -12,8 +12,12 @@ use crate::problem::Problem;
 use crate::response::ResponseError;
 use crate::sqp::{IterationRecord, Sqp, SqpError, SqpState, SqpStatus};
 
+use super::out_dir::{OutDir, Start};
 use super::report::{self, Summary};
 use super::{GradientMethod, RotorProblem};
+
+/// The checkpoint's file name in the output directory.
+pub(super) const CHECKPOINT: &str = "checkpoint.json";
 
 /// Where and how [`run`] runs.
 #[derive(Debug, Clone)]
@@ -21,8 +25,13 @@ pub struct RunOptions {
     /// Directory for the checkpoint, the history, the optimum, the plots and the summary
     /// (created if missing).
     pub out: PathBuf,
-    /// Continue the run checkpointed in `out` instead of starting afresh.
+    /// Continue the run checkpointed in `out` instead of starting afresh (it must be
+    /// of the same problem and gradients: see [`Checkpoint::problem_digest`]).
     pub resume: bool,
+    /// Start afresh even if `out` holds an earlier run, removing that run's files
+    /// (only the files a run writes). Without it (and without `resume`) a directory
+    /// holding a `checkpoint.json` or an `optimum.json` is refused. Not with `resume`.
+    pub force: bool,
     /// How the gradients are computed.
     pub gradients: GradientMethod,
 }
@@ -43,6 +52,36 @@ pub struct Checkpoint {
     /// How the gradients were computed (a resumed run must use the same).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gradients: Option<GradientMethod>,
+    /// [`problem_digest`] of the problem and gradients the run optimises: a resume
+    /// with any other is refused, since its iterates would continue a history of
+    /// another problem. A checkpoint without one (written before the digest was
+    /// recorded) is refused too rather than trusted: it cannot be checked, a mixed
+    /// history would end in an optimum of neither problem reported as a success, and
+    /// starting afresh costs one run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub problem_digest: Option<String>,
+}
+
+/// A digest of what a run optimises: the problem as parsed (its canonical JSON, so the
+/// file's layout does not matter; without `$schema` and `description`, which change no
+/// number) and the gradient method. FNV-1a, 64 bits, written here rather than taken
+/// from a crate: it guards against resuming with the wrong file, not against forgery,
+/// and two different problems share a digest with odds of 1 in 2⁶⁴.
+pub fn problem_digest(problem: &Problem, gradients: GradientMethod) -> String {
+    let mut p = problem.clone();
+    p.schema = None;
+    p.description.clear();
+    let text = p.to_json()
+        + "\n"
+        + &serde_json::to_string(&gradients).expect("gradient methods serialise");
+    format!("fnv1a64:{:016x}", fnv1a_64(text.as_bytes()))
+}
+
+/// The 64-bit FNV-1a hash (Fowler, Noll and Vo's offset basis and prime).
+fn fnv1a_64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |hash, &b| {
+        (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// The result of [`run`].
@@ -79,6 +118,26 @@ pub enum OptimizationError {
         /// Why.
         message: String,
     },
+    /// The output directory cannot take the run: it cannot be created or written, a
+    /// file the run writes is a directory there, or it holds an earlier run and neither
+    /// resuming nor overwriting was asked for.
+    #[error("{path}: {message}")]
+    OutDir {
+        /// The directory, or the file in it.
+        path: String,
+        /// Why, and what to do.
+        message: String,
+    },
+    /// Another run holds the output directory's lock.
+    #[error("another rotoropt optimize ({holder}) holds {lock}: {advice}")]
+    Locked {
+        /// The lock file.
+        lock: String,
+        /// Its process, host and start.
+        holder: String,
+        /// What to do.
+        advice: String,
+    },
     /// The SQP itself failed (say, its start point could not be evaluated).
     #[error("{file}: {source}")]
     Sqp {
@@ -95,7 +154,8 @@ pub enum OptimizationError {
         /// The analysis error.
         source: ResponseError,
     },
-    /// An output file could not be written.
+    /// An output file could not be written, in a directory that could be written
+    /// when the run started (say, the disk filled up).
     #[error("{path}: cannot write: {source}")]
     Output {
         /// The file or directory.
@@ -109,22 +169,17 @@ pub enum OptimizationError {
 }
 
 impl OptimizationError {
-    /// Whether the error is in what the user gave (the problem file, the checkpoint)
-    /// rather than in the run.
+    /// Whether the error is in what the user gave (the problem file, the checkpoint,
+    /// the output directory) rather than in the run.
     pub fn is_input(&self) -> bool {
         matches!(
             self,
-            OptimizationError::Setup { .. } | OptimizationError::Checkpoint { .. }
+            OptimizationError::Setup { .. }
+                | OptimizationError::Checkpoint { .. }
+                | OptimizationError::OutDir { .. }
+                | OptimizationError::Locked { .. }
         )
     }
-}
-
-/// Writes `text` to `path`.
-pub(super) fn write_file(path: &Path, text: &str) -> Result<(), OptimizationError> {
-    std::fs::write(path, text).map_err(|source| OptimizationError::Output {
-        path: path.display().to_string(),
-        source,
-    })
 }
 
 /// Optimises `problem` (read from `file`, named in messages) under `options`, calling
@@ -133,6 +188,13 @@ pub(super) fn write_file(path: &Path, text: &str) -> Result<(), OptimizationErro
 /// interrupted run to the same iterates, bit for bit. At the end, writes `optimum.json`
 /// (a runnable problem file at the last iterate), `history.json`/`.csv`,
 /// `summary.json` and the SVG plots.
+///
+/// The run holds `out/.lock` (pid, host, start time) from start to end, so that a
+/// second run into `out` is refused while it runs; a lock left by a run that no longer
+/// runs is taken over with a warning on stderr. Every file is written to a temporary
+/// beside it and renamed into place, so a run killed at any instant leaves a complete
+/// checkpoint. Everything about `out` and the checkpoint is checked before the first
+/// analysis.
 ///
 /// ```no_run
 /// use rotoropt::optimization::{GradientMethod, RunOptions, run};
@@ -143,6 +205,7 @@ pub(super) fn write_file(path: &Path, text: &str) -> Result<(), OptimizationErro
 /// let options = RunOptions {
 ///     out: "results/lim-chopra-optimization".into(),
 ///     resume: false,
+///     force: false,
 ///     gradients: GradientMethod::Analytic,
 /// };
 /// let outcome = run(&problem, file, &options, &mut |record| {
@@ -158,11 +221,21 @@ pub fn run(
     progress: &mut dyn FnMut(&IterationRecord),
 ) -> Result<OptimizationOutcome, OptimizationError> {
     let clock = Instant::now();
-    let out = &options.out;
-    std::fs::create_dir_all(out).map_err(|source| OptimizationError::Output {
-        path: out.display().to_string(),
-        source,
-    })?;
+    let start = match (options.resume, options.force) {
+        (false, false) => Start::Fresh,
+        (true, false) => Start::Resume,
+        (false, true) => Start::Overwrite,
+        (true, true) => {
+            return Err(OptimizationError::OutDir {
+                path: options.out.display().to_string(),
+                message: "resume and force together: resuming continues the run here, forcing discards it; ask for one".to_string(),
+            });
+        }
+    };
+    let written = report::file_names(problem.design_variables.iter().map(|v| v.kind));
+    let every_output = report::file_names(crate::problem::DesignKind::ALL);
+    let out = OutDir::prepare(&options.out, start, &written, &every_output)?;
+    let digest = problem_digest(problem, options.gradients);
     let setup = |message: String| OptimizationError::Setup {
         file: file.to_string(),
         message,
@@ -172,19 +245,35 @@ pub fn run(
         source,
     };
     // A checkpoint to resume is checked before the (costly) normalising analyses.
-    let checkpoint_path = out.join("checkpoint.json");
+    let checkpoint_path = out.path().join(CHECKPOINT);
     let resumed = if options.resume {
         let c = read_checkpoint(&checkpoint_path)?;
+        let refuse = |message: String| OptimizationError::Checkpoint {
+            path: checkpoint_path.display().to_string(),
+            message,
+        };
+        // The gradients first: of the two ways a resume can differ, the one with its
+        // own advice.
         if let Some(g) = c.gradients
             && g != options.gradients
         {
-            return Err(OptimizationError::Checkpoint {
-                path: checkpoint_path.display().to_string(),
-                message: format!(
-                    "the run was started with gradients {g:?}, not {:?}; resume it with the same --gradients",
-                    options.gradients
-                ),
-            });
+            return Err(refuse(format!(
+                "the run was started with gradients {g:?}, not {:?}; resume it with the same --gradients",
+                options.gradients
+            )));
+        }
+        match &c.problem_digest {
+            None => {
+                return Err(refuse(format!(
+                    "this checkpoint records no problem digest (an earlier rotoropt wrote it), so it cannot be checked to be a run of {file}; start afresh with --force"
+                )));
+            }
+            Some(d) if *d != digest => {
+                return Err(refuse(format!(
+                    "this checkpoint is of another problem (digest {d}; {file} with these gradients is {digest}): the problem changed since the run started; resume with the problem file the run was started with, or start afresh with --force"
+                )));
+            }
+            Some(_) => {}
         }
         Some(c)
     } else {
@@ -208,6 +297,7 @@ pub fn run(
             analyses: 0,
             seconds: 0.0,
             gradients: Some(options.gradients),
+            problem_digest: Some(digest.clone()),
         }
     };
     let earlier = checkpoint.seconds;
@@ -226,16 +316,17 @@ pub fn run(
             analyses: rotor.analyses,
             seconds: earlier + clock.elapsed().as_secs_f64(),
             gradients: Some(options.gradients),
+            problem_digest: Some(digest.clone()),
         };
-        write_file(
-            &checkpoint_path,
+        out.write(
+            CHECKPOINT,
             &serde_json::to_string(&c).expect("checkpoints serialise"),
         )?;
         progress(history.last().expect("just pushed"));
     }
     let optimum = rotor.problem_at(&state.x());
     let seconds = earlier + clock.elapsed().as_secs_f64();
-    let summary = report::write(&rotor, &state, &history, &optimum, seconds, out)?;
+    let summary = report::write(&rotor, &state, &history, &optimum, seconds, &digest, &out)?;
     Ok(OptimizationOutcome {
         status: state.status(),
         optimum,
@@ -252,4 +343,39 @@ fn read_checkpoint(path: &Path) -> Result<Checkpoint, OptimizationError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| fail(format!("cannot read the checkpoint to resume: {e}")))?;
     serde_json::from_str(&text).map_err(|e| fail(format!("not a checkpoint: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The published FNV-1a 64 test vectors (Fowler, Noll and Vo).
+    #[test]
+    fn fnv1a_64_matches_the_published_vectors() {
+        assert_eq!(fnv1a_64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a_64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a_64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn the_digest_is_of_the_numbers_and_the_gradients() {
+        let file = "problems/lim-chopra-optimization.json";
+        let p = Problem::from_json(
+            include_str!("../../problems/lim-chopra-optimization.json"),
+            file,
+        )
+        .unwrap();
+        let digest = problem_digest(&p, GradientMethod::Analytic);
+        let mut described = p.clone();
+        described.description = "another description".to_string();
+        described.schema = None;
+        assert_eq!(problem_digest(&described, GradientMethod::Analytic), digest);
+        let fd = GradientMethod::FiniteDifference {
+            relative_step: 1e-4,
+        };
+        assert_ne!(problem_digest(&p, fd), digest);
+        let mut moved = p.clone();
+        moved.design_variables[0].upper *= 1.01;
+        assert_ne!(problem_digest(&moved, GradientMethod::Analytic), digest);
+    }
 }

@@ -6,14 +6,18 @@
 //! sensitivities (or central differences, for comparison).
 //!
 //! [`RotorProblem`] is the [`NlpProblem`]; [`run`] is the whole `optimize` driver
-//! (checkpoint after every iteration, resume, history, plots, summary).
+//! (checkpoint after every iteration, resume, history, plots, summary), in an output
+//! directory it locks and writes whole.
 
 mod constraints;
 mod driver;
+mod out_dir;
 mod report;
 
 pub use constraints::{Constraint, Damping, Reference, StabilityCase};
-pub use driver::{Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, run};
+pub use driver::{
+    Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, problem_digest, run,
+};
 pub use report::{ConditionSummary, ConstraintValue, LoadChange, Summary};
 
 use std::collections::BTreeMap;

@@ -12,8 +12,45 @@ use crate::problem::{DesignKind, Problem};
 use crate::response::NewtonSettings;
 use crate::sqp::{IterationRecord, KktResidual, SqpState, SqpStatus};
 
-use super::driver::{OptimizationError, write_file};
+use super::driver::{CHECKPOINT, OptimizationError};
+use super::out_dir::OutDir;
 use super::{GradientMethod, RotorProblem};
+
+const OPTIMUM: &str = "optimum.json";
+const HISTORY: &str = "history.json";
+const HISTORY_CSV: &str = "history.csv";
+const SUMMARY: &str = "summary.json";
+const OBJECTIVE_PLOT: &str = "objective_history.svg";
+const CONSTRAINT_PLOT: &str = "constraint_history.svg";
+const HUB_LOADS_PLOT: &str = "hub_loads_4p.svg";
+
+/// The plot of one kind of design variable along the span.
+fn design_plot(kind: DesignKind) -> String {
+    format!("design_{}.svg", kind.name())
+}
+
+/// Every file a run over design variables of `kinds` writes, the checkpoint included.
+pub(super) fn file_names(kinds: impl IntoIterator<Item = DesignKind>) -> Vec<String> {
+    let mut names: Vec<String> = [
+        CHECKPOINT,
+        OPTIMUM,
+        HISTORY,
+        HISTORY_CSV,
+        SUMMARY,
+        OBJECTIVE_PLOT,
+        CONSTRAINT_PLOT,
+        HUB_LOADS_PLOT,
+    ]
+    .map(String::from)
+    .to_vec();
+    for kind in kinds {
+        let plot = design_plot(kind);
+        if !names.contains(&plot) {
+            names.push(plot);
+        }
+    }
+    names
+}
 
 /// One N_b/rev hub-load component, baseline against optimum.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,6 +96,10 @@ pub struct Summary {
     pub status: SqpStatus,
     /// How the gradients were computed.
     pub gradients: GradientMethod,
+    /// The digest of the problem and gradients (as in the checkpoint: see
+    /// [`super::problem_digest`]).
+    #[serde(default)]
+    pub problem_digest: String,
     /// SQP iterations.
     pub iterations: usize,
     /// Trimmed analyses (an exact gradient counts one per condition, a finite-difference
@@ -87,18 +128,20 @@ pub(super) fn write(
     history: &[IterationRecord],
     optimum: &Problem,
     seconds: f64,
-    out: &Path,
+    digest: &str,
+    out: &OutDir,
 ) -> Result<Summary, OptimizationError> {
-    write_file(&out.join("optimum.json"), &optimum.to_json())?;
-    write_file(
-        &out.join("history.json"),
+    out.write(OPTIMUM, &optimum.to_json())?;
+    out.write(
+        HISTORY,
         &serde_json::to_string_pretty(history).expect("histories serialise"),
     )?;
-    write_file(&out.join("history.csv"), &history_csv(rotor, history))?;
+    out.write(HISTORY_CSV, &history_csv(rotor, history))?;
     let conditions = hub_loads(rotor, optimum)?;
     let summary = Summary {
         status: state.status(),
         gradients: rotor.gradient_method(),
+        problem_digest: digest.to_string(),
         iterations: state.iteration(),
         analyses: rotor.analyses,
         evaluations: state.evaluations(),
@@ -119,13 +162,13 @@ pub(super) fn write(
             .collect(),
         conditions,
     };
-    write_file(
-        &out.join("summary.json"),
+    out.write(
+        SUMMARY,
         &serde_json::to_string_pretty(&summary).expect("summaries serialise"),
     )?;
-    draw_history(rotor, history, out)?;
-    draw_designs(rotor, optimum, out)?;
-    draw_hub_loads(&summary.conditions, out)?;
+    draw_history(rotor, history, out.path())?;
+    draw_designs(rotor, optimum, out.path())?;
+    draw_hub_loads(&summary.conditions, out.path())?;
     Ok(summary)
 }
 
@@ -227,7 +270,7 @@ fn draw_history(
         .collect();
     let top = points.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-9);
     plots::line_chart(
-        &out.join("objective_history.svg"),
+        &out.join(OBJECTIVE_PLOT),
         &LineChart {
             title: "Objective: weighted squares of the 4P hub loads over the start",
             x_label: "SQP iteration",
@@ -266,7 +309,7 @@ fn draw_history(
         reference: true,
     });
     plots::line_chart(
-        &out.join("constraint_history.svg"),
+        &out.join(CONSTRAINT_PLOT),
         &LineChart {
             title: "Constraints g ≤ 0 (frequencies in /rev, damping, mass and inertia as ratios)",
             x_label: "SQP iteration",
@@ -324,7 +367,7 @@ fn draw_designs(
         );
         let span: f64 = optimum.blade.elements.iter().map(|e| e.length).sum();
         plots::line_chart(
-            &out.join(format!("design_{}.svg", kind.name())),
+            &out.join(design_plot(kind)),
             &LineChart {
                 title: &format!("{} along the span, baseline and optimum", kind.name()),
                 x_label: "r/R",
@@ -354,7 +397,7 @@ fn draw_hub_loads(conditions: &[ConditionSummary], out: &Path) -> Result<(), Opt
         }
     }
     plots::bar_chart(
-        &out.join("hub_loads_4p.svg"),
+        &out.join(HUB_LOADS_PLOT),
         &BarChart {
             title: "N_b/rev hub loads, fixed frame: baseline and optimum",
             y_label: "amplitude (m0Ω²R², m0Ω²R³)",
