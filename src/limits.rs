@@ -366,8 +366,12 @@ pub fn optimization(problem: &Problem, finite_differences: bool) -> Estimate {
         .fold(per_iteration, |total, (i, d)| {
             let hover = d.flight == StabilityFlight::Hover || is_hover(problem);
             let field = format!("optimization.damping[{i}].floquet_steps");
+            // A hover constraint is one trim and an eigenproblem with its derivatives
+            // (about an analysis and a fifth); a Floquet one about 2.5 stability analyses
+            // a variable.
+            let runs = if hover { 1.2 } else { 1.0 + 2.5 * variables };
             total.then(stability(problem, d.floquet_steps, &field, hover).repeated(
-                1.0 + 2.5 * variables,
+                runs,
                 Driver::new(
                     "design_variables",
                     format!("{variables} variables"),

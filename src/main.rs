@@ -1213,7 +1213,12 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
         .find(|(p, _)| p.optimization.is_some())
     {
         Some((p, f)) => Some((
-            RotorProblem::new(p).map_err(|m| CliError::Usage(format!("{}: {m}", f.display())))?,
+            RotorProblem::new(p).map_err(|error| match error {
+                rotoropt::optimization::SetupError::Input(m) => {
+                    CliError::Usage(format!("{}: {m}", f.display()))
+                }
+                other => CliError::CheckFailed(format!("{}: {other}", f.display())),
+            })?,
             rotoropt::optimization::constraint_names(p),
         )),
         None => None,

@@ -19,6 +19,11 @@ use serde::{Deserialize, Serialize};
 /// enough for lengths written with a few decimals (0.2 × 5).
 pub const LENGTH_TOLERANCE: f64 = 1e-9;
 
+/// The most design variables a problem may have: far more than the six kinds on any
+/// blade a problem file can describe would need once each, few enough that their
+/// derivatives stay a matter of minutes.
+pub const MAX_DESIGN_VARIABLES: usize = 10_000;
+
 /// The range a physical property may take, and why: wide enough for every meaningful
 /// extreme (a blade made rigid for a check, an inextensible one, a tiny chord), narrow
 /// enough that an absurd value (1e308, 1e-320, a slip of the exponent) is an input
@@ -713,6 +718,16 @@ pub enum ProblemError {
         /// What serde found wrong.
         message: String,
     },
+    /// The file is larger than any problem could be.
+    #[error("{file}: the file is {megabytes} MB: a problem file may be at most {limit} MB")]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// Its size.
+        megabytes: usize,
+        /// The most allowed.
+        limit: usize,
+    },
     /// A field has a value the physics does not allow.
     #[error("{file}: {path} = {value}: {allowed}")]
     Invalid {
@@ -758,11 +773,10 @@ impl Problem {
         // few hundred megabytes) is refused before it is parsed into memory.
         const MAX_FILE_BYTES: usize = 256 << 20;
         if bytes.len() > MAX_FILE_BYTES {
-            return Err(ProblemError::Invalid {
+            return Err(ProblemError::TooLarge {
                 file,
-                path: ".".to_string(),
-                value: format!("{} MB", bytes.len() >> 20),
-                allowed: format!("a problem file may be at most {} MB", MAX_FILE_BYTES >> 20),
+                megabytes: bytes.len() >> 20,
+                limit: MAX_FILE_BYTES >> 20,
             });
         }
         let text = std::str::from_utf8(&bytes).map_err(|error| {
@@ -1196,6 +1210,23 @@ impl Problem {
         trailing: f64,
     ) -> Result<(), ProblemError> {
         let n = self.blade.elements.len();
+        // Counted before they are expanded: an entry without `elements` stands for every
+        // element, so a few thousand entries on a long blade would be millions.
+        let count: usize = self
+            .design_variables
+            .iter()
+            .map(|spec| spec.elements.as_ref().map_or(n, Vec::len))
+            .fold(0, usize::saturating_add);
+        if count > MAX_DESIGN_VARIABLES {
+            return Err(check.invalid(
+                "design_variables",
+                format!("{count} variables"),
+                format!(
+                    "at most {MAX_DESIGN_VARIABLES} design variables (each property of each \
+                     element once)"
+                ),
+            ));
+        }
         let mut seen = std::collections::HashSet::new();
         for (i, spec) in self.design_variables.iter().enumerate() {
             let p = |name: &str| format!("design_variables[{i}].{name}");

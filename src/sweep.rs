@@ -696,7 +696,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            err.contains("weight_coefficient_over_solidity") && err.contains("(0, 0.2)"),
+            err.contains("weight_coefficient_over_solidity") && err.contains("[1e-5, 0.2]"),
             "{err}"
         );
     }

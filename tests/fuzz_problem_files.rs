@@ -58,7 +58,7 @@ const DEFAULT_SEED: u64 = 0x0013_F022_5EED;
 
 /// Cases when `ROTOROPT_FUZZ_CASES` is not set: about two minutes on two cores in release
 /// (measured; see the README's testing section).
-const DEFAULT_CASES: usize = 1200;
+const DEFAULT_CASES: usize = 2400;
 
 /// Wall time a case may take before it is killed and counts as a failure, when
 /// `ROTOROPT_FUZZ_CASE_SECONDS` is not set. A full analysis takes 0.3 to 1 s; the rest is
@@ -413,7 +413,7 @@ impl Run {
         let words: Vec<String> = match self {
             Run::Analyze => vec!["analyze".into(), file],
             Run::Modes => vec!["modes".into(), file],
-            Run::Stability => vec!["stability".into(), file, "--steps".into(), "36".into()],
+            Run::Stability => vec!["stability".into(), file, "--steps".into(), "180".into()],
             Run::Sensitivity => vec!["sensitivity".into(), file],
             Run::Optimize => vec![
                 "optimize".into(),
@@ -1006,6 +1006,10 @@ fn location_fault(after_file: &str, text: &[u8]) -> Option<String> {
             }
             return None;
         }
+    }
+    // FILE: the file is N MB: … (the file as a whole is what is wrong)
+    if after_file.starts_with(": the file is ") {
+        return None;
     }
     // FILE: PATH = … or FILE: PATH: …
     let Some(rest) = after_file.strip_prefix(": ") else {

@@ -138,6 +138,14 @@ pub enum OptimizationError {
         /// What to do.
         advice: String,
     },
+    /// The starting design does not trim: the run failed on a well-formed problem.
+    #[error("{file}: {source}")]
+    Start {
+        /// The problem file.
+        file: String,
+        /// Why.
+        source: super::SetupError,
+    },
     /// The SQP itself failed (say, its start point could not be evaluated).
     #[error("{file}: {source}")]
     Sqp {
@@ -236,9 +244,15 @@ pub fn run(
     let every_output = report::file_names(crate::problem::DesignKind::ALL);
     let out = OutDir::prepare(&options.out, start, &written, &every_output)?;
     let digest = problem_digest(problem, options.gradients);
-    let setup = |message: String| OptimizationError::Setup {
-        file: file.to_string(),
-        message,
+    let setup = |error: super::SetupError| match error {
+        super::SetupError::Input(message) => OptimizationError::Setup {
+            file: file.to_string(),
+            message,
+        },
+        source => OptimizationError::Start {
+            file: file.to_string(),
+            source,
+        },
     };
     let sqp_error = |source| OptimizationError::Sqp {
         file: file.to_string(),

@@ -148,18 +148,41 @@ fn condition_flights(problem: &Problem) -> Vec<(Flight, f64)> {
         .collect()
 }
 
+/// Why a problem cannot be set up for the optimiser ([`RotorProblem::new`]).
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SetupError {
+    /// The problem cannot be optimised as given: an input error.
+    #[error("{0}")]
+    Input(String),
+    /// The starting design does not trim in one of the flight conditions: the run
+    /// failed, though the input is well formed.
+    #[error(
+        "the starting design does not trim at μ = {advance_ratio}, C_W/σ = {weight_coefficient}: {message}"
+    )]
+    StartNotTrimmed {
+        /// The condition's advance ratio.
+        advance_ratio: f64,
+        /// Its C_W/σ.
+        weight_coefficient: f64,
+        /// The analysis's error.
+        message: String,
+    },
+}
+
 impl RotorProblem {
     /// The problem of a problem file with `design_variables` and `optimization`
     /// sections, normalised at its starting design (one analysis per flight condition),
     /// with exact gradients.
-    pub fn new(problem: &Problem) -> Result<Self, String> {
+    pub fn new(problem: &Problem) -> Result<Self, SetupError> {
         let optimization = problem
             .optimization
             .clone()
-            .ok_or("the problem has no optimization section")?;
+            .ok_or_else(|| SetupError::Input("the problem has no optimization section".into()))?;
         let variables = problem.design_variables();
         if variables.is_empty() {
-            return Err("the problem has no design variables".to_string());
+            return Err(SetupError::Input(
+                "the problem has no design variables".to_string(),
+            ));
         }
         let newton = NewtonSettings {
             tolerance: 1e-12,
@@ -169,12 +192,28 @@ impl RotorProblem {
         for (flight, weight) in condition_flights(problem) {
             let mut p = problem.clone();
             p.flight = flight.clone();
-            let analysis = Analysis::run(&p, &newton).map_err(|e| {
-                format!(
-                    "the starting design does not trim at μ = {}, C_W/σ = {}: {e}",
-                    flight.advance_ratio, flight.weight_coefficient_over_solidity
-                )
+            let analysis = Analysis::run(&p, &newton).map_err(|e| SetupError::StartNotTrimmed {
+                advance_ratio: flight.advance_ratio,
+                weight_coefficient: flight.weight_coefficient_over_solidity,
+                message: e.to_string(),
             })?;
+            if conditions.is_empty() {
+                // The damping constraints are evaluated in the first condition: their
+                // Runge–Kutta steps must resolve its kept modes.
+                for (i, d) in optimization.damping.iter().enumerate() {
+                    let floquet = d.flight == StabilityFlight::ForwardFlight;
+                    if floquet {
+                        stability::check_steps(&analysis.model, d.floquet_steps, false).map_err(
+                            |message| {
+                                SetupError::Input(format!(
+                                    "optimization.damping[{i}].floquet_steps = {}: {message}",
+                                    d.floquet_steps
+                                ))
+                            },
+                        )?;
+                    }
+                }
+            }
             conditions.push(Condition {
                 flight,
                 weight,
