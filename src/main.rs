@@ -810,6 +810,7 @@ fn run_sensitivity(
         }
     };
     let elapsed = started.elapsed();
+    warn(&name, &report.warnings);
     if json && !check {
         emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
     } else if !check {
@@ -1014,6 +1015,9 @@ fn run_sweep(
     );
     let results = sweep::run(&cases, &settings, &|_| bar.inc(1));
     bar.finish_and_clear();
+    for case in &results {
+        warn(&format!("{name} ({})", case.label), &case.warnings);
+    }
     let result = sweep::Sweep {
         variation,
         axis_label: variation.axis_label(),
@@ -1503,6 +1507,12 @@ fn run_optimize(
         }
     }
     text += &format!("written to {}", out.display());
+    for c in &s.conditions {
+        warn(
+            &format!("{name}: the optimum at μ = {}", c.advance_ratio),
+            &c.warnings,
+        );
+    }
     emit(&text);
     if outcome.status != SqpStatus::Converged {
         return Err(CliError::CheckFailed(format!(

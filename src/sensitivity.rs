@@ -55,6 +55,11 @@ pub struct Sensitivities {
     pub design_variables: Vec<String>,
     /// Outputs by name.
     pub outputs: BTreeMap<String, Gradient>,
+    /// Where the analysis differentiated lies outside the model's validity
+    /// ([`crate::analysis::validity`]): its derivatives are exact, of a model that does not
+    /// describe that flight.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::analysis::ValidityWarning>,
 }
 
 /// Why sensitivities could not be computed.
@@ -444,6 +449,7 @@ pub fn analytic_from(
     Ok(Sensitivities {
         design_variables: variables.iter().map(|v| v.name()).collect(),
         outputs: gradients.into_iter().collect(),
+        warnings: crate::analysis::validity(analysis),
     })
 }
 
@@ -483,7 +489,10 @@ pub fn finite_difference_of(
     if variables.is_empty() {
         return Err(SensitivityError::NoDesignVariables);
     }
-    let base = outputs(&Analysis::run(problem, settings)?);
+    let analysis = Analysis::run(problem, settings)?;
+    let warnings = crate::analysis::validity(&analysis);
+    let base = outputs(&analysis);
+    drop(analysis);
     let mut columns = Vec::with_capacity(variables.len());
     for (done, v) in variables.iter().enumerate() {
         progress(done, variables.len());
@@ -516,6 +525,7 @@ pub fn finite_difference_of(
     Ok(Sensitivities {
         design_variables: variables.iter().map(|v| v.name()).collect(),
         outputs,
+        warnings,
     })
 }
 

@@ -359,6 +359,9 @@ pub struct CaseResult {
     /// The stability analysis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stability: Option<Stability>,
+    /// Where the case lies outside the model's validity ([`crate::analysis::validity`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::analysis::ValidityWarning>,
 }
 
 impl CaseResult {
@@ -396,6 +399,7 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
         max_real_part: None,
         least_stable_mode: None,
         stability: None,
+        warnings: Vec::new(),
     };
     let analysis = match Analysis::run(&case.problem, &settings.newton) {
         Ok(a) => a,
@@ -406,6 +410,7 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
     };
     result.iterations = Some(analysis.solution.history.len() - 1);
     result.outputs = output_values(&analysis);
+    result.warnings = crate::analysis::validity(&analysis);
     let s = stability::stability(&analysis, settings.floquet_steps, false);
     // The damping of each mode is an output like the others, so that `--plot
     // damping_ratio_torsion_1` draws damping against the parameter.

@@ -76,6 +76,10 @@ pub struct ConditionSummary {
     pub weight: f64,
     /// The six N_b/rev hub loads.
     pub hub_loads: Vec<LoadChange>,
+    /// Where the optimum lies outside the model's validity in this condition
+    /// ([`crate::analysis::validity`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::analysis::ValidityWarning>,
 }
 
 /// A constraint's value g (≤ 0 holds) at the optimum.
@@ -215,7 +219,10 @@ fn hub_loads(
         let mut p = design.clone();
         p.flight = flight.clone();
         Analysis::run(&p, &NewtonSettings::default())
-            .map(|a| a.report().hub_loads_4p.to_array())
+            .map(|a| {
+                let report = a.report();
+                (report.hub_loads_4p.to_array(), report.warnings)
+            })
             .map_err(|source| OptimizationError::Analysis {
                 file: label.to_string(),
                 source,
@@ -225,8 +232,8 @@ fn hub_loads(
         .conditions()
         .iter()
         .map(|c| {
-            let a = loads(rotor.start(), &c.flight, "the starting design")?;
-            let b = loads(optimum, &c.flight, "the optimum")?;
+            let (a, _) = loads(rotor.start(), &c.flight, "the starting design")?;
+            let (b, warnings) = loads(optimum, &c.flight, "the optimum")?;
             Ok(ConditionSummary {
                 advance_ratio: c.flight.advance_ratio,
                 weight_coefficient_over_solidity: c.flight.weight_coefficient_over_solidity,
@@ -241,6 +248,7 @@ fn hub_loads(
                         change_percent: 100.0 * (b[k] / a[k] - 1.0),
                     })
                     .collect(),
+                warnings,
             })
         })
         .collect()
