@@ -305,48 +305,50 @@ pub fn validity(analysis: &Analysis) -> Vec<ValidityWarning> {
             }
         }
     }
-    let mut warnings = Vec::new();
-    if total > 0.0 && stalled / total > STALL_SHARE_LIMIT {
-        let share = stalled / total;
-        warnings.push(ValidityWarning {
-            kind: ValidityKind::Stall,
-            value: share,
-            limit: STALL_SHARE_LIMIT,
-            message: format!(
+    let share = |part: f64| if total > 0.0 { part / total } else { 0.0 };
+    let theta = solution.trim.theta_75.to_degrees();
+    let mu = model.problem.flight.advance_ratio;
+    [
+        (
+            ValidityKind::Stall,
+            share(stalled),
+            STALL_SHARE_LIMIT,
+            format!(
                 "{:.0}% of the disc sees angles of attack beyond ±{LINEAR_ANGLE_LIMIT_DEG}° \
                  (limit {:.0}%): the linear airfoil has no stall, so loads there are not \
-                 those of a real rotor (θ_0.75 = {:.1}°)",
-                100.0 * share,
+                 those of a real rotor (θ_0.75 = {theta:.1}°)",
+                100.0 * share(stalled),
                 100.0 * STALL_SHARE_LIMIT,
-                solution.trim.theta_75.to_degrees()
             ),
-        });
-    }
-    if total > 0.0 && reverse / total > REVERSE_FLOW_SHARE_LIMIT {
-        let share = reverse / total;
-        warnings.push(ValidityWarning {
-            kind: ValidityKind::ReverseFlow,
-            value: share,
-            limit: REVERSE_FLOW_SHARE_LIMIT,
-            message: format!(
+        ),
+        (
+            ValidityKind::ReverseFlow,
+            share(reverse),
+            REVERSE_FLOW_SHARE_LIMIT,
+            format!(
                 "{:.0}% of the disc is in reverse flow (limit {:.0}%): quasi-steady strip \
                  theory is crudest there",
-                100.0 * share,
+                100.0 * share(reverse),
                 100.0 * REVERSE_FLOW_SHARE_LIMIT
             ),
-        });
-    }
-    let mu = model.problem.flight.advance_ratio;
-    if mu > CHECKED_ADVANCE_RATIO {
-        warnings.push(ValidityWarning {
-            kind: ValidityKind::AdvanceRatio,
-            value: mu,
-            limit: CHECKED_ADVANCE_RATIO,
-            message: format!(
+        ),
+        (
+            ValidityKind::AdvanceRatio,
+            mu,
+            CHECKED_ADVANCE_RATIO,
+            format!(
                 "advance ratio {mu} is beyond {CHECKED_ADVANCE_RATIO}, the range the trim and \
                  response were checked over"
             ),
-        });
-    }
-    warnings
+        ),
+    ]
+    .into_iter()
+    .filter(|(_, value, limit, _)| value > limit)
+    .map(|(kind, value, limit, message)| ValidityWarning {
+        kind,
+        value,
+        limit,
+        message,
+    })
+    .collect()
 }
