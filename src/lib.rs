@@ -18,6 +18,7 @@
 //! [`stability`] gives the Floquet stability of a trimmed blade, [`sweep`] runs
 //! parametric studies of one design property in parallel, and [`reproduce`] regenerates
 //! the paper's results with a report that sets each of its statements beside ours.
+//! [`assignment`] solves the assignment problem that labels exponents and curves by mode.
 //! [`plots`] writes SVG; [`files`] writes files whole (a temporary renamed into place);
 //! [`quadrature`] holds the Gauss rules; [`lanes`] the many-direction hyper-dual numbers
 //! the design derivatives linearise the momenta in.
@@ -29,6 +30,7 @@
 
 pub mod aero;
 pub mod analysis;
+pub mod assignment;
 pub mod files;
 pub mod flight;
 pub mod hub_loads;

@@ -602,9 +602,8 @@ fn run_modes(
     }
     emit(&out);
     if let Some(out) = fan {
-        let speeds: Vec<f64> = (0..=60).map(|k| 0.02 * k as f64).collect();
-        let table = modes::fan_diagram(&structure, counts, &speeds).map_err(modes_error)?;
-        draw_fan(out, &speeds, &table)?;
+        let diagram = modes::fan_diagram(&structure, counts, 1.2).map_err(modes_error)?;
+        draw_fan(out, &diagram)?;
         if !json {
             emit(&format!("fan diagram written to {}", out.display()));
         }
@@ -1157,6 +1156,9 @@ fn stability_table(name: &str, report: &rotoropt::stability::Stability) -> Strin
             m.damping_ratio,
             if m.real_part >= 0.0 { "  unstable" } else { "" }
         );
+    }
+    for note in report.notes() {
+        out += &format!("note: {note}\n");
     }
     out
 }
@@ -1762,25 +1764,8 @@ fn emit(text: &str) {
     let _ = writeln!(stdout, "{}", text.trim_end_matches('\n'));
 }
 
-fn draw_fan(out: &Path, speeds: &[f64], table: &[Vec<ModeSummary>]) -> Result<(), CliError> {
-    let mut series: Vec<Series> = (1..=6)
-        .map(|n| Series {
-            label: format!("{n}/rev"),
-            points: vec![(0.0, 0.0), (1.2, 1.2 * n as f64)],
-            reference: true,
-        })
-        .collect();
-    for (k, m) in table[0].iter().enumerate() {
-        series.push(Series {
-            label: format!("{:?} {}", m.kind, m.kind_index).to_lowercase(),
-            points: speeds
-                .iter()
-                .zip(table)
-                .map(|(&s, row)| (s, row[k].frequency_per_rev))
-                .collect(),
-            reference: false,
-        });
-    }
+fn draw_fan(out: &Path, diagram: &modes::FanDiagram) -> Result<(), CliError> {
+    let series = plots::fan_series(diagram);
     plots::line_chart(
         out,
         &LineChart {
@@ -1788,8 +1773,7 @@ fn draw_fan(out: &Path, speeds: &[f64], table: &[Vec<ModeSummary>]) -> Result<()
             x_label: "rotor speed Ω/Ω₀",
             y_label: "frequency ω/Ω₀",
             x_range: (0.0, 1.2),
-            // Up to just above 6/rev at 120% speed: the resonances that matter.
-            y_range: (0.0, 8.0),
+            y_range: plots::FAN_FREQUENCY_RANGE,
             series,
         },
     )?;

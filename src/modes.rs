@@ -470,18 +470,134 @@ impl ModeSet {
     }
 }
 
+/// One curve of the fan diagram: a kept mode, labelled as at the design speed, followed
+/// by its shape to every other speed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FanCurve {
+    /// The mode's kind at the design speed.
+    pub kind: DofKind,
+    /// Its index among modes of that kind at the design speed.
+    pub kind_index: usize,
+    /// Its frequency at each of [`FanDiagram::speeds`], in /rev of the design speed.
+    pub frequencies: Vec<f64>,
+}
+
 /// Frequencies of the kept modes against rotor speed (the fan or Campbell diagram).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FanDiagram {
+    /// Rotor speeds, fractions of the design speed, ascending; the design speed 1 among
+    /// them.
+    pub speeds: Vec<f64>,
+    /// One curve per kept mode, in the order of the kept modes at the design speed.
+    pub curves: Vec<FanCurve>,
+}
+
+/// The fan diagram's speed step, a fraction of the design speed.
+pub const FAN_STEP: f64 = 0.02;
+
+/// A step is halved, down to [`FAN_STEP`]/64, while some curve's shape at its end
+/// resembles the one at its start by less than this modal assurance criterion: where
+/// modes veer, the shapes change fast and a long step could take one mode for another.
+pub const FAN_MAC: f64 = 0.9;
+
+/// The modal assurance criterion of two shapes in the metric of `mass`:
+/// (aᵀMb)²/((aᵀMa)(bᵀMb)), 1 for the same shape and 0 for M-orthogonal ones.
+pub fn modal_assurance(a: &DVector<f64>, b: &DVector<f64>, mass: &DMatrix<f64>) -> f64 {
+    let mb = mass * b;
+    let ab = a.dot(&mb);
+    ab * ab / (a.dot(&(mass * a)) * b.dot(&mb))
+}
+
+/// The fan diagram from rest to `top_speed` (a fraction of the design speed).
 ///
-/// At rotor speed s (a fraction of the design speed Ω) the blade's stiffness is the
-/// same but its centrifugal and gyroscopic terms scale with s² and s; frequencies come
-/// out in units of the design speed Ω, so the n/rev lines are ω = n s.
+/// At rotor speed s the blade's stiffness is the same but its centrifugal and gyroscopic
+/// terms scale with s² and s; frequencies come out in units of the design speed Ω, so
+/// the n/rev lines are ω = n s. Each curve starts from a kept mode at the design speed,
+/// labelled as [`rotating_modes`] labels it there, and is followed down to rest and up to
+/// `top_speed` by shape: at each step the curves are assigned together to the modes at
+/// the new speed, maximising the total modal assurance with their shapes at the last one
+/// ([`crate::assignment`]), so a mode keeps its curve where frequencies cross or veer.
 pub fn fan_diagram(
     structure: &BladeStructure<f64>,
     counts: &ModeCounts,
-    speeds: &[f64],
-) -> Result<Vec<Vec<ModeSummary>>, ModesError> {
-    speeds
+    top_speed: f64,
+) -> Result<FanDiagram, ModesError> {
+    let nominal = rotating_modes(structure, 1.0, counts)?;
+    let kept: Vec<&Mode> = nominal.kept.iter().map(|&i| &nominal.all[i]).collect();
+    let down = follow(structure, &kept, 0.0)?;
+    let up = follow(structure, &kept, top_speed)?;
+    let here = (1.0, kept.iter().map(|m| m.frequency_per_rev).collect());
+    let points: Vec<(f64, Vec<f64>)> = down.into_iter().rev().chain([here]).chain(up).collect();
+    Ok(FanDiagram {
+        speeds: points.iter().map(|p| p.0).collect(),
+        curves: kept
+            .iter()
+            .enumerate()
+            .map(|(k, m)| FanCurve {
+                kind: m.kind,
+                kind_index: m.kind_index,
+                frequencies: points.iter().map(|p| p.1[k]).collect(),
+            })
+            .collect(),
+    })
+}
+
+/// The modes `start` (at the design speed) followed by shape to the speed `to`, in steps
+/// of about [`FAN_STEP`]: each step's speed and the modes' frequencies there.
+fn follow(
+    structure: &BladeStructure<f64>,
+    start: &[&Mode],
+    to: f64,
+) -> Result<Vec<(f64, Vec<f64>)>, ModesError> {
+    let steps = ((to - 1.0).abs() / FAN_STEP).round().max(1.0) as usize;
+    let mut shapes: Vec<DVector<f64>> = start.iter().map(|m| m.shape.clone()).collect();
+    let mut speed = 1.0;
+    let mut out = Vec::new();
+    for k in 1..=steps {
+        let next = 1.0 + (to - 1.0) * k as f64 / steps as f64;
+        step(structure, &mut speed, &mut shapes, next, &mut out)?;
+    }
+    Ok(out)
+}
+
+/// One step of [`follow`] from `speed` to `next`, halved where the shapes change too
+/// fast to be told apart ([`FAN_MAC`]).
+fn step(
+    structure: &BladeStructure<f64>,
+    speed: &mut f64,
+    shapes: &mut Vec<DVector<f64>>,
+    next: f64,
+    out: &mut Vec<(f64, Vec<f64>)>,
+) -> Result<(), ModesError> {
+    let matrices = structure.rotating_matrices(next);
+    let all = free_vibration(structure, &matrices)?;
+    let mac: Vec<Vec<f64>> = shapes
         .iter()
-        .map(|&s| Ok(rotating_modes(structure, s, counts)?.summary()))
-        .collect()
+        .map(|s| {
+            all.iter()
+                .map(|m| modal_assurance(s, &m.shape, &matrices.mass))
+                .collect()
+        })
+        .collect();
+    let chosen: Vec<usize> = crate::assignment::maximise(&mac)
+        .into_iter()
+        .map(|c| c.expect("there are more modes than kept ones"))
+        .collect();
+    let worst = chosen
+        .iter()
+        .enumerate()
+        .map(|(i, &j)| mac[i][j])
+        .fold(1.0, f64::min);
+    if worst < FAN_MAC && (next - *speed).abs() > FAN_STEP / 64.0 {
+        let middle = 0.5 * (*speed + next);
+        step(structure, speed, shapes, middle, out)?;
+        return step(structure, speed, shapes, next, out);
+    }
+    *shapes = chosen.iter().map(|&j| all[j].shape.clone()).collect();
+    *speed = next;
+    out.push((
+        next,
+        chosen.iter().map(|&j| all[j].frequency_per_rev).collect(),
+    ));
+    Ok(())
 }

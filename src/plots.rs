@@ -31,6 +31,75 @@ pub struct LineChart<'a> {
     pub series: Vec<Series>,
 }
 
+/// `points` cut to the band `low ≤ y ≤ high`: a stretch outside it becomes a gap (a
+/// non-finite point), and where the curve leaves or enters the band the crossing, found
+/// by linear interpolation, ends or starts the drawn run, so the line stops at the edge
+/// rather than running along it.
+pub fn clip(points: &[(f64, f64)], (low, high): (f64, f64)) -> Vec<(f64, f64)> {
+    let inside = |y: f64| (low..=high).contains(&y);
+    let gap = (f64::NAN, f64::NAN);
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+    for (k, &(x, y)) in points.iter().enumerate() {
+        if k > 0 {
+            let (x0, y0) = points[k - 1];
+            if inside(y0) != inside(y) && y0.is_finite() && y.is_finite() {
+                let edge = if inside(y0) {
+                    if y > high { high } else { low }
+                } else if y0 > high {
+                    high
+                } else {
+                    low
+                };
+                let crossing = (x0 + (x - x0) * (edge - y0) / (y - y0), edge);
+                if inside(y0) {
+                    out.push(crossing);
+                    out.push(gap);
+                } else {
+                    out.push(crossing);
+                }
+            }
+        }
+        if inside(y) {
+            out.push((x, y));
+        } else if out.last().is_some_and(|p| p.1.is_finite()) || out.is_empty() {
+            out.push(gap);
+        }
+    }
+    out
+}
+
+/// The band the fan diagram plots, /rev of the design speed: up to just above 6/rev at
+/// 120% speed, the resonances that matter.
+pub const FAN_FREQUENCY_RANGE: (f64, f64) = (0.0, 8.0);
+
+/// The fan diagram's curves as drawn: the 1 to 6/rev lines, then one curve per mode,
+/// labelled as at the design speed, clipped to [`FAN_FREQUENCY_RANGE`] (a mode wholly
+/// above it, an axial one, is not drawn).
+pub fn fan_series(diagram: &crate::modes::FanDiagram) -> Vec<Series> {
+    let top = diagram.speeds.last().copied().unwrap_or(1.0);
+    let mut series: Vec<Series> = (1..=6)
+        .map(|n| Series {
+            label: format!("{n}/rev"),
+            points: vec![(0.0, 0.0), (top, top * n as f64)],
+            reference: true,
+        })
+        .collect();
+    for curve in &diagram.curves {
+        let points: Vec<(f64, f64)> = diagram
+            .speeds
+            .iter()
+            .copied()
+            .zip(curve.frequencies.iter().copied())
+            .collect();
+        series.push(Series {
+            label: crate::stability::mode_name(curve.kind, curve.kind_index),
+            points: clip(&points, FAN_FREQUENCY_RANGE),
+            reference: false,
+        });
+    }
+    series
+}
+
 /// Error writing a plot.
 #[derive(Debug, thiserror::Error)]
 #[error("{file}: cannot write the plot: {message}")]

@@ -35,6 +35,15 @@ pub struct ModeStability {
     pub real_part: f64,
     /// Damping ratio −σ/√(σ² + ω²).
     pub damping_ratio: f64,
+    /// Whether the mode's frequency is locked to a multiple of ½/rev, its exponents split
+    /// into two real ones that both carry its label.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub locked: bool,
+    /// The mode this one has coalesced with (`"lag 2"`): the two exponents sit at one
+    /// frequency, each eigenvector holding much of both modes, one growing as the other
+    /// decays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coalesced_with: Option<String>,
 }
 
 /// The stability report (`rotoropt stability --json`).
@@ -203,8 +212,13 @@ pub(crate) fn eigen(a: &DMatrix<f64>) -> Option<(Vec<c64>, Mat<c64>)> {
 }
 
 /// The exponents of the eigenvalues of `matrix` (A in hover, the transition matrix in
-/// forward flight), one per conjugate pair (and per real exponent), labelled by the kept
-/// mode that dominates each eigenvector.
+/// forward flight), one per conjugate pair (and per real exponent), each labelled by a
+/// kept mode: the labels are assigned together, maximising the total share of the
+/// eigenvectors' strain energy the labelled modes hold ([`crate::assignment`]), so every
+/// kept mode labels exactly one exponent. A mode whose exponents have split into two real
+/// ones (its frequency locked to a multiple of ½/rev) labels both, marked locked; two
+/// exponents at one frequency whose eigenvectors each hold much of the other's mode are
+/// marked as coalesced with each other.
 pub(crate) fn exponents(
     model: &ForwardFlight,
     values: &[c64],
@@ -212,42 +226,104 @@ pub(crate) fn exponents(
     hover: bool,
 ) -> Vec<Exponent> {
     let m = model.modes_kept();
+    let kept: Vec<&crate::modes::Mode> = model
+        .modes
+        .kept
+        .iter()
+        .map(|&i| &model.modes.all[i])
+        .collect();
     let two_pi = 2.0 * std::f64::consts::PI;
-    let mut out = Vec::new();
-    for (k, z) in values.iter().enumerate() {
-        let (sigma, omega) = if hover {
-            (z.re, z.im)
-        } else {
-            (z.norm().ln() / two_pi, z.im.atan2(z.re) / two_pi)
-        };
-        if omega < 0.0 {
+    // (eigenvalue, σ, ω) of one of each conjugate pair; a real eigenvalue is its own
+    // conjugate, whatever the sign of its zero imaginary part.
+    let candidates: Vec<(usize, f64, f64)> = values
+        .iter()
+        .enumerate()
+        .filter_map(|(k, z)| {
+            let (sigma, omega) = if hover {
+                (z.re, z.im)
+            } else {
+                (z.norm().ln() / two_pi, z.im.atan2(z.re) / two_pi)
+            };
+            let omega = if z.im == 0.0 { omega.abs() } else { omega };
+            (omega >= 0.0).then_some((k, sigma, omega))
+        })
+        .collect();
+    // Weigh each modal coordinate by its mode's ω² (with mass-normalised modes, its share
+    // of the strain energy): a torsion-dominated motion drags the soft flap coordinates
+    // along with large amplitudes but little energy.
+    let shares: Vec<Vec<f64>> = candidates
+        .iter()
+        .map(|&(k, _, _)| {
+            let energy: Vec<f64> = (0..m)
+                .map(|j| {
+                    let f = kept[j].frequency_per_rev;
+                    vectors[(j, k)].norm_sqr() * f * f
+                })
+                .collect();
+            let total = energy.iter().sum::<f64>().max(1e-300);
+            energy.iter().map(|e| e / total).collect()
+        })
+        .collect();
+    let by_mode: Vec<Vec<f64>> = (0..m)
+        .map(|j| shares.iter().map(|s| s[j]).collect())
+        .collect();
+    let mut label: Vec<Option<usize>> = vec![None; candidates.len()];
+    for (j, e) in crate::assignment::maximise(&by_mode)
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(e) = e {
+            label[e] = Some(j);
+        }
+    }
+    let real = |e: usize| values[candidates[e].0].im == 0.0;
+    let mut locked = vec![false; candidates.len()];
+    for e in 0..candidates.len() {
+        if label[e].is_some() {
             continue;
         }
-        // Weigh each modal coordinate by its mode's ω² (with mass-normalised modes, its
-        // share of the strain energy): a torsion-dominated motion drags the soft flap
-        // coordinates along with large amplitudes but little energy.
-        let total: f64 = (0..m)
-            .map(|i| vectors[(i, k)].norm())
-            .sum::<f64>()
-            .max(1e-300);
-        let slot = (0..m)
-            .map(|j| {
-                let f = model.modes.all[model.modes.kept[j]].frequency_per_rev;
-                let w = vectors[(j, k)].norm() / total;
-                (j, w * w * f * f)
-            })
-            .fold((0, 0.0), |acc, (j, v)| if v > acc.1 { (j, v) } else { acc })
-            .0;
-        let mode = &model.modes.all[model.modes.kept[slot]];
+        // Left over: the second real exponent of a locked mode, whose partner is the
+        // labelled real exponent at the same frequency holding most of the same modes.
+        let partner = (0..candidates.len())
+            .filter(|&a| label[a].is_some() && !locked[a])
+            .filter(|&a| real(a) && real(e) && (candidates[a].2 - candidates[e].2).abs() < 1e-9)
+            .max_by(|&a, &b| {
+                let overlap =
+                    |x: usize| -> f64 { (0..m).map(|j| shares[x][j].min(shares[e][j])).sum() };
+                overlap(a).total_cmp(&overlap(b))
+            });
+        match partner {
+            Some(a) => {
+                label[e] = label[a];
+                locked[a] = true;
+                locked[e] = true;
+            }
+            // More exponents than modes for another reason: the largest share.
+            None => {
+                label[e] = (0..m).max_by(|&a, &b| shares[e][a].total_cmp(&shares[e][b]));
+            }
+        }
+    }
+    let partner = coalesced_pairs(&candidates, &label, &locked, &shares, &kept, hover);
+    let mut out = Vec::new();
+    for (e, &(k, sigma, omega)) in candidates.iter().enumerate() {
+        let Some(slot) = label[e] else { continue };
+        let mode = kept[slot];
         // Floquet frequencies are known modulo 1/rev: take the branch nearest the mode's
-        // own frequency (in hover the eigenvalue's is exact).
+        // own frequency, or for a coalesced pair the two modes' mean, where both exponents
+        // sit (in hover the eigenvalue's is exact).
+        let target = match partner[e] {
+            Some(p) => {
+                0.5 * (mode.frequency_per_rev + kept[label[p].unwrap_or(slot)].frequency_per_rev)
+            }
+            None => mode.frequency_per_rev,
+        };
         let (frequency, frequency_sign) = if hover {
             (omega, 1.0)
         } else {
-            let f = mode.frequency_per_rev;
-            let branch = |w: f64| w + (f - w).round();
+            let branch = |w: f64| w + (target - w).round();
             let (a, b) = (branch(omega), branch(-omega));
-            if (a.abs() - f).abs() <= (b.abs() - f).abs() {
+            if (a.abs() - target).abs() <= (b.abs() - target).abs() {
                 (a.abs(), a.signum())
             } else {
                 (b.abs(), -b.signum())
@@ -261,6 +337,10 @@ pub(crate) fn exponents(
                 frequency_per_rev: frequency,
                 real_part: sigma,
                 damping_ratio: -sigma / sigma.hypot(frequency),
+                locked: locked[e],
+                coalesced_with: partner[e]
+                    .and_then(|p| label[p])
+                    .map(|j| mode_name(kept[j].kind, kept[j].kind_index)),
             },
             frequency_sign,
         });
@@ -271,6 +351,71 @@ pub(crate) fn exponents(
             .total_cmp(&b.mode.frequency_per_rev)
     });
     out
+}
+
+/// The share of its own mode's energy the other exponent of a pair must hold, both ways,
+/// for the two to count as coalesced.
+const COALESCED_SHARE: f64 = 0.1;
+
+/// How close (a fraction of the modes' mean frequency) two exponents' frequencies must be
+/// for them to count as coalesced. The torsion/second-lag flutter pairs of an aft c.g.
+/// (35 and 40% chord, hover and μ = 0.3) sit within 0.7%; strongly coupled modes still
+/// apart, such as lag 2 and torsion 1 4% apart on the shipped optimisation's path, each
+/// keep their own damping.
+const COALESCED_GAP: f64 = 0.02;
+
+/// `"torsion 1"`, as modes are named in reports and messages.
+pub fn mode_name(kind: DofKind, index: usize) -> String {
+    format!("{kind:?} {index}").to_lowercase()
+}
+
+/// For each candidate exponent, the one it has coalesced with: two labelled exponents,
+/// neither locked, at one frequency (modulo 1/rev in forward flight, of either sign), each
+/// holding at least [`COALESCED_SHARE`] of the other's mode. Pairs are taken by the
+/// smaller of the two mutual shares, largest first, so an exponent joins one pair at most.
+fn coalesced_pairs(
+    candidates: &[(usize, f64, f64)],
+    label: &[Option<usize>],
+    locked: &[bool],
+    shares: &[Vec<f64>],
+    kept: &[&crate::modes::Mode],
+    hover: bool,
+) -> Vec<Option<usize>> {
+    let gap = |a: f64, b: f64| -> f64 {
+        if hover {
+            (a - b).abs()
+        } else {
+            let wrapped = |d: f64| (d - d.round()).abs();
+            wrapped(a - b).min(wrapped(a + b))
+        }
+    };
+    let mut pairs = Vec::new();
+    for a in 0..candidates.len() {
+        for b in a + 1..candidates.len() {
+            let (Some(ja), Some(jb)) = (label[a], label[b]) else {
+                continue;
+            };
+            if locked[a] || locked[b] || ja == jb {
+                continue;
+            }
+            let mutual = shares[a][jb].min(shares[b][ja]);
+            let mean = 0.5 * (kept[ja].frequency_per_rev + kept[jb].frequency_per_rev);
+            if mutual >= COALESCED_SHARE
+                && gap(candidates[a].2, candidates[b].2) <= COALESCED_GAP * mean
+            {
+                pairs.push((mutual, a, b));
+            }
+        }
+    }
+    pairs.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let mut partner = vec![None; candidates.len()];
+    for (_, a, b) in pairs {
+        if partner[a].is_none() && partner[b].is_none() {
+            partner[a] = Some(b);
+            partner[b] = Some(a);
+        }
+    }
+    partner
 }
 
 /// Stability of a trimmed analysis; Floquet unless the advance ratio is zero (or
@@ -285,6 +430,92 @@ pub fn stability(analysis: &Analysis, steps: usize, force_floquet: bool) -> Stab
         None => Vec::new(),
     };
     report(samples.hover, modes)
+}
+
+impl Stability {
+    /// What the table alone does not say: which modes are locked, which have coalesced
+    /// and which of a coalesced pair grows.
+    pub fn notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
+        for (k, m) in self.modes.iter().enumerate() {
+            let name = mode_name(m.kind, m.index);
+            if m.locked
+                && !self.modes[..k]
+                    .iter()
+                    .any(|o| o.locked && o.kind == m.kind && o.index == m.index)
+            {
+                notes.push(format!(
+                    "{name} is locked at {:.4}/rev (a multiple of ½/rev): its two real exponents both carry its label",
+                    m.frequency_per_rev
+                ));
+            }
+            let Some(partner) = &m.coalesced_with else {
+                continue;
+            };
+            let Some(other) = self.modes[k + 1..]
+                .iter()
+                .find(|o| &mode_name(o.kind, o.index) == partner)
+            else {
+                continue;
+            };
+            let (faster, slower) = if m.real_part >= other.real_part {
+                (m, other)
+            } else {
+                (other, m)
+            };
+            let growth = if slower.real_part >= 0.0 {
+                format!("both grow, {} faster", mode_name(faster.kind, faster.index))
+            } else if faster.real_part >= 0.0 {
+                format!("{} grows", mode_name(faster.kind, faster.index))
+            } else {
+                format!(
+                    "both decay, {} the slower",
+                    mode_name(faster.kind, faster.index)
+                )
+            };
+            notes.push(format!(
+                "{name} and {partner} have coalesced at {:.4}/rev: {growth}; a damping constraint on either sees {}",
+                0.5 * (m.frequency_per_rev + other.frequency_per_rev),
+                mode_name(faster.kind, faster.index)
+            ));
+        }
+        notes
+    }
+}
+
+/// For each label (kind, index) among `modes`, the position of the exponent a damping
+/// constraint on it sees: its own, or where the mode is locked (two exponents) or has
+/// coalesced with another (its exponent and its partner's), the least damped of them.
+/// `label`, `partner` and `damping` read an entry's label, its coalesced partner's name
+/// and its damping ratio.
+pub fn governing<T>(
+    modes: &[T],
+    label: impl Fn(&T) -> (DofKind, usize),
+    partner: impl Fn(&T) -> Option<String>,
+    damping: impl Fn(&T) -> f64,
+) -> std::collections::BTreeMap<(DofKind, usize), usize> {
+    let mut out = std::collections::BTreeMap::new();
+    for m in modes {
+        let own = label(m);
+        if out.contains_key(&own) {
+            continue;
+        }
+        let partners: Vec<String> = modes
+            .iter()
+            .filter(|o| label(o) == own)
+            .filter_map(&partner)
+            .collect();
+        let seen = |o: &T| {
+            let (kind, index) = label(o);
+            label(o) == own || partners.contains(&mode_name(kind, index))
+        };
+        let chosen = (0..modes.len())
+            .filter(|&o| seen(&modes[o]))
+            .min_by(|&a, &b| damping(&modes[a]).total_cmp(&damping(&modes[b])))
+            .expect("the mode itself is seen");
+        out.insert(own, chosen);
+    }
+    out
 }
 
 fn report(hover: bool, modes: Vec<ModeStability>) -> Stability {

@@ -40,6 +40,12 @@ pub struct ModeSensitivity {
     pub real_part: Gradient,
     /// Damping ratio −σ/√(σ² + ω²).
     pub damping_ratio: Gradient,
+    /// As [`super::ModeStability::locked`].
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub locked: bool,
+    /// As [`super::ModeStability::coalesced_with`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coalesced_with: Option<String>,
 }
 
 /// Damping derivatives of every mode (`rotoropt stability --sensitivities --json`).
@@ -195,6 +201,8 @@ pub fn stability_sensitivities(
                     value: e.mode.damping_ratio,
                     gradient: dz,
                 },
+                locked: e.mode.locked,
+                coalesced_with: e.mode.coalesced_with.clone(),
             },
         )
         .collect();
@@ -242,18 +250,23 @@ pub fn output_name(quantity: &str, kind: DofKind, index: usize) -> String {
 
 impl StabilitySensitivities {
     /// The real parts and damping ratios as named outputs (`real_part_lag_1`,
-    /// `damping_ratio_lag_1`, …; where two exponents carry the same label, the lower
-    /// frequency's).
+    /// `damping_ratio_lag_1`, …): each label's from the exponent a damping constraint on
+    /// it sees ([`super::governing`]: for a locked or coalesced mode, the least damped).
     pub fn outputs(&self) -> BTreeMap<String, Gradient> {
+        let governing = super::governing(
+            &self.modes,
+            |m| (m.kind, m.index),
+            |m| m.coalesced_with.clone(),
+            |m| m.damping_ratio.value,
+        );
         let mut out = BTreeMap::new();
-        for m in &self.modes {
-            for (quantity, g) in [
-                ("real_part", &m.real_part),
-                ("damping_ratio", &m.damping_ratio),
-            ] {
-                out.entry(output_name(quantity, m.kind, m.index))
-                    .or_insert_with(|| g.clone());
-            }
+        for (&(kind, index), &k) in &governing {
+            let m = &self.modes[k];
+            out.insert(output_name("real_part", kind, index), m.real_part.clone());
+            out.insert(
+                output_name("damping_ratio", kind, index),
+                m.damping_ratio.clone(),
+            );
         }
         out
     }
@@ -261,15 +274,17 @@ impl StabilitySensitivities {
 
 /// The same outputs' values from a stability report (for central differences).
 pub fn output_values(stability: &super::Stability) -> BTreeMap<String, f64> {
+    let governing = super::governing(
+        &stability.modes,
+        |m| (m.kind, m.index),
+        |m| m.coalesced_with.clone(),
+        |m| m.damping_ratio,
+    );
     let mut out = BTreeMap::new();
-    for m in &stability.modes {
-        for (quantity, v) in [
-            ("real_part", m.real_part),
-            ("damping_ratio", m.damping_ratio),
-        ] {
-            out.entry(output_name(quantity, m.kind, m.index))
-                .or_insert(v);
-        }
+    for (&(kind, index), &k) in &governing {
+        let m = &stability.modes[k];
+        out.insert(output_name("real_part", kind, index), m.real_part);
+        out.insert(output_name("damping_ratio", kind, index), m.damping_ratio);
     }
     out
 }

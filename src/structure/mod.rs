@@ -21,7 +21,7 @@ use element::{ELEMENT_DOFS, ElementMatrices, ElementModel, PointMass, Section};
 pub const DOFS_PER_ELEMENT: usize = 9;
 
 /// Kinds of degree of freedom, used to label modes by where their energy is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DofKind {
     /// u.
