@@ -188,7 +188,7 @@ impl Constraint {
             .and_then(|outputs| outputs.get(&name))
             .ok_or_else(|| {
                 EvaluationError::new(format!(
-                    "no exponent of the {flight:?} stability analysis is dominated by the {} mode (it has merged with another): the design is taken as failed",
+                    "no exponent of the {flight:?} stability analysis could be labelled {} (fewer exponents than kept modes: the eigenanalysis failed): the design is taken as failed",
                     mode_name(mode, index)
                 ))
             })

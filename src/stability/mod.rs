@@ -283,10 +283,12 @@ pub(crate) fn exponents(
             continue;
         }
         // Left over: the second real exponent of a locked mode, whose partner is the
-        // labelled real exponent at the same frequency holding most of the same modes.
+        // labelled real exponent holding most of the same modes. (Usually both sit at one
+        // multiple of ½/rev; a mode the integrator damps to round-off, axial 2 at 180 steps,
+        // leaves two real exponents of either sign.)
         let partner = (0..candidates.len())
             .filter(|&a| label[a].is_some() && !locked[a])
-            .filter(|&a| real(a) && real(e) && (candidates[a].2 - candidates[e].2).abs() < 1e-9)
+            .filter(|&a| real(a) && real(e))
             .max_by(|&a, &b| {
                 let overlap =
                     |x: usize| -> f64 { (0..m).map(|j| shares[x][j].min(shares[e][j])).sum() };

@@ -1,0 +1,389 @@
+//! Mode identity wherever the design goes (issue 14): the stability exponents, the fan
+//! diagram's curves and the optimiser's frequency and damping constraints carry the
+//! structural modes' own labels, each kept mode exactly once, through crossings, locks
+//! and the torsion/second-lag coalescence of an aft c.g.
+
+use rotoropt::analysis::Analysis;
+use rotoropt::modes::{self, ModeSet};
+use rotoropt::optimization::RotorProblem;
+use rotoropt::plots;
+use rotoropt::problem::Problem;
+use rotoropt::response::NewtonSettings;
+use rotoropt::sqp::NlpProblem;
+use rotoropt::stability::{self, Stability, mode_name};
+use rotoropt::structure::{BladeStructure, DofKind};
+
+/// Floquet steps a revolution: above the 168 the baseline's kept modes need.
+const STEPS: usize = 180;
+
+fn baseline() -> Problem {
+    Problem::from_json(
+        include_str!("../problems/lim-chopra-baseline.json"),
+        "problems/lim-chopra-baseline.json",
+    )
+    .unwrap()
+}
+
+/// The baseline with every element's GJ times `factor`, at advance ratio `mu`.
+fn torsion_softened(factor: f64, mu: f64) -> Problem {
+    let mut p = baseline();
+    p.design_variables.clear();
+    p.flight.advance_ratio = mu;
+    for e in &mut p.blade.elements {
+        e.gj *= factor;
+    }
+    p.validate("GJ scaled").unwrap();
+    p
+}
+
+/// The baseline with a uniform section c.g. at `chord_fraction` of the chord (the
+/// elastic axis is at 25%), at advance ratio `mu`.
+fn cg_at(chord_fraction: f64, mu: f64) -> Problem {
+    let mut p = baseline();
+    p.design_variables.clear();
+    p.flight.advance_ratio = mu;
+    let offset = (0.25 - chord_fraction) * p.rotor.chord;
+    for e in &mut p.blade.elements {
+        e.cg_offset = offset;
+    }
+    p.validate("c.g. moved").unwrap();
+    p
+}
+
+/// The trimmed analysis and its stability report.
+fn stability_of(p: &Problem) -> (Analysis, Stability) {
+    let a = Analysis::run(p, &NewtonSettings::default()).unwrap();
+    let s = stability::stability(&a, STEPS, false);
+    (a, s)
+}
+
+fn kept_labels(modes: &ModeSet) -> Vec<(DofKind, usize)> {
+    modes
+        .kept
+        .iter()
+        .map(|&i| (modes.all[i].kind, modes.all[i].kind_index))
+        .collect()
+}
+
+/// Every kept mode labels exactly one exponent, or two marked locked; every exponent
+/// not locked nor coalesced sits near its mode's frequency (within 10%: the air moves
+/// flap 1's by 5% at an aft c.g.; the nearest other mode is 38% away); torsion 1 is
+/// there.
+fn assert_one_to_one(what: &str, a: &Analysis, s: &Stability) {
+    let modes = &a.model.modes;
+    for (kind, index) in kept_labels(modes) {
+        let carrying: Vec<_> = s
+            .modes
+            .iter()
+            .filter(|m| m.kind == kind && m.index == index)
+            .collect();
+        let name = mode_name(kind, index);
+        match carrying.len() {
+            1 => assert!(!carrying[0].locked, "{what}: {name} alone but locked"),
+            2 => assert!(
+                carrying.iter().all(|m| m.locked),
+                "{what}: {name} labels two exponents that are not a locked pair: {carrying:?}"
+            ),
+            n => panic!("{what}: {name} labels {n} exponents: {s:?}"),
+        }
+        let structural = modes
+            .kept
+            .iter()
+            .map(|&i| &modes.all[i])
+            .find(|m| m.kind == kind && m.kind_index == index)
+            .unwrap()
+            .frequency_per_rev;
+        for m in carrying {
+            if !m.locked && m.coalesced_with.is_none() {
+                // In hover the damped frequency or |λ|; in forward flight the branch was
+                // taken nearest the mode, so the check is the weaker there.
+                let off = |f: f64| (f / structural - 1.0).abs();
+                let undamped = m.real_part.hypot(m.frequency_per_rev);
+                assert!(
+                    off(undamped).min(off(m.frequency_per_rev)) < 0.1,
+                    "{what}: {name}'s exponent at {}/rev, the mode at {structural}/rev",
+                    m.frequency_per_rev
+                );
+            }
+        }
+    }
+    assert_eq!(
+        s.modes.len(),
+        modes.kept.len() + s.modes.iter().filter(|m| m.locked).count() / 2,
+        "{what}: exponents other than the kept modes' in {s:?}"
+    );
+    assert!(
+        s.modes
+            .iter()
+            .any(|m| m.kind == DofKind::Torsion && m.index == 1),
+        "{what}: no torsion 1 in {s:?}"
+    );
+}
+
+/// The instability, where there is one, is the torsion/second-lag flutter: every growing
+/// exponent is torsion 1 or coalesced with it, and a damping constraint on torsion 1
+/// sees negative damping.
+fn assert_torsion_flutter(what: &str, s: &Stability) {
+    assert!(!s.stable, "{what}: stable: {s:?}");
+    for m in s.modes.iter().filter(|m| m.real_part >= 0.0) {
+        let torsion = m.kind == DofKind::Torsion && m.index == 1;
+        assert!(
+            torsion || m.coalesced_with.as_deref() == Some("torsion 1"),
+            "{what}: {} grows: {s:?}",
+            mode_name(m.kind, m.index)
+        );
+    }
+    let seen = stability::sensitivity::output_values(s)["damping_ratio_torsion_1"];
+    assert!(
+        seen < 0.0,
+        "{what}: torsion 1 damping seen as {seen}: {s:?}"
+    );
+}
+
+#[test]
+fn softened_torsion_keeps_its_label_in_hover_and_forward_flight() {
+    for mu in [0.0, 0.3] {
+        let p = torsion_softened(0.2, mu);
+        let (a, s) = stability_of(&p);
+        let what = format!("GJ × 0.2, μ = {mu}");
+        assert_one_to_one(&what, &a, &s);
+        // Torsion 1 has dropped below flap 2 and lag 2: the exponent called torsion is
+        // the one at its frequency, not a second flap 1.
+        let torsion = s
+            .modes
+            .iter()
+            .find(|m| m.kind == DofKind::Torsion && m.index == 1)
+            .unwrap();
+        assert!(torsion.frequency_per_rev < 3.0, "{what}: {torsion:?}");
+        assert!(s.stable, "{what}: {s:?}");
+    }
+}
+
+#[test]
+fn cg_at_30_percent_chord_is_labelled_one_to_one_and_stable() {
+    for mu in [0.0, 0.3] {
+        let (a, s) = stability_of(&cg_at(0.30, mu));
+        let what = format!("c.g. 30%, μ = {mu}");
+        assert_one_to_one(&what, &a, &s);
+        assert!(s.stable, "{what}: {s:?}");
+    }
+}
+
+#[test]
+fn cg_at_35_percent_chord_flutters_in_torsion() {
+    for mu in [0.0, 0.3] {
+        let (a, s) = stability_of(&cg_at(0.35, mu));
+        let what = format!("c.g. 35%, μ = {mu}");
+        assert_one_to_one(&what, &a, &s);
+        assert_torsion_flutter(&what, &s);
+    }
+}
+
+#[test]
+fn cg_at_40_percent_chord_flutters_in_torsion() {
+    for mu in [0.0, 0.3] {
+        let (a, s) = stability_of(&cg_at(0.40, mu));
+        let what = format!("c.g. 40%, μ = {mu}");
+        assert_one_to_one(&what, &a, &s);
+        assert_torsion_flutter(&what, &s);
+    }
+}
+
+/// In hover at 35% chord torsion 1 and lag 2 have merged into one frequency: the report
+/// names the pair both ways and its note says which grows.
+#[test]
+fn a_coalesced_pair_is_reported_as_such() {
+    let (_, s) = stability_of(&cg_at(0.35, 0.0));
+    let pair: Vec<_> = s
+        .modes
+        .iter()
+        .filter(|m| m.coalesced_with.is_some())
+        .collect();
+    assert_eq!(pair.len(), 2, "{s:?}");
+    assert_eq!(
+        pair[0].coalesced_with.as_deref(),
+        Some(mode_name(pair[1].kind, pair[1].index).as_str())
+    );
+    assert_eq!(
+        pair[1].coalesced_with.as_deref(),
+        Some(mode_name(pair[0].kind, pair[0].index).as_str())
+    );
+    let grows = pair
+        .iter()
+        .max_by(|a, b| a.real_part.total_cmp(&b.real_part))
+        .unwrap();
+    let notes = s.notes();
+    let expected = format!("{} grows", mode_name(grows.kind, grows.index));
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("coalesced") && n.contains(&expected)),
+        "{notes:?}"
+    );
+    // The baseline has nothing to say.
+    let (_, base) = stability_of(&cg_at(0.25, 0.0));
+    assert!(base.notes().is_empty(), "{:?}", base.notes());
+}
+
+/// A fan diagram's plotted curves, and the modes at the design speed.
+fn fan_of(p: &Problem) -> (Vec<plots::Series>, ModeSet) {
+    let structure = BladeStructure::from_problem(p, rotoropt::flight::reference_pitch(p));
+    let counts = &p.discretisation.modes;
+    let diagram = modes::fan_diagram(&structure, counts, 1.2).unwrap();
+    let nominal = modes::rotating_modes(&structure, 1.0, counts).unwrap();
+    (plots::fan_series(&diagram), nominal)
+}
+
+/// The fan diagram's curves carry their modes' labels: at the design speed each drawn
+/// curve passes through `modes`' frequency for its label; the curves above the plotted
+/// band (the axial modes) are not drawn, nor is any point above it.
+fn assert_fan_labelled(what: &str, p: &Problem) {
+    let (series, nominal) = fan_of(p);
+    let curves: Vec<_> = series.iter().filter(|s| !s.reference).collect();
+    assert_eq!(curves.len(), nominal.kept.len(), "{what}");
+    let (low, high) = plots::FAN_FREQUENCY_RANGE;
+    for &i in &nominal.kept {
+        let m = &nominal.all[i];
+        let name = mode_name(m.kind, m.kind_index);
+        let curve = curves
+            .iter()
+            .find(|s| s.label == name)
+            .unwrap_or_else(|| panic!("{what}: no curve labelled {name}"));
+        let drawn: Vec<_> = curve.points.iter().filter(|q| q.1.is_finite()).collect();
+        assert!(
+            drawn.iter().all(|q| (low..=high).contains(&q.1)),
+            "{what}: {name} drawn outside the band"
+        );
+        if m.frequency_per_rev > high {
+            assert!(drawn.is_empty(), "{what}: {name} drawn at {drawn:?}");
+            continue;
+        }
+        let at_design: Vec<_> = drawn.iter().filter(|q| q.0 == 1.0).collect();
+        assert_eq!(at_design.len(), 1, "{what}: {name}");
+        assert!(
+            (at_design[0].1 - m.frequency_per_rev).abs() < 1e-12,
+            "{what}: {name} plotted at {} against {}",
+            at_design[0].1,
+            m.frequency_per_rev
+        );
+        // Followed by shape, a curve moves smoothly: no jump to another mode.
+        for w in drawn.windows(2) {
+            let step = (w[1].0 - w[0].0).abs();
+            assert!(
+                (w[1].1 - w[0].1).abs() <= 2.0 * step * high,
+                "{what}: {name} jumps from {:?} to {:?}",
+                w[0],
+                w[1]
+            );
+        }
+    }
+}
+
+#[test]
+fn fan_diagram_curves_carry_their_modes_labels() {
+    assert_fan_labelled("baseline", &baseline());
+    // Torsion 1 below flap 2 and lag 2 at the design speed.
+    assert_fan_labelled("GJ × 0.2", &torsion_softened(0.2, 0.3));
+}
+
+#[test]
+fn clipping_stops_a_curve_at_the_edge() {
+    let clipped = plots::clip(
+        &[(0.0, 6.0), (1.0, 10.0), (2.0, 12.0), (3.0, 4.0)],
+        (0.0, 8.0),
+    );
+    let finite: Vec<_> = clipped
+        .iter()
+        .copied()
+        .filter(|q| q.1.is_finite())
+        .collect();
+    assert_eq!(finite, vec![(0.0, 6.0), (0.5, 8.0), (2.5, 8.0), (3.0, 4.0)]);
+    // A gap between the runs, so the edge is not drawn along.
+    let gap = clipped.iter().position(|q| !q.1.is_finite()).unwrap();
+    assert_eq!(clipped[gap - 1], (0.5, 8.0));
+    assert_eq!(clipped[gap + 1], (2.5, 8.0));
+}
+
+/// The optimiser's problem of the hover baseline with one design variable per element
+/// of `kind` between `lower` and `upper`, and constraints on torsion 1: frequency at
+/// least 4.2/rev and hover damping at least 0.015.
+fn torsion_constrained(kind: &str, lower: f64, upper: f64) -> RotorProblem {
+    let mut json: serde_json::Value =
+        serde_json::from_str(include_str!("../problems/lim-chopra-baseline.json")).unwrap();
+    json["flight"]["advance_ratio"] = 0.0.into();
+    json["design_variables"] =
+        serde_json::json!([{ "kind": kind, "lower": lower, "upper": upper }]);
+    json["optimization"] = serde_json::json!({
+        "frequency_bands": [{ "mode": "torsion", "index": 1, "min": 4.2 }],
+        "damping": [{ "mode": "torsion", "index": 1, "min_damping_ratio": 0.015 }]
+    });
+    let p = Problem::from_json(&json.to_string(), "torsion-constrained").unwrap();
+    RotorProblem::new(&p).unwrap()
+}
+
+/// GJ scaled down from the baseline until torsion 1 has passed lag 2 (4.26/rev, at GJ ×
+/// 0.84) and flap 2 (3.41/rev, near × 0.5): both constraints on torsion 1 are evaluated at
+/// every design. The frequency constraint changes smoothly through both crossings, the
+/// damping constraint through the lag 2 crossing. (At the flap 2 crossing the two
+/// aeroelastic exponents veer near × 0.46, their eigenvectors half torsion and half flap, and the
+/// torsion label passes from one branch to the other: a step of 0.035 in the damping,
+/// left for a later change.) Smooth is judged locally, since the damping changes ever
+/// faster as torsion nears flap 2: no step more than three times the larger of its
+/// neighbours (a label passed to another mode is one isolated jump).
+#[test]
+fn torsion_constraints_are_continuous_through_the_crossings() {
+    let gj = baseline().blade.elements[0].gj;
+    let mut problem = torsion_constrained("gj", 0.1 * gj, 1.5 * gj);
+    let start = problem.start_values();
+    let factors: Vec<f64> = (0..=24).map(|k| 1.0 - 0.025 * k as f64).collect();
+    let values: Vec<Vec<f64>> = factors
+        .iter()
+        .map(|f| {
+            let x: Vec<f64> = start.iter().map(|v| v * f).collect();
+            problem
+                .evaluate(&x)
+                .unwrap_or_else(|e| panic!("GJ × {f}: {e:?}"))
+                .inequality
+        })
+        .collect();
+    // Torsion 1 went from above lag 2 to below flap 2.
+    assert!(4.2 - values[0][0] > 4.26 && 4.2 - values[24][0] < 3.41);
+    // GJ × 0.5 is the last design before the exponents' veer.
+    for (k, name, last) in [(0, "frequency", 24), (1, "damping", 20)] {
+        let values = &values[..=last];
+        let steps: Vec<f64> = values
+            .windows(2)
+            .map(|w| (w[1][k] - w[0][k]).abs())
+            .collect();
+        for j in 0..steps.len() {
+            let before = if j > 0 { steps[j - 1] } else { 0.0 };
+            let after = steps.get(j + 1).copied().unwrap_or(0.0);
+            assert!(
+                steps[j] <= 3.0 * before.max(after),
+                "{name} constraint jumps by {} between GJ × {} and × {} (neighbouring steps \
+                 {before}, {after}): {values:?}",
+                steps[j],
+                factors[j],
+                factors[j + 1]
+            );
+        }
+    }
+}
+
+/// A c.g. at 35% chord makes torsion flutter: the torsion damping constraint is
+/// evaluated, and violated, where it used to fail the evaluation.
+#[test]
+fn aft_cg_violates_the_torsion_damping_constraint() {
+    let chord = baseline().rotor.chord;
+    let mut problem = torsion_constrained("cg_offset", -0.2 * chord, 0.2 * chord);
+    let start = problem.start_values();
+    let aft = vec![-0.10 * chord; start.len()];
+    let at_start = problem.evaluate(&start).unwrap().inequality;
+    assert!(at_start[1] < 0.0, "baseline torsion damping {at_start:?}");
+    let at_aft = problem
+        .evaluate(&aft)
+        .unwrap_or_else(|e| panic!("c.g. at 35% chord: {e:?}"))
+        .inequality;
+    // g = 0.015 − ζ > 0.015: the damping seen is negative.
+    assert!(at_aft[1] > 0.015, "{at_aft:?}");
+}
