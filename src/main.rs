@@ -547,6 +547,14 @@ fn run(command: Command) -> Result<(), CliError> {
     }
 }
 
+/// The problem of a command that trims the rotor in forward flight, refused if it
+/// leaves out a term only the structural modes can leave out.
+fn forward_flight_problem(file: &Path) -> Result<Problem, CliError> {
+    let problem = Problem::from_file(file)?;
+    problem.require_forward_flight_model(&file.display().to_string())?;
+    Ok(problem)
+}
+
 fn run_modes(
     file: &Path,
     json: bool,
@@ -620,7 +628,7 @@ fn run_analyze(
     settings: &NewtonSettings,
     stability_steps: Option<usize>,
 ) -> Result<(), CliError> {
-    let problem = Problem::from_file(file)?;
+    let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     if !(settings.tolerance > 0.0 && settings.tolerance.is_finite()) {
         return Err(CliError::Usage(format!(
@@ -714,7 +722,7 @@ fn run_sensitivity(
 ) -> Result<(), CliError> {
     use rotoropt::sensitivity::{self, Method};
     use rotoropt::stability::sensitivity as damping;
-    let problem = Problem::from_file(file)?;
+    let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     if !(step > 0.0 && step < 0.5) {
         return Err(CliError::Usage(format!(
@@ -959,7 +967,7 @@ fn run_sweep(
 ) -> Result<(), CliError> {
     use rotoropt::problem::DesignKind;
     use rotoropt::sweep::{self, Variation};
-    let problem = Problem::from_file(file)?;
+    let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     let variation = match vary {
         VaryArg::NsmElement => Variation::NsmElement {
@@ -1116,7 +1124,7 @@ fn check_steps(steps: usize) -> Result<(), CliError> {
 }
 
 fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> {
-    let problem = Problem::from_file(file)?;
+    let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     check_steps(steps)?;
     check_floquet_steps(&problem, &name, "--steps", steps)?;
@@ -1194,7 +1202,7 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
     use rotoropt::sqp::NlpProblem;
     let problems = files
         .iter()
-        .map(|f| Problem::from_file(f))
+        .map(|f| forward_flight_problem(f))
         .collect::<Result<Vec<_>, _>>()?;
     let estimate = problems
         .iter()
@@ -1452,7 +1460,7 @@ fn run_optimize(
 ) -> Result<(), CliError> {
     use rotoropt::optimization::{self, RunOptions};
     use rotoropt::sqp::SqpStatus;
-    let problem = Problem::from_file(file)?;
+    let problem = forward_flight_problem(file)?;
     within_limits(
         &limits::optimization(
             &problem,
@@ -1526,7 +1534,7 @@ fn run_optimize(
 
 fn run_convergence(file: &Path) -> Result<(), CliError> {
     use rotoropt::problem::ModeCounts;
-    let base = Problem::from_file(file)?;
+    let base = forward_flight_problem(file)?;
     let name = file.display().to_string();
     let d = &base.discretisation;
     let modes = |flap, lag, torsion, axial| ModeCounts {

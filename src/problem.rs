@@ -690,6 +690,54 @@ pub struct Discretisation {
     pub time_elements: usize,
     /// Order of the Lagrange polynomial in each time element (4 is quartic).
     pub time_order: usize,
+    /// Model option: the bending rotary inertia of the sections, the kinetic energy
+    /// ½m k_m1² ẇ′² and ½m k_m2² v̇′² of the section turning with the bending slopes, with
+    /// its centrifugal counterpart (the Ω² terms in the slopes, which soften lag and stiffen
+    /// flap) and its couplings with the twist. The torsional inertia m(k_m1² + k_m2²) φ̇²
+    /// and the propeller moment stay. Off, as in BModes-style rotating-beam codes and the
+    /// paper: lag 2 about 1.0%, lag 3 2.4% and flap 3 0.7% higher at the baseline. Only
+    /// the `modes` command offers it off (the forward-flight response does not).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub rotary_inertia: bool,
+    /// Model option: the tension–torsion stiffness, the term EA k_A² ε₀(2θ′φ′ + φ′²)/2 of
+    /// the strain energy, i.e. T k_A² φ′²/2 with the centrifugal tension T and its
+    /// coupling with the built-in twist. Off, as in BModes-style codes and the paper:
+    /// torsion 1 about 2.8% lower at the baseline.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub tension_torsion: bool,
+    /// Model option: the tension from the stretched equilibrium. On, the blade is
+    /// linearised about its centrifugally stretched equilibrium, whose axial stiffness
+    /// includes the centrifugal softening of the stretch (the load grows as the blade
+    /// stretches outwards). Off, the axial displacement about which it is linearised
+    /// solves the equations with the elastic axial stiffness alone, so that EA u₀′ is the
+    /// rigid-blade centrifugal tension ∫ m Ω² x dx of the unstretched blade, as in
+    /// BModes-style codes: lag 1 about 0.23% higher at the baseline. Only the `modes`
+    /// command offers it off.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub stretched_tension: bool,
+}
+
+impl Discretisation {
+    /// The model options that are switched off, by their problem-file names.
+    pub fn options_off(&self) -> Vec<&'static str> {
+        [
+            ("rotary_inertia", self.rotary_inertia),
+            ("tension_torsion", self.tension_torsion),
+            ("stretched_tension", self.stretched_tension),
+        ]
+        .into_iter()
+        .filter(|(_, on)| !on)
+        .map(|(name, _)| name)
+        .collect()
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(value: &bool) -> bool {
+    *value
 }
 
 /// An error in a problem file. Each names the file, and where it can, the JSON path of
@@ -828,6 +876,32 @@ impl Problem {
     /// The JSON text of this problem, pretty-printed (a runnable problem file).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("problem types always serialise")
+    }
+
+    /// Refuses the model options that the forward-flight response does not offer: its
+    /// closed-form kinetic energy and its stretched equilibrium hold the bending rotary
+    /// inertia and the stretched tension, so only `modes` can leave them out. (The
+    /// tension–torsion stiffness is a section property and goes everywhere.)
+    pub fn require_forward_flight_model(&self, file: &str) -> Result<(), ProblemError> {
+        let d = &self.discretisation;
+        match [
+            ("rotary_inertia", d.rotary_inertia),
+            ("stretched_tension", d.stretched_tension),
+        ]
+        .into_iter()
+        .find(|(_, on)| !on)
+        {
+            Some((name, _)) => Err(ProblemError::Invalid {
+                file: file.to_string(),
+                path: format!("discretisation.{name}"),
+                value: "false".to_string(),
+                allowed: "true: only the `modes` command can leave this term out; the \
+                          forward-flight response, its sensitivities and the optimiser \
+                          keep it (tension_torsion may be false everywhere)"
+                    .to_string(),
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Checks every value against what the physics allows.

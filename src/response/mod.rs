@@ -114,6 +114,14 @@ pub struct NewtonStep {
 /// Why the forward-flight solution failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ResponseError {
+    /// A model option is off that the forward-flight response does not offer.
+    #[error(
+        "discretisation.{option} = false: the forward-flight response keeps this term (only `modes` can leave it out)"
+    )]
+    ModelOption {
+        /// The option's problem-file name.
+        option: &'static str,
+    },
     /// The modes could not be computed.
     #[error(transparent)]
     Modes(#[from] ModesError),
@@ -602,6 +610,14 @@ impl ForwardFlight {
     /// Sets up the forward-flight model of a problem: modes at the reference pitch,
     /// spatial points, time mesh.
     pub fn new(problem: &Problem) -> Result<Self, ResponseError> {
+        if let Some(option) = problem
+            .discretisation
+            .options_off()
+            .into_iter()
+            .find(|o| *o != "tension_torsion")
+        {
+            return Err(ResponseError::ModelOption { option });
+        }
         let reference = flight::reference_pitch(problem);
         let modal_structure = BladeStructure::from_problem(problem, reference);
         let modes = modes::rotating_modes(&modal_structure, 1.0, &problem.discretisation.modes)?;
@@ -1617,6 +1633,7 @@ impl ForwardFlight {
             elements: self.elements.clone(),
             precone: self.precone,
             hinge: self.modal_structure.hinge,
+            stretched_tension: self.modal_structure.stretched_tension,
         }
     }
 
@@ -2054,11 +2071,7 @@ impl ForwardFlight {
     /// Tip displacements (flap w, lag v, torsion φ) for modal coordinates p.
     pub fn tip_displacements(&self, p: &DVector<f64>) -> [f64; 3] {
         use crate::structure::DofKind;
-        let geometry = BladeStructure::<f64> {
-            elements: self.elements.clone(),
-            precone: self.precone,
-            hinge: self.modal_structure.hinge,
-        };
+        let geometry = self.geometry();
         let q = &self.basis * p + &self.modes.matrices.equilibrium;
         [
             q[geometry.tip_dof(DofKind::Flap)],

@@ -780,11 +780,36 @@ impl<T: DualNum<Primitive = f64> + Copy> DensityDerivatives<T> {
     }
 }
 
+/// The kinetic energy of the section's rotation about its c.g. with the bending slopes
+/// left out of its orientation (so turned by the pitch and the twist alone): the
+/// torsional inertia and the propeller moment without the bending rotary inertia. Its
+/// moments are the radii of gyration's parts alone (chordwise m k_m2², flapwise m k_m1²).
+pub struct TorsionalKinetic<T>(pub MassMoments<T>);
+
+impl<T: DualNum<Primitive = f64> + Copy> Density<T, 14> for TorsionalKinetic<T> {
+    const SLOTS: [usize; 14] = KINETIC_VARIABLES;
+    fn eval<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        f: &[S; FIELDS],
+        station: &Station<S>,
+        lift: fn(T) -> S,
+    ) -> S {
+        use field::*;
+        let mut untilted = *f;
+        for slope in [V1, W1, RATE0 + 2, RATE0 + 4] {
+            untilted[slope] = S::zero();
+        }
+        kinetic_density(&untilted, &self.0.map(lift), station)
+    }
+}
+
 /// A part of a structural section's Lagrangian density, by what it is linear in.
 #[derive(Debug, Clone, Copy)]
 enum Part<T> {
     /// The kinetic energy (taken with +).
     Kinetic(MassMoments<T>),
+    /// The kinetic energy without bending rotary inertia ([`TorsionalKinetic`], +).
+    Torsional(MassMoments<T>),
     /// The strain energy (taken with −).
     Strain(StiffnessMoments<T>),
 }
@@ -794,6 +819,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Part<T> {
     fn add_to(&self, out: &mut DensityDerivatives<T>, f: &[T; FIELDS], station: &Station<T>) {
         match self {
             Part::Kinetic(m) => add_hessian(out, f, station, &Kinetic(*m), 1.0),
+            Part::Torsional(m) => add_hessian(out, f, station, &TorsionalKinetic(*m), 1.0),
             Part::Strain(k) => add_hessian(out, f, station, &Strain(*k), -1.0),
         }
     }
@@ -801,7 +827,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Part<T> {
     /// Whether the part depends on the variable `slot`.
     fn depends_on(&self, slot: usize) -> bool {
         match self {
-            Part::Kinetic(_) => KINETIC_VARIABLES.contains(&slot),
+            Part::Kinetic(_) | Part::Torsional(_) => KINETIC_VARIABLES.contains(&slot),
             Part::Strain(_) => STRAIN_VARIABLES.contains(&slot),
         }
     }
@@ -810,6 +836,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Part<T> {
     fn map<S: Copy>(&self, f: impl Fn(T) -> S) -> Part<S> {
         match self {
             Part::Kinetic(m) => Part::Kinetic(m.map(f)),
+            Part::Torsional(m) => Part::Torsional(m.map(f)),
             Part::Strain(k) => Part::Strain(k.map(f)),
         }
     }
@@ -831,6 +858,9 @@ pub struct ElementMoments<T> {
     pub stiffness: Option<StiffnessMoments<T>>,
     /// Mass moments of the point mass.
     pub point: Option<MassMoments<T>>,
+    /// Without bending rotary inertia: the section's radii of gyration's parts of its
+    /// mass moments, taken in the [`TorsionalKinetic`] energy (and left out of `section`).
+    pub torsional: Option<MassMoments<T>>,
 }
 
 impl ElementMoments<f64> {
@@ -840,6 +870,7 @@ impl ElementMoments<f64> {
             section: self.section.filter(|m| *m != m.map(|_| 0.0)),
             stiffness: self.stiffness.filter(|k| *k != k.map(|_| 0.0)),
             point: self.point.filter(|m| *m != m.map(|_| 0.0)),
+            torsional: self.torsional.filter(|m| *m != m.map(|_| 0.0)),
         }
     }
 }
@@ -852,6 +883,7 @@ impl ElementMoments<Dual64> {
             section: self.section.map(|m| m.map(eps)),
             stiffness: self.stiffness.map(|k| k.map(eps)),
             point: self.point.map(|m| m.map(eps)),
+            torsional: self.torsional.map(|m| m.map(eps)),
         }
         .without_zeros()
     }
@@ -1147,6 +1179,9 @@ pub struct ElementModel<T> {
     pub twist_rate: T,
     /// Non-structural mass (kept at zero mass too, so that its derivative exists).
     pub point_mass: PointMass<T>,
+    /// Whether the section's rotary inertia turns with the bending slopes (the problem's
+    /// `discretisation.rotary_inertia`; off, see [`TorsionalKinetic`]).
+    pub bending_rotary_inertia: bool,
 }
 
 impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
@@ -1173,10 +1208,31 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
     /// What the element's Lagrangian is linear in, every part present.
     pub fn moments(&self) -> ElementMoments<T> {
         let pm = self.point_mass;
+        let full = self.section.mass_moments();
+        let (section, torsional) = if self.bending_rotary_inertia {
+            (full, None)
+        } else {
+            // The c.g. offset's part e_g² of the chordwise moment is the c.g.'s own motion,
+            // not a rotary inertia, and keeps the full kinematics.
+            let s = &self.section;
+            let rotary = MassMoments {
+                mass: T::zero(),
+                first: T::zero(),
+                chordwise: s.mass * s.k_m2 * s.k_m2,
+                flapwise: s.mass * s.k_m1 * s.k_m1,
+            };
+            let translation = MassMoments {
+                chordwise: full.chordwise - rotary.chordwise,
+                flapwise: T::zero(),
+                ..full
+            };
+            (translation, Some(rotary))
+        };
         ElementMoments {
-            section: Some(self.section.mass_moments()),
+            section: Some(section),
             stiffness: Some(self.section.stiffness_moments()),
             point: Some(MassMoments::point(pm.mass, pm.offset)),
+            torsional,
         }
     }
 
@@ -1186,6 +1242,7 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
         let section: Vec<Part<T>> = [
             moments.section.map(Part::Kinetic),
             moments.stiffness.map(Part::Strain),
+            moments.torsional.map(Part::Torsional),
         ]
         .into_iter()
         .flatten()

@@ -173,6 +173,9 @@ pub struct BladeStructure<T> {
     pub precone: f64,
     /// The root hinges (none: a cantilever).
     pub hinge: Hinge,
+    /// Whether the tension is that of the stretched equilibrium (the problem's
+    /// `discretisation.stretched_tension`; see [`Self::rotating_matrices_with`]).
+    pub stretched_tension: bool,
 }
 
 /// Global matrices of the rotating blade, linearised about its stretched equilibrium.
@@ -209,6 +212,7 @@ impl BladeStructure<f64> {
             x_at.push(x);
         }
         let twist_75 = interpolate(&x_at, &twist_at, 0.75);
+        let options = &problem.discretisation;
         let models = elements
             .iter()
             .enumerate()
@@ -221,7 +225,9 @@ impl BladeStructure<f64> {
                     ei_lag: e.ei_lag,
                     gj: e.gj,
                     ea: e.ea,
-                    k_a: e.k_a,
+                    // Without the radius k_A, the strain energy has no tension–torsion
+                    // term, and k_A enters nowhere else.
+                    k_a: if options.tension_torsion { e.k_a } else { 0.0 },
                     k_m1: e.k_m1,
                     k_m2: e.k_m2,
                     cg_offset: e.cg_offset,
@@ -234,12 +240,14 @@ impl BladeStructure<f64> {
                     offset: e.nsm_offset,
                     station: e.nsm_station,
                 },
+                bending_rotary_inertia: options.rotary_inertia,
             })
             .collect();
         BladeStructure {
             elements: models,
             precone: problem.rotor.precone_deg.to_radians(),
             hinge: problem.rotor.hinge.unwrap_or_default(),
+            stretched_tension: options.stretched_tension,
         }
     }
 
@@ -291,6 +299,7 @@ impl BladeStructure<f64> {
                     pitch_start: T::from(e.pitch_start),
                     twist_rate: T::from(e.twist_rate),
                     point_mass,
+                    bending_rotary_inertia: e.bending_rotary_inertia,
                 }
             })
             .collect();
@@ -298,6 +307,7 @@ impl BladeStructure<f64> {
             elements,
             precone: self.precone,
             hinge: self.hinge,
+            stretched_tension: self.stretched_tension,
         }
     }
 }
@@ -436,6 +446,13 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     /// [`Self::rotating_matrices`] with each element's matrices from
     /// `element_matrices(element, its dofs of the state)`: first at rest, then about the
     /// stretched equilibrium.
+    ///
+    /// Without the stretched tension (`stretched_tension` false), the axial displacement
+    /// solves K_uu u₀ = f_u with the elastic K_uu of the blade at rest (not turning), which
+    /// leaves out the centrifugal softening −mΩ² of the axial stiffness: f_u is the
+    /// centrifugal load of the unstretched blade, so EA u₀′ is its rigid-blade tension
+    /// ∫ m Ω² x dx (to the axial shape functions' accuracy), as BModes-style codes take
+    /// it. The matrices are then taken about that u₀.
     pub fn rotating_matrices_with(
         &self,
         element_matrices: &dyn Fn(usize, &[T; ELEMENT_DOFS]) -> ElementMatrices<T>,
@@ -443,9 +460,18 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
         let n = self.dofs();
         let zero = DVector::from_element(n, T::zero());
         let (at_rest, force) = self.assemble(&zero, element_matrices);
+        let axial_stiffness = if self.stretched_tension {
+            at_rest.stiffness
+        } else {
+            self.assemble(&zero, &|e, local| {
+                self.elements[e].matrices(local, self.precone, 0.0)
+            })
+            .0
+            .stiffness
+        };
         let axial = self.axial_dofs();
         let k_uu = DMatrix::from_fn(axial.len(), axial.len(), |i, j| {
-            at_rest.stiffness[(axial[i], axial[j])]
+            axial_stiffness[(axial[i], axial[j])]
         });
         let f_u = DVector::from_fn(axial.len(), |i, _| force[axial[i]]);
         let u0 = solve_dense(k_uu, f_u);
