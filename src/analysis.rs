@@ -155,19 +155,24 @@ impl Analysis {
         })
     }
 
+    /// The N_b/rev hub load amplitudes, fixed frame, in component order: what the
+    /// objective needs, without the rest of [`Self::report`] (its validity scan of the
+    /// disc among it).
+    pub fn vibratory_hub_loads(&self) -> [f64; 6] {
+        self.hub_loads
+            .fixed_at(self.model.flight.blades)
+            .expect("the N_b/rev harmonic is computed")
+            .amplitude()
+    }
+
     /// The report.
     pub fn report(&self) -> AnalysisReport {
-        let nb = self.model.flight.blades;
         let mean = self
             .hub_loads
             .fixed_at(0)
             .expect("the mean is computed")
             .cos;
-        let vibratory = self
-            .hub_loads
-            .fixed_at(nb)
-            .expect("the N_b/rev harmonic is computed")
-            .amplitude();
+        let vibratory = self.vibratory_hub_loads();
         let root = self
             .hub_loads
             .rotating

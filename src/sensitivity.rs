@@ -57,7 +57,8 @@ pub struct Sensitivities {
     pub outputs: BTreeMap<String, Gradient>,
     /// Where the analysis differentiated lies outside the model's validity
     /// ([`crate::analysis::validity`]): its derivatives are exact, of a model that does not
-    /// describe that flight.
+    /// describe that flight. Filled by [`analytic_at`] and the finite differences; empty
+    /// from [`analytic_from`], whose caller holds the analysis.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<crate::analysis::ValidityWarning>,
 }
@@ -223,7 +224,9 @@ pub fn analytic_at(
         return Err(SensitivityError::NoDesignVariables);
     }
     let analysis = Analysis::run(problem, settings)?;
-    analytic_from(&analysis, &variables, method, azimuths_deg)
+    let mut report = analytic_from(&analysis, &variables, method, azimuths_deg)?;
+    report.warnings = crate::analysis::validity(&analysis);
+    Ok(report)
 }
 
 /// [`analytic_at`] from a trimmed analysis already run (of the problem whose design
@@ -449,7 +452,9 @@ pub fn analytic_from(
     Ok(Sensitivities {
         design_variables: variables.iter().map(|v| v.name()).collect(),
         outputs: gradients.into_iter().collect(),
-        warnings: crate::analysis::validity(analysis),
+        // The caller judges the analysis it gave (the optimiser evaluates a design before
+        // it asks for its gradients, and needs no second look at it).
+        warnings: Vec::new(),
     })
 }
 

@@ -217,7 +217,7 @@ impl RotorProblem {
             conditions.push(Condition {
                 flight,
                 weight,
-                normalisers: analysis.report().hub_loads_4p.to_array(),
+                normalisers: analysis.vibratory_hub_loads(),
             });
         }
         Ok(RotorProblem {
@@ -486,7 +486,7 @@ impl NlpProblem for RotorProblem {
             // step.
             let analysis = Analysis::run(&problem, &self.newton)
                 .map_err(|e| EvaluationError::new(e.to_string()))?;
-            loads.push(analysis.report().hub_loads_4p.to_array());
+            loads.push(analysis.vibratory_hub_loads());
             // The constraints are the first condition's (the frequencies depend on the
             // flight only through the reference pitch of the modes).
             if i == 0 {

@@ -686,7 +686,7 @@ fn optimise(problem: &Problem, bar: &ProgressBar) -> Result<Optimisation, Reprod
     let optimum = rotor.problem_at(&state.x());
     let loads = |p: &Problem| -> Result<(Analysis, [f64; 6]), ReproduceError> {
         let a = Analysis::run(p, &newton()).map_err(|e| failed(what, e))?;
-        let l = a.report().hub_loads_4p.to_array();
+        let l = a.vibratory_hub_loads();
         Ok((a, l))
     };
     let (_, start) = loads(problem)?;
