@@ -642,7 +642,6 @@ fn run_analyze(
     }
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
-        check_floquet_steps(&problem, &name, "--steps", steps)?;
     }
     let estimate = match stability_steps {
         Some(steps) => limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
@@ -655,6 +654,9 @@ fn run_analyze(
         source,
     })?;
     let elapsed = started.elapsed();
+    if let Some(steps) = stability_steps {
+        check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
+    }
     let mut report = analysis.report();
     warn(&name, &report.warnings);
     report.stability =
@@ -747,7 +749,6 @@ fn run_sensitivity(
     }
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
-        check_floquet_steps(&problem, &name, "--steps", steps)?;
     }
     let finite_differences = method == MethodArg::Fd || check || plots.is_some();
     within_limits(
@@ -755,6 +756,9 @@ fn run_sensitivity(
         file,
         "the sensitivities",
     )?;
+    if let Some(steps) = stability_steps {
+        check_floquet_steps(&problem, &name, "--steps", steps)?;
+    }
     let outputs = |analysis: &Analysis| {
         let mut values = sensitivity::output_values_at(analysis, azimuths);
         if let Some(steps) = stability_steps {
@@ -995,17 +999,6 @@ fn run_sweep(
             "--max-iterations 0: Newton needs at least one iteration".to_string(),
         ));
     }
-    let model =
-        rotoropt::response::ForwardFlight::new(&problem).map_err(|source| CliError::Response {
-            file: name.clone(),
-            source,
-        })?;
-    rotoropt::stability::check_steps(&model, settings.floquet_steps, false).map_err(|message| {
-        CliError::Usage(format!(
-            "{name}: --floquet-steps {}: {message}",
-            settings.floquet_steps
-        ))
-    })?;
     let values = sweep::parse_values(over)?;
     let case = limits::stability(&problem, settings.floquet_steps, "--floquet-steps", false);
     let count = values.len() as f64;
@@ -1014,6 +1007,7 @@ fn run_sweep(
         file,
         "the sweep",
     )?;
+    check_floquet_steps(&problem, &name, "--floquet-steps", settings.floquet_steps)?;
     let cases = sweep::cases(&problem, &name, variation, &values)?;
     let bar = indicatif::ProgressBar::new(cases.len() as u64);
     bar.set_style(
@@ -1095,9 +1089,20 @@ fn run_reproduce(out: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Runge–Kutta steps a revolution below 16 resolve nothing.
-/// Refuses (exit 2) Floquet steps too coarse for the problem's kept modes, from its
-/// modes alone (before any trim is paid for).
+/// Refuses (exit 2) Floquet steps too coarse for the kept modes of `model`.
+fn check_resolved_steps(
+    model: &rotoropt::response::ForwardFlight,
+    name: &str,
+    option: &str,
+    steps: usize,
+) -> Result<(), CliError> {
+    rotoropt::stability::check_steps(model, steps, false)
+        .map_err(|message| CliError::Usage(format!("{name}: {option} {steps}: {message}")))
+}
+
+/// [`check_resolved_steps`] from the problem's modes alone, before any trim is paid for
+/// (for commands whose analyses run inside the library). Call it after the limits: the
+/// modes are the first thing a too-large problem would allocate.
 fn check_floquet_steps(
     problem: &Problem,
     name: &str,
@@ -1109,10 +1114,10 @@ fn check_floquet_steps(
             file: name.to_string(),
             source,
         })?;
-    rotoropt::stability::check_steps(&model, steps, false)
-        .map_err(|message| CliError::Usage(format!("{name}: {option} {steps}: {message}")))
+    check_resolved_steps(&model, name, option, steps)
 }
 
+/// Runge–Kutta steps a revolution below 16 resolve nothing.
 fn check_steps(steps: usize) -> Result<(), CliError> {
     if steps < 16 {
         return Err(CliError::Usage(format!(
@@ -1126,7 +1131,6 @@ fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> 
     let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     check_steps(steps)?;
-    check_floquet_steps(&problem, &name, "--steps", steps)?;
     within_limits(
         &limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
         file,
@@ -1138,6 +1142,7 @@ fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> 
             source,
         }
     })?;
+    check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
     warn(&name, &rotoropt::analysis::validity(&analysis));
     let report = rotoropt::stability::stability(&analysis, steps, false);
     if json {

@@ -85,6 +85,10 @@ fn sizes_beyond_the_limits_are_refused_naming_the_field_and_the_estimate() {
         let started = std::time::Instant::now();
         let out = rotoropt(&["analyze", file]);
         let stderr = expect(&out, 2, &[file, field, estimate, "--allow-large"]);
+        // Stability checks its steps against the modes, which it must not compute for a
+        // problem the limits refuse.
+        let out = rotoropt(&["stability", file, "--steps", "180"]);
+        expect(&out, 2, &[file, field, estimate]);
         // Refused from the estimate, not after trying: well under the time a run takes.
         assert!(started.elapsed().as_secs() < 20, "{name}: {stderr}");
     }
