@@ -276,7 +276,7 @@ fn a_solution_whose_loads_do_not_balance_the_trim_is_refused() {
         }
     }
     // The check's margin on meshes that resolve the loads: the imbalance is far below the
-    // tolerance (about 2e-5 of the weight at 3 × 4, 3e-6 at the baseline's 6 × 4).
+    // tolerance (1.4e-5 of the weight at 3 × 4, 1.6e-5 at 6 × 2, 5e-6 at the baseline's 6 × 4).
     for (elements, order) in [(3, 4), (6, 2), (6, 4)] {
         p.discretisation.time_elements = elements;
         p.discretisation.time_order = order;
