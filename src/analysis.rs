@@ -254,6 +254,10 @@ pub enum ValidityKind {
     ReverseFlow,
     /// An advance ratio beyond the range the trim and response were checked over.
     AdvanceRatio,
+    /// A kept mode's name is a guess ([`crate::modes::Mode::identity_warning`]); the
+    /// value is the ratio of its modal assurance criteria with its start-design namesake
+    /// and with the next most like it.
+    ModeIdentity,
 }
 
 /// A warning that a solution lies outside the model's validity: the numbers are what the
@@ -262,9 +266,10 @@ pub enum ValidityKind {
 pub struct ValidityWarning {
     /// What is out of range.
     pub kind: ValidityKind,
-    /// The value found (a share of the disc, or the advance ratio).
+    /// The value found (a share of the disc, the advance ratio, or a ratio of modal
+    /// assurance criteria).
     pub value: f64,
-    /// The limit it exceeds.
+    /// The limit it passes (a floor for the modal assurance ratio, else a ceiling).
     pub limit: f64,
     /// The warning in words.
     pub message: String,
@@ -349,6 +354,17 @@ pub fn validity(analysis: &Analysis) -> Vec<ValidityWarning> {
     ]
     .into_iter()
     .filter(|(_, value, limit, _)| value > limit)
+    .chain(model.modes.kept.iter().filter_map(|&i| {
+        let mode = &model.modes.all[i];
+        let message = mode.identity_warning()?;
+        let ratio = mode.matched.map_or(f64::NAN, |m| m.mac / m.runner_up_mac);
+        Some((
+            ValidityKind::ModeIdentity,
+            ratio,
+            crate::modes::MATCH_MAJORITY,
+            message,
+        ))
+    }))
     .map(|(kind, value, limit, message)| ValidityWarning {
         kind,
         value,

@@ -563,6 +563,9 @@ fn run_modes(
     scale: &[(Property, f64)],
 ) -> Result<(), CliError> {
     let mut problem = Problem::from_file(file)?;
+    if !scale.is_empty() {
+        problem = problem.derived();
+    }
     for &(property, factor) in scale {
         for e in &mut problem.blade.elements {
             *property.value_mut(e) *= factor;
@@ -573,14 +576,16 @@ fn run_modes(
     within_limits(&limits::modes(&problem, refine), file, "the modes")?;
     let problem = rotoropt::structure::refine(&problem, refine);
     let name = file.display().to_string();
-    let structure =
-        BladeStructure::from_problem(&problem, rotoropt::flight::reference_pitch(&problem));
+    let pitch = rotoropt::flight::reference_pitch(&problem);
+    let structure = BladeStructure::from_problem(&problem, pitch);
+    let start = BladeStructure::start_of(&problem, pitch);
     let counts = &problem.discretisation.modes;
     let modes_error = |source| CliError::Modes {
         file: name.clone(),
         source,
     };
-    let set = modes::rotating_modes(&structure, 1.0, counts).map_err(modes_error)?;
+    let set =
+        modes::rotating_modes(&structure, start.as_ref(), 1.0, counts).map_err(modes_error)?;
     let summary = set.summary();
     let mut out = String::new();
     if json {
@@ -607,10 +612,25 @@ fn run_modes(
                 m.energy.torsion
             );
         }
+        for m in &summary {
+            if let Some(matched) = &m.matched {
+                out += &format!(
+                    "{}: no two-to-one majority of kinetic energy; named after the file's \
+                     {} (modal assurance {:.3})\n",
+                    rotoropt::stability::mode_name(m.kind, m.kind_index),
+                    rotoropt::stability::mode_name(matched.kind, matched.kind_index),
+                    matched.mac
+                );
+            }
+        }
+    }
+    for warning in set.identity_warnings() {
+        eprintln!("warning: {name}: {warning}");
     }
     emit(&out);
     if let Some(out) = fan {
-        let diagram = modes::fan_diagram(&structure, counts, 1.2).map_err(modes_error)?;
+        let diagram =
+            modes::fan_diagram(&structure, start.as_ref(), counts, 1.2).map_err(modes_error)?;
         draw_fan(out, &diagram)?;
         if !json {
             emit(&format!("fan diagram written to {}", out.display()));

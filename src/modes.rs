@@ -34,10 +34,67 @@ pub struct Mode {
     pub frequency_per_rev: f64,
     /// Kinetic-energy fractions (axial, lag, flap, torsion).
     pub energy_fractions: [f64; 4],
+    /// Where the energy fractions did not settle the kind: the start design's mode this
+    /// one was matched to ([`label_against`]); `None` where they did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matched: Option<StartMatch>,
     /// Mass-normalised shape over the global dofs.
     #[serde(skip)]
     pub shape: DVector<f64>,
 }
+
+impl Mode {
+    /// A sentence when this mode's name is a guess: neither its energy nor its shape's
+    /// resemblance to the start design's modes has a two-to-one majority.
+    pub fn identity_warning(&self) -> Option<String> {
+        let matched = self.matched.filter(|s| s.ambiguous)?;
+        let [axial, lag, flap, torsion] = self.energy_fractions;
+        Some(format!(
+            "mode identity ambiguous: the mode at {:.4}/rev (kinetic energy axial {axial:.2}, \
+             lag {lag:.2}, flap {flap:.2}, torsion {torsion:.2}) is named {} after the start \
+             design's {}, which it resembles by a modal assurance criterion of {:.2} against \
+             {:.2} for its {}: the design has moved far from the file's, and a constraint \
+             on this mode may follow another",
+            self.frequency_per_rev,
+            crate::stability::mode_name(self.kind, self.kind_index),
+            crate::stability::mode_name(matched.kind, matched.kind_index),
+            matched.mac,
+            matched.runner_up_mac,
+            crate::stability::mode_name(matched.runner_up.0, matched.runner_up.1),
+        ))
+    }
+}
+
+/// How a mode whose kinetic energy has no clear majority was named after the problem's
+/// start design.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StartMatch {
+    /// The kind of the start design's mode it was matched to.
+    pub kind: DofKind,
+    /// That mode's index among modes of its kind at the start design.
+    pub kind_index: usize,
+    /// Their modal assurance criterion, in this design's mass metric.
+    pub mac: f64,
+    /// The start design's mode it resembles most after that one (its kind and index).
+    pub runner_up: (DofKind, usize),
+    /// Its modal assurance criterion with that mode.
+    pub runner_up_mac: f64,
+    /// True when `mac` is less than [`MATCH_MAJORITY`] times `runner_up_mac`: neither
+    /// energy nor shape names the mode clearly, and the label is a guess.
+    pub ambiguous: bool,
+}
+
+/// A mode is named by its kinetic energy alone where its largest fraction is at least
+/// this multiple of the next: a two-to-one majority. Below it (modes veering, or a
+/// three-way mixture at an offset c.g.) the name comes from the start design's shapes.
+pub const ENERGY_MAJORITY: f64 = 2.0;
+
+/// A start-design match is reported as ambiguous where its modal assurance criterion is
+/// less than this multiple of the next-best match's: the same two-to-one majority asked
+/// of the energy. (A floor on the criterion alone would not do: two modes mixing only
+/// with each other resemble their two namesakes by criteria summing to about 1, so the
+/// better one is never much below one half.)
+pub const MATCH_MAJORITY: f64 = 2.0;
 
 /// All modes of the discrete blade and the ones the problem keeps.
 #[derive(Debug, Clone)]
@@ -100,14 +157,27 @@ fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
 
 /// Solves the free-vibration problem of the blade at rotor speed `rotation` (1 is the
 /// design speed; frequencies are then in /rev of the design speed) and keeps `counts`
-/// modes of each kind.
+/// modes of each kind. `start` is the problem's start design at the same pitch (see
+/// [`crate::problem::Problem::start_design`]): where a mode's energy is ambiguous it is
+/// named after the start design's mode it resembles ([`label_against`]).
 pub fn rotating_modes(
     structure: &BladeStructure<f64>,
+    start: Option<&BladeStructure<f64>>,
     rotation: f64,
     counts: &ModeCounts,
 ) -> Result<ModeSet, ModesError> {
     let matrices = structure.rotating_matrices(rotation);
-    let all = free_vibration(structure, &matrices)?;
+    let mut all = free_vibration(structure, &matrices)?;
+    if let Some(start) = start.filter(|s| s.dofs() == structure.dofs()) {
+        let start_matrices = start.rotating_matrices(rotation);
+        let reference = free_vibration(start, &start_matrices)?;
+        label_against(&mut all, label_window(counts), &reference, &matrices.mass);
+        for m in all.iter_mut().filter(|m| m.matched.is_some()) {
+            if m.shape[structure.tip_dof(m.kind)] < 0.0 {
+                m.shape = -&m.shape;
+            }
+        }
+    }
     let kept = select(&all, counts)?;
     Ok(ModeSet {
         all,
@@ -181,10 +251,83 @@ pub fn free_vibration(
             eigenvalue,
             frequency_per_rev: eigenvalue.sqrt(),
             energy_fractions: fractions,
+            matched: None,
             shape,
         });
     }
     Ok(modes)
+}
+
+/// Whether a mode's energy fractions leave its kind in doubt ([`ENERGY_MAJORITY`]).
+pub fn energy_ambiguous(fractions: &[f64; 4]) -> bool {
+    let mut sorted = *fractions;
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    sorted[0] < ENERGY_MAJORITY * sorted[1]
+}
+
+/// How many of the lowest modes can decide which are kept: every mode up to twice the
+/// count of the kept ones, and at least eight more. Labels above it name nothing a
+/// problem uses, and matching only these keeps a refined mesh's thousands of modes out
+/// of the assignment.
+fn label_window(counts: &ModeCounts) -> usize {
+    2 * (counts.axial + counts.lag + counts.flap + counts.torsion) + 8
+}
+
+/// Names the modes whose energy is ambiguous ([`energy_ambiguous`]), among the lowest
+/// `window` of `modes` (all of this design's, ascending), after the modes of the start
+/// design `reference` (all of them, ascending, on the same dofs): those modes are
+/// assigned together to reference modes maximising the total modal assurance
+/// criterion in `mass` (this design's), each takes the kind of its match, and every
+/// mode's index within its kind is counted again in ascending frequency.
+///
+/// The assignment is joint ([`crate::assignment`]) because two modes that share a
+/// veering each hold part of both namesakes: named one by one, both could take the
+/// larger part's kind and a label would go missing. Matching against the file's own
+/// design, never against the design evaluated before, keeps labels a function of the
+/// design: the same in a sweep run in parallel, a resumed optimisation or a finite
+/// difference.
+pub fn label_against(modes: &mut [Mode], window: usize, reference: &[Mode], mass: &DMatrix<f64>) {
+    let window = window.min(modes.len());
+    let ambiguous: Vec<usize> = (0..window)
+        .filter(|&i| energy_ambiguous(&modes[i].energy_fractions))
+        .collect();
+    if ambiguous.is_empty() {
+        return;
+    }
+    let columns = &reference[..(2 * window).min(reference.len())];
+    let mac: Vec<Vec<f64>> = ambiguous
+        .iter()
+        .map(|&i| {
+            columns
+                .iter()
+                .map(|r| modal_assurance(&modes[i].shape, &r.shape, mass))
+                .collect()
+        })
+        .collect();
+    for (row, column) in crate::assignment::maximise(&mac).into_iter().enumerate() {
+        let Some(j) = column else { continue };
+        let namesake = &columns[j];
+        let runner_up = (0..columns.len())
+            .filter(|&c| c != j)
+            .max_by(|&a, &b| mac[row][a].total_cmp(&mac[row][b]))
+            .map_or((namesake, 0.0), |c| (&columns[c], mac[row][c]));
+        let m = &mut modes[ambiguous[row]];
+        m.kind = namesake.kind;
+        m.matched = Some(StartMatch {
+            kind: namesake.kind,
+            kind_index: namesake.kind_index,
+            mac: mac[row][j],
+            runner_up: (runner_up.0.kind, runner_up.0.kind_index),
+            runner_up_mac: runner_up.1,
+            ambiguous: mac[row][j] < MATCH_MAJORITY * runner_up.1,
+        });
+    }
+    let mut counters = [0usize; 4];
+    for m in modes.iter_mut() {
+        let slot = KINDS.iter().position(|k| *k == m.kind).unwrap();
+        counters[slot] += 1;
+        m.kind_index = counters[slot];
+    }
 }
 
 /// The lowest `counts` modes of each kind, as indices in ascending frequency.
@@ -421,7 +564,8 @@ pub fn mode_derivatives(
 pub struct ModeSummary {
     /// Position among the kept modes, 1-based, in ascending frequency.
     pub index: usize,
-    /// Dominant kind.
+    /// Its kind: where its kinetic energy mostly is, or, without a clear majority, its
+    /// start-design namesake's (`matched`).
     pub kind: DofKind,
     /// 1 for the lowest mode of its kind, …
     pub kind_index: usize,
@@ -429,6 +573,9 @@ pub struct ModeSummary {
     pub frequency_per_rev: f64,
     /// Kinetic-energy fractions.
     pub energy: EnergyFractions,
+    /// The start design's mode it is named after, where the energy did not decide.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matched: Option<StartMatch>,
 }
 
 /// Where a mode's kinetic energy is.
@@ -445,6 +592,14 @@ pub struct EnergyFractions {
 }
 
 impl ModeSet {
+    /// [`Mode::identity_warning`] for each kept mode that has one.
+    pub fn identity_warnings(&self) -> Vec<String> {
+        self.kept
+            .iter()
+            .filter_map(|&i| self.all[i].identity_warning())
+            .collect()
+    }
+
     /// The kept modes as table rows.
     pub fn summary(&self) -> Vec<ModeSummary> {
         self.kept
@@ -464,6 +619,7 @@ impl ModeSet {
                         flap,
                         torsion,
                     },
+                    matched: m.matched,
                 }
             })
             .collect()
@@ -519,10 +675,11 @@ pub fn modal_assurance(a: &DVector<f64>, b: &DVector<f64>, mass: &DMatrix<f64>) 
 /// ([`crate::assignment`]), so a mode keeps its curve where frequencies cross or veer.
 pub fn fan_diagram(
     structure: &BladeStructure<f64>,
+    start: Option<&BladeStructure<f64>>,
     counts: &ModeCounts,
     top_speed: f64,
 ) -> Result<FanDiagram, ModesError> {
-    let nominal = rotating_modes(structure, 1.0, counts)?;
+    let nominal = rotating_modes(structure, start, 1.0, counts)?;
     let kept: Vec<&Mode> = nominal.kept.iter().map(|&i| &nominal.all[i]).collect();
     let down = follow(structure, &kept, 0.0)?;
     let up = follow(structure, &kept, top_speed)?;

@@ -162,6 +162,14 @@ pub struct Problem {
     /// What `rotoropt optimize` minimises and keeps true.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimization: Option<Optimization>,
+    /// The blade as written in the file this problem was derived from (by
+    /// [`Problem::derived`]: an optimiser's design, a sweep's case, a perturbed design);
+    /// `None` for a problem as read. Where a mode's kinetic energy does not say clearly
+    /// what kind it is, its label is the start design's mode it resembles most
+    /// ([`crate::modes::label_against`]), so that labels are a function of the design
+    /// and the file alone: never of the design evaluated before.
+    #[serde(skip)]
+    pub start_design: Option<std::sync::Arc<Blade>>,
 }
 
 /// Weights of the six N_b/rev hub-load components in the objective, each 0 to 1e12 (they
@@ -791,6 +799,16 @@ pub enum ProblemError {
 }
 
 impl Problem {
+    /// A copy to change into another design, remembering the blade it starts from: this
+    /// problem's own, or the start design this problem itself remembers.
+    pub fn derived(&self) -> Problem {
+        let mut p = self.clone();
+        if p.start_design.is_none() {
+            p.start_design = Some(std::sync::Arc::new(self.blade.clone()));
+        }
+        p
+    }
+
     /// The design variables one by one, in file order (kind entries expanded over their
     /// elements).
     pub fn design_variables(&self) -> Vec<DesignVariable> {

@@ -503,7 +503,7 @@ pub fn finite_difference_of(
         progress(done, variables.len());
         let h = relative_step * v.scale;
         let at = |delta: f64| -> Result<BTreeMap<String, f64>, SensitivityError> {
-            let mut p = problem.clone();
+            let mut p = problem.derived();
             *v.kind.value_mut(&mut p.blade.elements[v.element]) += delta;
             Ok(outputs(&Analysis::run(&p, settings)?))
         };

@@ -196,7 +196,7 @@ pub fn cases(
     variation: Variation,
     values: &[f64],
 ) -> Result<Vec<Case>, SweepError> {
-    let mut start = base.clone();
+    let mut start = base.derived();
     start.design_variables.clear();
     start.optimization = None;
     let bad = |value: f64, allowed: String| SweepError::Value {

@@ -229,8 +229,8 @@ fn a_coalesced_pair_is_reported_as_such() {
 fn fan_of(p: &Problem) -> (Vec<plots::Series>, ModeSet) {
     let structure = BladeStructure::from_problem(p, rotoropt::flight::reference_pitch(p));
     let counts = &p.discretisation.modes;
-    let diagram = modes::fan_diagram(&structure, counts, 1.2).unwrap();
-    let nominal = modes::rotating_modes(&structure, 1.0, counts).unwrap();
+    let diagram = modes::fan_diagram(&structure, None, counts, 1.2).unwrap();
+    let nominal = modes::rotating_modes(&structure, None, 1.0, counts).unwrap();
     (plots::fan_series(&diagram), nominal)
 }
 
@@ -386,4 +386,179 @@ fn aft_cg_violates_the_torsion_damping_constraint() {
         .inequality;
     // g = 0.015 − ζ > 0.015: the damping seen is negative.
     assert!(at_aft[1] > 0.015, "{at_aft:?}");
+}
+
+/// The baseline without design variables, with every element's EI lag times `factor`,
+/// derived from the file as an optimiser's or a sweep's design is (so that its modes are
+/// named against the file's where their energy is ambiguous).
+fn lag_softened(factor: f64) -> Problem {
+    let mut file = baseline();
+    file.design_variables.clear();
+    let mut p = file.derived();
+    for e in &mut p.blade.elements {
+        e.ei_lag *= factor;
+    }
+    p
+}
+
+fn design_modes(p: &Problem) -> ModeSet {
+    let pitch = rotoropt::flight::reference_pitch(p);
+    let structure = BladeStructure::from_problem(p, pitch);
+    let start = BladeStructure::start_of(p, pitch);
+    modes::rotating_modes(&structure, start.as_ref(), 1.0, &p.discretisation.modes).unwrap()
+}
+
+/// Lag 2 veers with flap 2 near EI lag × 0.49 (3.39 and 3.43/rev, their energies half and
+/// half). Through the veer the two modes keep one flap and one lag label; where the
+/// energy has no two-to-one majority they are named after the file's modes by shape, and
+/// where that match has no two-to-one majority either (the designs at which the names
+/// pass from one branch to the other) the modes and the analysis say so.
+#[test]
+fn veering_modes_are_named_after_the_start_design() {
+    let (mut matched, mut ambiguous, mut against_energy) = (0, 0, 0);
+    for k in 0..=150 {
+        let factor = 0.485 + 0.0001 * k as f64;
+        let set = design_modes(&lag_softened(factor));
+        let veering: Vec<_> = set
+            .kept
+            .iter()
+            .map(|&i| &set.all[i])
+            .filter(|m| (3.3..3.5).contains(&m.frequency_per_rev))
+            .collect();
+        assert_eq!(veering.len(), 2, "EI lag × {factor}");
+        let mut names: Vec<_> = veering
+            .iter()
+            .map(|m| mode_name(m.kind, m.kind_index))
+            .collect();
+        names.sort();
+        assert_eq!(names, ["flap 2", "lag 2"], "EI lag × {factor}");
+        for m in &veering {
+            let [_, lag, flap, _] = m.energy_fractions;
+            let majority = lag.max(flap) / lag.min(flap);
+            assert_eq!(
+                m.matched.is_some(),
+                majority < modes::ENERGY_MAJORITY,
+                "EI lag × {factor}: {m:?}"
+            );
+            if let Some(s) = m.matched {
+                matched += 1;
+                assert_eq!((s.kind, s.kind_index), (m.kind, m.kind_index));
+                assert_eq!(s.ambiguous, s.mac < modes::MATCH_MAJORITY * s.runner_up_mac);
+                // The runner-up is the other veering mode's namesake.
+                assert_ne!(s.runner_up, (s.kind, s.kind_index));
+                ambiguous += usize::from(s.ambiguous);
+                let by_energy = if lag > flap {
+                    DofKind::Lag
+                } else {
+                    DofKind::Flap
+                };
+                against_energy += usize::from(by_energy != m.kind);
+            }
+        }
+        assert_eq!(
+            set.identity_warnings().len(),
+            veering
+                .iter()
+                .filter(|m| m.matched.is_some_and(|s| s.ambiguous))
+                .count()
+        );
+    }
+    // The shapes, not the energy, decided somewhere (the softened lag modes resemble the
+    // file's flap 2 before their energy turns), and the hand-over was caught.
+    assert!(
+        matched > 0 && against_energy > 0 && ambiguous > 0,
+        "{matched} {against_energy} {ambiguous}"
+    );
+    // The file's own design, and a design derived from it unchanged, are named by energy
+    // alone, as before.
+    for set in [design_modes(&baseline()), design_modes(&lag_softened(1.0))] {
+        assert!(set.all.iter().all(|m| m.matched.is_none()));
+    }
+}
+
+/// An analysis at the hand-over design warns that a kept mode's name is a guess.
+#[test]
+fn an_ambiguous_name_is_reported_by_the_analysis() {
+    let factor = 0.4905;
+    assert!(
+        !design_modes(&lag_softened(factor))
+            .identity_warnings()
+            .is_empty()
+    );
+    let mut p = lag_softened(factor);
+    p.flight.advance_ratio = 0.0;
+    let a = Analysis::run(&p, &NewtonSettings::default()).unwrap();
+    let warnings = rotoropt::analysis::validity(&a);
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.kind == rotoropt::analysis::ValidityKind::ModeIdentity
+                && w.value < modes::MATCH_MAJORITY
+                && w.message.contains("mode identity ambiguous")),
+        "EI lag × {factor}: {warnings:?}"
+    );
+}
+
+/// Named jointly, two modes that each hold more flap than lag energy (a torsion part
+/// takes the rest) take one flap and one lag label when their shapes are the start
+/// design's flap and lag modes mixed: named one by one, both would be flap.
+#[test]
+fn mixed_modes_are_named_together() {
+    use nalgebra::{DMatrix, DVector};
+    use rotoropt::modes::Mode;
+    let mode = |kind, kind_index, fractions: [f64; 4], shape: [f64; 3]| Mode {
+        kind,
+        kind_index,
+        eigenvalue: 1.0,
+        frequency_per_rev: 1.0,
+        energy_fractions: fractions,
+        matched: None,
+        shape: DVector::from_column_slice(&shape),
+    };
+    // Dofs: lag, flap, torsion; the identity mass matrix.
+    let reference = [
+        mode(DofKind::Lag, 1, [0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        mode(DofKind::Flap, 1, [0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
+        mode(DofKind::Torsion, 1, [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0]),
+    ];
+    let shape = |lag: f64, flap: f64, torsion: f64| [lag.sqrt(), flap.sqrt(), torsion.sqrt()];
+    let mut design = vec![
+        mode(DofKind::Flap, 1, [0.0, 0.3, 0.5, 0.2], shape(0.3, 0.5, 0.2)),
+        mode(
+            DofKind::Flap,
+            2,
+            [0.0, 0.4, 0.45, 0.15],
+            shape(0.4, 0.45, 0.15),
+        ),
+        mode(
+            DofKind::Torsion,
+            1,
+            [0.0, 0.05, 0.05, 0.9],
+            shape(0.05, 0.05, 0.9),
+        ),
+    ];
+    modes::label_against(&mut design, 8, &reference, &DMatrix::identity(3, 3));
+    let names: Vec<_> = design
+        .iter()
+        .map(|m| mode_name(m.kind, m.kind_index))
+        .collect();
+    assert_eq!(names, ["flap 1", "lag 1", "torsion 1"]);
+    assert!(design[2].matched.is_none());
+    // With the identity mass and pure reference modes each criterion is an energy
+    // fraction: lag by 0.4 against flap by 0.45, and flap by 0.5 against lag by 0.3, both
+    // short of two to one, so both names are guesses and say so.
+    let second = design[1].matched.unwrap();
+    assert!((second.mac - 0.4).abs() < 1e-12, "{second:?}");
+    assert_eq!(second.runner_up, (DofKind::Flap, 1));
+    assert!((second.runner_up_mac - 0.45).abs() < 1e-12 && second.ambiguous);
+    let first = design[0].matched.unwrap();
+    assert!(
+        (first.mac - 0.5).abs() < 1e-12 && first.ambiguous,
+        "{first:?}"
+    );
+    let warning = design[1].identity_warning().unwrap();
+    assert!(
+        warning.contains("named lag 1 after the start design's lag 1"),
+        "{warning}"
+    );
 }

@@ -177,7 +177,7 @@ fn the_defaults_are_the_full_model_of_today() {
     let problem = baseline();
     let structure =
         BladeStructure::from_problem(&problem, rotoropt::flight::reference_pitch(&problem));
-    let set = modes::rotating_modes(&structure, 1.0, &problem.discretisation.modes).unwrap();
+    let set = modes::rotating_modes(&structure, None, 1.0, &problem.discretisation.modes).unwrap();
     let ours = set.summary();
     let theirs = committed["modes"].as_array().unwrap();
     assert_eq!(ours.len(), theirs.len());

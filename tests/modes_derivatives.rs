@@ -39,7 +39,7 @@ fn structure(p: &Problem) -> BladeStructure<f64> {
 }
 
 fn modes_of(p: &Problem) -> ModeSet {
-    modes::rotating_modes(&structure(p), 1.0, &p.discretisation.modes).unwrap()
+    modes::rotating_modes(&structure(p), None, 1.0, &p.discretisation.modes).unwrap()
 }
 
 /// A typical magnitude of each property, for the finite-difference step.

@@ -149,7 +149,7 @@ pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
 
 /// The design `problem` (in its own flight) in a stability case's flight.
 pub fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
-    let mut p = problem.clone();
+    let mut p = problem.derived();
     if case.0 == StabilityFlight::Hover {
         p.flight.advance_ratio = 0.0;
     }

@@ -278,7 +278,7 @@ impl RotorProblem {
 
     /// The problem file at design `x` (in the problem's own flight).
     pub fn problem_at(&self, x: &[f64]) -> Problem {
-        let mut p = self.start.clone();
+        let mut p = self.start.derived();
         for (v, &value) in self.variables.iter().zip(x) {
             *v.kind.value_mut(&mut p.blade.elements[v.element]) = value;
         }

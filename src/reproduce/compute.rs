@@ -398,7 +398,7 @@ fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivative
 
 fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
     let scaled = |kind: DesignKind, factor: f64, no_tension_torsion: bool| {
-        let mut p = problem.clone();
+        let mut p = problem.derived();
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
             if no_tension_torsion {
@@ -418,12 +418,16 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
     designs
         .into_iter()
         .map(|(label, p)| {
-            let structure = crate::structure::BladeStructure::from_problem(
-                &p,
-                crate::flight::reference_pitch(&p),
-            );
-            let modes = crate::modes::rotating_modes(&structure, 1.0, &p.discretisation.modes)
-                .map_err(|e| failed(&format!("modes of {label}"), e))?;
+            let pitch = crate::flight::reference_pitch(&p);
+            let structure = crate::structure::BladeStructure::from_problem(&p, pitch);
+            let start = crate::structure::BladeStructure::start_of(&p, pitch);
+            let modes = crate::modes::rotating_modes(
+                &structure,
+                start.as_ref(),
+                1.0,
+                &p.discretisation.modes,
+            )
+            .map_err(|e| failed(&format!("modes of {label}"), e))?;
             let summary = modes.summary();
             let f = |kind: DofKind, index: usize| {
                 summary
@@ -471,7 +475,7 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
         .par_iter()
         .map(|&(j, h)| {
             let v = &variables[j];
-            let mut q = problem.clone();
+            let mut q = problem.derived();
             // Through zero for the non-structural mass: the model is smooth there.
             *v.kind.value_mut(&mut q.blade.elements[v.element]) += h;
             Analysis::run(&q, &newton())
@@ -503,7 +507,7 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
 
 /// The baseline with the added mass of Figs. 8 and 9.
 pub fn with_added_mass(problem: &Problem) -> Problem {
-    let mut p = problem.clone();
+    let mut p = problem.derived();
     p.blade.elements[FIG89_NSM_ELEMENT].nsm += NSM_FRACTION * crate::structure::blade_mass(problem);
     p
 }

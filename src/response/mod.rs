@@ -620,7 +620,13 @@ impl ForwardFlight {
         }
         let reference = flight::reference_pitch(problem);
         let modal_structure = BladeStructure::from_problem(problem, reference);
-        let modes = modes::rotating_modes(&modal_structure, 1.0, &problem.discretisation.modes)?;
+        let start = BladeStructure::start_of(problem, reference);
+        let modes = modes::rotating_modes(
+            &modal_structure,
+            start.as_ref(),
+            1.0,
+            &problem.discretisation.modes,
+        )?;
         let n = modal_structure.dofs();
         let m = modes.kept.len();
         let basis = DMatrix::from_fn(n, m, |i, j| modes.all[modes.kept[j]].shape[i]);

@@ -192,6 +192,17 @@ pub struct GlobalMatrices<T: nalgebra::Scalar> {
 }
 
 impl BladeStructure<f64> {
+    /// The structure of the problem's start design ([`Problem::start_design`]) at the
+    /// same pitch, where the problem remembers one: what its modes are named after.
+    pub fn start_of(problem: &Problem, collective: f64) -> Option<Self> {
+        problem.start_design.as_ref().map(|blade| {
+            let mut start = problem.clone();
+            start.blade = (**blade).clone();
+            start.start_design = None;
+            Self::from_problem(&start, collective)
+        })
+    }
+
     /// The structure of the problem's blade at the collective pitch `collective`
     /// (radians, at 0.75R).
     pub fn from_problem(problem: &Problem, collective: f64) -> Self {
@@ -584,10 +595,20 @@ pub fn blade_mass(problem: &Problem) -> f64 {
 /// same section (the non-structural mass goes to the sub-element that contains it), for
 /// convergence studies with the mesh.
 pub fn refine(problem: &Problem, factor: usize) -> Problem {
-    let factor = factor.max(1);
     let mut refined = problem.clone();
-    refined.blade.elements = problem
-        .blade
+    refined.blade = refine_blade(&problem.blade, factor);
+    // The start design is refined alike, so that its modes stay comparable.
+    refined.start_design = problem
+        .start_design
+        .as_ref()
+        .map(|b| std::sync::Arc::new(refine_blade(b, factor)));
+    refined
+}
+
+fn refine_blade(blade: &crate::problem::Blade, factor: usize) -> crate::problem::Blade {
+    let factor = factor.max(1);
+    let mut refined = blade.clone();
+    refined.elements = blade
         .elements
         .iter()
         .flat_map(|e| {
