@@ -872,18 +872,36 @@ fn run_sensitivity(
     }
     if let (true, Some(reference)) = (check, &reference) {
         let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();
-        let worst = sensitivity::disagreement(&report, reference, &scales);
+        let worst = sensitivity::disagreements(&report, reference, &scales);
         let mut out = format!(
             "worst disagreement with central differences (step {step}), relative to each \
              output's largest scaled gradient component:\n"
         );
         let mut failed = Vec::new();
-        for (output, w) in &worst {
-            let verdict = if *w <= check_tolerance { "ok" } else { "FAILS" };
-            if *w > check_tolerance {
+        let mut unresolved = Vec::new();
+        for (output, d) in &worst {
+            let noise = sensitivity::difference_noise(d.value, step);
+            let w = d.relative();
+            let verdict = if w <= check_tolerance {
+                "ok"
+            } else if d.worst <= check_tolerance * d.largest + noise {
+                unresolved.push(format!("{output} ({:.1e} against {noise:.1e})", d.worst));
+                "ok, within the differences' round-off"
+            } else {
                 failed.push(output.clone());
-            }
+                "FAILS"
+            };
             out += &format!("  {output:<24} {w:>10.2e}  {verdict}\n");
+        }
+        if !unresolved.is_empty() {
+            out += &format!(
+                "within round-off: the largest difference of a scaled component is within \
+                 the tolerance plus what central differences can resolve, |value| × {:e} / \
+                 (2 × step) (a gradient that small, such as an axial frequency's against a \
+                 stiffness, exactly zero, is only bounded by differences): {}\n",
+                sensitivity::OUTPUT_ROUND_OFF,
+                unresolved.join(", ")
+            );
         }
         emit(&out);
         if !failed.is_empty() {

@@ -534,10 +534,51 @@ pub fn finite_difference_of(
     })
 }
 
-/// The worst disagreement of each output's gradient between two reports, relative to
-/// the largest component of the first, with each component scaled by its variable's
+/// How far two reports' gradients of one output are apart, in units of each variable's
 /// scale (so that variables of different units compare).
-pub fn disagreement(a: &Sensitivities, b: &Sensitivities, scales: &[f64]) -> BTreeMap<String, f64> {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disagreement {
+    /// The largest difference of a scaled component.
+    pub worst: f64,
+    /// The largest scaled component of the first report's gradient.
+    pub largest: f64,
+    /// The output's value in the first report.
+    pub value: f64,
+}
+
+impl Disagreement {
+    /// `worst` relative to `largest` (absolute where the gradient is zero).
+    pub fn relative(&self) -> f64 {
+        if self.largest > 0.0 {
+            self.worst / self.largest
+        } else {
+            self.worst
+        }
+    }
+}
+
+/// The relative round-off of an output's value as the finite differences see it:
+/// measured on the baseline, the frequencies differ between neighbouring designs by up
+/// to 4e-13 of themselves beyond their true change (the axial modes at 22 and 67/rev
+/// make the eigenproblem stiff), the trimmed loads less at Newton tolerance 1e-12.
+pub const OUTPUT_ROUND_OFF: f64 = 1e-12;
+
+/// What a central difference of step `relative_step` (times each variable's scale) can
+/// resolve of a scaled gradient component of an output of size `value`: its round-off
+/// over the step, |value|·[`OUTPUT_ROUND_OFF`]/(2·step). A gradient smaller than this
+/// (the axial frequencies against a bending stiffness, exactly zero) cannot be checked
+/// by finite differences, only bounded.
+pub fn difference_noise(value: f64, relative_step: f64) -> f64 {
+    value.abs() * OUTPUT_ROUND_OFF / (2.0 * relative_step)
+}
+
+/// For each output in both reports, how far their gradients are apart
+/// ([`Disagreement`]).
+pub fn disagreements(
+    a: &Sensitivities,
+    b: &Sensitivities,
+    scales: &[f64],
+) -> BTreeMap<String, Disagreement> {
     a.outputs
         .iter()
         .filter_map(|(name, ga)| {
@@ -553,12 +594,22 @@ pub fn disagreement(a: &Sensitivities, b: &Sensitivities, scales: &[f64]) -> BTr
                 .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
             Some((
                 name.clone(),
-                if largest > 0.0 {
-                    worst / largest
-                } else {
-                    worst
+                Disagreement {
+                    worst,
+                    largest,
+                    value: ga.value,
                 },
             ))
         })
+        .collect()
+}
+
+/// The worst disagreement of each output's gradient between two reports, relative to
+/// the largest component of the first, with each component scaled by its variable's
+/// scale ([`disagreements`], [`Disagreement::relative`]).
+pub fn disagreement(a: &Sensitivities, b: &Sensitivities, scales: &[f64]) -> BTreeMap<String, f64> {
+    disagreements(a, b, scales)
+        .into_iter()
+        .map(|(name, d)| (name, d.relative()))
         .collect()
 }

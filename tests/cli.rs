@@ -219,6 +219,56 @@ fn stability_json_lists_every_mode_with_its_damping() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// `sensitivity --check` with only stiffnesses as variables: the axial frequencies'
+/// gradients are exactly zero and the differences' are round-off, which the check
+/// bounds instead of dividing by zero (it failed with relative disagreements of 1e16);
+/// with a tolerance no difference can meet, it still fails, exit 1.
+#[test]
+fn sensitivity_check_bounds_a_zero_gradient_by_round_off() {
+    let dir = scratch("zero-gradient");
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
+    )
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["design_variables"] = serde_json::json!([
+        {"kind": "ei_flap", "elements": [2], "lower": 0.008, "upper": 0.014},
+        {"kind": "gj", "elements": [2], "lower": 0.004, "upper": 0.008}
+    ]);
+    let file = dir.join("stiffnesses.json");
+    std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
+    let out = rotoropt(&["sensitivity", file.to_str().unwrap(), "--check"]);
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{report}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let axial = report
+        .lines()
+        .find(|l| l.trim_start().starts_with("frequency_axial_1"))
+        .unwrap();
+    assert!(
+        axial.ends_with("within the differences' round-off"),
+        "{axial}"
+    );
+    assert!(report.contains("within round-off:"), "{report}");
+    let out = rotoropt(&[
+        "sensitivity",
+        file.to_str().unwrap(),
+        "--check",
+        "--check-tolerance",
+        "1e-15",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 /// `sensitivity --stability` adds each mode's real part and damping ratio, and `--check`
 /// compares them with central differences (hover, two variables: quick).
 #[test]
