@@ -10,6 +10,11 @@ fn rotoropt(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
+/// The shipped baseline problem, to edit.
+fn baseline_json() -> serde_json::Value {
+    serde_json::from_str(include_str!("../problems/lim-chopra-baseline.json")).unwrap()
+}
+
 fn scratch(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("rotoropt-cli-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -193,11 +198,7 @@ fn compare_puts_designs_side_by_side() {
 #[test]
 fn stability_json_lists_every_mode_with_its_damping() {
     let dir = scratch("stability");
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
-    )
-    .unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v = baseline_json();
     v["flight"]["advance_ratio"] = 0.0.into();
     let file = dir.join("hover.json");
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
@@ -226,11 +227,7 @@ fn stability_json_lists_every_mode_with_its_damping() {
 #[test]
 fn sensitivity_check_bounds_a_zero_gradient_by_round_off() {
     let dir = scratch("zero-gradient");
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
-    )
-    .unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v = baseline_json();
     v["design_variables"] = serde_json::json!([
         {"kind": "ei_flap", "elements": [2], "lower": 0.008, "upper": 0.014},
         {"kind": "gj", "elements": [2], "lower": 0.004, "upper": 0.008}
@@ -274,11 +271,7 @@ fn sensitivity_check_bounds_a_zero_gradient_by_round_off() {
 #[test]
 fn sensitivity_with_stability_has_damping_outputs_that_check() {
     let dir = scratch("damping");
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
-    )
-    .unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v = baseline_json();
     v["flight"]["advance_ratio"] = 0.0.into();
     v["design_variables"] = serde_json::json!([
         {"kind": "cg_offset", "elements": [4], "lower": -0.011, "upper": 0.011},
@@ -420,11 +413,7 @@ fn sensitivity_gives_the_tip_response_at_the_azimuths_asked_for() {
 /// A cheap version of the baseline for the sweep tests: one mode of each bending and
 /// torsion kind and four time elements make each case a fraction of a second.
 fn small_baseline(dir: &std::path::Path) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lim-chopra-baseline.json"),
-    )
-    .unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v = baseline_json();
     v.as_object_mut().unwrap().remove("$schema");
     v["discretisation"]["modes"] =
         serde_json::json!({"flap": 1, "lag": 1, "torsion": 1, "axial": 0});
