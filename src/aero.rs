@@ -6,24 +6,81 @@
 //! resolved on the deformed, pitched section: chordwise (a), normal (b) and spanwise (e₁).
 //! With w the air velocity relative to the elastic axis and w_b the normal component at
 //! the three-quarter chord (which carries the pitch-rate term of quasi-steady thin
-//! airfoil theory), the section loads per unit span are
+//! airfoil theory), |w| = √(w_a² + w_b²) and ½ρc written q, the section loads per unit
+//! span are
 //!
-//! * normal force ½ρc a w_b |w| (a flat plate's c_n = a sin α, so c_l = aα for small
-//!   angles),
-//! * chordwise force ½ρc [a w_b² (−w_a)/|w| + c_d |w| w_a] (the forward tilt of the lift
-//!   vector, and profile drag along the relative wind),
-//! * radial drag ½ρc c_d |w| w_e₁,
-//! * moment about the a.c. ½ρc² c_m |w|², plus the lift at the a.c. offset,
+//! * normal force q[a w_b |w| + c_d |w| w_b] (a flat plate's c_n = a sin α, so
+//!   c_l = aα for small angles; and the profile drag's normal component),
+//! * chordwise force q[a w_b² (−w_a)/|w| + c_d |w| w_a] (the forward tilt of the lift
+//!   vector, and the profile drag's chordwise component),
+//! * radial drag q c_d |w| w_e₁,
+//! * moment about the a.c. q c c_m |w|², plus the normal force at the a.c. offset,
 //!
-//! and the non-circulatory terms of Theodorsen's theory with C(k) = 1: the rate terms
-//! πρb²Uα̇ (lift) and −πρb²(½ − a)bUα̇ (moment) here, and the apparent mass of the air as
-//! a kinetic energy ([`apparent_mass_density`]), which the response treats like the
-//! blade's own inertia.
+//! so that the profile drag q c_d |w| w acts along the relative wind, in the section's
+//! plane and along the span alike, as drag is defined. It is not only its chordwise
+//! component: at the angle of attack α the drag's normal component c_d sin α adds
+//! c_d/a (0.17% at the baseline's c_d = 0.01, a = 2π) to the normal force of every
+//! section at any angle, which a chordwise-only drag takes from the thrust. The rotor
+//! codes of the paper's references resolve lift and drag with the inflow angle, drag
+//! along the relative wind.
+//!
+//! The non-circulatory terms of Theodorsen's theory with C(k) = 1 are the apparent mass
+//! of the air as a kinetic energy ([`apparent_mass_density`]), which the response treats
+//! like the blade's own inertia, and here the rest of the apparent-mass force and the
+//! flow-curvature couple, derived below.
+//!
+//! **The apparent-mass force, derived.** The section is a flat plate of apparent mass
+//! m_a = πρc²/4 normal to its chord (about its mid-chord) and rotary apparent inertia
+//! I_a = m_a c²/32, in air that is a uniform stream fixed in inertial axes (the free
+//! stream and the inflow at the section; how the inflow varies along the section's path
+//! is left out). Let w_n = w_mid·b be the normal relative wind at the mid-chord and
+//! ω₁ = v_a·b the inertial turning rate of the chord about the span. By Kirchhoff's
+//! equations the air's impulse is P = −m_a w_n b and the force on the section is −dP/dt
+//! in inertial axes. Taken in the rotating frame, d/dt = D + Ω×, with D the rate
+//! relative to the frame; the frame's own rotation term Ω × P is normal to b, and so is
+//! ḃ, so the normal force is the scalar rate
+//!
+//!   N = m_a dw_n/dt,
+//!
+//! the same in every frame. In steady coning, the section is at rest in the rotating
+//! frame and w_mid and b are constant there: N = 0. The chord does turn in inertial
+//! space, at ω₁ = Ω sin β about the coned span, but the section's velocity Ω × r turns
+//! with it, so its normal velocity does not change and no normal apparent-mass force
+//! follows. (Feeding Theodorsen's Uα̇ lift the inertial ω₁ instead would give a flap
+//! anti-spring of ε = γπc/(12a) times the flap inertia, 0.013 at the baseline.)
+//!
+//! The energy's Lagrange equations give −m_a d(ṙ_mid·b)/dt (rates relative to the
+//! frame). With w_mid = air − ṙ_mid − Ω × r_mid and D air = −Ω × air (a stream fixed in
+//! inertial axes, seen from the rotating frame), the rest, applied here at the
+//! mid-chord, is
+//!
+//!   N_rate = m_a d[(air − Ω × r_mid)·b]/dt
+//!          = m_a [(air − Ω × r_mid)·Db − Ω·((air + ṙ_mid) × b)].
+//!
+//! Its first term is Theodorsen's Uα̇ lift with the chord's turning rate relative to
+//! the frame (Db·a = −α̇, so the term is m_a Uα̇ with U = −(air − Ω × r_mid)·a, plus the
+//! spanwise wind that flapping turns into the normal); the second is the frame turning the free
+//! stream and the section's velocity relative to it: in forward flight the U̇_T θ and
+//! the −μβ sin ψ of the rate of U_P. Likewise the couple −I_a dω₁/dt: the energy gives
+//! −I_a d(Da·b)/dt, and ω₁ − Da·b = (Ω × a)·b = Ω·(a × b) leaves
+//! −I_a Ω·(Da × b + a × Db).
+//!
+//! **Flow curvature.** What the inertial turning rate ω₁ does bring is a normal wind that
+//! varies along the chord, at −ω₁ per unit chord, as over a plate pitching at α̇ = ω₁ in
+//! a uniform stream, or a plate of parabolic camber. Steady thin-airfoil theory for that
+//! wash gives the lift of the wash at the three-quarter chord (w_b above takes the
+//! inertial rate of a) and a couple −m_a U (c/4) ω₁ (c_m,c/4 = −πcω₁/(8U), U = −w_a):
+//! exactly the part of Theodorsen's moment −πρb³U(½ − a)α̇ that its Uα̇ lift at the
+//! mid-chord does not carry. Over a plate pitching in a uniform stream, where the three
+//! rates agree, the terms here are Theodorsen's πρb²Uα̇ lift and −πρb²(½ − a)bUα̇
+//! moment.
 //!
 //! **Reverse flow.** Where the blade section moves backwards through the air (the
 //! retreating side inboard of μ sin ψ = −r), the same expressions hold: the normal force
 //! follows the normal component of the relative wind and the lift stays perpendicular to
-//! it, so nothing is divided by the tangential velocity and nothing blows up at U_T = 0.
+//! it (but for a part sin³α of it along the wind, from writing the lift's forward tilt
+//! with |w| for U_T), so nothing is divided by the tangential velocity and nothing blows
+//! up at U_T = 0.
 //! Stall and compressibility are not modelled.
 
 use num_dual::DualNum;
@@ -135,18 +192,25 @@ pub fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     // it finite at an exact stagnation point.
     let speed2 = w_a * w_a + w_b * w_b + 1e-14;
     let speed = speed2.sqrt();
-    // The inertial turning rate of the chord line about the span axis, α̇.
-    let alpha_rate = dot(&m.va, &m.b);
     let tangential = -w_a;
     let q = aero.half_rho_chord;
     let a = aero.lift_slope;
     let normal_circulatory = w_b * speed * (q * a);
-    let normal = normal_circulatory + tangential * alpha_rate * aero.apparent_mass;
-    let chordwise = (w_b * w_b * tangential / speed) * (q * a) + w_a * speed * (q * aero.drag);
-    let radial = w_r * speed * (q * aero.drag);
-    let half_chord = 0.5 * aero.chord;
-    let moment = speed2 * (q * aero.chord * aero.moment) + normal_circulatory * aero.ac_offset
-        - tangential * alpha_rate * (aero.apparent_mass * (0.5 - aero.theodorsen_a()) * half_chord);
+    let drag = speed * (q * aero.drag);
+    // The section's own force (lift and profile drag), at the a.c.
+    let normal_section = normal_circulatory + w_b * drag;
+    let chordwise = (w_b * w_b * tangential / speed) * (q * a) + w_a * drag;
+    let radial = w_r * drag;
+    let normal_rate = apparent_mass_rate_force(aero, m, air);
+    let mid = aero.mid_chord();
+    // The inertial turning rate of the chord about the span: flow curvature.
+    let curvature = dot(&m.va, &m.b);
+    let moment = speed2 * (q * aero.chord * aero.moment)
+        + normal_section * aero.ac_offset
+        + normal_rate * mid
+        - tangential * curvature * (aero.apparent_mass * 0.25 * aero.chord)
+        - frame_spin_rate(m) * (aero.apparent_mass * aero.chord * aero.chord / 32.0);
+    let normal = normal_section + normal_rate;
     let force: Vec3<S> = vector(|i| m.a[i] * chordwise + m.b[i] * normal + m.e1[i] * radial);
     let r_cross_f = cross(&m.r0, &force);
     let hub_moment: Vec3<S> = vector(|i| r_cross_f[i] + m.e1[i] * moment);
@@ -164,6 +228,35 @@ pub fn section_loads<S: DualNum<Primitive = f64> + Copy>(
         hub_moment,
         generalised,
     }
+}
+
+/// The normal apparent-mass force per unit span that the apparent-mass energy's Lagrange
+/// equations leave out, m_a d[(air − Ω × r_mid)·b]/dt: the rate of the normal wind at
+/// the mid-chord that does not come from the section's motion relative to the rotating
+/// frame (the module's derivation). Zero in steady coning.
+fn apparent_mass_rate_force<S: DualNum<Primitive = f64> + Copy>(
+    aero: &AeroSection,
+    m: &SectionMotion<S>,
+    air: &Vec3<S>,
+) -> S {
+    let mid = aero.mid_chord();
+    let om = m.rotation;
+    let r_mid: Vec3<S> = vector(|i| m.r0[i] + m.a[i] * mid);
+    let r_mid_rate: Vec3<S> = vector(|i| m.r0_rate[i] + m.a_rate[i] * mid);
+    // air − Ω × r_mid, with Ω along the hub's z axis.
+    let frame_wind = [air[0] + r_mid[1] * om, air[1] - r_mid[0] * om, air[2]];
+    // Ω·(x × b) for x = air + ṙ_mid: the frame turning the stream and the velocity.
+    let carried = [air[0] + r_mid_rate[0], air[1] + r_mid_rate[1]];
+    let turned = (carried[0] * m.b[1] - carried[1] * m.b[0]) * om;
+    (dot(&frame_wind, &m.b_rate) - turned) * aero.apparent_mass
+}
+
+/// The rate of the frame's share of the chord's inertial turning rate, d[Ω·(a × b)]/dt
+/// = Ω·(Da × b + a × Db): what the rotary apparent inertia's couple needs beyond the
+/// energy's rates relative to the frame.
+fn frame_spin_rate<S: DualNum<Primitive = f64> + Copy>(m: &SectionMotion<S>) -> S {
+    let z = |x: &Vec3<S>, y: &Vec3<S>| x[0] * y[1] - x[1] * y[0];
+    (z(&m.a_rate, &m.b) + z(&m.a, &m.b_rate)) * m.rotation
 }
 
 /// The apparent mass of the air as a kinetic energy per unit span,
@@ -259,6 +352,184 @@ pub fn inflow_gradients<S: DualNum<Primitive = f64> + Copy>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::structure::element::{FIELDS, Station, field, section_motion};
+
+    fn section(lift_slope: f64, drag: f64) -> AeroSection {
+        let chord = 0.08;
+        AeroSection {
+            half_rho_chord: 0.24,
+            lift_slope,
+            drag,
+            moment: 0.0,
+            chord,
+            ac_offset: 0.01,
+            apparent_mass: std::f64::consts::PI * 0.48 * chord / 4.0,
+        }
+    }
+
+    /// A blade section flapping, lagging and twisting about a coned, lagged state, on a
+    /// preconed blade, at time t: fields (with their exact rates) and station.
+    fn moving_section(t: f64, rotation: f64) -> ([f64; FIELDS], Station<f64>) {
+        use field::*;
+        let mut f = [0.0; FIELDS];
+        let mut set = |k: usize, rate: Option<usize>, mean: f64, amplitude: f64, w: f64| {
+            f[k] = mean + amplitude * (w * t).sin();
+            if let Some(r) = rate {
+                f[RATE0 + r] = amplitude * w * (w * t).cos();
+            }
+        };
+        set(U, Some(0), 0.002, 0.001, 2.0);
+        set(V, Some(1), -0.02, 0.01, 1.0);
+        set(V1, Some(2), -0.03, 0.02, 1.0);
+        set(W, Some(3), 0.05, 0.03, 1.1);
+        set(W1, Some(4), 0.07, 0.04, 1.1);
+        set(PHI, Some(5), -0.01, 0.02, 3.0);
+        let station = Station {
+            x: 0.7,
+            pitch: 0.12 + 0.03 * (0.9 * t).cos(),
+            pitch_rate: -0.027 * (0.9 * t).sin(),
+            twist_rate: 0.0,
+            precone: 0.04,
+            rotation,
+        };
+        (f, station)
+    }
+
+    /// A stream fixed in inertial axes (advance ratio 0.3, inflow 0.04), in the rotating
+    /// frame at time t.
+    fn stream(t: f64, rotation: f64) -> Vec3<f64> {
+        let (s, c) = (rotation * t).sin_cos();
+        let fixed = [0.3, 0.02, -0.04];
+        [c * fixed[0] + s * fixed[1], -s * fixed[0] + c * fixed[1], fixed[2]]
+    }
+
+    /// The apparent-mass force that the energy leaves out is m_a d[(air − Ω×r_mid)·b]/dt,
+    /// and the couple −I_a d[Ω·(a×b)]/dt: against central differences along a motion.
+    #[test]
+    fn apparent_mass_rate_terms_are_the_rates_the_derivation_names() {
+        let aero = section(6.0, 0.01);
+        let mid = aero.mid_chord();
+        for rotation in [1.0, 0.0] {
+            let frame_normal_wind = |t: f64| {
+                let (f, st) = moving_section(t, rotation);
+                let m = section_motion(&f, &st);
+                let air = stream(t, rotation);
+                let r_mid: Vec3<f64> = vector(|i| m.r0[i] + m.a[i] * mid);
+                let frame = [
+                    air[0] + rotation * r_mid[1],
+                    air[1] - rotation * r_mid[0],
+                    air[2],
+                ];
+                let spin = rotation * cross(&m.a, &m.b)[2];
+                (dot(&frame, &m.b), spin)
+            };
+            for t in [0.0, 0.7, 2.1] {
+                let (f, st) = moving_section(t, rotation);
+                let m = section_motion(&f, &st);
+                let got = apparent_mass_rate_force(&aero, &m, &stream(t, rotation));
+                let h = 1e-5;
+                let (plus, minus) = (frame_normal_wind(t + h), frame_normal_wind(t - h));
+                let expected = (plus.0 - minus.0) / (2.0 * h) * aero.apparent_mass;
+                assert!((got - expected).abs() < 1e-9, "Ω {rotation} t {t}: {got} vs {expected}");
+                let spin = frame_spin_rate(&m);
+                let spin_expected = (plus.1 - minus.1) / (2.0 * h);
+                assert!((spin - spin_expected).abs() < 1e-9, "{spin} vs {spin_expected}");
+            }
+        }
+    }
+
+    /// Steady coning: the section at rest in the rotating frame, its chord turning in
+    /// inertial space at Ω·e₁ = Ω sin β. No normal apparent-mass force, where the inertial
+    /// rate fed to Theodorsen's Uα̇ would give m_a U Ω sin β; the curvature couple stays.
+    #[test]
+    fn steady_coning_brings_no_apparent_mass_force() {
+        use field::*;
+        let aero = section(0.0, 0.0);
+        let mut f = [0.0; FIELDS];
+        let beta: f64 = 0.06;
+        f[W] = 0.7 * beta.tan();
+        f[W1] = beta.tan();
+        let station = Station {
+            x: 0.7,
+            pitch: 0.1,
+            pitch_rate: 0.0,
+            twist_rate: 0.0,
+            precone: 0.0,
+            rotation: 1.0,
+        };
+        let m = section_motion(&f, &station);
+        let air = [0.0, 0.0, -0.05];
+        let loads = section_loads(&aero, &m, &air, 0.0);
+        let normal = dot(&loads.force, &m.b);
+        let u = -dot(&vector(|i| air[i] - m.v0[i]), &m.a);
+        let inertial_rate = dot(&m.va, &m.b);
+        // Ω·(a × b) with the first-order kinematics' a × b = (1, v′, w′).
+        assert!((inertial_rate - beta.tan()).abs() < 1e-15, "{inertial_rate}");
+        assert!(normal.abs() < 1e-15, "{normal}");
+        let couple = -aero.apparent_mass * u * inertial_rate * aero.chord / 4.0;
+        assert!((loads.generalised[3] - couple).abs() < 1e-15 * u);
+    }
+
+    /// Without rotation, a plate pitching at α̇ about its elastic axis in a uniform stream
+    /// U: Theodorsen's πρb²Uα̇ lift and −πρb²(½ − a)bUα̇ moment (C(k) = 1, no lift slope).
+    #[test]
+    fn pitching_plate_without_rotation_has_theodorsens_rate_terms() {
+        let aero = section(0.0, 0.0);
+        let (u, alpha_rate) = (0.8, 0.3);
+        let station = Station {
+            x: 0.7,
+            pitch: 0.05,
+            pitch_rate: alpha_rate,
+            twist_rate: 0.0,
+            precone: 0.0,
+            rotation: 0.0,
+        };
+        let m = section_motion(&[0.0; FIELDS], &station);
+        // The air comes at the leading edge: along −a at zero pitch.
+        let air = [0.0, -u, 0.0];
+        let loads = section_loads(&aero, &m, &air, 0.0);
+        let b = 0.5 * aero.chord;
+        let u_chord = -dot(&air, &m.a);
+        let lift = aero.apparent_mass * u_chord * alpha_rate;
+        let moment = -aero.apparent_mass * (0.5 - aero.theodorsen_a()) * b * u_chord * alpha_rate;
+        assert!((dot(&loads.force, &m.b) - lift).abs() < 1e-14, "{loads:?}");
+        assert!((loads.generalised[3] - moment).abs() < 1e-14, "{loads:?}");
+    }
+
+    /// The profile drag acts along the relative wind, q c_d |w| w; the lift at right
+    /// angles to it, but for a part sin³α along it (its forward tilt is written without
+    /// dividing by U_T).
+    #[test]
+    fn profile_drag_acts_along_the_relative_wind() {
+        let station = Station {
+            x: 0.7,
+            pitch: 0.1,
+            pitch_rate: 0.0,
+            twist_rate: 0.0,
+            precone: 0.0,
+            rotation: 0.0,
+        };
+        let m = section_motion(&[0.0; FIELDS], &station);
+        let mut aero = section(0.0, 0.01);
+        // The three-quarter chord at the elastic axis: one wind for lift and drag.
+        aero.ac_offset = 0.5 * aero.chord;
+        let air = [0.0, -0.8, -0.03];
+        let w: Vec3<f64> = vector(|i| air[i] - m.v0[i]);
+        let speed = (dot(&w, &m.a).powi(2) + dot(&w, &m.b).powi(2)).sqrt();
+        let drag = section_loads(&aero, &m, &air, 0.0).force;
+        for i in 0..3 {
+            let expected = aero.half_rho_chord * aero.drag * speed * w[i];
+            assert!((drag[i] - expected).abs() < 1e-15, "{drag:?} vs wind {w:?}");
+        }
+        let mut lifting = section(6.0, 0.0);
+        lifting.ac_offset = aero.ac_offset;
+        let lift = section_loads(&lifting, &m, &air, 0.0).force;
+        let normal = lifting.half_rho_chord * lifting.lift_slope * dot(&w, &m.b) * speed;
+        let sin_alpha = dot(&w, &m.b) / speed;
+        let along = dot(&lift, &w) / speed;
+        assert!((along - normal * sin_alpha.powi(3)).abs() < 1e-15, "{along}");
+    }
 
     #[test]
     fn drees_coefficients_match_the_textbook_form() {

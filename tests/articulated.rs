@@ -10,16 +10,22 @@
 //!
 //! What the model carries beyond the closed forms, all O(c/R), derived here:
 //! - the air's apparent mass adds ε = ∫(πρc²/4)x²dx / I_b = γπc/(12a) to the flap
-//!   inertia;
+//!   inertia (2.3e-4 here);
 //! - with the blade flapped by β, the rotation Ω has the component Ω sin β along the span,
-//!   so the chord line turns in inertial space: Theodorsen's non-circulatory Uα̇ lift
-//!   gives an anti-spring ε·I_b, and the three-quarter-chord downwash c/2·Ωβ an
-//!   anti-spring (γc/12)·I_b;
+//!   so the chord line turns in inertial space and the normal wind varies along the
+//!   chord: flow curvature. The three-quarter-chord downwash c/2·Ωβ it brings is an
+//!   anti-spring (γc/12)·I_b (4.6e-4 here). It brings no normal apparent-mass force:
+//!   that is the rate of the normal relative wind (Kirchhoff), and in steady coning the
+//!   section's velocity Ω × r turns with the chord, so the normal wind is constant
+//!   (src/aero.rs derives it). Fed to Theodorsen's Uα̇ lift, the inertial turning rate
+//!   would add a further anti-spring ε·I_b, which the hover test tells apart;
 //! - in forward flight the lift in the reverse-flow region still damps (|U_T| where the
 //!   classical form has U_T): the mean flap damping becomes (γ/8)(1 + μ⁴/8), since
-//!   ∫₀¹x²|x + μ sin ψ|dx averages to 1/4 + μ⁴/32.
+//!   ∫₀¹x²|x + μ sin ψ|dx averages to 1/4 + μ⁴/32. The apparent-mass terms of the free
+//!   stream turning in the rotating frame (the −μβ sin ψ and μ cos ψ β̇ of the rate of
+//!   U_P) are periodic with zero mean and leave the trace of the flap equation alone.
 //!
-//! So (1 + ε)β̈ + (γ/8)(1 + …)β̇ + (1 − ε − γc/12)β = 0 in hover, and the product of the
+//! So (1 + ε)β̈ + (γ/8)(1 + …)β̇ + (1 − γc/12)β = 0 in hover, and the product of the
 //! Floquet multipliers is exp(−(πγ/4)(1 + μ⁴/8)/(1 + ε)).
 
 use std::f64::consts::PI;
@@ -92,9 +98,15 @@ fn gamma_and_epsilon(p: &Problem) -> (f64, f64) {
     (gamma, gamma * PI * CHORD / (12.0 * p.airfoil.lift_slope))
 }
 
-/// Hover, ν_β = 1: s = −γ/16 ± i√(1 − (γ/16)²). The classical form holds to the O(c/R)
-/// terms (ε = 2.3e-4 of the damping, 4ε of ν²: tolerance 5e-4 and 1e-3); with them the
-/// model agrees to 2e-5 (what is left: the pitch and inflow of the small thrust).
+/// Hover, ν_β = 1: s = −γ/16 ± i√(1 − (γ/16)²). With the O(c/R) terms, σ = −γ/(16(1 + ε))
+/// and ω² = (1 − γc/12)/(1 + ε) − σ². Each term moves the exponent by more than the
+/// tolerance it is checked to: the apparent-mass inertia moves σ by −2.3e-4 (relative)
+/// and ω by −1.0e-4, the three-quarter-chord downwash ω by −2.6e-4, and the coning's
+/// inertial rate fed to the apparent mass (the anti-spring ε that the model leaves out)
+/// would move ω by a further −1.3e-4. The model agrees with the corrected form to 2e-5
+/// (measured 4e-6 in σ, 2e-6 in ω; what is left: the pitch and inflow of the small
+/// thrust); the classical form holds to the sum of the terms (2.3e-4 of σ, 3.6e-4 of ω:
+/// tolerances 5e-4 and 1e-3).
 #[test]
 fn rigid_flapping_blade_in_hover_has_the_closed_form_exponents() {
     let p = rigid_articulated(free_flap_hinge(), flap_only(), 0.0, 0.0);
@@ -111,9 +123,14 @@ fn rigid_flapping_blade_in_hover_has_the_closed_form_exponents() {
     assert!((sigma / classical_sigma - 1.0).abs() < 5e-4, "{flap:?}");
     assert!((omega / classical_omega - 1.0).abs() < 1e-3, "{flap:?}");
     let sigma_c = classical_sigma / (1.0 + eps);
-    let stiffness = (1.0 - eps - gamma * CHORD / 12.0) / (1.0 + eps);
-    let omega_c = (stiffness - sigma_c * sigma_c).sqrt();
-    eprintln!("with the O(c/R) terms: σ {sigma_c:.8}, ω {omega_c:.8}");
+    let omega_of = |stiffness: f64| (stiffness / (1.0 + eps) - sigma_c * sigma_c).sqrt();
+    let downwash = gamma * CHORD / 12.0;
+    let omega_c = omega_of(1.0 - downwash);
+    eprintln!(
+        "with the O(c/R) terms: σ {sigma_c:.8}, ω {omega_c:.8}; apparent-mass inertia alone ω {:.8}; with the inertial-rate anti-spring ω {:.8}",
+        omega_of(1.0),
+        omega_of(1.0 - downwash - eps)
+    );
     assert!((sigma / sigma_c - 1.0).abs() < 2e-5, "{sigma} vs {sigma_c}");
     assert!((omega / omega_c - 1.0).abs() < 2e-5, "{omega} vs {omega_c}");
     // The Floquet route over a revolution of constant coefficients gives the same.
@@ -124,9 +141,12 @@ fn rigid_flapping_blade_in_hover_has_the_closed_form_exponents() {
 
 /// The product of the two Floquet multipliers is exp(∫tr A dψ) = exp(−πγ/4) at every
 /// advance ratio: the periodic terms of the flap damping average out. Here with the
-/// model's reverse flow, (1 + μ⁴/8), and apparent mass, 1/(1 + ε), to 1e-4 (the O(u_P²)
-/// terms of the exact airload: the inflow, the coning and the μβ cos ψ of the flapping
-/// response are ~1e-2); the classical value itself within μ⁴/8 + 2ε.
+/// model's reverse flow, (1 + μ⁴/8), and apparent mass, 1/(1 + ε), to 5e-5: the
+/// apparent-mass factor moves the product by 2.3e-4 and the reverse-flow factor by
+/// 1.2e-5, 2.0e-4, 1.0e-3 and 3.2e-3 at μ = 0.1 to 0.4: the check fails without the
+/// apparent mass at every μ and without the reverse flow from μ = 0.2 on (measured
+/// agreement 3e-6 to 1.5e-5, the largest at μ = 0.3; not traced further). The classical
+/// value itself within μ⁴/8 + 2ε.
 #[test]
 fn rigid_flapping_blade_floquet_multipliers_multiply_to_the_closed_form() {
     for mu in [0.1, 0.2, 0.3, 0.4] {
@@ -151,7 +171,7 @@ fn rigid_flapping_blade_floquet_multipliers_multiply_to_the_closed_form() {
             "μ = {mu}: ln(z₁z₂) = {log_product:.8}, classical {classical:.8}, with reverse flow and apparent mass {corrected:.8}"
         );
         assert!(
-            (log_product / corrected - 1.0).abs() < 1e-4,
+            (log_product / corrected - 1.0).abs() < 5e-5,
             "μ = {mu}: {log_product} vs {corrected}"
         );
         assert!(

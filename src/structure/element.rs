@@ -291,12 +291,17 @@ pub struct SectionMotion<S> {
     pub r0_rate: Vec3<S>,
     /// Rate of a relative to the rotating frame.
     pub a_rate: Vec3<S>,
+    /// Rate of b relative to the rotating frame.
+    pub b_rate: Vec3<S>,
     /// Inertial velocity of the elastic axis.
     pub v0: Vec3<S>,
     /// Inertial rate of a: the velocity of a chordwise point is v0 + η va.
     pub va: Vec3<S>,
     /// Inertial rate of b.
     pub vb: Vec3<S>,
+    /// Rotor speed Ω of the rotating frame about the hub's z axis ([`Station::rotation`]):
+    /// the airloads need the frame's own rotation apart from the section's.
+    pub rotation: f64,
 }
 
 /// The section's motion from the fields and the station.
@@ -330,9 +335,11 @@ pub fn section_motion<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> Se
         e1: precone(&e1, station),
         r0_rate: precone(&r0d, station),
         a_rate: precone(&ad, station),
+        b_rate: precone(&bd, station),
         v0: hub_velocity(&r0, &r0d, station),
         va: hub_velocity(&a, &ad, station),
         vb: hub_velocity(&b, &bd, station),
+        rotation: station.rotation,
     }
 }
 
