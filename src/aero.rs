@@ -401,7 +401,11 @@ mod tests {
     fn stream(t: f64, rotation: f64) -> Vec3<f64> {
         let (s, c) = (rotation * t).sin_cos();
         let fixed = [0.3, 0.02, -0.04];
-        [c * fixed[0] + s * fixed[1], -s * fixed[0] + c * fixed[1], fixed[2]]
+        [
+            c * fixed[0] + s * fixed[1],
+            -s * fixed[0] + c * fixed[1],
+            fixed[2],
+        ]
     }
 
     /// The apparent-mass force that the energy leaves out is m_a d[(air − Ω×r_mid)·b]/dt,
@@ -431,10 +435,16 @@ mod tests {
                 let h = 1e-5;
                 let (plus, minus) = (frame_normal_wind(t + h), frame_normal_wind(t - h));
                 let expected = (plus.0 - minus.0) / (2.0 * h) * aero.apparent_mass;
-                assert!((got - expected).abs() < 1e-9, "Ω {rotation} t {t}: {got} vs {expected}");
+                assert!(
+                    (got - expected).abs() < 1e-9,
+                    "Ω {rotation} t {t}: {got} vs {expected}"
+                );
                 let spin = frame_spin_rate(&m);
                 let spin_expected = (plus.1 - minus.1) / (2.0 * h);
-                assert!((spin - spin_expected).abs() < 1e-9, "{spin} vs {spin_expected}");
+                assert!(
+                    (spin - spin_expected).abs() < 1e-9,
+                    "{spin} vs {spin_expected}"
+                );
             }
         }
     }
@@ -465,7 +475,10 @@ mod tests {
         let u = -dot(&vector(|i| air[i] - m.v0[i]), &m.a);
         let inertial_rate = dot(&m.va, &m.b);
         // Ω·(a × b) with the first-order kinematics' a × b = (1, v′, w′).
-        assert!((inertial_rate - beta.tan()).abs() < 1e-15, "{inertial_rate}");
+        assert!(
+            (inertial_rate - beta.tan()).abs() < 1e-15,
+            "{inertial_rate}"
+        );
         assert!(normal.abs() < 1e-15, "{normal}");
         let couple = -aero.apparent_mass * u * inertial_rate * aero.chord / 4.0;
         assert!((loads.generalised[3] - couple).abs() < 1e-15 * u);
@@ -528,7 +541,10 @@ mod tests {
         let normal = lifting.half_rho_chord * lifting.lift_slope * dot(&w, &m.b) * speed;
         let sin_alpha = dot(&w, &m.b) / speed;
         let along = dot(&lift, &w) / speed;
-        assert!((along - normal * sin_alpha.powi(3)).abs() < 1e-15, "{along}");
+        assert!(
+            (along - normal * sin_alpha.powi(3)).abs() < 1e-15,
+            "{along}"
+        );
     }
 
     #[test]
