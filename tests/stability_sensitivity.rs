@@ -85,7 +85,11 @@ fn check(advance_ratio: f64, steps: usize, variables: usize) {
     assert_eq!(exact.modes.len(), base.modes.len());
     let mut compared = 0;
     for (j, v) in variables.iter().enumerate() {
-        let h = 1e-4 * v.scale;
+        // 2e-4 of the scale: at 1e-4 the round-off of the hover eigenvalues (a step of
+        // 5e-5 doubles it, 2e-4 halves it) reached 2e-5 of the lag 1 damping's derivative
+        // in GJ, while at 2e-4 every derivative agrees to 3e-6 (measured after the
+        // apparent-mass change), so the truncation error is not what is being traded.
+        let h = 2e-4 * v.scale;
         let at = |delta: f64| {
             let mut q = p.clone();
             *v.kind.value_mut(&mut q.blade.elements[v.element]) += delta;
