@@ -19,7 +19,7 @@
 //! so that the profile drag q c_d |w| w acts along the relative wind, in the section's
 //! plane and along the span alike, as drag is defined. It is not only its chordwise
 //! component: at the angle of attack α the drag's normal component c_d sin α adds
-//! c_d/a (0.17% at the baseline's c_d = 0.01, a = 2π) to the normal force of every
+//! c_d/a (0.16% at the baseline's c_d = 0.01, a = 2π) to the normal force of every
 //! section at any angle, which a chordwise-only drag takes from the thrust. The rotor
 //! codes of the paper's references resolve lift and drag with the inflow angle, drag
 //! along the relative wind.
