@@ -37,8 +37,9 @@
 //! ω₁ = v_a·b the inertial turning rate of the chord about the span. By Kirchhoff's
 //! equations the air's impulse is P = −m_a w_n b and the force on the section is −dP/dt
 //! in inertial axes. Taken in the rotating frame, d/dt = D + Ω×, with D the rate
-//! relative to the frame; the frame's own rotation term Ω × P is normal to b, and so is
-//! ḃ, so the normal force is the scalar rate
+//! relative to the frame: −dP/dt = m_a[(dw_n/dt) b + w_n (Db + Ω × b)], and both Db and
+//! the frame's own rotation term Ω × b are perpendicular to the unit vector b, so the
+//! normal force is the scalar rate
 //!
 //!   N = m_a dw_n/dt,
 //!
@@ -59,9 +60,11 @@
 //!
 //! Its first term is Theodorsen's Uα̇ lift with the chord's turning rate relative to
 //! the frame (Db·a = −α̇, so the term is m_a Uα̇ with U = −(air − Ω × r_mid)·a, plus the
-//! spanwise wind that flapping turns into the normal); the second is the frame turning the free
-//! stream and the section's velocity relative to it: in forward flight the U̇_T θ and
-//! the −μβ sin ψ of the rate of U_P. Likewise the couple −I_a dω₁/dt: the energy gives
+//! spanwise wind that flapping turns into the normal); the second is the frame turning
+//! the free stream and the section's velocity relative to it: in forward flight the
+//! U̇_T θ and the −μβ sin ψ of the rate of U_P. (Kirchhoff's in-plane part,
+//! m_a w_n (Db + Ω × b), is not modelled beyond what the energy gives: Theodorsen's
+//! theory has no chordwise force.) Likewise the couple −I_a dω₁/dt: the energy gives
 //! −I_a d(Da·b)/dt, and ω₁ − Da·b = (Ω × a)·b = Ω·(a × b) leaves
 //! −I_a Ω·(Da × b + a × Db).
 //!
