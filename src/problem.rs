@@ -327,6 +327,16 @@ pub struct Optimization {
     /// bounds span 1.
     #[serde(default = "default_move")]
     pub move_limit: f64,
+    /// The QP's Hessian: `structured_gauss_newton` (the default: the objective's
+    /// Gauss–Newton term from the exact Jacobian of the hub loads' cosine and sine parts,
+    /// and damped BFGS for the rest only) or `damped_bfgs` (BFGS on the whole Lagrangian
+    /// Hessian, as before).
+    #[serde(default, skip_serializing_if = "is_default_hessian")]
+    pub hessian: crate::sqp::HessianApproximation,
+}
+
+fn is_default_hessian(h: &crate::sqp::HessianApproximation) -> bool {
+    *h == crate::sqp::HessianApproximation::default()
 }
 
 /// One flight condition of the objective: the problem's flight at another advance

@@ -11,8 +11,10 @@
 //! perturbed and re-solved.
 //!
 //! Outputs: the trim, the tip response at ψ = 0 (or at any azimuths), the kept modes'
-//! frequencies, the mean hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and one blade's rotating-frame
-//! root-load harmonics (signed mean, then amplitudes at 1 to 6/rev).
+//! frequencies, the mean hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and their
+//! cosine and sine parts (`fz_4p_cos`, `fz_4p_sin`, …: the optimiser's Gauss–Newton
+//! Hessian needs their Jacobian), and one blade's rotating-frame root-load harmonics
+//! (signed mean, then amplitudes at 1 to 6/rev).
 
 use std::collections::BTreeMap;
 
@@ -131,13 +133,15 @@ pub fn output_values_at(analysis: &Analysis, azimuths_deg: &[f64]) -> BTreeMap<S
         out.insert(format!("{c}_mean"), mean[k]);
     }
     let nb = analysis.model.flight.blades;
-    let vibratory = analysis
+    let harmonic = analysis
         .hub_loads
         .fixed_at(nb)
-        .expect("the N_b/rev harmonic is computed")
-        .amplitude();
+        .expect("the N_b/rev harmonic is computed");
+    let vibratory = harmonic.amplitude();
     for (k, c) in COMPONENTS.iter().enumerate() {
         out.insert(format!("{c}_{nb}p"), vibratory[k]);
+        out.insert(format!("{c}_{nb}p_cos"), harmonic.cos[k]);
+        out.insert(format!("{c}_{nb}p_sin"), harmonic.sin[k]);
     }
     for h in &analysis.hub_loads.rotating {
         let v = if h.n == 0 { h.cos } else { h.amplitude() };
@@ -383,6 +387,18 @@ pub fn analytic_from(
                 gradient,
             },
         ));
+        // The parts themselves: the objective is their weighted sum of squares, and its
+        // Gauss–Newton Hessian is built from their Jacobian.
+        for (part, value, index) in [("cos", cos[k], 0), ("sin", sin[k], 1)] {
+            let gradient = vibratory_derivatives
+                .iter()
+                .map(|d| {
+                    let (dc, ds) = &d.fixed[0];
+                    if index == 0 { dc[k] } else { ds[k] }
+                })
+                .collect();
+            vibratory.push((format!("{c}_{nb}p_{part}"), Gradient { value, gradient }));
+        }
     }
     // One blade's root-load harmonics in the rotating frame: the signed mean at 0/rev,
     // amplitudes above.

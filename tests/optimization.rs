@@ -36,14 +36,34 @@ fn small_problem() -> Problem {
 /// differences at 1e-4 of each variable's range: within 1e-6 of each row's largest
 /// scaled component (the central-difference truncation error at that step is of order
 /// 1e-8 relative, the Newton tolerance 1e-12 keeps round-off below that).
+///
+/// The objective's residuals (the Gauss–Newton Hessian's) are checked with it: their
+/// squares sum to the objective and 2Jᵀr is its gradient, to round-off, and each row of
+/// their Jacobian J passes the same test against central differences of the residuals.
 fn assert_gradients_match_central_differences(p: &Problem) {
     let mut rotor = RotorProblem::new(p).unwrap();
     let x = rotor.start_values();
-    rotor.evaluate(&x).unwrap();
+    let objective = rotor.evaluate(&x).unwrap().objective;
     let g = rotor.gradients(&x).unwrap();
+    let ls = rotor.least_squares(&x).expect("the objective's residuals");
+    let sum: f64 = ls.residuals.iter().map(|r| r * r).sum();
+    assert!(
+        (sum - objective).abs() <= 1e-13 * objective,
+        "{sum} against {objective}"
+    );
+    for (k, gk) in g.objective.iter().enumerate() {
+        let from_residuals: f64 = 2.0
+            * ls.residuals
+                .iter()
+                .zip(&ls.jacobian)
+                .map(|(r, row)| r * row[k])
+                .sum::<f64>();
+        assert!((from_residuals - gk).abs() <= 1e-12 * gk.abs().max(1e-300));
+    }
     let scales: Vec<f64> = p.design_variables().iter().map(|v| v.scale).collect();
     let mut rows = vec![g.objective.clone()];
     rows.extend(g.inequality.clone());
+    rows.extend(ls.jacobian.clone());
     let mut fd = vec![vec![0.0; x.len()]; rows.len()];
     for j in 0..x.len() {
         let h = 1e-4 * scales[j];
@@ -51,8 +71,10 @@ fn assert_gradients_match_central_differences(p: &Problem) {
             let mut y = x.clone();
             y[j] += delta;
             let v = rotor.evaluate(&y).unwrap();
+            rotor.gradients(&y).unwrap();
             let mut all = vec![v.objective];
             all.extend(v.inequality);
+            all.extend(rotor.least_squares(&y).unwrap().residuals);
             all
         };
         let (plus, minus) = (at(h), at(-h));

@@ -28,7 +28,7 @@ use crate::analysis::Analysis;
 use crate::problem::{DesignVariable, Flight, Optimization, Problem, StabilityFlight};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, Gradient, Method, Sensitivities};
-use crate::sqp::{EvaluationError, Jacobians, NlpProblem, SqpSettings, Values};
+use crate::sqp::{EvaluationError, Jacobians, LeastSquares, NlpProblem, SqpSettings, Values};
 use crate::stability;
 
 /// Blade mass Σ(m l + m_ns), in m0·R.
@@ -114,6 +114,9 @@ pub struct RotorProblem {
     /// gradients where it has just evaluated, and the exact derivatives need nothing
     /// from the analysis but the analysis.
     evaluated: Option<Evaluated>,
+    /// The objective's residuals and their Jacobian at the design whose gradients were
+    /// computed last ([`NlpProblem::least_squares`]).
+    least_squares: Option<(Vec<f64>, LeastSquares)>,
 }
 
 /// The trimmed analyses of one design: one per flight condition, and one per stability
@@ -234,6 +237,7 @@ impl RotorProblem {
             newton,
             gradients: GradientMethod::Analytic,
             evaluated: None,
+            least_squares: None,
         })
     }
 
@@ -300,6 +304,7 @@ impl RotorProblem {
             feasibility_tolerance: 1e-7,
             complementarity_tolerance: 1e-7,
             initial_trust_radius: self.optimization.move_limit,
+            hessian: self.optimization.hessian,
             ..SqpSettings::default()
         }
     }
@@ -516,6 +521,11 @@ impl NlpProblem for RotorProblem {
         let nb = self.start.rotor.blades;
         let mut objective = vec![0.0; self.variables.len()];
         let mut inequality = Vec::new();
+        let mut residuals = LeastSquares {
+            residuals: Vec::new(),
+            jacobian: Vec::new(),
+        };
+        self.least_squares = None;
         let mut evaluated = self.evaluated.take().filter(|e| e.x == x);
         let mut no_stability = BTreeMap::new();
         for (i, weight) in wc.iter().enumerate() {
@@ -524,10 +534,18 @@ impl NlpProblem for RotorProblem {
             let s = self.sensitivities(&problem, analysis)?;
             let c = &self.conditions[i];
             for (k, name) in crate::analysis::COMPONENTS.iter().enumerate() {
-                let output = &s.outputs[&format!("{name}_{nb}p")];
-                let factor = 2.0 * weight * w[k] * output.value / c.normalisers[k].powi(2);
-                for (o, g) in objective.iter_mut().zip(&output.gradient) {
-                    *o += factor * g;
+                // The objective's term W_c w_k (F_c² + F_s²)/N² as two squared residuals
+                // √(W_c w_k)/N × (F_c, F_s); its gradient is 2Σ r ∇r.
+                let factor = (weight * w[k]).sqrt() / c.normalisers[k];
+                for part in ["cos", "sin"] {
+                    let output = &s.outputs[&format!("{name}_{nb}p_{part}")];
+                    let r = factor * output.value;
+                    let row: Vec<f64> = output.gradient.iter().map(|g| factor * g).collect();
+                    for (o, g) in objective.iter_mut().zip(&row) {
+                        *o += 2.0 * r * g;
+                    }
+                    residuals.residuals.push(r);
+                    residuals.jacobian.push(row);
                 }
             }
             if i == 0 {
@@ -544,10 +562,18 @@ impl NlpProblem for RotorProblem {
             }
         }
         self.evaluated = evaluated;
+        self.least_squares = Some((x.to_vec(), residuals));
         Ok(Jacobians {
             objective,
             equality: Vec::new(),
             inequality,
         })
+    }
+
+    fn least_squares(&mut self, x: &[f64]) -> Option<LeastSquares> {
+        self.least_squares
+            .as_ref()
+            .filter(|(at, _)| at == x)
+            .map(|(_, ls)| ls.clone())
     }
 }

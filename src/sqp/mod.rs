@@ -84,6 +84,9 @@
 mod bfgs;
 mod exact;
 mod qp;
+mod structured;
+
+pub use structured::{HessianApproximation, LeastSquares};
 
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
@@ -160,6 +163,13 @@ pub trait NlpProblem {
     /// Objective gradient and constraint Jacobian rows at `x`; called only at accepted
     /// points, right after [`NlpProblem::evaluate`] at the same `x`.
     fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError>;
+    /// Where the objective is a sum of squares Σ rᵢ², the residuals and their Jacobian
+    /// at `x`; called right after [`NlpProblem::gradients`] at the same `x`, with
+    /// [`HessianApproximation::StructuredGaussNewton`]. `None` (the default) means no
+    /// such structure, and the Hessian is damped BFGS.
+    fn least_squares(&mut self, _x: &[f64]) -> Option<LeastSquares> {
+        None
+    }
 }
 
 /// Adapter that makes an [`NlpProblem`] out of two closures.
@@ -264,6 +274,8 @@ pub struct SqpSettings {
     pub qp_tolerance: f64,
     /// Clarabel iteration limit per QP.
     pub qp_max_iterations: u32,
+    /// The Lagrangian Hessian's approximation.
+    pub hessian: HessianApproximation,
 }
 
 impl Default for SqpSettings {
@@ -284,6 +296,7 @@ impl Default for SqpSettings {
             second_order_correction: true,
             qp_tolerance: 1e-11,
             qp_max_iterations: 200,
+            hessian: HessianApproximation::default(),
         }
     }
 }
@@ -494,6 +507,15 @@ pub struct SqpState {
     #[serde(with = "exact::vec")]
     hessian: Vec<f64>,
     hessian_updated: bool,
+    /// The objective's residuals and their Jacobian at the iterate, where the problem
+    /// gives them and the structured Hessian is asked for ([`structured`]).
+    #[serde(default)]
+    least_squares: Option<structured::ScaledLeastSquares>,
+    /// The structured Hessian's learnt part A (`hessian` is 2JᵀJ + A), n×n row-major.
+    #[serde(default, with = "exact::vec")]
+    correction: Vec<f64>,
+    #[serde(default)]
+    correction_updated: bool,
     #[serde(with = "exact::vec")]
     mult_eq: Vec<f64>,
     #[serde(with = "exact::vec")]
@@ -882,6 +904,12 @@ impl Sqp {
         for i in 0..n {
             hessian[i * n + i] = 1.0;
         }
+        let least_squares = self.least_squares(problem, &x, &scale, values.objective);
+        let mut correction = Vec::new();
+        if let Some(ls) = &least_squares {
+            correction = structured::initial_correction(ls, n);
+            hessian = ls.hessian(&correction, n);
+        }
         Ok(SqpState {
             lower,
             upper,
@@ -896,6 +924,9 @@ impl Sqp {
             jac_in,
             hessian,
             hessian_updated: false,
+            least_squares,
+            correction,
+            correction_updated: false,
             mult_eq: vec![0.0; m_eq],
             mult_in: vec![0.0; m_in],
             trust_radius: self.settings.initial_trust_radius,
@@ -1159,16 +1190,52 @@ impl Sqp {
         );
         let g_new = lagrangian_gradient(n, &grad, &jac_eq, &sub.mult_eq, &jac_in, &sub.mult_in);
         let actual_step: Vec<f64> = u_new.iter().zip(&state.u).map(|(a, b)| a - b).collect();
-        let y: Vec<f64> = g_new.iter().zip(&g_old).map(|(a, b)| a - b).collect();
-        if damped_update(
-            &mut state.hessian,
-            n,
-            &actual_step,
-            &y,
-            !state.hessian_updated,
-        ) {
-            state.hessian_updated = true;
+        let least_squares = self.least_squares(problem, &x_new, &state.scale, v_new.objective);
+        let residual_curvature = least_squares.as_ref().and_then(|new| {
+            let old = state.least_squares.as_ref()?;
+            new.residual_curvature(old, n)
+        });
+        match (&least_squares, residual_curvature) {
+            (Some(new), Some(mut y_sharp)) => {
+                // The constraints' part of the gradient change: the Lagrangian's less the
+                // objective's.
+                for i in 0..n {
+                    y_sharp[i] += (g_new[i] - grad[i]) - (g_old[i] - state.grad[i]);
+                }
+                if state.correction.len() != n * n {
+                    state.correction = structured::initial_correction(new, n);
+                }
+                if damped_update(
+                    &mut state.correction,
+                    n,
+                    &actual_step,
+                    &y_sharp,
+                    !state.correction_updated,
+                ) {
+                    state.correction_updated = true;
+                }
+                state.hessian = new.hessian(&state.correction, n);
+            }
+            (Some(new), None) => {
+                // The first point with residuals (or other ones): the structure starts here.
+                state.correction = structured::initial_correction(new, n);
+                state.correction_updated = false;
+                state.hessian = new.hessian(&state.correction, n);
+            }
+            (None, _) => {
+                let y: Vec<f64> = g_new.iter().zip(&g_old).map(|(a, b)| a - b).collect();
+                if damped_update(
+                    &mut state.hessian,
+                    n,
+                    &actual_step,
+                    &y,
+                    !state.hessian_updated,
+                ) {
+                    state.hessian_updated = true;
+                }
+            }
         }
+        state.least_squares = least_squares;
 
         state.u = u_new;
         state.objective = v_new.objective;
@@ -1211,6 +1278,22 @@ impl Sqp {
                 "dimensions, constraint counts or bounds differ from the problem".into(),
             ))
         }
+    }
+
+    /// The problem's least-squares structure at `x` in the scaled variables, where the
+    /// settings ask for the structured Hessian and it describes the objective.
+    fn least_squares<P: NlpProblem + ?Sized>(
+        &self,
+        problem: &mut P,
+        x: &[f64],
+        scale: &[f64],
+        objective: f64,
+    ) -> Option<structured::ScaledLeastSquares> {
+        if self.settings.hessian != HessianApproximation::StructuredGaussNewton {
+            return None;
+        }
+        let given = problem.least_squares(x)?;
+        structured::ScaledLeastSquares::new(&given, scale, objective)
     }
 
     fn shrink(&self, state: &mut SqpState, radius: f64) {
