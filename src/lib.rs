@@ -10,7 +10,8 @@
 //! 4. [`aero`], [`flight`], [`time_element`], [`response`]: airloads and inflow, the
 //!    trim variables and frames, finite elements in time, and the coupled trim and
 //!    periodic response solved by Newton on the exact Jacobian;
-//! 5. [`hub_loads`]: force summation and the rotating- and fixed-frame harmonics;
+//! 5. [`hub_loads`]: force summation and the rotating- and fixed-frame harmonics, and
+//!    [`hub_load_breakdown`]: what drives each hub load, by integral and by mode;
 //! 6. [`analysis`]: one trimmed analysis as a report;
 //! 7. [`sensitivity`]: exact design derivatives of it (direct and adjoint);
 //! 8. [`sqp`]: the optimiser (trust-region SQP with Clarabel QP subproblems).
@@ -33,6 +34,7 @@ pub mod analysis;
 pub mod assignment;
 pub mod files;
 pub mod flight;
+pub mod hub_load_breakdown;
 pub mod hub_loads;
 pub mod lanes;
 pub mod limits;

@@ -431,6 +431,14 @@ pub struct ModeSummary {
     pub energy: EnergyFractions,
 }
 
+impl ModeSummary {
+    /// The mode's name as the modes table prints it: its kind and its place among the
+    /// modes of that kind ("lag 2").
+    pub fn name(&self) -> String {
+        format!("{:?} {}", self.kind, self.kind_index).to_lowercase()
+    }
+}
+
 /// Where a mode's kinetic energy is.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EnergyFractions {

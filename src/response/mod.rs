@@ -425,6 +425,17 @@ pub struct ForwardFlight {
     inflow: InflowModel,
 }
 
+/// One blade's root loads at a time point (forces then moments) and apart the two
+/// integrals of the force summation they add up to.
+#[derive(Debug, Clone, Copy)]
+struct RootLoadParts<T> {
+    total: [T; 6],
+    /// f_aero − ṗ_am: the airloads and the apparent mass of the air.
+    aerodynamic: [T; 6],
+    /// −k×P − Ṗ: the blade's own momentum.
+    inertial: [T; 6],
+}
+
 /// Cosine and sine parts of the load harmonics, six components each.
 #[derive(Debug, Clone)]
 pub struct LoadHarmonics<T> {
@@ -953,6 +964,21 @@ impl ForwardFlight {
         psi: f64,
         pddot: Option<DVector<T>>,
     ) -> [T; 6] {
+        self.root_load_parts_with(points, nodal, trim, psi, pddot)
+            .total
+    }
+
+    /// [`Self::root_loads_with`] with its two integrals apart as well: the aerodynamic
+    /// f_aero − ṗ_am (the air's apparent mass with the airload) and the inertial
+    /// −k×P − Ṗ.
+    fn root_load_parts_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+        psi: f64,
+        pddot: Option<DVector<T>>,
+    ) -> RootLoadParts<T> {
         let (e, xi) = self.mesh.locate(psi);
         let shape = self.mesh.shape(e, xi, 0.0);
         let (p, pdot) = self.modal_state(nodal, &shape);
@@ -985,17 +1011,23 @@ impl ForwardFlight {
                 }
             }
         }
-        let mut loads = [T::zero(); 6];
+        let mut parts = RootLoadParts {
+            total: [T::zero(); 6],
+            aerodynamic: [T::zero(); 6],
+            inertial: [T::zero(); 6],
+        };
         for block in 0..2 {
             let o = 3 * block;
             let momentum = [totals[6 + o].re, totals[7 + o].re];
             let k_cross = [-momentum[1], momentum[0], T::zero()];
             for i in 0..3 {
-                loads[o + i] =
+                parts.total[o + i] =
                     totals[o + i].re - k_cross[i] - totals[6 + o + i].eps - totals[12 + o + i].eps;
+                parts.aerodynamic[o + i] = totals[o + i].re - totals[12 + o + i].eps;
+                parts.inertial[o + i] = -k_cross[i] - totals[6 + o + i].eps;
             }
         }
-        loads
+        parts
     }
 
     /// The harmonics of the root loads (rotating frame, 0 to 6/rev) and of the hub loads
@@ -1018,6 +1050,32 @@ impl ForwardFlight {
             })
             .collect();
         self.harmonics_of(&shapes, &history)
+    }
+
+    /// The harmonics of the aerodynamic and the inertial parts of the root loads
+    /// ([`Self::root_load_parts_with`]), in that order, with the accelerations given at
+    /// every force-summation point.
+    fn load_harmonic_parts_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+        accelerations: &[DVector<T>],
+    ) -> [LoadHarmonics<T>; 2] {
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let parts: Vec<RootLoadParts<T>> = shapes
+            .iter()
+            .zip(accelerations)
+            .map(|(shape, a)| {
+                self.root_load_parts_with(points, nodal, trim, shape.psi, Some(a.clone()))
+            })
+            .collect();
+        let aerodynamic: Vec<[T; 6]> = parts.iter().map(|p| p.aerodynamic).collect();
+        let inertial: Vec<[T; 6]> = parts.iter().map(|p| p.inertial).collect();
+        [
+            self.harmonics_of(&shapes, &aerodynamic),
+            self.harmonics_of(&shapes, &inertial),
+        ]
     }
 
     /// The harmonics of a root-load time history on the force-summation points.
@@ -1198,6 +1256,70 @@ impl ForwardFlight {
     ) -> LoadHarmonics<f64> {
         let pddot: Vec<DVector<f64>> = accelerations.iter().map(|a| a.pddot.clone()).collect();
         self.load_harmonics_with(&self.points, nodal, &trim.to_array(), Some(&pddot))
+    }
+
+    /// The harmonics of the aerodynamic and the inertial parts of a state's root and hub
+    /// loads, in that order, with the modal accelerations `pddot` at every force-summation
+    /// point: with those of [`Self::accelerations`] they add up to
+    /// [`Self::load_harmonics_given`] (to round-off: the same terms summed apart).
+    pub fn load_harmonic_parts(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        pddot: &[DVector<f64>],
+    ) -> [LoadHarmonics<f64>; 2] {
+        self.load_harmonic_parts_with(&self.points, nodal, &trim.to_array(), pddot)
+    }
+
+    /// The load harmonics (aerodynamic and inertial parts) of the blade held at rest at
+    /// the modal coordinates `reference` over the whole revolution, at the trim `trim`.
+    pub fn static_load_harmonic_parts(
+        &self,
+        trim: &Trim,
+        reference: &DVector<f64>,
+    ) -> [LoadHarmonics<f64>; 2] {
+        let m = self.modes_kept();
+        let nodal = DMatrix::from_fn(self.mesh.nodes(), m, |_, j| reference[j]);
+        let at_rest = vec![DVector::zeros(m); self.mesh.points_with(&self.loads_rule).len()];
+        self.load_harmonic_parts_with(&self.points, &nodal, &trim.to_array(), &at_rest)
+    }
+
+    /// Each kept mode's first-order part of a state's load harmonics (aerodynamic and
+    /// inertial parts, in that order), about the blade at rest at the modal coordinates
+    /// `reference` with the trim held: the force summation linearised there and applied
+    /// to that mode's coordinate history alone (p_j − reference_j, ṗ_j, and p̈_j from
+    /// `pddot`, the solution's modal accelerations at every force-summation point). The
+    /// linearisation is the force summation itself
+    /// evaluated in dual numbers, as [`Self::load_harmonics_derivative`] does along a
+    /// design variable, so it holds every term the loads hold.
+    pub fn modal_load_harmonic_parts(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        pddot: &[DVector<f64>],
+        reference: &DVector<f64>,
+    ) -> Vec<[LoadHarmonics<f64>; 2]> {
+        let m = self.modes_kept();
+        let points: Vec<SpatialPoint<Dual64>> = self
+            .points
+            .iter()
+            .map(|p| map_point(p, Dual64::from))
+            .collect();
+        let t = trim.to_array().map(Dual64::from);
+        (0..m)
+            .map(|mode| {
+                let along = |k: usize, value: f64| if k == mode { value } else { 0.0 };
+                let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, k| {
+                    Dual64::new(reference[k], along(k, nodal[(i, k)] - reference[k]))
+                });
+                let pddot: Vec<DVector<Dual64>> = pddot
+                    .iter()
+                    .map(|a| DVector::from_fn(m, |k, _| Dual64::new(0.0, along(k, a[k]))))
+                    .collect();
+                self.load_harmonic_parts_with(&points, &nodal, &t, &pddot)
+                    .map(|h| h.map(|x| x.eps))
+            })
+            .collect()
     }
 
     /// The accelerations and modal mass matrices at every force-summation point of a
