@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::flight::Trim;
+use crate::hub_load_breakdown::HubLoadBreakdown;
 use crate::hub_loads::{self, Harmonic, HubLoads};
 use crate::modes::ModeSummary;
 use crate::problem::Problem;
@@ -119,6 +120,10 @@ pub struct AnalysisReport {
     /// --stability`): with 720 Runge–Kutta steps it costs about 20 analyses.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stability: Option<Stability>,
+    /// What drives each N_b/rev hub load, by integral and by mode (`analyze`; see
+    /// [`crate::hub_load_breakdown`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hub_load_breakdown: Option<HubLoadBreakdown>,
 }
 
 /// A solved analysis: the model, the solution and its hub loads.
@@ -196,6 +201,7 @@ impl Analysis {
             residual_history: self.solution.history.clone(),
             warnings: validity(self),
             stability: None,
+            hub_load_breakdown: None,
         }
     }
 }

@@ -20,8 +20,12 @@
 //! the coning, a product that about the undeformed blade no mode's first-order part
 //! would hold.
 
+use std::path::Path;
+
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
+
+use crate::plots::{self, Arrow, PhasorChart, PlotError};
 
 use crate::analysis::{Analysis, COMPONENTS};
 use crate::response::LoadHarmonics;
@@ -190,6 +194,92 @@ impl HubLoadBreakdown {
             );
         }
         out
+    }
+}
+
+/// Modes drawn one by one in a phasor diagram: the largest this many, and any other whose
+/// part is at least [`DRAWN_SHARE`] of the total; the rest are drawn as one arrow.
+const DRAWN_MODES: usize = 4;
+
+/// See [`DRAWN_MODES`].
+const DRAWN_SHARE: f64 = 0.1;
+
+impl LoadBreakdown {
+    /// The phasor diagram's arrows: the two integrals head to tail, and from the origin
+    /// again the static part, the largest modes' parts and the rest head to tail; both
+    /// chains end at the total, drawn from the origin.
+    fn arrows(&self) -> Vec<Arrow> {
+        let point = |p: Phasor| (p.cos, p.sin);
+        let mut arrows = vec![Arrow {
+            label: "total".to_string(),
+            from: (0.0, 0.0),
+            to: point(self.total),
+            colour: None,
+        }];
+        let mut chain = |label: String, from: Phasor, part: Phasor, colour: usize| {
+            arrows.push(Arrow {
+                label,
+                from: point(from),
+                to: point(from.plus(part)),
+                colour: Some(colour),
+            });
+            from.plus(part)
+        };
+        let tip = chain(
+            "aerodynamic integral".to_string(),
+            Phasor::ZERO,
+            self.aerodynamic,
+            0,
+        );
+        chain("inertial integral".to_string(), tip, self.inertial, 1);
+        let mut tip = chain("static part".to_string(), Phasor::ZERO, self.static_part, 2);
+        let mut others = Phasor::ZERO;
+        let mut colour = 3;
+        for (k, m) in self.largest_modes().into_iter().enumerate() {
+            if k < DRAWN_MODES || m.load.amplitude() >= DRAWN_SHARE * self.total.amplitude() {
+                tip = chain(m.mode.clone(), tip, m.load, colour);
+                colour += 1;
+            } else {
+                others = others.plus(m.load);
+            }
+        }
+        tip = chain("other modes".to_string(), tip, others, colour);
+        chain(
+            "products of modes (nonlinear)".to_string(),
+            tip,
+            self.remainder.minus(self.static_part),
+            colour + 1,
+        );
+        arrows
+    }
+}
+
+impl HubLoadBreakdown {
+    /// Draws the phasor diagram of each load into `dir` (which must exist) as
+    /// `hub_load_breakdown_<load>.svg`; returns the file names.
+    pub fn draw(&self, dir: &Path) -> Result<Vec<String>, PlotError> {
+        let mut files = Vec::new();
+        for (name, l) in self.loads() {
+            let file = format!("hub_load_breakdown_{name}.svg");
+            let unit = if name.starts_with('f') {
+                "m0Ω²R²"
+            } else {
+                "m0Ω²R³"
+            };
+            plots::phasor_chart(
+                &dir.join(&file),
+                &PhasorChart {
+                    title: &format!(
+                        "{name} {}P hub load: by integral and by mode",
+                        self.harmonic
+                    ),
+                    unit,
+                    arrows: l.arrows(),
+                },
+            )?;
+            files.push(file);
+        }
+        Ok(files)
     }
 }
 

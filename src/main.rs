@@ -196,7 +196,8 @@ enum Command {
         /// Print the Newton residual history on stderr.
         #[arg(long)]
         verbose: bool,
-        /// Write SVG plots (tip response against azimuth, root-load harmonics) here.
+        /// Write SVG plots (tip response against azimuth, root-load harmonics, the phasors
+        /// of each N_b/rev hub load by integral and by mode) here.
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
         /// Most Newton iterations before the run counts as not converged.
@@ -599,7 +600,7 @@ fn run_modes(
             out += &format!(
                 "{:>4}  {:<10} {:>9.4}                   {:5.3} {:5.3} {:5.3} {:5.3}\n",
                 m.index,
-                format!("{:?} {}", m.kind, m.kind_index).to_lowercase(),
+                m.name(),
                 m.frequency_per_rev,
                 m.energy.axial,
                 m.energy.lag,
@@ -661,6 +662,8 @@ fn run_analyze(
     warn(&name, &report.warnings);
     report.stability =
         stability_steps.map(|steps| rotoropt::stability::stability(&analysis, steps, false));
+    let breakdown = rotoropt::hub_load_breakdown::hub_load_breakdown(&analysis);
+    report.hub_load_breakdown = Some(breakdown.clone());
     if verbose {
         eprintln!(
             "{}: converged in {} iterations ({:.0} ms){}",
@@ -698,6 +701,7 @@ fn run_analyze(
         for (k, name) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
             out += &format!("{:>10} {:>12.4e} {:>12.4e}\n", name, mean[k], vib[k]);
         }
+        out += &breakdown.table();
         if let Some(stability) = &report.stability {
             out += &stability_table(&name, stability);
         }
@@ -705,6 +709,7 @@ fn run_analyze(
     }
     if let Some(dir) = plots {
         draw_analysis(dir, &analysis)?;
+        breakdown.draw(dir)?;
         if !json {
             emit(&format!("plots written to {}", dir.display()));
         }
@@ -1294,12 +1299,7 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
             frequencies: report
                 .modes
                 .iter()
-                .map(|m| {
-                    (
-                        format!("{:?} {}", m.kind, m.kind_index).to_lowercase(),
-                        m.frequency_per_rev,
-                    )
-                })
+                .map(|m| (m.name(), m.frequency_per_rev))
                 .collect(),
             trim: report.trim,
             hub_loads_4p: report.hub_loads_4p,

@@ -183,6 +183,21 @@ fn write_svg(path: &Path, svg: &str) -> Result<(), PlotError> {
     })
 }
 
+/// Draws the legend of a chart's labelled series at `position`, then the drawing.
+fn legend_and_present<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    ctx: &mut ChartContext<'a, DB, CT>,
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    ctx.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
 /// Writes `chart` to `path` as SVG. A point with a non-finite coordinate breaks its
 /// curve (it is not drawn, and its neighbours are not joined across it).
 pub fn line_chart(path: &Path, chart: &LineChart) -> Result<(), PlotError> {
@@ -284,13 +299,7 @@ pub fn line_chart_with_markers(
             }
         }
     }
-    ctx.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))?;
+    legend_and_present(&mut ctx, &root, SeriesLabelPosition::UpperLeft).map_err(|e| fail(&e))?;
     drop((ctx, root));
     write_svg(path, &svg)
 }
@@ -371,13 +380,7 @@ pub fn bar_chart(path: &Path, chart: &BarChart) -> Result<(), PlotError> {
         .label(label.clone())
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
     }
-    ctx.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))?;
+    legend_and_present(&mut ctx, &root, SeriesLabelPosition::UpperRight).map_err(|e| fail(&e))?;
     drop((ctx, root));
     write_svg(path, &svg)
 }
@@ -403,4 +406,96 @@ pub fn root_load_harmonics(
             ],
         },
     )
+}
+
+/// One arrow of a phasor diagram, in the (cos, sin) plane of a harmonic.
+pub struct Arrow {
+    /// Legend label.
+    pub label: String,
+    /// Tail.
+    pub from: (f64, f64),
+    /// Head.
+    pub to: (f64, f64),
+    /// `Some(k)`: the k-th palette colour; `None`: black, drawn heavier (the total).
+    pub colour: Option<usize>,
+}
+
+/// A phasor diagram: arrows in the plane of a harmonic's cosine (x) and sine (y) parts,
+/// on equal scales so that angles and lengths read true.
+pub struct PhasorChart<'a> {
+    /// Title above the plot.
+    pub title: &'a str,
+    /// The unit of both axes.
+    pub unit: &'a str,
+    /// The arrows, drawn in order.
+    pub arrows: Vec<Arrow>,
+}
+
+/// Writes `chart` to `path` as SVG.
+pub fn phasor_chart(path: &Path, chart: &PhasorChart) -> Result<(), PlotError> {
+    let file = path.display().to_string();
+    let fail = |e: &dyn std::fmt::Display| PlotError {
+        file: file.clone(),
+        message: e.to_string(),
+    };
+    let reach = chart
+        .arrows
+        .iter()
+        .flat_map(|a| [a.from.0, a.from.1, a.to.0, a.to.1])
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let r = if reach > 0.0 { 1.15 * reach } else { 1.0 };
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let mut ctx = ChartBuilder::on(&root)
+        .caption(chart.title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(75)
+        .build_cartesian_2d(-r..r, -r..r)
+        .map_err(|e| fail(&e))?;
+    ctx.configure_mesh()
+        .x_desc(format!("cosine part ({})", chart.unit))
+        .y_desc(format!("sine part ({})", chart.unit))
+        .draw()
+        .map_err(|e| fail(&e))?;
+    let grey = RGBColor(160, 160, 160);
+    ctx.draw_series([
+        PathElement::new(vec![(-r, 0.0), (r, 0.0)], grey.stroke_width(1)),
+        PathElement::new(vec![(0.0, -r), (0.0, r)], grey.stroke_width(1)),
+    ])
+    .map_err(|e| fail(&e))?;
+    let head = 0.035 * r;
+    for a in &chart.arrows {
+        let (c, width) = a
+            .colour
+            .map_or((BLACK, 3), |k| (PALETTE[k % PALETTE.len()], 2));
+        let (dx, dy) = (a.to.0 - a.from.0, a.to.1 - a.from.1);
+        let length = dx.hypot(dy);
+        let mut lines = vec![PathElement::new(vec![a.from, a.to], c.stroke_width(width))];
+        if length > 0.0 {
+            // Two barbs at ±25° back from the head.
+            let (ux, uy) = (dx / length, dy / length);
+            let (s, co) = 25f64.to_radians().sin_cos();
+            let h = head.min(0.5 * length);
+            for sign in [-1.0, 1.0] {
+                let bx = -(ux * co - sign * uy * s) * h;
+                let by = -(sign * ux * s + uy * co) * h;
+                lines.push(PathElement::new(
+                    vec![a.to, (a.to.0 + bx, a.to.1 + by)],
+                    c.stroke_width(width),
+                ));
+            }
+        }
+        ctx.draw_series(lines)
+            .map_err(|e| fail(&e))?
+            .label(a.label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(width))
+            });
+    }
+    legend_and_present(&mut ctx, &root, SeriesLabelPosition::UpperLeft).map_err(|e| fail(&e))?;
+    drop((ctx, root));
+    write_svg(path, &svg)
 }

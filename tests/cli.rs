@@ -50,6 +50,40 @@ fn analyze_json_has_the_documented_fields() {
         v.get("stability").is_none(),
         "stability only when asked for"
     );
+    let b = &v["hub_load_breakdown"];
+    assert_eq!(b["harmonic"], 4);
+    let modes = v["modes"].as_array().unwrap().len();
+    for key in ["fx", "fy", "fz", "mx", "my", "mz"] {
+        for part in [
+            "total",
+            "aerodynamic",
+            "inertial",
+            "remainder",
+            "static_part",
+        ] {
+            for trig in ["cos", "sin"] {
+                assert!(
+                    b[key][part][trig].is_f64(),
+                    "hub_load_breakdown.{key}.{part}.{trig}"
+                );
+            }
+        }
+        let total = &b[key]["total"];
+        let amplitude = total["cos"]
+            .as_f64()
+            .unwrap()
+            .hypot(total["sin"].as_f64().unwrap());
+        assert_eq!(amplitude, v["hub_loads_4p"][key].as_f64().unwrap(), "{key}");
+        assert_eq!(b[key]["modes"].as_array().unwrap().len(), modes, "{key}");
+    }
+    assert!(
+        b["fz"]["modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|m| m["mode"] == "lag 2" && m["load"]["cos"].is_f64()),
+        "a mode named as `modes` names it"
+    );
 }
 
 #[test]
@@ -100,6 +134,9 @@ fn analyze_writes_plots_a_person_can_open() {
         "tip_lag.svg",
         "tip_torsion.svg",
         "root_load_harmonics.svg",
+        "hub_load_breakdown_fz.svg",
+        "hub_load_breakdown_mx.svg",
+        "hub_load_breakdown_my.svg",
     ] {
         let svg = std::fs::read_to_string(dir.join(file)).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("</svg>"), "{file}");

@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use super::{FLOQUET_STEPS, ReproduceError, bar};
 use crate::analysis::{Analysis, AnalysisReport};
+use crate::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
 use crate::optimization::RotorProblem;
 use crate::problem::{DesignKind, DesignVariable, InflowModel, Problem};
 use crate::response::NewtonSettings;
@@ -103,6 +104,31 @@ pub struct Robustness {
     pub slopes: BTreeMap<String, (f64, f64)>,
 }
 
+/// The central differences of the trend breakdowns: uniform factors e^(±TREND_STEP) on a
+/// stiffness, so that a part's change over 2 TREND_STEP is its slope in ln EI.
+pub const TREND_STEP: f64 = 0.01;
+
+/// A uniform factor on EI lag below the second-lag resonance (where lag 2 crosses
+/// 4/rev, near 0.83), at which the breakdown is taken once more to see how lag 2's part
+/// then lies to the rest.
+pub const BELOW_RESONANCE: f64 = 0.75;
+
+/// What drives the 4P hub loads of one design and how the parts move with a uniform
+/// factor on the flap and on the lag bending stiffness ([`crate::hub_load_breakdown`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct TrendBreakdown {
+    /// Which design ("baseline", "with the added mass").
+    pub configuration: String,
+    /// At the design.
+    pub at: HubLoadBreakdown,
+    /// At EI flap × e^(−TREND_STEP) and × e^(TREND_STEP).
+    pub flap: [HubLoadBreakdown; 2],
+    /// At EI lag × e^(−TREND_STEP) and × e^(TREND_STEP).
+    pub lag: [HubLoadBreakdown; 2],
+    /// At EI lag × [`BELOW_RESONANCE`].
+    pub below_resonance: HubLoadBreakdown,
+}
+
 /// The optimisation.
 #[derive(Debug, Clone, Serialize)]
 pub struct Optimisation {
@@ -154,6 +180,9 @@ pub struct Results {
     pub derivatives: [Sensitivities; 2],
     /// Trends of Fig. 7 under modelling variants.
     pub robustness: Vec<Robustness>,
+    /// What drives the 4P hub loads and their stiffness trends: at the baseline, then
+    /// with the added mass of Figs. 8 and 9.
+    pub trend_breakdowns: Vec<TrendBreakdown>,
     /// The optimisation.
     pub optimisation: Optimisation,
 }
@@ -321,7 +350,8 @@ pub fn run(
         },
     );
     let optimisation = optimisation?;
-    let (timing, cases, (baseline, frequencies, midspan, derivatives, robustness)) = rest?;
+    let (timing, cases, (baseline, frequencies, midspan, derivatives, robustness, breakdowns)) =
+        rest?;
     let mut sweeps = plan.split(cases, FLOQUET_STEPS).into_iter();
     let mut baseline_case = sweeps
         .next()
@@ -355,6 +385,7 @@ pub fn run(
         stiffness,
         derivatives,
         robustness,
+        trend_breakdowns: breakdowns,
         optimisation,
     })
 }
@@ -365,6 +396,7 @@ type Derivatives = (
     Midspan,
     [Sensitivities; 2],
     Vec<Robustness>,
+    Vec<TrendBreakdown>,
 );
 
 /// The baseline analysis, the frequencies, Figs. 2, 3, 8 and 9 and the robustness of the
@@ -375,10 +407,12 @@ fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivative
         bar.inc(1);
         r
     }
-    let ((baseline, frequencies), (midspan, (fig89, robustness))) = rayon::join(
+    let ((baseline, frequencies, breakdowns), (midspan, (fig89, robustness))) = rayon::join(
         || {
             let a = Analysis::run(problem, &newton()).map_err(|e| failed("baseline", e));
-            tick(bar, (a.map(|a| a.report()), frequencies(problem)))
+            let (frequencies, breakdowns) =
+                rayon::join(|| frequencies(problem), || trend_breakdowns(problem));
+            tick(bar, (a.map(|a| a.report()), frequencies, breakdowns))
         },
         || {
             rayon::join(
@@ -393,7 +427,62 @@ fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivative
         },
     );
     bar.finish_with_message("done");
-    Ok((baseline?, frequencies?, midspan?, fig89?, robustness?))
+    Ok((
+        baseline?,
+        frequencies?,
+        midspan?,
+        fig89?,
+        robustness?,
+        breakdowns?,
+    ))
+}
+
+/// The trend breakdowns of the baseline and of the design with the added mass: six
+/// trimmed analyses each (the design, EI flap and EI lag at e^(±TREND_STEP), EI lag below
+/// the resonance), a few seconds in all.
+fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceError> {
+    let scaled = |p: &Problem, kind: DesignKind, factor: f64| {
+        let mut p = p.clone();
+        for e in &mut p.blade.elements {
+            *kind.value_mut(e) *= factor;
+        }
+        p
+    };
+    let designs = [
+        ("baseline", problem.clone()),
+        ("with the added mass", with_added_mass(problem)),
+    ];
+    designs
+        .par_iter()
+        .map(|(configuration, design)| {
+            let (down, up) = ((-TREND_STEP).exp(), TREND_STEP.exp());
+            let cases = [
+                scaled(design, DesignKind::EiFlap, 1.0),
+                scaled(design, DesignKind::EiFlap, down),
+                scaled(design, DesignKind::EiFlap, up),
+                scaled(design, DesignKind::EiLag, down),
+                scaled(design, DesignKind::EiLag, up),
+                scaled(design, DesignKind::EiLag, BELOW_RESONANCE),
+            ];
+            let b: Vec<HubLoadBreakdown> = cases
+                .par_iter()
+                .map(|p| {
+                    Analysis::run(p, &newton())
+                        .map(|a| hub_load_breakdown(&a))
+                        .map_err(|e| failed(&format!("the trend breakdowns {configuration}"), e))
+                })
+                .collect::<Result<_, _>>()?;
+            let [at, flap_down, flap_up, lag_down, lag_up, below] =
+                <[HubLoadBreakdown; 6]>::try_from(b).expect("six cases");
+            Ok(TrendBreakdown {
+                configuration: configuration.to_string(),
+                at,
+                flap: [flap_down, flap_up],
+                lag: [lag_down, lag_up],
+                below_resonance: below,
+            })
+        })
+        .collect()
 }
 
 fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {

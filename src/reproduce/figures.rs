@@ -406,7 +406,8 @@ fn tables(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
         }
         csv += "\n";
     }
-    w.text("stiffness_trends.csv", &csv)
+    w.text("stiffness_trends.csv", &csv)?;
+    w.json("trend_breakdowns.json", &r.trend_breakdowns)
 }
 
 fn optimisation(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {

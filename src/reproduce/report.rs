@@ -59,6 +59,7 @@ fn section_header(
                 "fig7_stiffness.csv",
                 "fig7_stiffness.json",
                 "stiffness_trends.csv",
+                "trend_breakdowns.json",
             ],
         ),
         "Figs. 8 and 9" => (

@@ -4,7 +4,8 @@
 
 use serde::Serialize;
 
-use super::compute::{FIG89_NSM_ELEMENT, Results};
+use super::compute::{BELOW_RESONANCE, FIG89_NSM_ELEMENT, Results, TREND_STEP, TrendBreakdown};
+use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
 use crate::problem::DesignKind;
 use crate::sweep::{CaseResult, CaseStatus, Sweep};
 
@@ -881,6 +882,139 @@ fn robust(r: &Results, output: &str, lag: bool) -> (bool, String) {
     )
 }
 
+/// What sets the sign of a uniform-stiffness trend of the 4P vertical shear, in words
+/// with numbers, from the breakdowns at EI × e^(±TREND_STEP): each part's change taken
+/// along the total's phasor, per unit of ln EI and of the total, so that the parts'
+/// shares add up to the slope d ln F_z/d ln EI (to O(TREND_STEP²)), by mode and by
+/// integral. A part sets the sign when the slope without its share would have the other
+/// sign. Then the part of the mode that sets it (else of the largest share) is set against
+/// the rest of the load, and for EI lag the part of the mode nearest N_b/rev, at the design
+/// and below the second-lag resonance: within 90° two phasors add, beyond it they cancel.
+fn what_sets_the_trend(t: &TrendBreakdown, lag: bool) -> String {
+    let (stiffness, [down, up]) = if lag {
+        ("EI_z", &t.lag)
+    } else {
+        ("EI_y", &t.flap)
+    };
+    let (at, d, u) = (&t.at.fz, &down.fz, &up.fz);
+    let scale = 2.0 * TREND_STEP * at.total.amplitude();
+    let share = |a: Phasor, b: Phasor| b.minus(a).along(at.total) / scale;
+    let slope = share(d.total, u.total);
+    let mode_of = |l: &'_ LoadBreakdown, name: &str| l.mode(name).cloned();
+    // (name, share, aerodynamic share, inertial share) by mode, largest first.
+    let mut modes: Vec<(String, f64, f64, f64)> = at
+        .modes
+        .iter()
+        .filter_map(|m| {
+            let (a, b) = (mode_of(d, &m.mode)?, mode_of(u, &m.mode)?);
+            Some((
+                m.mode.clone(),
+                share(a.load, b.load),
+                share(a.aerodynamic, b.aerodynamic),
+                share(a.inertial, b.inertial),
+            ))
+        })
+        .collect();
+    modes.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+    let Some(largest) = modes.first().map(|m| m.0.clone()) else {
+        return String::new();
+    };
+    let sets = |x: f64| x.signum() == slope.signum() && (slope - x).signum() != slope.signum();
+    let listed = modes
+        .iter()
+        .filter(|m| m.1.abs() >= 0.05 * slope.abs())
+        .map(|(name, x, a, i)| {
+            let by = if i.abs() >= a.abs() {
+                "inertial"
+            } else {
+                "aerodynamic"
+            };
+            format!("{name} {x:+.2} (mostly {by})")
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    let remainder = share(d.remainder, u.remainder);
+    let setter = modes.iter().find(|m| sets(m.1)).map(|m| (m.0.clone(), m.1));
+    let by_mode = match &setter {
+        Some((name, x)) => format!(
+            "{name} sets the sign (without its share the slope would be {:+.2})",
+            slope - x
+        ),
+        None => {
+            "no single mode sets the sign (without any one share it keeps its sign)".to_string()
+        }
+    };
+    let (aero, inertial) = (
+        share(d.aerodynamic, u.aerodynamic),
+        share(d.inertial, u.inertial),
+    );
+    let by_integral = match (sets(aero), sets(inertial)) {
+        (true, _) => "the aerodynamic integral sets it".to_string(),
+        (_, true) => "the inertial integral sets it".to_string(),
+        _ => "both integrals carry it".to_string(),
+    };
+    let relation = |l: &LoadBreakdown, name: &str| {
+        let p = l.mode(name).map_or(Phasor::ZERO, |m| m.load);
+        let angle = p.angle_deg_to(l.total.minus(p));
+        format!(
+            "{name}'s part of F_z 4P is {:.2e} ({:.0}% of the total) at {angle:.0}° from the \
+             rest (they {})",
+            p.amplitude(),
+            100.0 * p.amplitude() / l.total.amplitude(),
+            if angle < 90.0 { "add" } else { "cancel" }
+        )
+    };
+    let mut text = format!(
+        "What drives the trend (hub_load_breakdown, {}, at {stiffness} × e^(±{TREND_STEP}); \
+         trend_breakdowns.json): d ln F_z/d ln {stiffness} = {slope:+.2}, of which by mode \
+         {listed}, remainder {remainder:+.2}: {by_mode}. By integral aerodynamic \
+         {aero:+.2}, inertial {inertial:+.2}: {by_integral}",
+        t.configuration,
+    );
+    if !lag {
+        let name = setter.map_or(largest, |s| s.0);
+        text += &format!(". At the design {}", relation(at, &name));
+    } else {
+        let nb = t.at.harmonic as f64;
+        let nearest = |l: &LoadBreakdown| {
+            l.modes
+                .iter()
+                .min_by(|a, b| {
+                    (a.frequency_per_rev - nb)
+                        .abs()
+                        .total_cmp(&(b.frequency_per_rev - nb).abs())
+                })
+                .map(|m| (m.mode.clone(), m.frequency_per_rev))
+        };
+        if let Some((name, frequency)) = nearest(at) {
+            let below = &t.below_resonance.fz;
+            let below_frequency = below.mode(&name).map_or(f64::NAN, |m| m.frequency_per_rev);
+            text += &format!(
+                ". At the design the mode nearest {nb}/rev is {name} ({frequency:.3}/rev): {}; \
+                 at {stiffness} × {BELOW_RESONANCE} ({name} {below_frequency:.3}/rev, below \
+                 the resonance) {}",
+                relation(at, &name),
+                relation(below, &name)
+            );
+        }
+    }
+    text + "."
+}
+
+/// The trend breakdown of a configuration ("baseline", "with the added mass").
+fn trend_breakdown<'a>(r: &'a Results, configuration: &str) -> Option<&'a TrendBreakdown> {
+    r.trend_breakdowns
+        .iter()
+        .find(|t| t.configuration == configuration)
+}
+
+/// [`what_sets_the_trend`] for a configuration, after a space; empty without it.
+fn explained(r: &Results, configuration: &str, lag: bool) -> String {
+    trend_breakdown(r, configuration).map_or(String::new(), |t| {
+        format!(" {}", what_sets_the_trend(t, lag))
+    })
+}
+
 fn fig7(r: &Results, out: &mut Vec<Statement>) {
     let section = "Fig. 7";
     let base = &r.baseline_case.outputs;
@@ -981,7 +1115,7 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
              softening raises it)"
         ),
         trend_verdict(slight < 0.0, robust_lag),
-        if slight < 0.0 {
+        (if slight < 0.0 {
             format!("as the paper; {lag_range}")
         } else if robust_lag {
             format!(
@@ -990,11 +1124,11 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
                  second-lag resonance and its minimum lies below the resonance (next row), \
                  where the paper's lies above it. Not explained by the modelling choices we \
                  could vary; to chase (the paper's unstated root, EA and aerodynamic terms, or \
-                 the lag–flap coupling that lets a lag mode drive a vertical shear)"
+                 the lag–flap coupling that lets a lag mode drive a vertical shear)."
             )
         } else {
-            format!("the sign depends on the model: {lag_range}")
-        },
+            format!("the sign depends on the model: {lag_range}.")
+        }) + &explained(r, "baseline", true),
     );
     let peak = lag
         .cases
@@ -1052,17 +1186,17 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         } else {
             trend_verdict(agrees, robust_flap)
         },
-        if agrees || partly {
-            flap_range.clone()
+        (if agrees || partly {
+            format!("{flap_range}.")
         } else if robust_flap {
             format!(
                 "opposite in our model: stiffening lowers the 4P vertical shear, in every \
                  variant: {flap_range}. To chase together with the lag-stiffness trend: both \
-                 are trends of the same 4P vertical shear"
+                 are trends of the same 4P vertical shear."
             )
         } else {
-            format!("the sign depends on the model: {flap_range}")
-        },
+            format!("the sign depends on the model: {flap_range}.")
+        }) + &explained(r, "baseline", false),
     );
     let gj_spread = spreads[2].1;
     push(
@@ -1324,12 +1458,13 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             format!("d ln F_z/d ln EI_z (uniform) = {lag:+.2}"),
             trend_verdict(lag > 0.0, robust_lag),
             format!(
-                "{} Fig. 7: {lag_range}",
+                "{} Fig. 7: {lag_range}.{}",
                 if lag > 0.0 {
                     "as"
                 } else {
                     "opposite to the paper, as in"
-                }
+                },
+                explained(r, configuration, true)
             ),
         );
     }

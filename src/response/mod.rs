@@ -955,22 +955,9 @@ impl ForwardFlight {
     /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments),
     /// F = f_aero − k×P − Ṗ − ṗ_am with the momentum rates along the motion: the fields'
     /// rates ḟ = (∂f/∂p)ṗ + (∂f/∂ṗ)p̈ with p̈ from the equations of motion, and the
-    /// rates of the pitch and of the air velocity, carried by one dual number.
-    fn root_loads_with<T: Real>(
-        &self,
-        points: &[SpatialPoint<T>],
-        nodal: &DMatrix<T>,
-        trim: &[T; TRIM_VARIABLES],
-        psi: f64,
-        pddot: Option<DVector<T>>,
-    ) -> [T; 6] {
-        self.root_load_parts_with(points, nodal, trim, psi, pddot)
-            .total
-    }
-
-    /// [`Self::root_loads_with`] with its two integrals apart as well: the aerodynamic
-    /// f_aero − ṗ_am (the air's apparent mass with the airload) and the inertial
-    /// −k×P − Ṗ.
+    /// rates of the pitch and of the air velocity, carried by one dual number; with its
+    /// two integrals apart as well, the aerodynamic f_aero − ṗ_am (the air's apparent
+    /// mass with the airload) and the inertial −k×P − Ṗ.
     fn root_load_parts_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
@@ -1046,7 +1033,8 @@ impl ForwardFlight {
             .enumerate()
             .map(|(k, shape)| {
                 let given = accelerations.map(|a| a[k].clone());
-                self.root_loads_with(points, nodal, trim, shape.psi, given)
+                self.root_load_parts_with(points, nodal, trim, shape.psi, given)
+                    .total
             })
             .collect();
         self.harmonics_of(&shapes, &history)
@@ -1239,7 +1227,8 @@ impl ForwardFlight {
 
     /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments).
     pub fn root_loads(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> [f64; 6] {
-        self.root_loads_with(&self.points, nodal, &trim.to_array(), psi, None)
+        self.root_load_parts_with(&self.points, nodal, &trim.to_array(), psi, None)
+            .total
     }
 
     /// The harmonics of the root and hub loads of a state.
