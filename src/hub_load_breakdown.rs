@@ -18,7 +18,10 @@
 //! undeformed blade, is the state linearised about because the blade vibrates about it:
 //! a lag mode oscillating on the coned blade moves the vertical shear in proportion to
 //! the coning, a product that about the undeformed blade no mode's first-order part
-//! would hold.
+//! would hold. At the baseline the products of modes left over are, as shares of each
+//! 4P load, 0.022 of F_z, 0.049 of M_x and M_y and 0.39 of M_z about the mean
+//! deflection, against 0.025, 0.13 and 0.66 about the undeformed blade (F_x and F_y:
+//! 0.23 and 0.17 against 0.20 and 0.18).
 
 use std::path::Path;
 
@@ -298,8 +301,8 @@ pub fn mean_state(analysis: &Analysis) -> DVector<f64> {
 }
 
 /// The N_b/rev hub loads of an analysis split by integral and by mode (the module's
-/// doc comment says how). Costs about as much as the analysis's own loads once per
-/// kept mode, in dual numbers: some tenths of a second at the baseline.
+/// doc comment says how). Costs a pass of the force summation per kept mode in dual
+/// numbers, and two more: about 30 ms at the baseline, a tenth of its analysis.
 pub fn hub_load_breakdown(analysis: &Analysis) -> HubLoadBreakdown {
     let model = &analysis.model;
     let (nodal, trim) = (&analysis.solution.nodal, &analysis.solution.trim);
