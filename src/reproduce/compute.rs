@@ -485,25 +485,36 @@ fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceE
         .collect()
 }
 
+/// The suffix of a [`FrequencyRow`]'s label computed with the paper-like model: the
+/// bending rotary inertia and the tension–torsion stiffness left out
+/// (`discretisation.rotary_inertia` and `tension_torsion` false), as BModes-style
+/// rotating-beam codes and, by its numbers, the paper do.
+pub const PAPER_LIKE: &str = ", paper-like model";
+
 fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
-    let scaled = |kind: DesignKind, factor: f64, no_tension_torsion: bool| {
+    let scaled = |kind: DesignKind, factor: f64, paper_like: bool| {
         let mut p = problem.derived();
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
-            if no_tension_torsion {
-                e.k_a = 0.0;
-            }
+        }
+        if paper_like {
+            p.discretisation.rotary_inertia = false;
+            p.discretisation.tension_torsion = false;
         }
         p
     };
-    let designs = [
-        ("baseline", scaled(DesignKind::EiFlap, 1.0, false)),
-        ("ei_flap × 1.2", scaled(DesignKind::EiFlap, 1.2, false)),
-        ("ei_lag × 1.2", scaled(DesignKind::EiLag, 1.2, false)),
-        ("gj × 1.2", scaled(DesignKind::Gj, 1.2, false)),
-        ("baseline, k_A = 0", scaled(DesignKind::Gj, 1.0, true)),
-        ("gj × 1.2, k_A = 0", scaled(DesignKind::Gj, 1.2, true)),
-    ];
+    let mut designs = Vec::new();
+    for paper_like in [false, true] {
+        let suffix = if paper_like { PAPER_LIKE } else { "" };
+        for (label, kind, factor) in [
+            ("baseline", DesignKind::EiFlap, 1.0),
+            ("ei_flap × 1.2", DesignKind::EiFlap, 1.2),
+            ("ei_lag × 1.2", DesignKind::EiLag, 1.2),
+            ("gj × 1.2", DesignKind::Gj, 1.2),
+        ] {
+            designs.push((format!("{label}{suffix}"), scaled(kind, factor, paper_like)));
+        }
+    }
     designs
         .into_iter()
         .map(|(label, p)| {
@@ -525,7 +536,7 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
                     .map_or(f64::NAN, |m| m.frequency_per_rev)
             };
             Ok(FrequencyRow {
-                label: label.to_string(),
+                label,
                 flap_1: f(DofKind::Flap, 1),
                 lag_1: f(DofKind::Lag, 1),
                 lag_2: f(DofKind::Lag, 2),

@@ -4,7 +4,9 @@
 
 use serde::Serialize;
 
-use super::compute::{BELOW_RESONANCE, FIG89_NSM_ELEMENT, Results, TREND_STEP, TrendBreakdown};
+use super::compute::{
+    BELOW_RESONANCE, FIG89_NSM_ELEMENT, PAPER_LIKE, Results, TREND_STEP, TrendBreakdown,
+};
 use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
 use crate::problem::DesignKind;
 use crate::sweep::{CaseResult, CaseStatus, Sweep};
@@ -144,40 +146,55 @@ fn frequency_row<'a>(r: &'a Results, label: &str) -> &'a super::compute::Frequen
         .expect("the frequency designs are fixed")
 }
 
+/// The frequency statements, each with the full model's numbers (the verdict's) and the
+/// paper-like model's beside them ([`super::compute::PAPER_LIKE`]).
 fn frequencies(r: &Results, out: &mut Vec<Statement>) {
     let section = "Frequencies";
     let base = frequency_row(r, "baseline");
-    let no_ka = frequency_row(r, "baseline, k_A = 0");
+    let paper_like = |label: &str| frequency_row(r, &format!("{label}{PAPER_LIKE}"));
+    let base_like = paper_like("baseline");
     // The paper prints two decimals (±0.005); beyond that we allow 1% for the modelling.
     let close = |ours: f64, paper: f64| (ours - paper).abs() <= 0.005 + 0.01 * paper;
     let reason_root = "the paper leaves the root open; we clamp the beam at the hub centre \
                        (no hinge offset, no flexure), which a root offset would stiffen";
-    for (name, ours, paper, paper_text) in [
-        ("first flap", base.flap_1, 1.13, "1.13"),
-        ("first lag", base.lag_1, 0.70, "0.70"),
-        ("first torsion", base.torsion_1, 4.47, "4.47"),
+    let get = |f: &super::compute::FrequencyRow, name: &str| match name {
+        "first flap" => f.flap_1,
+        "first lag" => f.lag_1,
+        _ => f.torsion_1,
+    };
+    for (name, paper, paper_text) in [
+        ("first flap", 1.13, "1.13"),
+        ("first lag", 0.70, "0.70"),
+        ("first torsion", 4.47, "4.47"),
     ] {
+        let (ours, like) = (get(base, name), get(base_like, name));
         let agrees = close(ours, paper);
         let why = if agrees {
-            "within the paper's rounding and 1%".to_string()
+            format!(
+                "within the paper's rounding and 1% (the paper-like model: {})",
+                pct(paper, like)
+            )
         } else if name == "first torsion" {
             format!(
-                "{:+.1}%; without the tension–torsion stiffness T k_A² φ′² (k_A = 0) ours is \
-                 {:.3} /rev ({}): the paper evidently carried less of that Hodges–Dowell term \
-                 than we do",
+                "{:+.1}%; without the tension–torsion stiffness T k_A² φ′² and the bending \
+                 rotary inertia (the paper-like model) ours is {like:.3} /rev ({}): the \
+                 paper evidently carried less of that Hodges–Dowell term than we do",
                 change(paper, ours),
-                no_ka.torsion_1,
-                pct(paper, no_ka.torsion_1)
+                pct(paper, like)
             )
         } else {
-            format!("{:+.1}%; {reason_root}", change(paper, ours))
+            format!(
+                "{:+.1}% ({} with the paper-like model); {reason_root}",
+                change(paper, ours),
+                pct(paper, like)
+            )
         };
         push(
             out,
             section,
             &format!("The {name} frequency of the baseline blade"),
             &format!("{paper_text} /rev"),
-            format!("{ours:.4} /rev"),
+            format!("{ours:.4} /rev (paper-like model {like:.4})"),
             if agrees {
                 Verdict::Agrees
             } else {
@@ -186,7 +203,7 @@ fn frequencies(r: &Results, out: &mut Vec<Statement>) {
             why,
         );
     }
-    let lag2 = base.lag_2;
+    let (lag2, lag2_like) = (base.lag_2, base_like.lag_2);
     // One decimal printed (±0.05) and 1%.
     let agrees = (lag2 - 4.3).abs() <= 0.05 + 0.01 * 4.3;
     push(
@@ -194,13 +211,22 @@ fn frequencies(r: &Results, out: &mut Vec<Statement>) {
         section,
         "The second lag mode rotating frequency for the baseline value is 4.3/rev",
         "4.3 /rev",
-        format!("{lag2:.4} /rev"),
+        format!("{lag2:.4} /rev (paper-like model {lag2_like:.4})"),
         if agrees {
             Verdict::Agrees
         } else {
             Verdict::Disagrees
         },
-        "within the paper's rounding (one decimal) and 1%".to_string(),
+        format!(
+            "{} ({}; the paper-like model, without the bending rotary inertia, {})",
+            if agrees {
+                "within the paper's rounding (one decimal) and 1%"
+            } else {
+                "beyond the paper's rounding (one decimal) and 1%"
+            },
+            pct(4.3, lag2),
+            pct(4.3, lag2_like)
+        ),
     );
     let mut relative = Vec::new();
     for (what, label, get, paper_from, paper_to) in [
@@ -230,6 +256,7 @@ fn frequencies(r: &Results, out: &mut Vec<Statement>) {
         ),
     ] {
         let (from, to) = (get(base), get(frequency_row(r, label)));
+        let (from_like, to_like) = (get(base_like), get(paper_like(label)));
         relative.push((label, to / from - 1.0));
         let (ours_rise, paper_rise) = (to - from, paper_to - paper_from);
         // Each printed value carries ±0.005, so the rise ±0.01; and 10% of the rise.
@@ -245,12 +272,11 @@ fn frequencies(r: &Results, out: &mut Vec<Statement>) {
             );
         }
         if label == "gj × 1.2" {
-            let t = frequency_row(r, "gj × 1.2, k_A = 0").torsion_1;
             why += &format!(
-                "; the level is {:.2} /rev above the paper's, as at the baseline, and without \
-                 the tension–torsion term ours goes from {:.3} to {t:.3} /rev",
+                "; the level is {:.2} /rev above the paper's, as at the baseline, and the \
+                 paper-like model's {:.2} /rev",
                 to - paper_to,
-                no_ka.torsion_1
+                to_like - paper_to
             );
         }
         push(
@@ -258,7 +284,7 @@ fn frequencies(r: &Results, out: &mut Vec<Statement>) {
             section,
             what,
             &format!("{paper_from:.2} → {paper_to:.2} /rev"),
-            format!("{from:.4} → {to:.4} /rev"),
+            format!("{from:.4} → {to:.4} /rev (paper-like model {from_like:.4} → {to_like:.4})"),
             if agrees {
                 Verdict::Agrees
             } else {
