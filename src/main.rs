@@ -1559,6 +1559,20 @@ fn run_optimize(
             );
         }
     }
+    if !s.active_constraints.is_empty() {
+        text += &format!("active constraints: {}\n", s.active_constraints.join(", "));
+    }
+    if !s.active_bounds.is_empty() {
+        let bounds: Vec<String> = s
+            .active_bounds
+            .iter()
+            .map(|b| format!("{} ({:?})", b.variable, b.bound).to_lowercase())
+            .collect();
+        text += &format!("at a bound: {}\n", bounds.join(", "));
+    }
+    for v in &s.inactive_variables {
+        text += &format!("inactive: {}: {}\n", v.variable, v.reason);
+    }
     text += &format!("written to {}", out.display());
     for c in &s.conditions {
         warn(

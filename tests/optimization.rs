@@ -1,7 +1,7 @@
 //! The rotor design problem handed to the SQP: its gradients against central
 //! differences, and a run interrupted and resumed from a checkpoint.
 
-use rotoropt::optimization::RotorProblem;
+use rotoropt::optimization::{Bound, RotorProblem};
 use rotoropt::problem::{DesignKind, DesignVariableSpec, FlightCondition, Problem};
 use rotoropt::sqp::{NlpProblem, Sqp};
 
@@ -301,4 +301,52 @@ fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
     }
     let _ = std::fs::remove_dir_all(&whole_dir);
     let _ = std::fs::remove_dir_all(&killed_dir);
+}
+
+/// The last iterate read as a design: a variable within round-off of a bound is put at
+/// it and listed as an active bound, and the offset of a non-structural mass that has
+/// gone to zero is inactive, put back at its start value; a variable clear of its
+/// bounds is left where it is.
+#[test]
+fn the_optimum_is_reported_at_its_bounds_and_without_idle_offsets() {
+    let mut p = small_problem();
+    p.design_variables.push(DesignVariableSpec {
+        kind: DesignKind::NsmOffset,
+        elements: Some(vec![3]),
+        lower: -0.011,
+        upper: 0.011,
+        scale: None,
+    });
+    p.validate("with an offset").unwrap();
+    let rotor = RotorProblem::new(&p).unwrap();
+    let start = rotor.start_values();
+    let names: Vec<String> = rotor.variables().iter().map(|v| v.name()).collect();
+    assert_eq!(
+        names,
+        ["nsm[3]", "cg_offset[3]", "ei_lag[3]", "nsm_offset[3]"]
+    );
+    // nsm 6.6e-16 above its lower bound 0, EI lag 1e-12 of its range below its upper
+    // bound, the c.g. clear of both, the offset moved by round-off.
+    let lag_range = 0.03484 - 0.01876;
+    let x = [6.6e-16, 0.003, 0.03484 - 1e-12 * lag_range, 4.3e-15];
+    let design = rotor.design_at_optimum(&x);
+    assert_eq!(design.x, vec![0.0, 0.003, 0.03484, start[3]]);
+    let at: Vec<(String, Bound)> = design
+        .active_bounds
+        .iter()
+        .map(|b| (b.variable.clone(), b.bound))
+        .collect();
+    assert_eq!(
+        at,
+        [
+            ("nsm[3]".to_string(), Bound::Lower),
+            ("ei_lag[3]".to_string(), Bound::Upper)
+        ]
+    );
+    assert_eq!(design.inactive.len(), 1);
+    assert_eq!(design.inactive[0].variable, "nsm_offset[3]");
+    // With mass on the element, the offset is a design variable like the others.
+    let with_mass = rotor.design_at_optimum(&[0.01, 0.003, 0.03, 0.002]);
+    assert_eq!(with_mass.x, vec![0.01, 0.003, 0.03, 0.002]);
+    assert!(with_mass.active_bounds.is_empty() && with_mass.inactive.is_empty());
 }

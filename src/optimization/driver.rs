@@ -338,9 +338,12 @@ pub fn run(
         )?;
         progress(history.last().expect("just pushed"));
     }
-    let optimum = rotor.problem_at(&state.x());
+    let design = rotor.design_at_optimum(&state.x());
+    let optimum = rotor.problem_at(&design.x);
     let seconds = earlier + clock.elapsed().as_secs_f64();
-    let summary = report::write(&rotor, &state, &history, &optimum, seconds, &digest, &out)?;
+    let summary = report::write(
+        &rotor, &state, &history, &design, &optimum, seconds, &digest, &out,
+    )?;
     Ok(OptimizationOutcome {
         status: state.status(),
         optimum,

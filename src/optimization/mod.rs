@@ -69,6 +69,57 @@ pub fn constraint_names(problem: &Problem) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// Variables within this fraction of their range from a bound are reported at it: the
+/// QP's interior-point iterates stop short of an active bound by round-off (the shipped
+/// run left `nsm[0]` at 6.6e-16 on a range of 0.05, 1.3e-14 of it), and a design reads
+/// as a design only with those at their bounds.
+pub const AT_BOUND: f64 = 1e-9;
+
+/// Which bound a variable is at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bound {
+    /// Its lower bound.
+    Lower,
+    /// Its upper bound.
+    Upper,
+}
+
+/// A design variable at one of its bounds at the optimum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ActiveBound {
+    /// The variable, e.g. `nsm[0]`.
+    pub variable: String,
+    /// Which bound.
+    pub bound: Bound,
+    /// Its value there.
+    pub value: f64,
+}
+
+/// A design variable that has no effect at the optimum: reported at its start value,
+/// not where round-off left it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InactiveVariable {
+    /// The variable, e.g. `nsm_offset[0]`.
+    pub variable: String,
+    /// Why it has no effect.
+    pub reason: String,
+    /// The value reported (the start's).
+    pub value: f64,
+}
+
+/// The optimiser's last iterate as a design ([`RotorProblem::design_at_optimum`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimumDesign {
+    /// The variables' values: the iterate's, but at a bound where within [`AT_BOUND`]
+    /// of it, and at the start's where without effect.
+    pub x: Vec<f64>,
+    /// The variables at a bound.
+    pub active_bounds: Vec<ActiveBound>,
+    /// The variables without effect.
+    pub inactive: Vec<InactiveVariable>,
+}
+
 /// How the optimiser's gradients are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -287,6 +338,59 @@ impl RotorProblem {
             *v.kind.value_mut(&mut p.blade.elements[v.element]) = value;
         }
         p
+    }
+
+    /// The iterate `x` as a design: each variable within [`AT_BOUND`] of its range from
+    /// a bound put at it, and the offset of a non-structural mass that is not there
+    /// (its element's mass zero at the design) put back at its start value, since it
+    /// moves nothing (the shipped run left `nsm_offset[0]` at 4.3e-15 where element 0
+    /// carries no mass). Neither changes an output beyond round-off.
+    pub fn design_at_optimum(&self, x: &[f64]) -> OptimumDesign {
+        let mut x = x.to_vec();
+        let mut active_bounds = Vec::new();
+        for (v, value) in self.variables.iter().zip(x.iter_mut()) {
+            let near = AT_BOUND * (v.upper - v.lower);
+            let bound = if *value - v.lower <= near {
+                Some((Bound::Lower, v.lower))
+            } else if v.upper - *value <= near {
+                Some((Bound::Upper, v.upper))
+            } else {
+                None
+            };
+            if let Some((bound, at)) = bound {
+                *value = at;
+                active_bounds.push(ActiveBound {
+                    variable: v.name(),
+                    bound,
+                    value: at,
+                });
+            }
+        }
+        let design = self.problem_at(&x);
+        let start = self.start_values();
+        let mut inactive = Vec::new();
+        for (i, v) in self.variables.iter().enumerate() {
+            if v.kind == crate::problem::DesignKind::NsmOffset
+                && design.blade.elements[v.element].nsm == 0.0
+            {
+                x[i] = start[i];
+                active_bounds.retain(|b| b.variable != v.name());
+                inactive.push(InactiveVariable {
+                    variable: v.name(),
+                    reason: format!(
+                        "element {} carries no non-structural mass at the optimum, so its \
+                         offset moves nothing",
+                        v.element
+                    ),
+                    value: start[i],
+                });
+            }
+        }
+        OptimumDesign {
+            x,
+            active_bounds,
+            inactive,
+        }
     }
 
     /// The design `x` flown in condition `c`.

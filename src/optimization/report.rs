@@ -14,7 +14,7 @@ use crate::sqp::{IterationRecord, KktResidual, SqpState, SqpStatus};
 
 use super::driver::{CHECKPOINT, OptimizationError};
 use super::out_dir::OutDir;
-use super::{GradientMethod, RotorProblem};
+use super::{ActiveBound, GradientMethod, InactiveVariable, OptimumDesign, RotorProblem};
 
 const OPTIMUM: &str = "optimum.json";
 const HISTORY: &str = "history.json";
@@ -121,15 +121,28 @@ pub struct Summary {
     pub kkt: KktResidual,
     /// The constraints at the optimum.
     pub constraints: Vec<ConstraintValue>,
+    /// The constraints with a positive multiplier at the optimum.
+    #[serde(default)]
+    pub active_constraints: Vec<String>,
+    /// The design variables at a bound at the optimum (reported at it: see
+    /// [`super::AT_BOUND`]).
+    #[serde(default)]
+    pub active_bounds: Vec<ActiveBound>,
+    /// The design variables without effect at the optimum, reported at their start
+    /// values.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inactive_variables: Vec<InactiveVariable>,
     /// The hub loads in each flight condition.
     pub conditions: Vec<ConditionSummary>,
 }
 
 /// Writes the outputs of a finished run to `out` and returns the summary.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn write(
     rotor: &RotorProblem,
     state: &SqpState,
     history: &[IterationRecord],
+    design: &OptimumDesign,
     optimum: &Problem,
     seconds: f64,
     digest: &str,
@@ -142,6 +155,17 @@ pub(super) fn write(
     )?;
     out.write(HISTORY_CSV, &history_csv(rotor, history))?;
     let conditions = hub_loads(rotor, optimum)?;
+    let constraints: Vec<ConstraintValue> = rotor
+        .constraints()
+        .iter()
+        .zip(state.inequality())
+        .zip(state.multipliers_inequality())
+        .map(|((c, &value), &multiplier)| ConstraintValue {
+            name: c.name(),
+            value,
+            multiplier,
+        })
+        .collect();
     let summary = Summary {
         status: state.status(),
         gradients: rotor.gradient_method(),
@@ -153,17 +177,14 @@ pub(super) fn write(
         wall_time_seconds: seconds,
         objective: state.objective(),
         kkt: state.kkt(),
-        constraints: rotor
-            .constraints()
+        active_constraints: constraints
             .iter()
-            .zip(state.inequality())
-            .zip(state.multipliers_inequality())
-            .map(|((c, &value), &multiplier)| ConstraintValue {
-                name: c.name(),
-                value,
-                multiplier,
-            })
+            .filter(|c| c.multiplier > 0.0)
+            .map(|c| c.name.clone())
             .collect(),
+        constraints,
+        active_bounds: design.active_bounds.clone(),
+        inactive_variables: design.inactive.clone(),
         conditions,
     };
     out.write(
