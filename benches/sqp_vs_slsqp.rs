@@ -1,5 +1,7 @@
 //! Our SQP against the `slsqp` crate (a translation of NLopt's SLSQP) on the test
-//! problems of `tests/sqp_hock_schittkowski.rs`: evaluations used and optimum reached.
+//! problems of `tests/hs/mod.rs` (the Hock–Schittkowski collection of
+//! `tests/sqp_hock_schittkowski.rs`): evaluations used, optimum reached, how each stopped,
+//! and the totals.
 //!
 //! Then both on the rotor problem: the shipped 30-variable
 //! `problems/lim-chopra-optimization.json` (or with `-- --outboard` its 12-variable cut
@@ -17,8 +19,8 @@
 //! only inequality constraints, so each equality `h = 0` is passed as `h <= 0` and
 //! `-h <= 0`.
 
-#[allow(dead_code, unused_imports)]
-#[path = "../tests/sqp_hock_schittkowski.rs"]
+#[allow(dead_code)]
+#[path = "../tests/hs/mod.rs"]
 mod hs;
 
 use std::cell::{Cell, RefCell};
@@ -49,43 +51,79 @@ fn main() {
     });
 }
 
+/// One solver's tally over the collection.
+#[derive(Default)]
+struct Tally {
+    solved: usize,
+    /// Stops that claim success (ours: `Converged`; SLSQP: any `Ok` status).
+    claimed: usize,
+    /// Claimed successes at the published optimum.
+    claimed_solved: usize,
+    evaluations: usize,
+    gradients: usize,
+}
+
+impl Tally {
+    fn add(&mut self, solved: bool, claimed: bool, evaluations: usize, gradients: usize) {
+        self.solved += usize::from(solved);
+        self.claimed += usize::from(claimed);
+        self.claimed_solved += usize::from(claimed && solved);
+        self.evaluations += evaluations;
+        self.gradients += gradients;
+    }
+}
+
 fn test_problems() {
     println!(
-        "{:<16} | {:<42} | {:<42}",
+        "{:<16} | {:<52} | {:<52}",
         "problem", "our SQP", "slsqp (NLopt SLSQP)"
     );
     println!(
-        "{:<16} | {:>5} {:>5} {:>9} {:>9} {:>9} | {:>5} {:>5} {:>9} {:>9} {:>9}",
-        "", "f-ev", "g-ev", "|x-x*|", "|f-f*|", "viol", "f-ev", "g-ev", "|x-x*|", "|f-f*|", "viol"
+        "{:<16} | {:>5} {:>5} {:>9} {:>9} {:>9} {:<12} | {:>5} {:>5} {:>9} {:>9} {:>9} {:<12}",
+        "",
+        "f-ev",
+        "g-ev",
+        "|x-x*|",
+        "|f-f*|",
+        "viol",
+        "stop",
+        "f-ev",
+        "g-ev",
+        "|x-x*|",
+        "|f-f*|",
+        "viol",
+        "stop"
     );
-    for problem in hs::all_problems() {
-        let (x_star, f_star) = if problem.name.starts_with("Rosenbrock") {
-            let (x, f, _) = hs::rosenbrock_reference();
-            (x.to_vec(), f)
-        } else {
-            (problem.x_star.clone(), problem.f_star)
-        };
-        let violation = |x: &[f64]| {
-            (problem.c_eq)(x)
-                .iter()
-                .map(|c| c.abs())
-                .chain((problem.c_in)(x).iter().map(|c| c.max(0.0)))
-                .fold(0.0, f64::max)
+    let (mut ours_total, mut theirs_total) = (Tally::default(), Tally::default());
+    let problems = hs::all_problems();
+    for problem in &problems {
+        let row = |x: &[f64], f: f64| {
+            format!(
+                "{:>9.1e} {:>9.1e} {:>9.1e}",
+                max_abs_diff(x, &problem.x_star),
+                (f - problem.f_star).abs(),
+                problem.violation(x)
+            )
         };
 
-        let t = Instant::now();
         let mut p = problem.clone();
         let ours = Sqp::new(SqpSettings::default()).solve(&mut p, &problem.x0);
-        let our_time = t.elapsed();
         let ours_text = match &ours {
-            Ok(r) => format!(
-                "{:>5} {:>5} {:>9.1e} {:>9.1e} {:>9.1e}",
-                r.evaluations,
-                r.gradient_evaluations,
-                max_abs_diff(&r.x, &x_star),
-                (r.objective - f_star).abs(),
-                violation(&r.x)
-            ),
+            Ok(r) => {
+                let stop = format!("{:?}", r.status);
+                ours_total.add(
+                    problem.at_optimum(&r.x, r.objective),
+                    r.status.is_converged(),
+                    r.evaluations,
+                    r.gradient_evaluations,
+                );
+                format!(
+                    "{:>5} {:>5} {} {stop:<12}",
+                    r.evaluations,
+                    r.gradient_evaluations,
+                    row(&r.x, r.objective)
+                )
+            }
             Err(e) => format!("error: {e}"),
         };
 
@@ -108,34 +146,32 @@ fn test_problems() {
             f_calls.set(f_calls.get() + 1);
             if let Some(g) = g {
                 g_calls.set(g_calls.get() + 1);
-                g.copy_from_slice(&(problem.grad)(x));
+                g.copy_from_slice(&problem.derivatives(x).objective);
             }
-            (problem.f)(x)
+            (problem.values)(x).objective
         };
         type Con<'a> = Box<dyn Fn(&[f64], Option<&mut [f64]>, &mut ()) -> f64 + 'a>;
         let mut cons: Vec<Con> = Vec::new();
         for k in 0..problem.m_in {
-            let p = &problem;
             cons.push(Box::new(
                 move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
                     if let Some(g) = g {
-                        g.copy_from_slice(&(p.jac_in)(x)[k]);
+                        g.copy_from_slice(&problem.derivatives(x).inequality[k]);
                     }
-                    (p.c_in)(x)[k]
+                    (problem.values)(x).inequality[k]
                 },
             ));
         }
         for k in 0..problem.m_eq {
             for sign in [1.0, -1.0] {
-                let p = &problem;
                 cons.push(Box::new(
                     move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
                         if let Some(g) = g {
-                            for (gi, a) in g.iter_mut().zip(&(p.jac_eq)(x)[k]) {
+                            for (gi, a) in g.iter_mut().zip(&problem.derivatives(x).equality[k]) {
                                 *gi = sign * a;
                             }
                         }
-                        sign * (p.c_eq)(x)[k]
+                        sign * (problem.values)(x).equality[k]
                     },
                 ));
             }
@@ -148,29 +184,35 @@ fn test_problems() {
             xtol_rel: 1e-12,
             ..StopTols::default()
         };
-        let t = Instant::now();
         let outcome = slsqp::minimize(objective, &x0, &bounds, &cons_ref, (), 2000, Some(stop));
-        let slsqp_time = t.elapsed();
-        let (status, x, f) = match outcome {
-            Ok((s, x, f)) => (format!("{s:?}"), x, f),
-            Err((s, x, f)) => (format!("{s:?} (failure)"), x, f),
+        let (status, claimed, x, f) = match outcome {
+            Ok((s, x, f)) => (format!("{s:?}"), true, x, f),
+            Err((s, x, f)) => (format!("{s:?}!"), false, x, f),
         };
-        let theirs_text = format!(
-            "{:>5} {:>5} {:>9.1e} {:>9.1e} {:>9.1e}",
+        theirs_total.add(
+            problem.at_optimum(&x, f),
+            claimed,
             f_calls.get(),
             g_calls.get(),
-            max_abs_diff(&x, &x_star),
-            (f - f_star).abs(),
-            violation(&x)
         );
-        println!("{:<16} | {ours_text} | {theirs_text}", problem.name);
-        let our_status = ours
-            .as_ref()
-            .map(|r| format!("{:?}, {} it, {:.1?}", r.status, r.iterations, our_time))
-            .unwrap_or_default();
         println!(
-            "{:<16} |   status {our_status:<33} |   status {status}, {slsqp_time:.1?}",
-            ""
+            "{:<16} | {ours_text} | {:>5} {:>5} {} {status:<12}",
+            problem.name,
+            f_calls.get(),
+            g_calls.get(),
+            row(&x, f)
+        );
+    }
+    println!("(`!`: SLSQP's failure statuses)");
+    println!();
+    println!(
+        "{} problems | solved | success stops | of which at the optimum | f-evals | g-evals",
+        problems.len()
+    );
+    for (name, t) in [("our SQP", &ours_total), ("slsqp", &theirs_total)] {
+        println!(
+            "{name:<12} | {} | {} | {} | {} | {}",
+            t.solved, t.claimed, t.claimed_solved, t.evaluations, t.gradients
         );
     }
 }

@@ -8,8 +8,9 @@
 /// combination with `B s` that keeps `sᵀr ≥ 0.2 sᵀBs`, which keeps `B` positive definite
 /// (Clarabel needs a PSD `P`) while still updating every iteration.
 ///
-/// On the first update the identity start is rescaled by `yᵀy / sᵀy` (Shanno–Phua) when
-/// that is positive, because the identity has no information about the curvature scale.
+/// On the first update the diagonal start D is rescaled by `yᵀD⁻¹y / sᵀy` (Shanno–Phua
+/// in the variables where D is the identity) when that is positive, because the start
+/// has no information about the curvature scale.
 /// Returns false (and leaves `b` untouched) when the step is too small to carry
 /// curvature information or the result would not be finite.
 pub(crate) fn damped_update(b: &mut [f64], n: usize, s: &[f64], y: &[f64], first: bool) -> bool {
@@ -19,13 +20,14 @@ pub(crate) fn damped_update(b: &mut [f64], n: usize, s: &[f64], y: &[f64], first
     }
     if first {
         let sy: f64 = dot(s, y);
-        let yy: f64 = dot(y, y);
+        let yy: f64 = (0..n).map(|i| y[i] * y[i] / b[i * n + i]).sum();
         if sy > 0.0 && yy > 0.0 {
             // Bounded so that a wildly scaled first step cannot wreck the start.
             let gamma = (yy / sy).clamp(1e-6, 1e6);
             for i in 0..n {
+                let diagonal = b[i * n + i];
                 for j in 0..n {
-                    b[i * n + j] = if i == j { gamma } else { 0.0 };
+                    b[i * n + j] = if i == j { gamma * diagonal } else { 0.0 };
                 }
             }
         }

@@ -8,9 +8,10 @@
 //! # Method
 //!
 //! * Variables are scaled, `x = lower + scale·u`, with `scale = upper - lower` unless the
-//!   problem gives its own ([`NlpProblem::variable_scale`]), so that the trust radius,
-//!   the identity start of the Hessian approximation and the tolerances mean the same
-//!   thing for every design variable.
+//!   problem gives its own ([`NlpProblem::variable_scale`]), so that the trust radius
+//!   means the same thing for every design variable. The Hessian approximation starts
+//!   as the identity in the problem's own scales when it gives them, and in x when it
+//!   does not (so that wide bounds do not make the first steps wide too).
 //! * Each iteration solves, with Clarabel, the QP
 //!   `min ½dᵀBd + ∇fᵀd` s.t. the linearised constraints, the bounds and a box trust
 //!   region `|d|∞ <= Δ`. `B` is a damped-BFGS (Powell) approximation of the Lagrangian
@@ -33,9 +34,13 @@
 //!   holds the step back, its box duals absorb part of the optimality conditions, so
 //!   the multipliers for the KKT test then come from a second QP limited by the bounds
 //!   only.
-//! * Convergence is declared on the first-order (KKT) conditions in scaled variables,
-//!   each against its own tolerance: see [`KktResidual`]. Every other stop is a distinct,
-//!   non-converged [`SqpStatus`].
+//! * Convergence is declared on the first-order (KKT) conditions, each against its own
+//!   tolerance: see [`KktResidual`]. Stationarity is measured in the problem's own
+//!   variables (or in those of [`NlpProblem::variable_scale`] when it gives scales),
+//!   relative to the size of the gradient terms, never in the bounds-scaled variables:
+//!   otherwise wide bounds (say ±1e3) would tighten the test in x by their width, past
+//!   what round-off allows, and an optimum would be reported as a round-off stop. Every
+//!   other stop is a distinct, non-converged [`SqpStatus`].
 //! * A failed evaluation (an [`EvaluationError`] or a non-finite value) at a trial point
 //!   is a rejected step: the trust radius is halved below the rejected step's length and
 //!   the QP is solved again. Trial points always lie within the bounds, and
@@ -151,7 +156,9 @@ pub trait NlpProblem {
     /// Number of inequality constraints `c_in(x) <= 0`.
     fn num_inequality(&self) -> usize;
     /// Optional positive scale per variable, `x = lower + scale·u`; `None` means
-    /// `upper - lower`, so that the box maps to [0, 1].
+    /// `upper - lower`, so that the box maps to [0, 1]. Given scales are also the units
+    /// of the stationarity test ([`KktResidual::stationarity`]); without them that test
+    /// is in x itself.
     fn variable_scale(&self) -> Option<Vec<f64>> {
         None
     }
@@ -231,12 +238,13 @@ pub struct SqpSettings {
     /// Iterations (QP solves followed by a step attempt, accepted or not) before giving
     /// up with [`SqpStatus::MaxIterations`].
     pub max_iterations: usize,
-    /// Tolerance on the projected Lagrangian gradient in scaled variables,
-    /// see [`KktResidual::stationarity`].
+    /// Tolerance on the projected Lagrangian gradient relative to the size of its
+    /// terms, see [`KktResidual::stationarity`].
     pub stationarity_tolerance: f64,
     /// Tolerance on the largest constraint violation, in the constraints' own units.
     pub feasibility_tolerance: f64,
-    /// Tolerance on the largest |λ_j c_in_j|.
+    /// Tolerance on the largest |λ_j c_in_j| / max(1, λ_j), see
+    /// [`KktResidual::complementarity`].
     pub complementarity_tolerance: f64,
     /// Initial trust radius (move limit), ∞-norm in scaled variables.
     pub initial_trust_radius: f64,
@@ -378,16 +386,23 @@ impl SqpStatus {
     }
 }
 
-/// First-order optimality measures, in scaled variables.
+/// First-order optimality measures.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct KktResidual {
-    /// `‖u − P(u − ∇_u L)‖∞`, with `P` the projection onto the scaled bounds and
-    /// `L = f + μᵀc_eq + λᵀc_in`: the Lagrangian gradient with the components that
-    /// push against an active bound removed (those are bound multipliers).
+    /// `‖v − P(v − ∇_v L / D)‖∞`, with `L = f + μᵀc_eq + λᵀc_in`, `P` the projection onto
+    /// the bounds, and `v` the variables the problem states its scales in: `x / scale`
+    /// with [`NlpProblem::variable_scale`], x itself without. `D = max(1, ‖∇_v f‖∞,
+    /// max_i |μ_i|‖∇_v c_eq,i‖∞, max_j |λ_j|‖∇_v c_in,j‖∞)`: the Lagrangian gradient
+    /// relative to its largest term (absolute below 1), with the components that push
+    /// against an active bound removed (those are bound multipliers). So the test reads
+    /// the same whatever the bounds are, and a tolerance near 1e-8 is reachable in
+    /// double precision whenever the terms themselves are accurate.
     pub stationarity: f64,
     /// Largest constraint violation, `max(|c_eq|∞, max_j c_in_j⁺)`.
     pub feasibility: f64,
-    /// `max_j |λ_j c_in_j|`.
+    /// `max_j |λ_j c_in,j| / max(1, λ_j)`: the product for small multipliers, and for
+    /// large ones the distance of the constraint from active in its own units, which
+    /// round-off limits to about the feasibility tolerance whatever the multiplier is.
     pub complementarity: f64,
 }
 
@@ -474,6 +489,11 @@ pub struct SqpState {
     /// Upper bounds in scaled variables (lower ones are 0).
     #[serde(with = "exact::vec")]
     u_upper: Vec<f64>,
+    /// The units of the stationarity test per variable ([`KktResidual::stationarity`]):
+    /// the problem's own scales, or 1 (x itself). Empty in checkpoints from before the
+    /// field, which were all of problems with their own scales: then `scale`.
+    #[serde(default, with = "exact::vec")]
+    kkt_scale: Vec<f64>,
     /// Current iterate, scaled.
     #[serde(with = "exact::vec")]
     u: Vec<f64>,
@@ -603,6 +623,27 @@ impl SqpState {
         }
     }
 
+    /// The QP at the current iterate with these constraint constants and step limits.
+    fn qp_data<'a>(
+        &'a self,
+        c_eq: &'a [f64],
+        c_in: &'a [f64],
+        lower: &'a [f64],
+        upper: &'a [f64],
+    ) -> qp::QpData<'a> {
+        qp::QpData {
+            n: self.u.len(),
+            hessian: &self.hessian,
+            grad: &self.grad,
+            jac_eq: &self.jac_eq,
+            c_eq,
+            jac_in: &self.jac_in,
+            c_in,
+            lower,
+            upper,
+        }
+    }
+
     /// Step limits: the bounds intersected with a box of the given radius.
     fn step_box(&self, r: f64) -> (Vec<f64>, Vec<f64>) {
         let lo = self.u.iter().map(|u| (-r).max(-u)).collect();
@@ -673,6 +714,56 @@ fn l1_violation(c_eq: &[f64], c_in: &[f64]) -> f64 {
 
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// What an accepted step does to the trust radius.
+#[derive(Debug, PartialEq, Eq)]
+enum RadiusChange {
+    Grow,
+    Keep,
+    Shrink,
+}
+
+/// The trust-radius rule after an accepted step with merit ratio `rho`, of length
+/// `step` (∞-norm), from a QP step of length `qp_step`: grow after a good step that the
+/// radius held back, shrink after a poor one. A second-order corrected step is judged
+/// by the QP step it corrects: its ratio is against that step's model, the correction
+/// repairing only the constraints' curvature the model cannot see, so a corrected step
+/// never shrinks the radius, and grows it when the QP step filled the radius. (Judged
+/// like plain steps, corrected steps accepted at most iterations never let the radius
+/// grow again, and a run near curved active constraints crawled.)
+fn radius_change(rho: f64, step: f64, qp_step: f64, corrected: bool, radius: f64) -> RadiusChange {
+    let length = if corrected { qp_step.max(step) } else { step };
+    if rho >= 0.75 && length >= 0.8 * radius {
+        RadiusChange::Grow
+    } else if rho < 0.25 && !corrected {
+        RadiusChange::Shrink
+    } else {
+        RadiusChange::Keep
+    }
+}
+
+/// l1 violation of the linearised constraints `c + J d` at the current iterate.
+fn linearised_violation(state: &SqpState, c_eq: &[f64], c_in: &[f64], d: &[f64]) -> f64 {
+    let n = state.u.len();
+    let shifted = |jac: &[f64], c: &[f64]| -> Vec<f64> {
+        rows_times(jac, n, d)
+            .iter()
+            .zip(c)
+            .map(|(a, c)| a + c)
+            .collect()
+    };
+    l1_violation(&shifted(&state.jac_eq, c_eq), &shifted(&state.jac_in, c_in))
+}
+
+/// Whether the scaled step `d` changes some variable by more than round-off, relative
+/// to its size and to the units of the stationarity test.
+fn moves_x(state: &SqpState, d: &[f64]) -> bool {
+    let x = state.x();
+    (0..d.len()).any(|i| {
+        let unit = state.kkt_scale.get(i).copied().unwrap_or(state.scale[i]);
+        (d[i] * state.scale[i]).abs() > 100.0 * f64::EPSILON * (x[i].abs() + unit)
+    })
 }
 
 /// Row-major product J d for an m×n matrix.
@@ -812,6 +903,9 @@ struct Subproblem {
     mult_eq: Vec<f64>,
     mult_in: Vec<f64>,
     elastic: bool,
+    /// The l1 penalty the step was computed for: the elastic QP's slack price after
+    /// steering, otherwise the penalty passed in.
+    penalty: f64,
 }
 
 impl Sqp {
@@ -851,15 +945,18 @@ impl Sqp {
                 )));
             }
         }
-        let scale = match problem.variable_scale() {
-            None => (0..n).map(|i| upper[i] - lower[i]).collect::<Vec<_>>(),
+        let (scale, kkt_scale) = match problem.variable_scale() {
+            None => (
+                (0..n).map(|i| upper[i] - lower[i]).collect::<Vec<_>>(),
+                vec![1.0; n],
+            ),
             Some(s) => {
                 if s.len() != n || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
                     return Err(SqpError::InvalidBounds(
                         "variable_scale must give n positive finite scales".into(),
                     ));
                 }
-                s
+                (s.clone(), s)
             }
         };
         if x0.iter().any(|v| !v.is_finite()) {
@@ -878,15 +975,20 @@ impl Sqp {
         let jac = problem.gradients(&x).map_err(SqpError::InitialEvaluation)?;
         let (grad, jac_eq, jac_in) =
             scale_jacobians(&jac, &scale, m_eq, m_in)?.map_err(SqpError::InitialEvaluation)?;
+        // The identity in the units of the stationarity test (x itself, or the
+        // problem's scales): in the bounds-scaled u the identity would make a first step
+        // of 0.1 of the box, 200 in x with bounds of ±1e3, wherever the optimum is; this
+        // makes it the steepest-descent step in x, as a line-search SQP would take.
         let mut hessian = vec![0.0; n * n];
         for i in 0..n {
-            hessian[i * n + i] = 1.0;
+            hessian[i * n + i] = (scale[i] / kkt_scale[i]).powi(2);
         }
         Ok(SqpState {
             lower,
             upper,
             scale,
             u_upper,
+            kkt_scale,
             u,
             objective: values.objective,
             c_eq: values.equality,
@@ -1036,6 +1138,8 @@ impl Sqp {
         // In elastic mode the duals of relaxed rows sit at the slack price, i.e. at ν
         // itself; counting them would raise ν by the penalty factor on every elastic
         // iteration, and an oversized ν makes the merit reject good steps (Maratos).
+        // The elastic QP's own price (raised by steering) is a lower bound on ν.
+        state.penalty = state.penalty.max(sub.penalty).min(s.max_penalty);
         let cap = if sub.elastic {
             0.99 * state.penalty.max(1.0)
         } else {
@@ -1052,33 +1156,52 @@ impl Sqp {
             .penalty
             .max(s.penalty_factor * mult_max)
             .min(s.max_penalty);
-        let nu = state.penalty;
         let d = sub.step;
         let viol0 = l1_violation(&state.c_eq, &state.c_in);
+        let d_norm = inf_norm(&d);
+        // Away from feasibility, a step that reduces the linearised violation must
+        // reduce the merit model too: ν large enough for that is what makes it a descent
+        // step of the merit (the multiplier bound above is only sufficient when the
+        // multipliers are accurate), and with it the run cannot stop "infeasible" while
+        // such a step exists.
+        let reduction = viol0 - linearised_violation(state, &state.c_eq, &state.c_in, &d);
+        if kkt.feasibility > s.feasibility_tolerance && reduction > 1e-6 * viol0 {
+            let model = -self.predicted_reduction(state, &d, 0.0);
+            state.penalty = state
+                .penalty
+                .max(2.0 * model / reduction)
+                .min(s.max_penalty);
+        }
+        let nu = state.penalty;
         let phi0 = state.objective + nu * viol0;
         let pred = self.predicted_reduction(state, &d, nu);
         // Noise floor of the merit comparison: both reductions are differences of
         // nearly equal numbers near the solution.
         let noise = 10.0 * f64::EPSILON * (1.0 + phi0.abs());
-        let d_norm = inf_norm(&d);
+        // The QP's own accuracy in its objective (its gap tolerance, in the QP's scaling
+        // by the trust radius and the gradient, see `qp`): a predicted increase within
+        // it is the QP's round-off, not an uphill step.
+        let qp_noise = 10.0 * s.qp_tolerance * state.trust_radius * inf_norm(&state.grad).max(1.0);
         // A predicted reduction at round-off level is still worth trying (the
         // noise-corrected ratio below accepts a step that does not make things worse):
         // near the optimum, the final Newton-like step that closes the last 1e-8 of
         // stationarity is exactly such a step. Only repeated stagnation stops the run.
         // A step held back by the trust region says nothing about stationarity (the
         // radius may just be small after failed evaluations), so only an interior step
-        // counts as stagnation.
-        if pred > noise || d_norm >= 0.9 * state.trust_radius {
+        // counts as stagnation. Nor does a step that still moves x by more than
+        // round-off: close to the optimum the predicted reduction is the square of the
+        // stationarity, at round-off level while that is still 1e-8.
+        if pred > noise || d_norm >= 0.9 * state.trust_radius || moves_x(state, &d) {
             state.stalled = 0;
         } else {
             state.stalled += 1;
         }
-        if pred.is_nan() || pred <= -noise || d_norm == 0.0 || state.stalled > MAX_STALLED {
-            state.status = if kkt.feasibility > s.feasibility_tolerance {
-                SqpStatus::LocallyInfeasible
-            } else {
-                SqpStatus::SmallStep
-            };
+        if pred.is_nan()
+            || pred <= -(noise + qp_noise)
+            || d_norm == 0.0
+            || state.stalled > MAX_STALLED
+        {
+            state.status = self.stop_status(state, SqpStatus::SmallStep);
             return Ok(snapshot.record(state, StepOutcome::NoStep, iteration));
         }
 
@@ -1090,7 +1213,7 @@ impl Sqp {
         };
         let ratio = |v: &Values| {
             let phi = v.objective + nu * l1_violation(&v.equality, &v.inequality);
-            (phi0 - phi + noise) / (pred + noise)
+            (phi0 - phi + noise + qp_noise) / (pred.max(0.0) + noise + qp_noise)
         };
         let mut rho = ratio(&values);
         let mut accepted = (rho >= s.acceptance_ratio)
@@ -1177,11 +1300,13 @@ impl Sqp {
         state.grad = grad;
         state.jac_eq = jac_eq;
         state.jac_in = jac_in;
-        let step_norm = inf_norm(&step);
-        if rho >= 0.75 && step_norm >= 0.8 * state.trust_radius {
-            state.trust_radius = (2.0 * state.trust_radius).min(s.max_trust_radius);
-        } else if rho < 0.25 {
-            self.shrink(state, 0.5 * state.trust_radius);
+        let corrected = outcome == StepOutcome::AcceptedCorrection;
+        match radius_change(rho, inf_norm(&step), d_norm, corrected, state.trust_radius) {
+            RadiusChange::Grow => {
+                state.trust_radius = (2.0 * state.trust_radius).min(s.max_trust_radius);
+            }
+            RadiusChange::Shrink => self.shrink(state, 0.5 * state.trust_radius),
+            RadiusChange::Keep => {}
         }
         Ok(snapshot.record(state, outcome, iteration))
     }
@@ -1194,6 +1319,7 @@ impl Sqp {
         let n = problem.dimension();
         let (lower, upper) = problem.bounds();
         let ok = state.u.len() == n
+            && (state.kkt_scale.is_empty() || state.kkt_scale.len() == n)
             && state.hessian.len() == n * n
             && state.grad.len() == n
             && state.c_eq.len() == problem.num_equality()
@@ -1216,11 +1342,21 @@ impl Sqp {
     fn shrink(&self, state: &mut SqpState, radius: f64) {
         state.trust_radius = radius.min(state.trust_radius);
         if state.trust_radius < self.settings.min_trust_radius {
-            state.status = if state.max_violation() > self.settings.feasibility_tolerance {
-                SqpStatus::LocallyInfeasible
-            } else {
-                SqpStatus::TrustRegionCollapsed
-            };
+            state.status = self.stop_status(state, SqpStatus::TrustRegionCollapsed);
+        }
+    }
+
+    /// The status of a run that cannot make progress: `LocallyInfeasible` only when the
+    /// constraints are violated and no step within the bounds reduces their
+    /// linearisation's violation (a first-order minimiser of infeasibility); otherwise
+    /// `stalled`, the stop the caller ran into.
+    fn stop_status(&self, state: &SqpState, stalled: SqpStatus) -> SqpStatus {
+        if state.max_violation() > self.settings.feasibility_tolerance
+            && !self.violation_reducible(state)
+        {
+            SqpStatus::LocallyInfeasible
+        } else {
+            stalled
         }
     }
 
@@ -1256,17 +1392,7 @@ impl Sqp {
     ) -> Option<Subproblem> {
         let n = state.u.len();
         let (lo, hi) = state.step_box(radius);
-        let data = qp::QpData {
-            n,
-            hessian: &state.hessian,
-            grad: &state.grad,
-            jac_eq: &state.jac_eq,
-            c_eq,
-            jac_in: &state.jac_in,
-            c_in,
-            lower: &lo,
-            upper: &hi,
-        };
+        let data = state.qp_data(c_eq, c_in, &lo, &hi);
         let diag_max = (0..n).map(|i| state.hessian[i * n + i]).fold(1.0, f64::max);
         let reg = 1e-8 * diag_max;
         let tol = self.settings.qp_tolerance;
@@ -1283,29 +1409,42 @@ impl Sqp {
         } else {
             state.u_upper.iter().fold(0.0, |m: f64, h| m.max(*h))
         };
+        let finish = |sol: qp::QpSolution, elastic: bool, penalty: f64| {
+            let step = sol
+                .step
+                .iter()
+                .zip(lo.iter().zip(&hi))
+                .map(|(d, (l, h))| d.clamp(*l, *h))
+                .collect();
+            let threshold = self.settings.multiplier_threshold
+                * inf_norm(&sol.mult_eq).max(inf_norm(&sol.mult_in)).max(1.0);
+            let mult_in = sol
+                .mult_in
+                .iter()
+                .map(|&l| if l > threshold { l } else { 0.0 })
+                .collect();
+            Subproblem {
+                step,
+                mult_eq: sol.mult_eq,
+                mult_in,
+                elastic,
+                penalty,
+            }
+        };
         let mut i = 0;
         while i < attempts.len() {
             let (mode, r) = attempts[i];
             match qp::solve(&data, mode, r, unit, tol, max_iter) {
                 qp::QpOutcome::Solved(sol) => {
-                    let step = sol
-                        .step
-                        .iter()
-                        .zip(lo.iter().zip(&hi))
-                        .map(|(d, (l, h))| d.clamp(*l, *h))
-                        .collect();
-                    let threshold = self.settings.multiplier_threshold
-                        * inf_norm(&sol.mult_eq).max(inf_norm(&sol.mult_in)).max(1.0);
-                    let mult_in = sol
-                        .mult_in
-                        .iter()
-                        .map(|&l| if l > threshold { l } else { 0.0 })
-                        .collect();
-                    return Some(Subproblem {
-                        step,
-                        mult_eq: sol.mult_eq,
-                        mult_in,
-                        elastic: matches!(mode, qp::Mode::Elastic(_)),
+                    return Some(match mode {
+                        qp::Mode::Plain => {
+                            let sol = self.refine(state, &data, sol, r, unit, radius);
+                            finish(sol, false, penalty)
+                        }
+                        qp::Mode::Elastic(p) => {
+                            let (sol, p) = self.steer(state, &data, sol, p, r, unit);
+                            finish(sol, true, p)
+                        }
                     });
                 }
                 // An infeasible plain QP will not become feasible by regularising.
@@ -1316,22 +1455,156 @@ impl Sqp {
         None
     }
 
+    /// Re-solves a plain QP whose step came out far inside its box, in units of that
+    /// step and in a box of a hundred of them. The QP is scaled by the trust radius and
+    /// the gradient (see `qp`), and Clarabel's gap tolerance is absolute: close to an
+    /// optimum the whole reduction the step is worth can be below it, and the step then
+    /// comes back as round-off (a variable 2e-5 from the bound it belongs at, never
+    /// moved). Kept only when the finer step stays inside its smaller box.
+    fn refine(
+        &self,
+        state: &SqpState,
+        data: &qp::QpData<'_>,
+        sol: qp::QpSolution,
+        regularisation: f64,
+        unit: f64,
+        radius: f64,
+    ) -> qp::QpSolution {
+        let length = inf_norm(&sol.step);
+        if length >= 0.01 * unit {
+            return sol;
+        }
+        let fine = (10.0 * length).max(1e-6 * unit);
+        let box_radius = (100.0 * fine).min(radius);
+        let (lo, hi) = state.step_box(box_radius);
+        let finer = qp::QpData {
+            lower: &lo,
+            upper: &hi,
+            ..*data
+        };
+        let (tol, max_iter) = (self.settings.qp_tolerance, self.settings.qp_max_iterations);
+        match qp::solve(&finer, qp::Mode::Plain, regularisation, fine, tol, max_iter) {
+            qp::QpOutcome::Solved(s) if inf_norm(&s.step) < 0.99 * box_radius => s,
+            _ => sol,
+        }
+    }
+
+    /// Raises the elastic QP's penalty until its step reduces the linearised violation
+    /// by at least a tenth of the most any step in the same box can (Byrd, Nocedal and
+    /// Waltz's steering rule). The elastic duals of the relaxed rows sit at the price
+    /// itself, so they cannot tell how much higher the price must be; without this an
+    /// initial price of 1 against a needed multiplier in the hundreds gives steps that
+    /// trade violation for objective, and the run ends "infeasible" where the
+    /// linearisation can still be satisfied. Returns the solution and its price.
+    fn steer(
+        &self,
+        state: &SqpState,
+        data: &qp::QpData<'_>,
+        mut sol: qp::QpSolution,
+        mut price: f64,
+        regularisation: f64,
+        unit: f64,
+    ) -> (qp::QpSolution, f64) {
+        let best = self.best_violation_reduction(state, data, unit);
+        let (tol, max_iter) = (self.settings.qp_tolerance, self.settings.qp_max_iterations);
+        let violation = l1_violation(data.c_eq, data.c_in);
+        while best > 0.0
+            && violation - linearised_violation(state, data.c_eq, data.c_in, &sol.step) < 0.1 * best
+            && price < self.settings.max_penalty
+        {
+            let higher = (10.0 * price).min(self.settings.max_penalty);
+            match qp::solve(
+                data,
+                qp::Mode::Elastic(higher),
+                regularisation,
+                unit,
+                tol,
+                max_iter,
+            ) {
+                qp::QpOutcome::Solved(s) => {
+                    sol = s;
+                    price = higher;
+                }
+                _ => break,
+            }
+        }
+        (sol, price)
+    }
+
+    /// The largest reduction of the l1 violation of the linearised constraints
+    /// `data.c + J d` over the steps d of `data`'s box, from the elastic QP with the
+    /// objective left out (a small multiple of the Hessian keeps it strictly convex);
+    /// 0 when none beyond the QP's round-off exists, or when that QP fails.
+    fn best_violation_reduction(&self, state: &SqpState, data: &qp::QpData<'_>, unit: f64) -> f64 {
+        let n = data.n;
+        let zero = vec![0.0; n];
+        let hessian: Vec<f64> = data.hessian.iter().map(|h| 1e-8 * h).collect();
+        let feasibility = qp::QpData {
+            hessian: &hessian,
+            grad: &zero,
+            ..*data
+        };
+        let (tol, max_iter) = (self.settings.qp_tolerance, self.settings.qp_max_iterations);
+        let violation = l1_violation(data.c_eq, data.c_in);
+        match qp::solve(
+            &feasibility,
+            qp::Mode::Elastic(1.0),
+            0.0,
+            unit,
+            tol,
+            max_iter,
+        ) {
+            qp::QpOutcome::Solved(s) => {
+                let reduction =
+                    violation - linearised_violation(state, data.c_eq, data.c_in, &s.step);
+                if reduction > 1e-6 * violation {
+                    reduction
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Whether some step within the bounds (the trust region left out) reduces the
+    /// linearised violation at the current iterate beyond round-off: while one does,
+    /// the point is not a minimiser of infeasibility, and the run must not say so.
+    fn violation_reducible(&self, state: &SqpState) -> bool {
+        let (lo, hi) = state.step_box(f64::INFINITY);
+        let data = state.qp_data(&state.c_eq, &state.c_in, &lo, &hi);
+        let unit = state.u_upper.iter().fold(0.0, |m: f64, h| m.max(*h));
+        self.best_violation_reduction(state, &data, unit) > 0.0
+    }
+
     /// Reduction of the l1-merit model m(d) = ∇fᵀd + ½dᵀBd + ν·viol1(c + Jd) from d = 0.
     fn predicted_reduction(&self, state: &SqpState, d: &[f64], nu: f64) -> f64 {
         let n = state.u.len();
-        let lin_eq: Vec<f64> = rows_times(&state.jac_eq, n, d)
+        // The QP meets its linearised constraints only to its own tolerance, relative to
+        // the terms of each row: a residual within that is the QP's round-off, not a
+        // predicted violation (counted, ν times it could outweigh the whole predicted
+        // reduction close to the optimum and stop the run there).
+        let tol = 10.0 * self.settings.qp_tolerance;
+        let beyond_tolerance = |jac: &[f64], c: &[f64]| -> Vec<(f64, f64)> {
+            jac.chunks(n.max(1))
+                .zip(c)
+                .map(|(row, c)| {
+                    let terms: f64 = row.iter().zip(d).map(|(a, di)| (a * di).abs()).sum();
+                    (c + dot(row, d), tol * (c.abs() + terms))
+                })
+                .collect()
+        };
+        let lin_eq: f64 = beyond_tolerance(&state.jac_eq, &state.c_eq)
             .iter()
-            .zip(&state.c_eq)
-            .map(|(a, c)| a + c)
-            .collect();
-        let lin_in: Vec<f64> = rows_times(&state.jac_in, n, d)
+            .map(|(r, t)| (r.abs() - t).max(0.0))
+            .sum();
+        let lin_in: f64 = beyond_tolerance(&state.jac_in, &state.c_in)
             .iter()
-            .zip(&state.c_in)
-            .map(|(a, c)| a + c)
-            .collect();
+            .map(|(r, t)| (r - t).max(0.0))
+            .sum();
         let bd = mat_vec(&state.hessian, n, d);
         let model = dot(&state.grad, d) + 0.5 * dot(d, &bd);
-        nu * (l1_violation(&state.c_eq, &state.c_in) - l1_violation(&lin_eq, &lin_in)) - model
+        nu * (l1_violation(&state.c_eq, &state.c_in) - lin_eq - lin_in) - model
     }
 
     fn kkt(&self, state: &SqpState) -> KktResidual {
@@ -1344,19 +1617,64 @@ impl Sqp {
             &state.jac_in,
             &state.mult_in,
         );
+        // From u (x = lower + scale·u) to v = x / kkt_scale: lengths divide by k and
+        // derivatives multiply by it.
+        let k: Vec<f64> = (0..n)
+            .map(|i| match state.kkt_scale.get(i) {
+                Some(m) => m / state.scale[i],
+                None => 1.0,
+            })
+            .collect();
+        let row_size = |row: &[f64], m: f64| {
+            row.iter()
+                .zip(&k)
+                .map(|(a, ki)| (m * a * ki).abs())
+                .fold(0.0, f64::max)
+        };
+        let terms = state
+            .jac_eq
+            .chunks(n.max(1))
+            .zip(&state.mult_eq)
+            .chain(state.jac_in.chunks(n.max(1)).zip(&state.mult_in))
+            .map(|(row, m)| row_size(row, *m))
+            .fold(row_size(&state.grad, 1.0), f64::max);
+        let size = terms.max(1.0);
         let stationarity = (0..n)
-            .map(|i| (state.u[i] - (state.u[i] - r[i]).clamp(0.0, state.u_upper[i])).abs())
+            .map(|i| {
+                let (v, v_upper) = (state.u[i] / k[i], state.u_upper[i] / k[i]);
+                (v - (v - r[i] * k[i] / size).clamp(0.0, v_upper)).abs()
+            })
             .fold(0.0, f64::max);
         let complementarity = state
             .mult_in
             .iter()
             .zip(&state.c_in)
-            .map(|(l, c)| (l * c).abs())
+            .map(|(l, c)| (l * c).abs() / l.max(1.0))
             .fold(0.0, f64::max);
         KktResidual {
             stationarity,
             feasibility: state.max_violation(),
             complementarity,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn corrected_steps_grow_the_radius_like_the_qp_steps_they_correct() {
+        // A corrected step shorter than the radius, from a QP step that filled it.
+        assert_eq!(radius_change(0.8, 0.5, 1.0, true, 1.0), RadiusChange::Grow);
+        assert_eq!(radius_change(0.8, 0.5, 1.0, false, 1.0), RadiusChange::Keep);
+        // Accepted, but against a model that missed the constraints' curvature.
+        assert_eq!(radius_change(0.15, 1.0, 1.0, true, 1.0), RadiusChange::Keep);
+        assert_eq!(
+            radius_change(0.15, 1.0, 1.0, false, 1.0),
+            RadiusChange::Shrink
+        );
+        // An interior QP step says nothing about the radius.
+        assert_eq!(radius_change(0.9, 0.1, 0.1, true, 1.0), RadiusChange::Keep);
     }
 }

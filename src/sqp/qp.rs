@@ -6,6 +6,13 @@
 //! the same size as the interior-point's own residuals, leaving the step and the duals
 //! unresolved.
 //!
+//! Inequality rows that cannot become active anywhere in twice the step box are left
+//! out (their duals are zero): divided by a small trust radius their constants would be
+//! huge (an inactive constraint at -1 against a radius of 1e-10 is a row bound of 1e10),
+//! and Clarabel, whose tolerances are absolute, fails on such rows while the radius
+//! shrinks after rejected steps. That was every QP failing at radii below about 1e-10
+//! close to an optimum, until the run stopped with the trust region collapsed.
+//!
 //! Clarabel solves min ½zᵀPz + qᵀz s.t. Az + s = b, s ∈ K. Rows are ordered
 //! zero cone (linearised equalities) first, then the nonnegative cone (linearised
 //! inequalities, step box, elastic slack signs), so that the duals `z` of the first
@@ -65,7 +72,20 @@ pub(crate) fn solve(
 ) -> QpOutcome {
     let n = data.n;
     let m_eq = data.c_eq.len();
-    let m_in = data.c_in.len();
+    // The inequality rows kept: those whose linearisation can reach zero within twice
+    // the step box.
+    let kept: Vec<usize> = (0..data.c_in.len())
+        .filter(|&r| {
+            let row = &data.jac_in[r * n..(r + 1) * n];
+            let reach: f64 = row
+                .iter()
+                .zip(data.lower.iter().zip(data.upper))
+                .map(|(a, (l, h))| (a * l).max(a * h))
+                .sum();
+            data.c_in[r] + 2.0 * reach >= 0.0 || reach.is_nan()
+        })
+        .collect();
+    let m_in = kept.len();
     let (n_slack, penalty) = match mode {
         Mode::Plain => (0, 0.0),
         Mode::Elastic(p) => (2 * m_eq + m_in, p),
@@ -73,7 +93,8 @@ pub(crate) fn solve(
     let nv = n + n_slack;
     let g_max = data.grad.iter().fold(1.0f64, |m, g| m.max(g.abs()));
     let sigma = radius * g_max;
-    // In p = d/Δ and τ = slack/Δ: P = Δ²B/σ, q = Δg/σ, slack price Δν/σ, rows J p ≤ -c/Δ.
+    // In p = d/Δ and τ = slack/(Δ·w): P = Δ²B/σ, q = Δg/σ, slack price Δwν/σ, rows
+    // (J p)/w ≤ -c/(Δw), w per row (below).
     let p_scale = radius * radius / sigma;
     let q_scale = radius / sigma;
 
@@ -95,8 +116,23 @@ pub(crate) fn solve(
     }
     let p = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
 
+    // Each linearised-constraint row divided by w = max(1, |c|/Δ), its constant's size,
+    // and its elastic slacks measured in units of Δ·w: far from feasibility with a small
+    // radius, -c/Δ would otherwise be in the thousands against steps p of order 1, and
+    // Clarabel stalls (InsufficientProgress) on the elastic QP it is there to solve.
+    let weight: Vec<f64> = data
+        .c_eq
+        .iter()
+        .chain(kept.iter().map(|&k| &data.c_in[k]))
+        .map(|c| (c.abs() / radius).max(1.0))
+        .collect();
     let mut q: Vec<f64> = data.grad.iter().map(|g| g * q_scale).collect();
-    q.resize(nv, penalty * q_scale);
+    if n_slack > 0 {
+        for w in &weight[..m_eq] {
+            q.extend([penalty * q_scale * w; 2]);
+        }
+        q.extend(weight[m_eq..].iter().map(|w| penalty * q_scale * w));
+    }
 
     let row_in = m_eq;
     let row_box_up = m_eq + m_in;
@@ -111,14 +147,14 @@ pub(crate) fn solve(
             av.push(v);
         }
     };
-    for r in 0..m_eq {
+    for (r, w) in weight[..m_eq].iter().enumerate() {
         for j in 0..n {
-            push(r, j, data.jac_eq[r * n + j]);
+            push(r, j, data.jac_eq[r * n + j] / w);
         }
     }
-    for r in 0..m_in {
+    for (r, &k) in kept.iter().enumerate() {
         for j in 0..n {
-            push(row_in + r, j, data.jac_in[r * n + j]);
+            push(row_in + r, j, data.jac_in[k * n + j] / weight[m_eq + r]);
         }
     }
     for j in 0..n {
@@ -143,8 +179,17 @@ pub(crate) fn solve(
     let a = CscMatrix::new_from_triplets(m, nv, ai, aj, av);
 
     let mut b = Vec::with_capacity(m);
-    b.extend(data.c_eq.iter().map(|c| -c / radius));
-    b.extend(data.c_in.iter().map(|c| -c / radius));
+    b.extend(
+        data.c_eq
+            .iter()
+            .zip(&weight)
+            .map(|(c, w)| -c / (radius * w)),
+    );
+    b.extend(
+        kept.iter()
+            .zip(&weight[m_eq..])
+            .map(|(&k, w)| -data.c_in[k] / (radius * w)),
+    );
     b.extend(data.upper.iter().map(|u| u / radius));
     b.extend(data.lower.iter().map(|l| -l / radius));
     b.resize(m, 0.0);
@@ -182,15 +227,16 @@ pub(crate) fn solve(
             if step.iter().chain(&sol.z).any(|v| !v.is_finite()) {
                 return QpOutcome::Failed;
             }
-            // Back from the scaled KKT system: z = σ z'' / Δ.
+            // Back from the scaled KKT system: z = σ z'' / (Δ w).
             let z_scale = sigma / radius;
+            let mut mult_in = vec![0.0; data.c_in.len()];
+            for (r, &k) in kept.iter().enumerate() {
+                mult_in[k] = sol.z[row_in + r] * z_scale / weight[m_eq + r];
+            }
             QpOutcome::Solved(QpSolution {
                 step,
-                mult_eq: sol.z[..m_eq].iter().map(|z| z * z_scale).collect(),
-                mult_in: sol.z[row_in..row_in + m_in]
-                    .iter()
-                    .map(|z| z * z_scale)
-                    .collect(),
+                mult_eq: (0..m_eq).map(|r| sol.z[r] * z_scale / weight[r]).collect(),
+                mult_in,
             })
         }
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
