@@ -6,10 +6,11 @@
 //! Then both on the rotor problem: the shipped 30-variable
 //! `problems/lim-chopra-optimization.json` (or with `-- --outboard` its 12-variable cut
 //! `problems/lim-chopra-optimization-outboard.json`; `-- --rotor` skips the test
-//! problems), function and gradient evaluations and trimmed analyses to the optimum, and
-//! the optimum reached.
+//! problems; `-- --hs` runs the test problems only), function and gradient evaluations
+//! and trimmed analyses to the optimum, and the optimum reached.
 //!
-//! Run with `CARGO_TARGET_DIR=... cargo bench --bench sqp_vs_slsqp [-- --rotor] [-- --outboard]`.
+//! Run with `CARGO_TARGET_DIR=... cargo bench --bench sqp_vs_slsqp [-- --rotor] [-- --outboard]
+//! [-- --hs]`.
 //!
 //! Counting: our solver evaluates the objective and all constraints in one
 //! `evaluate` call, and all first derivatives in one `gradients` call. SLSQP calls the
@@ -43,6 +44,9 @@ fn main() {
     let has = |flag: &str| args.iter().any(|a| a == flag);
     if !has("--rotor") {
         test_problems();
+    }
+    if has("--hs") {
+        return;
     }
     rotor(if has("--outboard") {
         "problems/lim-chopra-optimization-outboard.json"

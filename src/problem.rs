@@ -312,7 +312,8 @@ pub struct Optimization {
     /// Most SQP iterations.
     #[serde(default = "default_iterations")]
     pub max_iterations: usize,
-    /// KKT stationarity tolerance (scaled variables, normalised objective); 1e-14 to 1.
+    /// KKT stationarity tolerance (scaled variables, normalised objective, relative to
+    /// the largest gradient term when that exceeds 1); 1e-14 to 1.
     #[serde(default = "default_kkt")]
     pub tolerance: f64,
     /// Initial move limit (trust radius) in scaled variables, where each variable's

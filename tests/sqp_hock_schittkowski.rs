@@ -570,7 +570,13 @@ fn persistent_failures_every_third_evaluation() {
 /// failing until the trust region collapsed).
 #[test]
 fn wide_bounds_do_not_change_the_stop() {
-    for make in [hs::hs12 as fn() -> Problem, hs::hs28, hs::hs35, hs76, hs::hs43] {
+    for make in [
+        hs::hs12 as fn() -> Problem,
+        hs::hs28,
+        hs::hs35,
+        hs76,
+        hs::hs43,
+    ] {
         for width in [10.0, 1e3, 1e4] {
             let mut p = make();
             for (l, u) in p.lower.iter_mut().zip(p.upper.iter_mut()) {
