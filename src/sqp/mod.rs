@@ -95,7 +95,8 @@ use std::ops::ControlFlow;
 
 use bfgs::{damped_update, dot, mat_vec};
 
-/// Consecutive round-off-level iterations tolerated before [`SqpStatus::SmallStep`].
+/// Consecutive round-off-level iterations tolerated before [`SqpStatus::SmallStep`]
+/// (five times as many while the steps still move x).
 const MAX_STALLED: usize = 3;
 
 /// Failure of a function or gradient evaluation at a trial point.
@@ -1188,19 +1189,21 @@ impl Sqp {
         // stationarity is exactly such a step. Only repeated stagnation stops the run.
         // A step held back by the trust region says nothing about stationarity (the
         // radius may just be small after failed evaluations), so only an interior step
-        // counts as stagnation. Nor does a step that still moves x by more than
-        // round-off: close to the optimum the predicted reduction is the square of the
-        // stationarity, at round-off level while that is still 1e-8.
-        if pred > noise || d_norm >= 0.9 * state.trust_radius || moves_x(state, &d) {
+        // counts as stagnation. A step that still moves x by more than round-off is
+        // let run longer: close to the optimum the predicted reduction is the square of
+        // the stationarity, at round-off level while that is still 1e-8; but not for
+        // ever, for gradients too inaccurate for the tolerance do the same.
+        if pred > noise || d_norm >= 0.9 * state.trust_radius {
             state.stalled = 0;
         } else {
             state.stalled += 1;
         }
-        if pred.is_nan()
-            || pred <= -(noise + qp_noise)
-            || d_norm == 0.0
-            || state.stalled > MAX_STALLED
-        {
+        let stalled = if moves_x(state, &d) {
+            state.stalled > 5 * MAX_STALLED
+        } else {
+            state.stalled > MAX_STALLED
+        };
+        if pred.is_nan() || pred <= -(noise + qp_noise) || d_norm == 0.0 || stalled {
             state.status = self.stop_status(state, SqpStatus::SmallStep);
             return Ok(snapshot.record(state, StepOutcome::NoStep, iteration));
         }
