@@ -633,3 +633,74 @@ fn elastic_penalty_follows_the_needed_multiplier() {
         );
     }
 }
+
+/// The other side of never saying `LocallyInfeasible` while the linearised violation can
+/// be reduced: where it cannot, the run must say so. x1 + x2 >= 3 and x1 + x2 <= 1
+/// cannot both hold, and the l1 violation is least (2) on the band 1 <= x1 + x2 <= 3;
+/// from (0, 0) the elastic steps reach it and then nothing reduces it.
+#[test]
+fn an_infeasible_problem_is_reported_infeasible() {
+    let mut p = rotoropt::sqp::ClosureProblem::new(
+        vec![-1e3; 2],
+        vec![1e3; 2],
+        0,
+        2,
+        |x: &[f64]| {
+            Ok(Values {
+                objective: (x[0] - x[1]).powi(2),
+                equality: vec![],
+                inequality: vec![3.0 - x[0] - x[1], x[0] + x[1] - 1.0],
+            })
+        },
+        |x: &[f64]| {
+            let d = 2.0 * (x[0] - x[1]);
+            Ok(Jacobians {
+                objective: vec![d, -d],
+                equality: vec![],
+                inequality: vec![vec![-1.0, -1.0], vec![1.0, 1.0]],
+            })
+        },
+    );
+    let r = Sqp::new(SqpSettings::default())
+        .solve(&mut p, &[0.0, 0.0])
+        .unwrap();
+    let sum = r.x[0] + r.x[1];
+    println!(
+        "{:?} after {} iterations at {:?}, violation {}",
+        r.status, r.iterations, r.x, r.kkt.feasibility
+    );
+    assert_eq!(r.status, SqpStatus::LocallyInfeasible);
+    assert!((1.0 - 1e-6..=3.0 + 1e-6).contains(&sum), "x1 + x2 = {sum}");
+
+    // A nonlinear one, x1^2 + x2^2 + 1 = 0, ends at its least violation (x = 0) only in
+    // the limit of an infinite penalty: whatever the stop, it is not `Converged`.
+    let mut p = rotoropt::sqp::ClosureProblem::new(
+        vec![-1e3; 2],
+        vec![1e3; 2],
+        1,
+        0,
+        |x: &[f64]| {
+            Ok(Values {
+                objective: x[0] + 2.0 * x[1],
+                equality: vec![x[0] * x[0] + x[1] * x[1] + 1.0],
+                inequality: vec![],
+            })
+        },
+        |x: &[f64]| {
+            Ok(Jacobians {
+                objective: vec![1.0, 2.0],
+                equality: vec![vec![2.0 * x[0], 2.0 * x[1]]],
+                inequality: vec![],
+            })
+        },
+    );
+    let r = Sqp::new(SqpSettings::default())
+        .solve(&mut p, &[3.0, -2.0])
+        .unwrap();
+    println!(
+        "{:?} after {} iterations at {:?}",
+        r.status, r.iterations, r.x
+    );
+    assert!(!r.status.is_converged());
+    assert!(r.x.iter().all(|x| x.abs() < 1e-3), "{:?}", r.x);
+}

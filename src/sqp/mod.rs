@@ -1570,13 +1570,26 @@ impl Sqp {
         }
     }
 
-    /// Whether some step within the bounds (the trust region left out) reduces the
+    /// Whether some step of at most one unit of the stationarity test's variables per
+    /// variable (see [`KktResidual::stationarity`]; within the bounds) reduces the
     /// linearised violation at the current iterate beyond round-off: while one does,
-    /// the point is not a minimiser of infeasibility, and the run must not say so.
+    /// the point is not a first-order minimiser of infeasibility, and the run must not
+    /// say it is. (Unit steps, not the whole box, so that wide bounds do not make every
+    /// point look reducible.)
     fn violation_reducible(&self, state: &SqpState) -> bool {
-        let (lo, hi) = state.step_box(f64::INFINITY);
+        let n = state.u.len();
+        let unit_u: Vec<f64> = (0..n)
+            .map(|i| match state.kkt_scale.get(i) {
+                Some(m) => m / state.scale[i],
+                None => 1.0,
+            })
+            .collect();
+        let lo: Vec<f64> = (0..n).map(|i| (-unit_u[i]).max(-state.u[i])).collect();
+        let hi: Vec<f64> = (0..n)
+            .map(|i| unit_u[i].min(state.u_upper[i] - state.u[i]))
+            .collect();
         let data = state.qp_data(&state.c_eq, &state.c_in, &lo, &hi);
-        let unit = state.u_upper.iter().fold(0.0, |m: f64, h| m.max(*h));
+        let unit = unit_u.iter().fold(0.0, |m: f64, h| m.max(*h));
         self.best_violation_reduction(state, &data, unit) > 0.0
     }
 
