@@ -144,8 +144,18 @@ pub struct Analysis {
 impl Analysis {
     /// Trims the rotor of a problem and computes its loads.
     pub fn run(problem: &Problem, settings: &NewtonSettings) -> Result<Analysis, ResponseError> {
+        Self::run_from(problem, settings, None)
+    }
+
+    /// [`Self::run`] with Newton's method started from `start` (see
+    /// [`ForwardFlight::solve_from`]).
+    pub fn run_from(
+        problem: &Problem,
+        settings: &NewtonSettings,
+        start: Option<&crate::response::WarmStart>,
+    ) -> Result<Analysis, ResponseError> {
         let model = ForwardFlight::new(problem)?;
-        let solution = model.solve(settings)?;
+        let solution = model.solve_from(settings, start)?;
         let accelerations = model.accelerations(&solution.nodal, &solution.trim);
         let harmonics = model.load_harmonics_given(&solution.nodal, &solution.trim, &accelerations);
         let blade_loads = model.blade_loads(&solution.nodal, &solution.trim);

@@ -203,7 +203,17 @@ fn multi_condition_objective_is_the_weighted_mean_of_the_conditions() {
         "{} vs {mean}",
         v.objective
     );
-    assert_eq!(v.inequality, a.inequality);
+    // The same constraints to the Newton tolerance (1e-12), not bit for bit: each
+    // analysis starts from the nearest design this problem object has evaluated, and
+    // `both` had evaluated the start first.
+    for (g, h) in v.inequality.iter().zip(&a.inequality) {
+        assert!(
+            (g - h).abs() <= 1e-10,
+            "{:?} vs {:?}",
+            v.inequality,
+            a.inequality
+        );
+    }
 }
 
 /// A run stopped after its first iteration, its state sent through JSON (as
@@ -234,7 +244,12 @@ fn an_interrupted_run_resumes_to_the_same_result() {
         .unwrap();
         let text = serde_json::to_string(&state).unwrap();
         let mut state: rotoropt::sqp::SqpState = serde_json::from_str(&text).unwrap();
+        // The analyses' warm starts are the rest of the optimiser's state, and go through
+        // the checkpoint's JSON with it.
+        let warm = serde_json::to_string(&rotor.warm_starts).unwrap();
         let mut fresh = RotorProblem::new(&p).unwrap();
+        fresh.warm_starts = serde_json::from_str(&warm).unwrap();
+        assert_eq!(fresh.warm_starts, rotor.warm_starts);
         sqp.run(&mut fresh, &mut state, |_, _| {
             std::ops::ControlFlow::Continue(())
         })
@@ -286,6 +301,10 @@ fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
     assert_eq!(read(&whole_dir), read(&killed_dir));
     assert_eq!(whole.summary.iterations, resumed.summary.iterations);
     assert_eq!(whole.summary.analyses, resumed.summary.analyses);
+    assert_eq!(
+        whole.summary.newton_iterations,
+        resumed.summary.newton_iterations
+    );
     assert_eq!(whole.history, resumed.history);
     for file in [
         "history.csv",

@@ -60,6 +60,13 @@ pub struct Checkpoint {
     /// starting afresh costs one run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub problem_digest: Option<String>,
+    /// Newton iterations of the trimmed analyses so far (over all resumed sessions).
+    #[serde(default)]
+    pub newton_iterations: usize,
+    /// Every converged solution the analyses start from ([`super::WarmStarts`]): what a
+    /// resumed run needs to start each analysis where the uninterrupted one would.
+    #[serde(default)]
+    pub warm_starts: super::WarmStarts,
 }
 
 /// A digest of what a run optimises: the problem as parsed (its canonical JSON, so the
@@ -301,6 +308,8 @@ pub fn run(
         // The analyses of the normalisation, rerun by `RotorProblem::new`, are the
         // price of resuming and are not counted again.
         rotor.analyses = c.analyses;
+        rotor.newton_iterations = c.newton_iterations;
+        rotor.warm_starts = c.warm_starts.clone();
         c
     } else {
         let x0 = rotor.start_values();
@@ -312,6 +321,8 @@ pub fn run(
             seconds: 0.0,
             gradients: Some(options.gradients),
             problem_digest: Some(digest.clone()),
+            newton_iterations: rotor.newton_iterations,
+            warm_starts: rotor.warm_starts.clone(),
         }
     };
     let earlier = checkpoint.seconds;
@@ -331,6 +342,8 @@ pub fn run(
             seconds: earlier + clock.elapsed().as_secs_f64(),
             gradients: Some(options.gradients),
             problem_digest: Some(digest.clone()),
+            newton_iterations: rotor.newton_iterations,
+            warm_starts: rotor.warm_starts.clone(),
         };
         out.write(
             CHECKPOINT,

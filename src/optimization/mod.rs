@@ -13,6 +13,9 @@ mod constraints;
 mod driver;
 mod out_dir;
 mod report;
+mod warm_start;
+
+pub use warm_start::{WarmFlight, WarmStarts};
 
 pub use constraints::{Constraint, Damping, Reference, StabilityCase};
 pub use driver::{
@@ -168,6 +171,10 @@ pub struct RotorProblem {
     /// The objective's residuals and their Jacobian at the design whose gradients were
     /// computed last ([`NlpProblem::least_squares`]).
     least_squares: Option<(Vec<f64>, LeastSquares)>,
+    /// The converged solutions of the designs evaluated so far, each analysis's start.
+    pub warm_starts: WarmStarts,
+    /// Newton iterations of the trimmed analyses run so far, for the history.
+    pub newton_iterations: usize,
 }
 
 /// The trimmed analyses of one design: one per flight condition, and one per stability
@@ -242,6 +249,12 @@ impl RotorProblem {
             tolerance: 1e-12,
             ..NewtonSettings::default()
         };
+        let start_x: Vec<f64> = variables
+            .iter()
+            .map(|v| v.kind.value(&problem.blade.elements[v.element]))
+            .collect();
+        let mut warm_starts = WarmStarts::default();
+        let mut newton_iterations = 0;
         let mut conditions = Vec::new();
         for (flight, weight) in condition_flights(problem) {
             let mut p = problem.clone();
@@ -268,6 +281,12 @@ impl RotorProblem {
                     }
                 }
             }
+            newton_iterations += analysis.solution.history.len() - 1;
+            warm_starts.record(
+                WarmFlight::Condition(conditions.len()),
+                &start_x,
+                &analysis.solution,
+            );
             conditions.push(Condition {
                 flight,
                 weight,
@@ -289,7 +308,28 @@ impl RotorProblem {
             gradients: GradientMethod::Analytic,
             evaluated: None,
             least_squares: None,
+            warm_starts,
+            newton_iterations,
         })
+    }
+
+    /// A trimmed analysis of `problem`, design `x` in `flight`, started from the nearest
+    /// design's solution there, and kept as a start for the next.
+    fn analyse(
+        &mut self,
+        problem: &Problem,
+        x: &[f64],
+        flight: WarmFlight,
+    ) -> Result<Analysis, EvaluationError> {
+        let scale: Vec<f64> = self.variables.iter().map(|v| v.scale).collect();
+        let start = self.warm_starts.nearest(flight, x, &scale);
+        self.analyses += 1;
+        // A design where the trim or the response does not converge is a rejected step.
+        let analysis = Analysis::run_from(problem, &self.newton, start.as_ref())
+            .map_err(|e| EvaluationError::new(e.to_string()))?;
+        self.newton_iterations += analysis.solution.history.len() - 1;
+        self.warm_starts.record(flight, x, &analysis.solution);
+        Ok(analysis)
     }
 
     /// The same problem with gradients computed by `method`.
@@ -453,6 +493,7 @@ impl RotorProblem {
     /// taken from `kept` where there, and left there when run for the values.
     fn damping(
         &mut self,
+        x: &[f64],
         problem: &Problem,
         analysis: Option<&Analysis>,
         gradients: bool,
@@ -509,8 +550,7 @@ impl RotorProblem {
                 let own = match (case.0, analysis) {
                     (StabilityFlight::ForwardFlight, Some(a)) => a,
                     _ => {
-                        self.analyses += 1;
-                        let computed = Analysis::run(&p, &self.newton).map_err(|e| fail(&e))?;
+                        let computed = self.analyse(&p, x, WarmFlight::Stability(case.0))?;
                         kept.entry(case).insert_entry(computed).into_mut()
                     }
                 };
@@ -590,16 +630,12 @@ impl NlpProblem for RotorProblem {
         let mut stability = BTreeMap::new();
         for i in 0..self.conditions.len() {
             let problem = self.problem_in(x, &self.conditions[i]);
-            self.analyses += 1;
-            // A design where the trim or the response does not converge is a rejected
-            // step.
-            let analysis = Analysis::run(&problem, &self.newton)
-                .map_err(|e| EvaluationError::new(e.to_string()))?;
+            let analysis = self.analyse(&problem, x, WarmFlight::Condition(i))?;
             loads.push(analysis.vibratory_hub_loads());
             // The constraints are the first condition's (the frequencies depend on the
             // flight only through the reference pitch of the modes).
             if i == 0 {
-                let damping = self.damping(&problem, Some(&analysis), false, &mut stability)?;
+                let damping = self.damping(x, &problem, Some(&analysis), false, &mut stability)?;
                 inequality = self
                     .constraints
                     .iter()
@@ -657,7 +693,7 @@ impl NlpProblem for RotorProblem {
                     Some(e) => (Some(&e.conditions[0]), &mut e.stability),
                     None => (None, &mut no_stability),
                 };
-                let damping = self.damping(&problem, analysis, true, kept)?;
+                let damping = self.damping(x, &problem, analysis, true, kept)?;
                 inequality = self
                     .constraints
                     .iter()

@@ -109,6 +109,10 @@ pub struct Summary {
     /// Trimmed analyses (an exact gradient counts one per condition, a finite-difference
     /// gradient 2n + 1); the final analyses for this summary are not counted.
     pub analyses: usize,
+    /// Newton iterations of those analyses (each started from the nearest evaluated
+    /// design's solution: [`super::WarmStarts`]).
+    #[serde(default)]
+    pub newton_iterations: usize,
     /// Function evaluations of the SQP.
     pub evaluations: usize,
     /// Gradient evaluations of the SQP.
@@ -172,6 +176,7 @@ pub(super) fn write(
         problem_digest: digest.to_string(),
         iterations: state.iteration(),
         analyses: rotor.analyses,
+        newton_iterations: rotor.newton_iterations,
         evaluations: state.evaluations(),
         gradient_evaluations: state.gradient_evaluations(),
         wall_time_seconds: seconds,

@@ -601,6 +601,26 @@ pub struct SectionFlow {
     pub angle_of_attack: Option<f64>,
 }
 
+/// Where Newton's method starts ([`ForwardFlight::solve_from`]): the trim and the nodal
+/// modal coordinates of a converged solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    /// The trim.
+    pub trim: Trim,
+    /// Modal coordinates at each time node (nodes × m).
+    pub nodal: DMatrix<f64>,
+}
+
+impl WarmStart {
+    /// The start a converged solution gives.
+    pub fn of(solution: &Solution) -> Self {
+        WarmStart {
+            trim: solution.trim,
+            nodal: solution.nodal.clone(),
+        }
+    }
+}
+
 /// The converged periodic response and trim.
 #[derive(Debug, Clone)]
 pub struct Solution {
@@ -2121,9 +2141,30 @@ impl ForwardFlight {
     /// take fewer iterations at most points but fail to converge at some; the plain test
     /// converged everywhere on that grid.
     pub fn solve(&self, settings: &NewtonSettings) -> Result<Solution, ResponseError> {
+        self.solve_from(settings, None)
+    }
+
+    /// [`Self::solve`] from `start`, a converged solution of a nearby design or flight
+    /// (an optimiser's warm start), instead of the rigid-blade trim; from the rigid
+    /// blade where `start` is `None` or does not fit this model (another number of
+    /// time nodes or kept modes). The modal coordinates carry over as they are: a
+    /// nearby design's modes are nearly the same shapes, and Newton corrects the rest.
+    pub fn solve_from(
+        &self,
+        settings: &NewtonSettings,
+        start: Option<&WarmStart>,
+    ) -> Result<Solution, ResponseError> {
         let n_resp = self.mesh.nodes() * self.modes_kept();
-        let mut nodal = DMatrix::zeros(self.mesh.nodes(), self.modes_kept());
-        let mut trim = flight::rigid_trim(&self.flight);
+        let fits = |w: &&WarmStart| {
+            w.nodal.nrows() == self.mesh.nodes() && w.nodal.ncols() == self.modes_kept()
+        };
+        let (mut nodal, mut trim) = match start.filter(fits) {
+            Some(w) => (w.nodal.clone(), w.trim),
+            None => (
+                DMatrix::zeros(self.mesh.nodes(), self.modes_kept()),
+                flight::rigid_trim(&self.flight),
+            ),
+        };
         let mut history = Vec::new();
         let (mut r, mut jac, mut weak_form) = self.linearised_system(&nodal, &trim);
         for iteration in 0..=settings.max_iterations {

@@ -82,7 +82,7 @@
 #![warn(missing_docs)]
 
 mod bfgs;
-mod exact;
+pub(crate) mod exact;
 mod qp;
 mod structured;
 
