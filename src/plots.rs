@@ -110,7 +110,8 @@ pub struct PlotError {
     pub message: String,
 }
 
-const PALETTE: [RGBColor; 8] = [
+/// Ten colours (Tableau's), so that the hub-load phasors' nine parts never share one.
+const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -119,6 +120,8 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
 ];
 
 /// How a set of markers is drawn.
