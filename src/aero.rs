@@ -452,6 +452,18 @@ mod tests {
         }
     }
 
+    /// A station at radius `x`, untwisted and without precone.
+    fn station_at(x: f64, pitch: f64, pitch_rate: f64, rotation: f64) -> Station<f64> {
+        Station {
+            x,
+            pitch,
+            pitch_rate,
+            twist_rate: 0.0,
+            precone: 0.0,
+            rotation,
+        }
+    }
+
     /// Steady coning: the section at rest in the rotating frame, its chord turning in
     /// inertial space at Ω·e₁ = Ω sin β. No normal apparent-mass force, where the inertial
     /// rate fed to Theodorsen's Uα̇ would give m_a U Ω sin β; the curvature couple stays.
@@ -463,14 +475,7 @@ mod tests {
         let beta: f64 = 0.06;
         f[W] = 0.7 * beta.tan();
         f[W1] = beta.tan();
-        let station = Station {
-            x: 0.7,
-            pitch: 0.1,
-            pitch_rate: 0.0,
-            twist_rate: 0.0,
-            precone: 0.0,
-            rotation: 1.0,
-        };
+        let station = station_at(0.7, 0.1, 0.0, 1.0);
         let m = section_motion(&f, &station);
         let air = [0.0, 0.0, -0.05];
         let loads = section_loads(&aero, &m, &air, 0.0);
@@ -493,14 +498,7 @@ mod tests {
     fn pitching_plate_without_rotation_has_theodorsens_rate_terms() {
         let aero = section(0.0, 0.0);
         let (u, alpha_rate) = (0.8, 0.3);
-        let station = Station {
-            x: 0.7,
-            pitch: 0.05,
-            pitch_rate: alpha_rate,
-            twist_rate: 0.0,
-            precone: 0.0,
-            rotation: 0.0,
-        };
+        let station = station_at(0.7, 0.05, alpha_rate, 0.0);
         let m = section_motion(&[0.0; FIELDS], &station);
         // The air comes at the leading edge: along −a at zero pitch.
         let air = [0.0, -u, 0.0];
@@ -518,14 +516,7 @@ mod tests {
     /// dividing by U_T).
     #[test]
     fn profile_drag_acts_along_the_relative_wind() {
-        let station = Station {
-            x: 0.7,
-            pitch: 0.1,
-            pitch_rate: 0.0,
-            twist_rate: 0.0,
-            precone: 0.0,
-            rotation: 0.0,
-        };
+        let station = station_at(0.7, 0.1, 0.0, 0.0);
         let m = section_motion(&[0.0; FIELDS], &station);
         let mut aero = section(0.0, 0.01);
         // The three-quarter chord at the elastic axis: one wind for lift and drag.

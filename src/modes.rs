@@ -168,14 +168,18 @@ pub fn rotating_modes(
 ) -> Result<ModeSet, ModesError> {
     let matrices = structure.rotating_matrices(rotation);
     let mut all = free_vibration(structure, &matrices)?;
-    if let Some(start) = start.filter(|s| s.dofs() == structure.dofs()) {
+    let window = label_window(counts).min(all.len());
+    // The start design's modes are solved for only where some mode needs them: most
+    // designs are named by energy alone, and this runs in every analysis.
+    let ambiguous = all[..window]
+        .iter()
+        .any(|m| energy_ambiguous(&m.energy_fractions));
+    if let Some(start) = start.filter(|s| ambiguous && s.dofs() == structure.dofs()) {
         let start_matrices = start.rotating_matrices(rotation);
         let reference = free_vibration(start, &start_matrices)?;
-        label_against(&mut all, label_window(counts), &reference, &matrices.mass);
+        label_against(&mut all, window, &reference, &matrices.mass);
         for m in all.iter_mut().filter(|m| m.matched.is_some()) {
-            if m.shape[structure.tip_dof(m.kind)] < 0.0 {
-                m.shape = -&m.shape;
-            }
+            sign_by_tip(structure, m);
         }
     }
     let kept = select(&all, counts)?;
@@ -215,9 +219,8 @@ pub fn free_vibration(
 
     let kinds = structure.dof_kinds();
     let mut modes = Vec::with_capacity(n);
-    let mut counters = [0usize; 4];
     for j in 0..n {
-        let mut shape = DVector::from_fn(n, |i, _| shapes[(i, j)]);
+        let shape = DVector::from_fn(n, |i, _| shapes[(i, j)]);
         let mut energy = [0.0; 4];
         for (r, kr) in kinds.iter().enumerate() {
             for (c, kc) in kinds.iter().enumerate() {
@@ -233,9 +236,6 @@ pub fn free_vibration(
             .max_by(|&a, &b| fractions[a].total_cmp(&fractions[b]))
             .unwrap();
         let kind = KINDS[slot];
-        if shape[structure.tip_dof(kind)] < 0.0 {
-            shape = -shape;
-        }
         let eigenvalue = eigenvalues[j];
         if eigenvalue <= 0.0 {
             return Err(ModesError::Unstable {
@@ -244,18 +244,38 @@ pub fn free_vibration(
                 eigenvalue,
             });
         }
-        counters[slot] += 1;
-        modes.push(Mode {
+        let mut mode = Mode {
             kind,
-            kind_index: counters[slot],
+            kind_index: 0,
             eigenvalue,
             frequency_per_rev: eigenvalue.sqrt(),
             energy_fractions: fractions,
             matched: None,
             shape,
-        });
+        };
+        sign_by_tip(structure, &mut mode);
+        modes.push(mode);
     }
+    number_within_kinds(&mut modes);
     Ok(modes)
+}
+
+/// Signs a mode's shape so that its kind's tip displacement is positive.
+fn sign_by_tip(structure: &BladeStructure<f64>, mode: &mut Mode) {
+    if mode.shape[structure.tip_dof(mode.kind)] < 0.0 {
+        mode.shape = -&mode.shape;
+    }
+}
+
+/// Each mode's index among the modes of its kind, counted in the order given
+/// (ascending frequency).
+fn number_within_kinds(modes: &mut [Mode]) {
+    let mut counters = [0usize; 4];
+    for m in modes.iter_mut() {
+        let slot = KINDS.iter().position(|k| *k == m.kind).unwrap();
+        counters[slot] += 1;
+        m.kind_index = counters[slot];
+    }
 }
 
 /// Whether a mode's energy fractions leave its kind in doubt ([`ENERGY_MAJORITY`]).
@@ -322,12 +342,7 @@ pub fn label_against(modes: &mut [Mode], window: usize, reference: &[Mode], mass
             ambiguous: mac[row][j] < MATCH_MAJORITY * runner_up.1,
         });
     }
-    let mut counters = [0usize; 4];
-    for m in modes.iter_mut() {
-        let slot = KINDS.iter().position(|k| *k == m.kind).unwrap();
-        counters[slot] += 1;
-        m.kind_index = counters[slot];
-    }
+    number_within_kinds(modes);
 }
 
 /// The lowest `counts` modes of each kind, as indices in ascending frequency.
