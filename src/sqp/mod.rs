@@ -535,8 +535,6 @@ pub struct SqpState {
     /// The structured Hessian's learnt part A (`hessian` is 2JᵀJ + A), n×n row-major.
     #[serde(default, with = "exact::vec")]
     correction: Vec<f64>,
-    #[serde(default)]
-    correction_updated: bool,
     #[serde(with = "exact::vec")]
     mult_eq: Vec<f64>,
     #[serde(with = "exact::vec")]
@@ -1029,7 +1027,6 @@ impl Sqp {
             hessian_updated: false,
             least_squares,
             correction,
-            correction_updated: false,
             mult_eq: vec![0.0; m_eq],
             mult_in: vec![0.0; m_in],
             trust_radius: self.settings.initial_trust_radius,
@@ -1331,21 +1328,17 @@ impl Sqp {
                 if state.correction.len() != n * n {
                     state.correction = structured::initial_correction(new, n);
                 }
-                if damped_update(
-                    &mut state.correction,
-                    n,
-                    &actual_step,
-                    &y_sharp,
-                    !state.correction_updated,
-                ) {
-                    state.correction_updated = true;
-                }
+                // No Shanno–Phua rescaling of the correction's start: y♯ᵀy♯/sᵀy♯ is the
+                // largest curvature along the first step (on the shipped problem the
+                // damping constraint's, 1.28 against a Gauss–Newton term whose largest
+                // eigenvalue is 0.57), and imposed on every direction it made each later
+                // step too short: 34 iterations instead of 20.
+                damped_update(&mut state.correction, n, &actual_step, &y_sharp, false);
                 state.hessian = new.hessian(&state.correction, n);
             }
             (Some(new), None) => {
                 // The first point with residuals (or other ones): the structure starts here.
                 state.correction = structured::initial_correction(new, n);
-                state.correction_updated = false;
                 state.hessian = new.hessian(&state.correction, n);
             }
             (None, _) => {

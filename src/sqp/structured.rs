@@ -162,7 +162,9 @@ impl ScaledLeastSquares {
 /// The starting correction A₀ = a₀I: a hundredth of the Gauss–Newton term's largest
 /// diagonal entry (at least 1e-8), small enough not to mask the objective's curvature,
 /// large enough that directions the residuals do not see are held by the trust region
-/// rather than left flat. The first update rescales it by y♯ᵀy♯/sᵀy♯.
+/// rather than left flat. Unlike plain BFGS's start it is not rescaled on the first
+/// update: it already has the objective's scale, and y♯ᵀy♯/sᵀy♯ would impose the
+/// largest curvature seen along one step on every direction.
 pub(crate) fn initial_correction(least_squares: &ScaledLeastSquares, n: usize) -> Vec<f64> {
     let zero = vec![0.0; n * n];
     let gauss_newton = least_squares.hessian(&zero, n);
