@@ -714,8 +714,10 @@ pub struct Discretisation {
     /// its centrifugal counterpart (the Ω² terms in the slopes, which soften lag and stiffen
     /// flap) and its couplings with the twist. The torsional inertia m(k_m1² + k_m2²) φ̇²
     /// and the propeller moment stay. Off, as in BModes-style rotating-beam codes and the
-    /// paper: lag 2 about 1.0%, lag 3 2.4% and flap 3 0.7% higher at the baseline. Only
-    /// the `modes` command offers it off (the forward-flight response does not).
+    /// paper: lag 2 about 1.0%, lag 3 2.4% and flap 3 0.7% higher at the baseline. Every
+    /// command honours it: the forward-flight response, its hub loads (whose force
+    /// summation takes the momentum of the same split inertia) and the design derivatives
+    /// take the structure's modes' kinetic energy.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub rotary_inertia: bool,
     /// Model option: the tension–torsion stiffness, the term EA k_A² ε₀(2θ′φ′ + φ′²)/2 of
@@ -907,30 +909,24 @@ impl Problem {
         serde_json::to_string_pretty(self).expect("problem types always serialise")
     }
 
-    /// Refuses the model options that the forward-flight response does not offer: its
-    /// closed-form kinetic energy and its stretched equilibrium hold the bending rotary
-    /// inertia and the stretched tension, so only `modes` can leave them out. (The
-    /// tension–torsion stiffness is a section property and goes everywhere.)
+    /// Refuses the model option that the forward-flight response does not offer: it is
+    /// linearised about the stretched equilibrium and measures its modal coordinates and
+    /// foreshortening from it, so only `modes` can leave the stretched tension out. (The
+    /// tension–torsion stiffness is a section property and the bending rotary inertia a
+    /// split of the section's kinetic energy: both go everywhere.)
     pub fn require_forward_flight_model(&self, file: &str) -> Result<(), ProblemError> {
-        let d = &self.discretisation;
-        match [
-            ("rotary_inertia", d.rotary_inertia),
-            ("stretched_tension", d.stretched_tension),
-        ]
-        .into_iter()
-        .find(|(_, on)| !on)
-        {
-            Some((name, _)) => Err(ProblemError::Invalid {
-                file: file.to_string(),
-                path: format!("discretisation.{name}"),
-                value: "false".to_string(),
-                allowed: "true: only the `modes` command can leave this term out; the \
-                          forward-flight response, its sensitivities and the optimiser \
-                          keep it (tension_torsion may be false everywhere)"
-                    .to_string(),
-            }),
-            None => Ok(()),
+        if self.discretisation.stretched_tension {
+            return Ok(());
         }
+        Err(ProblemError::Invalid {
+            file: file.to_string(),
+            path: "discretisation.stretched_tension".to_string(),
+            value: "false".to_string(),
+            allowed: "true: only the `modes` command can leave this term out; the \
+                      forward-flight response, its sensitivities and the optimiser keep \
+                      it (rotary_inertia and tension_torsion may be false everywhere)"
+                .to_string(),
+        })
     }
 
     /// Checks every value against what the physics allows.

@@ -29,7 +29,7 @@ use super::{
 use crate::aero;
 use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::lanes::HyperDualLanes;
-use crate::structure::element::{self, FIELDS, MassMoments, field};
+use crate::structure::element::{self, FIELDS, KineticParts, MassMoments, field};
 
 /// The fields at a point of a design tangent along the motion, and their derivatives
 /// along a direction (the design's data change and a state change δp, δṗ, with p̈ held):
@@ -434,8 +434,8 @@ const LANE: [usize; element::VARS] = {
 
 /// The kinetic energy's gradient in the six rates and the section momenta of a point.
 struct Momenta<S> {
-    /// The kinetic energy per unit mass moment ([`element::kinetic_bases`]).
-    bases: [S; 4],
+    /// The kinetic energy per unit mass moment ([`element::kinetic_bases`]), by part.
+    bases: KineticParts<[S; 4]>,
     rates: [S; 6],
     linear: [S; 3],
     angular: [S; 3],
@@ -477,8 +477,8 @@ pub struct MotionLinearisation {
 }
 
 /// The gradients of the kinetic energy per unit of each mass moment at a point
-/// ([`element::kinetic_basis_gradients`]).
-type KineticBases = [nalgebra::SVector<f64, { element::VARS }>; 4];
+/// ([`element::kinetic_basis_gradients_of_parts`]), by part of the kinetic energy.
+type KineticBases = KineticParts<[nalgebra::SVector<f64, { element::VARS }>; 4]>;
 
 /// What [`ForwardFlight::residual_partials_kept`] needs besides the solution, computed
 /// once for all design variables: the kinetic energy's gradients per unit mass moment at every spatial point of every
@@ -502,7 +502,8 @@ struct MeanCoefficients {
     displacement: Vec<[f64; 6]>,
     rate: Vec<[f64; 6]>,
     foreshortening: Vec<[f64; 6]>,
-    moments: [[f64; 6]; 4],
+    /// By part of the kinetic energy.
+    moments: KineticParts<[[f64; 6]; 4]>,
 }
 
 /// [`ForwardFlight::mean_linearisation`]: by spatial point of the model.
@@ -516,26 +517,19 @@ fn point_data(tangents: &[DesignTangent]) -> Vec<Vec<PointData>> {
         .collect()
 }
 
-/// The derivative parts of a point's mass moments (none for a massless hinge).
-fn mass_change(point: &SpatialPoint<Dual64>) -> Option<MassMoments<f64>> {
-    match &point.body {
-        Body::Section(s, _) => Some(s.mass_moments().map(|x| x.eps)),
-        Body::Point(m) => Some(m.map(|x| x.eps)),
-        Body::Hinge(_) => None,
-    }
-}
-
 /// Whether a design moves a point's mass moments or stiffnesses: all the energies see of
-/// its section.
+/// its section. (The parts of the kinetic energy split the section's mass moments by its
+/// mass and radii of gyration, which move only with the moments themselves.)
 fn moved(point: &SpatialPoint<Dual64>) -> bool {
-    let stiffness = match &point.body {
+    let (stiffness, mass) = match &point.body {
         Body::Section(s, _) => {
             let k = s.stiffness_moments().map(|x| x.eps);
-            k != k.map(|_| 0.0)
+            (k != k.map(|_| 0.0), s.mass_moments().map(|x| x.eps))
         }
-        _ => false,
+        Body::Point(m) => (false, m.map(|x| x.eps)),
+        Body::Hinge(_) => return false,
     };
-    stiffness || mass_change(point).is_some_and(|m| m != m.map(|_| 0.0))
+    stiffness || mass != mass.map(|_| 0.0)
 }
 
 /// `y += a x` for a matrix with the fields as rows.
@@ -563,6 +557,25 @@ struct LocalsAt {
 struct LocalsAlong(Vec<Vec<LocalsAt>>);
 
 impl ForwardFlight {
+    /// The derivative parts of a point's mass moments, by part of the kinetic energy
+    /// (none for a massless hinge).
+    fn mass_change(&self, point: &SpatialPoint<Dual64>) -> Option<KineticParts<MassMoments<f64>>> {
+        self.inertia(point).map(|k| k.moments_map(|x| x.eps))
+    }
+
+    /// The gradients of the kinetic bases of the parts of a point's kinetic energy.
+    fn kinetic_bases_at<T: super::Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        f: &[f64; FIELDS],
+        station: &element::Station<f64>,
+    ) -> KineticBases {
+        let parts = self
+            .inertia(point)
+            .map_or(KineticParts::whole(()), |k| k.map(|_| ()));
+        element::kinetic_basis_gradients_of_parts(&parts, f, station)
+    }
+
     /// The locals along the motion at every force-summation point, for
     /// [`Self::load_harmonics_kept`].
     fn locals_along(&self, trim: &Trim) -> LocalsAlong {
@@ -636,20 +649,22 @@ impl ForwardFlight {
         bases: Option<&KineticBases>,
         out: &mut [f64; FIELDS],
     ) {
-        let Some(moments) = mass_change(point) else {
+        let Some(moments) = self.mass_change(point) else {
             return;
         };
         let own;
         let bases = match bases {
             Some(b) => b,
             None => {
-                own = element::kinetic_basis_gradients(f, &self.station(point, pitch, pitch_rate));
+                own = self.kinetic_bases_at(point, f, &self.station(point, pitch, pitch_rate));
                 &own
             }
         };
-        for (basis, moment) in bases.iter().zip(moments.to_array()) {
-            for (o, gi) in out.iter_mut().zip(basis.iter()) {
-                *o += moment * gi;
+        for (part, part_moments) in bases.zip(&moments) {
+            for (basis, moment) in part.iter().zip(part_moments.to_array()) {
+                for (o, gi) in out.iter_mut().zip(basis.iter()) {
+                    *o += moment * gi;
+                }
             }
         }
         if let Body::Section(section, _) = &point.body {
@@ -687,7 +702,7 @@ impl ForwardFlight {
                 fields.fill_plain(data, &state);
                 let locals = self.locals_at(&t, point.x, shape.psi);
                 let station = self.station(point, locals[0], locals[1]);
-                b.push(element::kinetic_basis_gradients(&fields.f, &station));
+                b.push(self.kinetic_bases_at(point, &fields.f, &station));
                 f.push(fields.plain());
                 l.push((locals[0], locals[1]));
             }
@@ -843,12 +858,15 @@ impl ForwardFlight {
         let mut points: Vec<MeanCoefficients> = self
             .points
             .iter()
-            .map(|_| MeanCoefficients {
+            .map(|point| MeanCoefficients {
                 base: [[0.0; 6]; 10],
                 displacement: vec![[0.0; 6]; 10 * m],
                 rate: vec![[0.0; 6]; 6 * m],
                 foreshortening: vec![[0.0; 6]; m * m],
-                moments: [[0.0; 6]; 4],
+                moments: self
+                    .inertia(point)
+                    .map_or(KineticParts::whole(()), |k| k.map(|_| ()))
+                    .map(|_| [[0.0; 6]; 4]),
             })
             .collect();
         for at in loads {
@@ -902,19 +920,29 @@ impl ForwardFlight {
                 }
                 // The momenta per unit mass moment (the airloads do not depend on them).
                 let locals = self.locals_at(&t, point.x, at.psi);
-                let motion =
-                    element::section_motion(&f, &self.station(point, locals[0], locals[1]));
-                for (b, basis) in out.moments.iter_mut().enumerate() {
-                    let moments = MassMoments::from_array(std::array::from_fn(|k| {
-                        if k == b { 1.0 } else { 0.0 }
-                    }));
-                    let (lin, ang) = element::momentum(&motion, &moments);
-                    for (o, x) in basis.iter_mut().enumerate() {
-                        *x += point.weight
-                            * (0..3)
-                                .map(|q| w[o][6 + q] * lin[q] + w[o][9 + q] * ang[q])
-                                .sum::<f64>();
+                let station = self.station(point, locals[0], locals[1]);
+                let motion = element::section_motion(&f, &station);
+                let motions = KineticParts::of(&out.moments, &f, &station, motion);
+                let add_bases = |motion: &element::SectionMotion<f64>,
+                                 bases: &mut [[f64; 6]; 4]| {
+                    for (b, basis) in bases.iter_mut().enumerate() {
+                        let moments = MassMoments::from_array(std::array::from_fn(|k| {
+                            if k == b { 1.0 } else { 0.0 }
+                        }));
+                        let (lin, ang) = element::momentum(motion, &moments);
+                        for (o, x) in basis.iter_mut().enumerate() {
+                            *x += point.weight
+                                * (0..3)
+                                    .map(|q| w[o][6 + q] * lin[q] + w[o][9 + q] * ang[q])
+                                    .sum::<f64>();
+                        }
                     }
+                };
+                add_bases(&motions.whole, &mut out.moments.whole);
+                if let (Some(motion), Some(bases)) =
+                    (&motions.torsional, &mut out.moments.torsional)
+                {
+                    add_bases(motion, bases);
                 }
             }
         }
@@ -942,7 +970,7 @@ impl ForwardFlight {
             }
         };
         for (s, point) in tangent.points.iter().enumerate() {
-            let moments = mass_change(point);
+            let moments = self.mass_change(point);
             let Some(c) = plain[s] else {
                 // A point mass only the design adds: its momenta at its moments' change.
                 if let Some(change) = moments {
@@ -971,8 +999,10 @@ impl ForwardFlight {
                 }
             }
             if let Some(change) = moments {
-                for (basis, x) in k.moments.iter().zip(change.to_array()) {
-                    add(basis, x);
+                for (bases, change) in k.moments.zip(&change) {
+                    for (basis, x) in bases.iter().zip(change.to_array()) {
+                        add(basis, x);
+                    }
                 }
             }
         }
@@ -984,7 +1014,7 @@ impl ForwardFlight {
     fn added_point_mean(
         &self,
         point: &SpatialPoint<Dual64>,
-        moments: &MassMoments<f64>,
+        moments: &KineticParts<MassMoments<f64>>,
         nodal: &DMatrix<f64>,
         trim: &Trim,
         loads: &[BladeLoadsAt],
@@ -1006,8 +1036,9 @@ impl ForwardFlight {
             fields.fill(&data, &state, None);
             let locals = self.locals_at(&t, point.x, at.psi);
             let station = self.station(point, locals[0], locals[1]);
-            let (lin, ang) =
-                element::momentum(&element::section_motion(&fields.f, &station), moments);
+            let motion = element::section_motion(&fields.f, &station);
+            let motions = KineticParts::of(moments, &fields.f, &station, motion);
+            let (lin, ang) = element::momentum_of_parts(&motions, moments);
             let w = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
             for (o, x) in mean.iter_mut().enumerate() {
                 *x += point.weight
@@ -1228,12 +1259,15 @@ impl ForwardFlight {
             gdot[field::RATE0 + r] = x.eps2;
         }
         // The kinetic bases' gradients are the evaluations' first directional derivatives.
-        let mut bases = [nalgebra::SVector::<f64, { element::VARS }>::zeros(); 4];
-        for slot in element::KINETIC_VARIABLES {
-            for (b, x) in bases.iter_mut().zip(&momenta.bases) {
-                b[slot] = x.eps1[LANE[slot]];
+        let bases = momenta.bases.map(|part| {
+            let mut bases = [nalgebra::SVector::<f64, { element::VARS }>::zeros(); 4];
+            for slot in element::KINETIC_VARIABLES {
+                for (b, x) in bases.iter_mut().zip(part) {
+                    b[slot] = x.eps1[LANE[slot]];
+                }
             }
-        }
+            bases
+        });
         // The accelerations' share Q ∂E/∂y, with ∂E/∂y = w [(∂f/∂ṗ)ᵀ ∂Ġ/∂y − (Sṗ) ∂G_u̇/∂y
         // − (∂f/∂p)ᵀ ∂g/∂y]: Q taken into the field map's columns first, so ∂E/∂y itself
         // (m rows) is never formed.
@@ -1292,23 +1326,29 @@ impl ForwardFlight {
     ) -> Momenta<S> {
         let zero = [S::zero(); 3];
         let mut out = Momenta {
-            bases: [S::zero(); 4],
+            bases: KineticParts::whole([S::zero(); 4]),
             rates: [S::zero(); 6],
             linear: zero,
             angular: zero,
             linear_am: zero,
             angular_am: zero,
         };
-        let (moments, airfoil) = match &point.body {
-            Body::Section(s, a) => (s.mass_moments().map(lift), *a),
-            Body::Point(pm) => (pm.map(lift), None),
-            Body::Hinge(_) => return out,
+        let Some(inertia) = self.inertia(point) else {
+            return out;
+        };
+        let inertia = inertia.moments_map(lift);
+        let airfoil = match &point.body {
+            Body::Section(_, a) => *a,
+            _ => None,
         };
         let motion = element::section_motion(fields, station);
         let directions = element::rate_directions(fields, station);
-        out.bases = element::kinetic_bases(&motion);
-        out.rates = element::kinetic_rate_gradient(&motion, &directions, &moments);
-        (out.linear, out.angular) = element::momentum(&motion, &moments);
+        let motions = KineticParts::of(&inertia, fields, station, motion);
+        let part_directions =
+            element::rate_directions_of_parts(&inertia, fields, station, directions);
+        out.bases = motions.map(element::kinetic_bases);
+        out.rates = element::kinetic_rate_gradient_of_parts(&motions, &part_directions, &inertia);
+        (out.linear, out.angular) = element::momentum_of_parts(&motions, &inertia);
         if let (Some(a), true) = (&airfoil, air) {
             let am = aero::apparent_mass_rate_gradient(a, &motion, &directions);
             for (g, x) in out.rates.iter_mut().zip(am) {
@@ -1479,7 +1519,7 @@ impl ForwardFlight {
         let minus_force = force.map(|x| -x);
         fields.add_displacement_transpose(data, &minus_force, w, de);
         // A stiffness moves no momentum.
-        if mass_change(point).is_none_or(|m| m == m.map(|_| 0.0)) {
+        if self.mass_change(point).is_none_or(|m| m.is_zero()) {
             return;
         }
         let f: [Dual<f64>; FIELDS] =

@@ -29,7 +29,8 @@ use crate::modes::{self, ModeSet, ModesError};
 use crate::problem::{DesignVariable, InflowModel, Problem};
 use crate::quadrature::gauss_legendre;
 use crate::structure::element::{
-    self, DISPLACEMENT_ROWS, ElementModel, FIELDS, MassMoments, PITCH, PITCH_RATE, Station, field,
+    self, DISPLACEMENT_ROWS, ElementModel, FIELDS, KineticParts, MassMoments, PITCH, PITCH_RATE,
+    Station, field,
 };
 use crate::structure::{BladeStructure, Property};
 use crate::time_element::{TimeMesh, TimeShape};
@@ -55,8 +56,9 @@ const AIRLOAD_SLOTS: [usize; 4] = [field::U, field::V, field::W, field::PHI];
 /// motion, so they are differentiated together.
 #[derive(Debug, Clone, Copy)]
 pub struct KineticWithAir<T> {
-    /// Mass moments of the section or point mass.
-    pub moments: MassMoments<T>,
+    /// Mass moments of the section or point mass, by the part of the kinetic energy they
+    /// are in (the bending rotary inertia's option, [`element::KineticParts`]).
+    pub inertia: KineticParts<MassMoments<T>>,
     /// The airfoil, where the section is outboard of the cut-out.
     pub airfoil: Option<AeroSection>,
 }
@@ -69,10 +71,15 @@ impl<T: DualNum<Primitive = f64> + Copy> element::Density<T, 14> for KineticWith
         station: &Station<S>,
         lift: fn(T) -> S,
     ) -> S {
-        let motion = element::section_motion(f, station);
-        let mut t = element::kinetic_energy(&motion, &self.moments.map(lift));
+        let motions = KineticParts::of(
+            &self.inertia,
+            f,
+            station,
+            element::section_motion(f, station),
+        );
+        let mut t = element::kinetic_energy_of_parts(&motions, &self.inertia.moments_map(lift));
         if let Some(a) = &self.airfoil {
-            t += aero::apparent_mass_density(a, &motion);
+            t += aero::apparent_mass_density(a, &motions.whole);
         }
         t
     }
@@ -641,13 +648,12 @@ impl ForwardFlight {
     /// Sets up the forward-flight model of a problem: modes at the reference pitch,
     /// spatial points, time mesh.
     pub fn new(problem: &Problem) -> Result<Self, ResponseError> {
-        if let Some(option) = problem
-            .discretisation
-            .options_off()
-            .into_iter()
-            .find(|o| *o != "tension_torsion")
-        {
-            return Err(ResponseError::ModelOption { option });
+        // The stretched equilibrium is what the modal coordinates are measured from and
+        // what the foreshortening is taken about: the response has no other.
+        if !problem.discretisation.stretched_tension {
+            return Err(ResponseError::ModelOption {
+                option: "stretched_tension",
+            });
         }
         let reference = flight::reference_pitch(problem);
         let modal_structure = BladeStructure::from_problem(problem, reference);
@@ -917,7 +923,7 @@ impl ForwardFlight {
             let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
             let kinetic = KineticWithAir {
-                moments: kinetic.moments.map(Dual::from_re),
+                inertia: kinetic.inertia.moments_map(Dual::from_re),
                 airfoil: kinetic.airfoil,
             };
             element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
@@ -1435,28 +1441,46 @@ impl ForwardFlight {
         &self,
         point: &SpatialPoint<T>,
     ) -> (KineticWithAir<T>, Option<Elastic<T>>) {
+        let inertia = self
+            .inertia(point)
+            .unwrap_or_else(|| KineticParts::whole(MassMoments::point(T::zero(), T::zero())));
         match &point.body {
             Body::Section(section, airfoil) => (
                 KineticWithAir {
-                    moments: section.mass_moments(),
+                    inertia,
                     airfoil: *airfoil,
                 },
                 Some(Elastic::Beam(element::Strain(section.stiffness_moments()))),
             ),
-            Body::Point(moments) => (
+            Body::Point(_) => (
                 KineticWithAir {
-                    moments: *moments,
+                    inertia,
                     airfoil: None,
                 },
                 None,
             ),
             Body::Hinge(spring) => (
                 KineticWithAir {
-                    moments: MassMoments::point(T::zero(), T::zero()),
+                    inertia,
                     airfoil: None,
                 },
                 Some(Elastic::Hinge(*spring)),
             ),
+        }
+    }
+
+    /// The mass moments at a point by the part of the kinetic energy they are in: a
+    /// section's as the structure's modes take them ([`element::Section::inertia`], with
+    /// the bending rotary inertia or without it), a point mass's in the whole motion;
+    /// none at the massless hinge springs.
+    fn inertia<T: Real>(&self, point: &SpatialPoint<T>) -> Option<KineticParts<MassMoments<T>>> {
+        match &point.body {
+            Body::Section(section, _) => {
+                let rotary = self.elements[point.element].bending_rotary_inertia;
+                Some(section.inertia(rotary))
+            }
+            Body::Point(moments) => Some(KineticParts::whole(*moments)),
+            Body::Hinge(_) => None,
         }
     }
 
@@ -1608,13 +1632,13 @@ impl ForwardFlight {
         let motion = element::section_motion(fields, &station);
         let mut out = [S::zero(); LOAD_OUTPUTS];
         let mut generalised = [S::zero(); 4];
-        let moments = match &point.body {
-            Body::Section(section, _) => section.mass_moments(),
-            Body::Point(moments) => *moments,
-            // Massless and out of the air: the springs carry nothing to the hub.
-            Body::Hinge(_) => return (out, generalised),
+        // Massless and out of the air, the springs carry nothing to the hub.
+        let Some(inertia) = self.inertia(point) else {
+            return (out, generalised);
         };
-        let (lin, ang) = element::momentum(&motion, &moments.map(lift));
+        let motions = KineticParts::of(&inertia, fields, &station, motion);
+        let (lin, ang) = element::momentum_of_parts(&motions, &inertia.moments_map(lift));
+        let motion = motions.whole;
         out[6..9].copy_from_slice(&lin);
         out[9..12].copy_from_slice(&ang);
         if let Body::Section(_, Some(a)) = &point.body {

@@ -139,6 +139,34 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
         }
     }
 
+    /// The section's mass moments split between the parts of its kinetic energy
+    /// ([`KineticParts`]): all in the part that follows the whole section motion with the
+    /// bending rotary inertia, or without it the radii of gyration's parts (m k_m2²
+    /// chordwise, m k_m1² flapwise) in the [`TorsionalKinetic`] part. The c.g. offset's
+    /// part m e_g² of the chordwise moment is the c.g.'s own motion, not a rotary inertia,
+    /// and keeps the whole motion either way.
+    pub fn inertia(&self, bending_rotary_inertia: bool) -> KineticParts<MassMoments<T>> {
+        let full = self.mass_moments();
+        if bending_rotary_inertia {
+            return KineticParts::whole(full);
+        }
+        let rotary = MassMoments {
+            mass: T::zero(),
+            first: T::zero(),
+            chordwise: self.mass * self.k_m2 * self.k_m2,
+            flapwise: self.mass * self.k_m1 * self.k_m1,
+        };
+        let translation = MassMoments {
+            chordwise: full.chordwise - rotary.chordwise,
+            flapwise: T::zero(),
+            ..full
+        };
+        KineticParts {
+            whole: translation,
+            torsional: Some(rotary),
+        }
+    }
+
     /// The section's stiffness moments.
     pub fn stiffness_moments(&self) -> StiffnessMoments<T> {
         StiffnessMoments {
@@ -418,6 +446,184 @@ pub fn kinetic_basis_gradients(
         }
     }
     out
+}
+
+/// The fields that tilt the section with the bending: the slopes v′, w′ and their rates.
+pub const TILT_FIELDS: [usize; 4] = [field::V1, field::W1, field::RATE0 + 2, field::RATE0 + 4];
+
+/// The fields with the bending slopes and their rates ([`TILT_FIELDS`]) at zero: the
+/// section turned by the pitch and the elastic twist alone, as the kinetic energy without
+/// the bending rotary inertia sees it ([`TorsionalKinetic`]). Set to constants, so that
+/// in dual numbers their derivatives vanish as well: that energy does not depend on them.
+pub fn untilted<S: Kinematic>(f: &[S; FIELDS]) -> [S; FIELDS] {
+    let mut out = *f;
+    for slope in TILT_FIELDS {
+        out[slope] = S::zero();
+    }
+    out
+}
+
+/// A section's kinetic energy in its parts, each linear in mass moments of its own: the
+/// part that follows the section's whole motion, and without the bending rotary inertia
+/// (`discretisation.rotary_inertia` false, [`Section::inertia`]) the radii of gyration's
+/// part, which follows the section turned by the pitch and twist alone
+/// ([`TorsionalKinetic`]). `X` is what each part has: its mass moments, the motion it
+/// follows, or its energy's bases or momenta per unit moment. The structure's modes
+/// ([`ElementModel::moments`]) and the forward-flight response take the same parts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KineticParts<X> {
+    /// The part that follows the whole section motion.
+    pub whole: X,
+    /// The part that follows the untilted section ([`untilted`]), if any.
+    pub torsional: Option<X>,
+}
+
+impl<X> KineticParts<X> {
+    /// One part alone, following the whole motion (a point mass, or a section with its
+    /// bending rotary inertia).
+    pub fn whole(whole: X) -> Self {
+        KineticParts {
+            whole,
+            torsional: None,
+        }
+    }
+
+    /// Each part through `f`.
+    pub fn map<Y>(&self, f: impl Fn(&X) -> Y) -> KineticParts<Y> {
+        KineticParts {
+            whole: f(&self.whole),
+            torsional: self.torsional.as_ref().map(f),
+        }
+    }
+
+    /// The same parts with `whole`, and `torsional()` where this has that part.
+    pub fn like<Y>(&self, whole: Y, torsional: impl FnOnce() -> Y) -> KineticParts<Y> {
+        KineticParts {
+            whole,
+            torsional: self.torsional.as_ref().map(|_| torsional()),
+        }
+    }
+
+    /// The parts, the whole first.
+    pub fn iter(&self) -> impl Iterator<Item = &X> {
+        std::iter::once(&self.whole).chain(&self.torsional)
+    }
+
+    /// The parts side by side with another's of the same kind, the whole first.
+    pub fn zip<'a, Y>(
+        &'a self,
+        other: &'a KineticParts<Y>,
+    ) -> impl Iterator<Item = (&'a X, &'a Y)> {
+        self.iter().zip(other.iter())
+    }
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> KineticParts<MassMoments<T>> {
+    /// The moments in another number type.
+    pub fn moments_map<S>(&self, f: impl Fn(T) -> S + Copy) -> KineticParts<MassMoments<S>> {
+        self.map(|m| m.map(f))
+    }
+}
+
+impl KineticParts<MassMoments<f64>> {
+    /// Whether every moment is zero.
+    pub fn is_zero(&self) -> bool {
+        self.iter().all(|m| *m == m.map(|_| 0.0))
+    }
+}
+
+impl<S: Kinematic> KineticParts<SectionMotion<S>> {
+    /// The motions the parts of `inertia` follow, for the fields `f` at `station`, the
+    /// section's whole motion being `whole`.
+    pub fn of<X>(
+        inertia: &KineticParts<X>,
+        f: &[S; FIELDS],
+        station: &Station<S>,
+        whole: SectionMotion<S>,
+    ) -> Self {
+        inertia.like(whole, || section_motion(&untilted(f), station))
+    }
+}
+
+/// The kinetic energy per unit length of a section with its inertia in parts, the parts
+/// following `motions` ([`KineticParts::of`]).
+pub fn kinetic_energy_of_parts<S: DualNum<Primitive = f64> + Copy>(
+    motions: &KineticParts<SectionMotion<S>>,
+    inertia: &KineticParts<MassMoments<S>>,
+) -> S {
+    motions
+        .zip(inertia)
+        .map(|(m, k)| kinetic_energy(m, k))
+        .reduce(|a, b| a + b)
+        .expect("the whole part is always there")
+}
+
+/// The section momenta ([`momentum`]) of a section with its inertia in parts: each part's
+/// mass carries its own momentum, in the motion it follows. Without the bending rotary
+/// inertia the radii of gyration's part, whose axes the model holds to the undeformed
+/// blade axis, carries its angular momentum in that motion: the force summation then
+/// balances the momentum of the same bodies whose kinetic energy the response has.
+pub fn momentum_of_parts<S: Kinematic>(
+    motions: &KineticParts<SectionMotion<S>>,
+    inertia: &KineticParts<MassMoments<S>>,
+) -> (Vec3<S>, Vec3<S>) {
+    motions
+        .zip(inertia)
+        .map(|(m, k)| momentum(m, k))
+        .reduce(|(l, a), (dl, da)| (vector(|i| l[i] + dl[i]), vector(|i| a[i] + da[i])))
+        .expect("the whole part is always there")
+}
+
+/// The rates' directions ([`rate_directions`]) each part of `inertia` sees: the untilted
+/// section's, with none along the slopes' rates, which it does not depend on.
+pub fn rate_directions_of_parts<S: Kinematic, X>(
+    inertia: &KineticParts<X>,
+    f: &[S; FIELDS],
+    station: &Station<S>,
+    whole: [[Vec3<S>; 3]; 6],
+) -> KineticParts<[[Vec3<S>; 3]; 6]> {
+    inertia.like(whole, || {
+        let mut directions = rate_directions(&untilted(f), station);
+        let zero = [S::zero(); 3];
+        for slope_rate in [2, 4] {
+            directions[slope_rate] = [zero; 3];
+        }
+        directions
+    })
+}
+
+/// The kinetic energy's gradient in the six rates ([`kinetic_rate_gradient`]) of a section
+/// with its inertia in parts.
+pub fn kinetic_rate_gradient_of_parts<S: Kinematic>(
+    motions: &KineticParts<SectionMotion<S>>,
+    directions: &KineticParts<[[Vec3<S>; 3]; 6]>,
+    inertia: &KineticParts<MassMoments<S>>,
+) -> [S; 6] {
+    motions
+        .zip(directions)
+        .zip(inertia.iter())
+        .map(|((m, d), k)| kinetic_rate_gradient(m, d, k))
+        .reduce(|a, b| per_rate(|r| a[r] + b[r]))
+        .expect("the whole part is always there")
+}
+
+/// The gradients of the [`kinetic_bases`] of each part of `inertia` in the [`VARS`]
+/// variables ([`kinetic_basis_gradients`]); the torsional part's are zero along the
+/// slopes it does not see.
+pub fn kinetic_basis_gradients_of_parts<X>(
+    inertia: &KineticParts<X>,
+    f: &[f64; FIELDS],
+    station: &Station<f64>,
+) -> KineticParts<[SVector<f64, VARS>; 4]> {
+    inertia.like(kinetic_basis_gradients(f, station), || {
+        let mut bases = kinetic_basis_gradients(&untilted(f), station);
+        for basis in &mut bases {
+            for slope in TILT_FIELDS {
+                basis[slope] = 0.0;
+            }
+        }
+        bases
+    })
 }
 
 /// The section's rates' directions: for each rate variable ḟ_r (u̇, v̇, v̇′, ẇ, ẇ′, φ̇, in
@@ -801,12 +1007,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Density<T, 14> for TorsionalKinetic<T> 
         station: &Station<S>,
         lift: fn(T) -> S,
     ) -> S {
-        use field::*;
-        let mut untilted = *f;
-        for slope in [V1, W1, RATE0 + 2, RATE0 + 4] {
-            untilted[slope] = S::zero();
-        }
-        kinetic_density(&untilted, &self.0.map(lift), station)
+        kinetic_density(&untilted(f), &self.0.map(lift), station)
     }
 }
 
@@ -1215,31 +1416,12 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
     /// What the element's Lagrangian is linear in, every part present.
     pub fn moments(&self) -> ElementMoments<T> {
         let pm = self.point_mass;
-        let full = self.section.mass_moments();
-        let (section, torsional) = if self.bending_rotary_inertia {
-            (full, None)
-        } else {
-            // The c.g. offset's part e_g² of the chordwise moment is the c.g.'s own motion,
-            // not a rotary inertia, and keeps the full kinematics.
-            let s = &self.section;
-            let rotary = MassMoments {
-                mass: T::zero(),
-                first: T::zero(),
-                chordwise: s.mass * s.k_m2 * s.k_m2,
-                flapwise: s.mass * s.k_m1 * s.k_m1,
-            };
-            let translation = MassMoments {
-                chordwise: full.chordwise - rotary.chordwise,
-                flapwise: T::zero(),
-                ..full
-            };
-            (translation, Some(rotary))
-        };
+        let inertia = self.section.inertia(self.bending_rotary_inertia);
         ElementMoments {
-            section: Some(section),
+            section: Some(inertia.whole),
             stiffness: Some(self.section.stiffness_moments()),
             point: Some(MassMoments::point(pm.mass, pm.offset)),
-            torsional,
+            torsional: inertia.torsional,
         }
     }
 
