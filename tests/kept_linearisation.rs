@@ -26,20 +26,37 @@ fn flat(h: &LoadHarmonics<f64>) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn kept_linearisations_equal_the_dual_passes() {
-    let p = Problem::from_json(
+fn baseline() -> Problem {
+    Problem::from_json(
         include_str!("../problems/lim-chopra-baseline.json"),
         "problems/lim-chopra-baseline.json",
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn kept_linearisations_equal_the_dual_passes() {
+    assert_kept_equal_dual(&baseline());
+}
+
+/// Without the bending rotary inertia the kinetic energy has a second part, with its own
+/// mass moments and kinetic bases, which the kept linearisations carry apart: they still
+/// equal the dual passes through the response's densities.
+#[test]
+fn kept_linearisations_equal_the_dual_passes_without_bending_rotary_inertia() {
+    let mut p = baseline();
+    p.discretisation.rotary_inertia = false;
+    assert_kept_equal_dual(&p);
+}
+
+fn assert_kept_equal_dual(p: &Problem) {
     let variables = p.design_variables();
     assert_eq!(variables.len(), 30);
     let settings = NewtonSettings {
         max_iterations: 40,
         tolerance: 1e-12,
     };
-    let a = Analysis::run(&p, &settings).unwrap();
+    let a = Analysis::run(p, &settings).unwrap();
     let (model, s) = (&a.model, &a.solution);
     let solves = sensitivity::direct_solves(&a, &variables).unwrap();
     let bases = model.weak_form_linearisation(s);

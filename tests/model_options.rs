@@ -1,6 +1,7 @@
 //! The model options of `discretisation` (rotary_inertia, tension_torsion,
 //! stretched_tension): what each term does to the baseline's frequencies, that the
-//! defaults are today's model, and that the forward-flight commands take or refuse them.
+//! defaults are today's model, and that the forward-flight commands take them (the
+//! stretched tension alone is refused there).
 //!
 //! The sizes in (b) are those an independent BModes-style rotating-beam code found for
 //! each term (issue 15), quoted there to two significant digits; the tolerance of each is
@@ -200,24 +201,29 @@ fn the_defaults_are_the_full_model_of_today() {
     assert!(off.contains("\"tension_torsion\": false"), "{off}");
 }
 
-/// (d) Without tension–torsion (a section property, so in every code path) the rotor
-/// trims, and the exact design derivatives still agree with central differences; the
-/// two terms the forward-flight response keeps are refused there with the field named
-/// and exit code 2, and taken by `modes`.
+/// (d) Without tension–torsion (a section property, so in every code path) and without
+/// the bending rotary inertia (a split of the kinetic energy that the response takes as
+/// the modes do) the rotor trims, and the exact design derivatives still agree with
+/// central differences (tests/sensitivity.rs holds the rotary inertia's to more digits);
+/// the stretched tension, which the forward-flight response keeps, is refused there with
+/// the field named and exit code 2, and taken by `modes`.
 #[test]
-fn forward_flight_takes_tension_torsion_off_and_refuses_the_others() {
-    let file = write(&without(&["tension_torsion"]), "no-tension-torsion.json");
-    let out = rotoropt(&["analyze", "--json", file.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+fn forward_flight_takes_tension_torsion_and_rotary_inertia_off_and_refuses_the_other() {
+    for option in ["tension_torsion", "rotary_inertia"] {
+        let file = write(&without(&[option]), &format!("no-{option}.json"));
+        let out = rotoropt(&["analyze", "--json", file.to_str().unwrap()]);
+        assert!(
+            out.status.success(),
+            "{option}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 
     let mut design: serde_json::Value =
         serde_json::from_str(include_str!("../problems/lim-chopra-optimization.json")).unwrap();
     design.as_object_mut().unwrap().remove("$schema");
     design["discretisation"]["tension_torsion"] = false.into();
+    design["discretisation"]["rotary_inertia"] = false.into();
     // The non-structural mass moves every frequency, the axial ones too: with the
     // stiffnesses alone their gradients are zero and the relative check has no scale.
     design["design_variables"] = serde_json::json!([
@@ -226,7 +232,7 @@ fn forward_flight_takes_tension_torsion_off_and_refuses_the_others() {
         {"kind": "ei_lag", "lower": 0.01876, "upper": 0.03484}
     ]);
     let design = Problem::from_json(&design.to_string(), "design.json").unwrap();
-    let file = write(&design, "design-no-tension-torsion.json");
+    let file = write(&design, "design-paper-like.json");
     let out = rotoropt(&["sensitivity", "--check", file.to_str().unwrap()]);
     assert!(
         out.status.success(),
@@ -235,18 +241,17 @@ fn forward_flight_takes_tension_torsion_off_and_refuses_the_others() {
         String::from_utf8_lossy(&out.stderr)
     );
 
-    for option in ["rotary_inertia", "stretched_tension"] {
-        let file = write(&without(&[option]), &format!("no-{option}.json"));
-        let path = file.to_str().unwrap();
-        for command in ["analyze", "stability", "sensitivity"] {
-            let out = rotoropt(&[command, path]);
-            let stderr = String::from_utf8_lossy(&out.stderr);
-            assert_eq!(out.status.code(), Some(2), "{command} {option}: {stderr}");
-            assert!(
-                stderr.contains(&format!("discretisation.{option} = false")),
-                "{command}: {stderr}"
-            );
-        }
-        assert!(rotoropt(&["modes", path]).status.success());
+    let option = "stretched_tension";
+    let file = write(&without(&[option]), &format!("no-{option}.json"));
+    let path = file.to_str().unwrap();
+    for command in ["analyze", "stability", "sensitivity"] {
+        let out = rotoropt(&[command, path]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{command} {option}: {stderr}");
+        assert!(
+            stderr.contains(&format!("discretisation.{option} = false")),
+            "{command}: {stderr}"
+        );
     }
+    assert!(rotoropt(&["modes", path]).status.success());
 }

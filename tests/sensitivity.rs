@@ -47,9 +47,13 @@ fn tight() -> NewtonSettings {
 /// each output's largest gradient component.
 #[test]
 fn direct_and_adjoint_agree() {
-    let p = midspan_problem();
-    let direct = sensitivity::analytic(&p, Method::Direct, &tight()).unwrap();
-    let adjoint = sensitivity::analytic(&p, Method::Adjoint, &tight()).unwrap();
+    assert_direct_matches_adjoint(&midspan_problem());
+}
+
+/// [`direct_and_adjoint_agree`] for the problem `p`.
+fn assert_direct_matches_adjoint(p: &Problem) {
+    let direct = sensitivity::analytic(p, Method::Direct, &tight()).unwrap();
+    let adjoint = sensitivity::analytic(p, Method::Adjoint, &tight()).unwrap();
     for (name, d) in &direct.outputs {
         let a = &adjoint.outputs[name];
         let scale = d.gradient.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
@@ -72,10 +76,29 @@ fn direct_and_adjoint_agree() {
 /// differences themselves cannot go beneath (see `noise`).
 #[test]
 fn analytic_derivatives_match_central_differences() {
-    let p = midspan_problem();
+    assert_central_differences(&midspan_problem());
+}
+
+/// As above with the bending rotary inertia left out (`discretisation.rotary_inertia`
+/// false, the paper-like model's option): the response, its force summation and both
+/// derivative paths take the split kinetic energy, and the derivatives of every output,
+/// the 4P hub loads among them, still agree with central differences of the whole trimmed
+/// analysis to the same digits. (Direct against adjoint follows, as above.)
+#[test]
+fn without_bending_rotary_inertia_derivatives_match_central_differences() {
+    let mut p = midspan_problem();
+    p.discretisation.rotary_inertia = false;
+    assert_central_differences(&p);
+    assert_direct_matches_adjoint(&p);
+}
+
+/// The analytic derivatives of every output of `p` against central differences at 1e-4
+/// of each variable's range (the tolerances of
+/// [`analytic_derivatives_match_central_differences`]).
+fn assert_central_differences(p: &Problem) {
     let variables = p.design_variables();
-    let analytic = sensitivity::analytic(&p, Method::Direct, &tight()).unwrap();
-    let fd = sensitivity::finite_difference(&p, 1e-4, &tight(), &mut |_, _| {}).unwrap();
+    let analytic = sensitivity::analytic(p, Method::Direct, &tight()).unwrap();
+    let fd = sensitivity::finite_difference(p, 1e-4, &tight(), &mut |_, _| {}).unwrap();
     for (name, a) in &analytic.outputs {
         let f = fd
             .outputs

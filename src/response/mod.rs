@@ -2452,6 +2452,99 @@ mod tests {
         (worst(|x| x.re), worst(|x| x.eps))
     }
 
+    /// The forward-flight response's inertia is the structure's modes' with either
+    /// setting of `discretisation.rotary_inertia`: with the air taken away, the equations
+    /// of motion linearised at rest at the stretched equilibrium and the reference pitch
+    /// (in hover, the cyclic at zero) have the kept modes' frequencies once their
+    /// gyroscopic (velocity) block, which the modes' eigenproblem has no counterpart of, is
+    /// set aside. The two share no code for this: the modes come from the element
+    /// matrices' eigenproblem, the linearisation from dual-number passes through the
+    /// response's densities in modal coordinates, with its own foreshortening kinematics.
+    /// Without the bending rotary inertia they agree to 1e-8 (observed 3e-10: the modes'
+    /// eigensolver and the dual passes' round-off), gyroscopic block or not (nothing
+    /// couples at rest: the axial modes are left out here). Taking the bending rotary
+    /// inertia out lowers lag 2 by 1.0% and lag 3 by 2.4% (tests/model_options.rs): a
+    /// response that kept the full section inertia while the modes left it out would miss
+    /// them by that much, a million times the tolerance.
+    ///
+    /// With the bending rotary inertia the first lag and flap modes differ by up to 2.5e-5
+    /// (observed; the other modes by 1e-6 and less), a difference between the modes'
+    /// eigenproblem and the response's linearisation in the slope terms of the rotary
+    /// inertia that the default model has always had and that this test does not chase;
+    /// held to 5e-5. Its gyroscopic block then moves the frequencies by up to 2.4e-4
+    /// (torsion 1: the rotary inertia couples the bending slopes' rates with the twist
+    /// rate), held to 3e-4.
+    #[test]
+    fn at_rest_in_vacuum_the_response_has_the_modes_frequencies() {
+        let frequencies = |a: &DMatrix<f64>| {
+            let mut out: Vec<f64> = a
+                .complex_eigenvalues()
+                .iter()
+                .filter(|l| l.im > 0.0)
+                .map(|l| l.im)
+                .collect();
+            out.sort_by(f64::total_cmp);
+            out
+        };
+        for rotary_inertia in [true, false] {
+            let mut problem = Problem::from_json(
+                include_str!("../../problems/lim-chopra-baseline.json"),
+                "problems/lim-chopra-baseline.json",
+            )
+            .unwrap();
+            problem.flight.advance_ratio = 0.0;
+            problem.discretisation.rotary_inertia = rotary_inertia;
+            (
+                problem.discretisation.modes.flap,
+                problem.discretisation.modes.lag,
+            ) = (3, 3);
+            problem.discretisation.modes.axial = 0;
+            let mut model = ForwardFlight::new(&problem).unwrap();
+            for point in &mut model.points {
+                if let Body::Section(_, airfoil) = &mut point.body {
+                    *airfoil = None;
+                }
+            }
+            let m = model.modes_kept();
+            let mut trim = flight::rigid_trim(&model.flight);
+            (trim.theta_75, trim.theta_1c, trim.theta_1s) =
+                (flight::reference_pitch(&problem), 0.0, 0.0);
+            let at_rest = DMatrix::zeros(model.mesh.nodes(), m);
+            let a = model.linearised(&at_rest, &trim, 0.0);
+            let mut undamped = a.clone();
+            undamped.view_mut((m, m), (m, m)).fill(0.0);
+            let mut modes: Vec<(f64, String)> = model
+                .modes
+                .kept
+                .iter()
+                .map(|&k| {
+                    let mode = &model.modes.all[k];
+                    let name = format!("{:?} {}", mode.kind, mode.kind_index);
+                    (mode.frequency_per_rev, name)
+                })
+                .collect();
+            modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (ours, gyroscopic) = (frequencies(&undamped), frequencies(&a));
+            assert_eq!(ours.len(), modes.len(), "rotary inertia {rotary_inertia}");
+            for ((got, with_gyroscopic), (expected, name)) in
+                ours.iter().zip(&gyroscopic).zip(&modes)
+            {
+                let agree = if rotary_inertia { 5e-5 } else { 1e-8 };
+                assert!(
+                    (got / expected - 1.0).abs() <= agree,
+                    "rotary inertia {rotary_inertia}, {name}: {got} /rev against the modes' \
+                     {expected}"
+                );
+                let moved = (with_gyroscopic / got - 1.0).abs();
+                let most = if rotary_inertia { 3e-4 } else { 1e-8 };
+                assert!(
+                    moved <= most,
+                    "rotary inertia {rotary_inertia}, {name}: the gyroscopic block moves it by {moved:e}"
+                );
+            }
+        }
+    }
+
     /// The design tangents' points (the plain points' values, derivative parts projected
     /// in plain numbers) against the generic point builder run in dual numbers on the
     /// tangent's basis and equilibrium, the path they replace. A blade with precone
