@@ -180,6 +180,9 @@ pub struct Results {
     pub derivatives: [Sensitivities; 2],
     /// Trends of Fig. 7 under modelling variants.
     pub robustness: Vec<Robustness>,
+    /// The stiffness trends with the paper-like model: at the baseline, then with the
+    /// added mass of Figs. 8 and 9.
+    pub paper_like_trends: Vec<PaperLikeTrends>,
     /// What drives the 4P hub loads and their stiffness trends: at the baseline, then
     /// with the added mass of Figs. 8 and 9.
     pub trend_breakdowns: Vec<TrendBreakdown>,
@@ -350,8 +353,11 @@ pub fn run(
         },
     );
     let optimisation = optimisation?;
-    let (timing, cases, (baseline, frequencies, midspan, derivatives, robustness, breakdowns)) =
-        rest?;
+    let (
+        timing,
+        cases,
+        (baseline, frequencies, midspan, derivatives, (robustness, paper_like_trends), breakdowns),
+    ) = rest?;
     let mut sweeps = plan.split(cases, FLOQUET_STEPS).into_iter();
     let mut baseline_case = sweeps
         .next()
@@ -385,6 +391,7 @@ pub fn run(
         stiffness,
         derivatives,
         robustness,
+        paper_like_trends,
         trend_breakdowns: breakdowns,
         optimisation,
     })
@@ -395,12 +402,12 @@ type Derivatives = (
     Vec<FrequencyRow>,
     Midspan,
     [Sensitivities; 2],
-    Vec<Robustness>,
+    (Vec<Robustness>, Vec<PaperLikeTrends>),
     Vec<TrendBreakdown>,
 );
 
 /// The baseline analysis, the frequencies, Figs. 2, 3, 8 and 9 and the robustness of the
-/// stiffness trends.
+/// stiffness trends, with the paper-like model's.
 fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivatives, ReproduceError> {
     // Each study ticks the bar as it finishes.
     fn tick<T>(bar: &ProgressBar, r: T) -> T {
@@ -420,7 +427,11 @@ fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivative
                 || {
                     rayon::join(
                         || tick(bar, figs_8_9(problem)),
-                        || tick(bar, robustness(problem)),
+                        || {
+                            let (variants, like) =
+                                rayon::join(|| robustness(problem), || paper_like_trends(problem));
+                            tick(bar, variants.and_then(|v| Ok((v, like?))))
+                        },
                     )
                 },
             )
@@ -485,6 +496,38 @@ fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceE
         .collect()
 }
 
+/// The paper-like model of a design: the bending rotary inertia and the tension–torsion
+/// stiffness left out ([`PAPER_LIKE`]).
+pub fn paper_like(problem: &Problem) -> Problem {
+    let mut p = problem.clone();
+    p.discretisation.rotary_inertia = false;
+    p.discretisation.tension_torsion = false;
+    p
+}
+
+/// The uniform-stiffness factors at which the Fig. 7 rows read the 4P vertical shear: EI
+/// lag × 0.95 (the slight reduction), EI flap × 0.9 and × 1.1.
+pub const TREND_FACTORS: [(DesignKind, f64); 3] = [
+    (DesignKind::EiLag, 0.95),
+    (DesignKind::EiFlap, 0.9),
+    (DesignKind::EiFlap, 1.1),
+];
+
+/// The stiffness trends of the 4P vertical shear with the paper-like model ([`paper_like`]),
+/// for the rows of Fig. 7 and the conclusions that the full model marks FINDING.
+#[derive(Debug, Clone, Serialize)]
+pub struct PaperLikeTrends {
+    /// Which design ("baseline", "with the added mass").
+    pub configuration: String,
+    /// Output → (d ln O/d ln EI_flap, d ln O/d ln EI_lag) for uniform factors, from the
+    /// exact derivatives, as [`Robustness::slopes`].
+    pub slopes: BTreeMap<String, (f64, f64)>,
+    /// F_z 4P at the design.
+    pub fz_4p: f64,
+    /// F_z 4P at each of [`TREND_FACTORS`] (the baseline only; empty otherwise).
+    pub fz_4p_at: Vec<(DesignKind, f64, f64)>,
+}
+
 /// The suffix of a [`FrequencyRow`]'s label computed with the paper-like model: the
 /// bending rotary inertia and the tension–torsion stiffness left out
 /// (`discretisation.rotary_inertia` and `tension_torsion` false), as BModes-style
@@ -497,11 +540,7 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
         }
-        if paper_like {
-            p.discretisation.rotary_inertia = false;
-            p.discretisation.tension_torsion = false;
-        }
-        p
+        if paper_like { self::paper_like(&p) } else { p }
     };
     let mut designs = Vec::new();
     for paper_like in [false, true] {
@@ -657,40 +696,98 @@ fn robustness(problem: &Problem) -> Result<Vec<Robustness>, ReproduceError> {
             p.blade.elements.iter_mut().for_each(|e| e.ea *= 10.0)
         }),
     ];
+    variants
+        .par_iter()
+        .map(|(label, change)| {
+            let mut p = problem.clone();
+            change(&mut p);
+            let (slopes, _) = stiffness_slopes(&p, &format!("stiffness trends with {label}"))?;
+            Ok(Robustness {
+                label: label.to_string(),
+                slopes,
+            })
+        })
+        .collect()
+}
+
+/// The uniform-stiffness trends d ln O/d ln EI_flap and d ln O/d ln EI_lag of the
+/// [`ROBUSTNESS_OUTPUTS`] of a design, from the exact derivatives with respect to its EI
+/// flap and EI lag variables, and the outputs' values.
+fn stiffness_slopes(
+    problem: &Problem,
+    what: &str,
+) -> Result<(BTreeMap<String, (f64, f64)>, BTreeMap<String, f64>), ReproduceError> {
     let variables: Vec<DesignVariable> = problem
         .design_variables()
         .into_iter()
         .filter(|v| matches!(v.kind, DesignKind::EiFlap | DesignKind::EiLag))
         .collect();
-    variants
+    let p = with_variables(problem, &variables);
+    let s = sensitivity::analytic(&p, Method::Direct, &newton()).map_err(|e| failed(what, e))?;
+    let slopes = ROBUSTNESS_OUTPUTS
+        .iter()
+        .map(|&name| {
+            let g = &s.outputs[name];
+            let slope = |kind: DesignKind| {
+                variables
+                    .iter()
+                    .zip(&g.gradient)
+                    .filter(|(v, _)| v.kind == kind)
+                    .map(|(v, d)| d * v.kind.value(&p.blade.elements[v.element]))
+                    .sum::<f64>()
+                    / g.value
+            };
+            (
+                name.to_string(),
+                (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)),
+            )
+        })
+        .collect();
+    let values = s
+        .outputs
+        .iter()
+        .map(|(k, o)| (k.clone(), o.value))
+        .collect();
+    Ok((slopes, values))
+}
+
+/// [`PaperLikeTrends`] of the baseline and of the design with the added mass: two
+/// sensitivity analyses (each one trimmed analysis and a solve per EI variable) and three
+/// trimmed analyses at the [`TREND_FACTORS`].
+fn paper_like_trends(problem: &Problem) -> Result<Vec<PaperLikeTrends>, ReproduceError> {
+    let designs = [
+        ("baseline", paper_like(problem)),
+        ("with the added mass", paper_like(&with_added_mass(problem))),
+    ];
+    designs
         .par_iter()
-        .map(|(label, change)| {
-            let mut p = with_variables(problem, &variables);
-            change(&mut p);
-            let s = sensitivity::analytic(&p, Method::Direct, &newton())
-                .map_err(|e| failed(&format!("stiffness trends with {label}"), e))?;
-            let slopes = ROBUSTNESS_OUTPUTS
-                .iter()
-                .map(|&name| {
-                    let g = &s.outputs[name];
-                    let slope = |kind: DesignKind| {
-                        variables
-                            .iter()
-                            .zip(&g.gradient)
-                            .filter(|(v, _)| v.kind == kind)
-                            .map(|(v, d)| d * v.kind.value(&p.blade.elements[v.element]))
-                            .sum::<f64>()
-                            / g.value
-                    };
-                    (
-                        name.to_string(),
-                        (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)),
-                    )
-                })
-                .collect();
-            Ok(Robustness {
-                label: label.to_string(),
+        .map(|(configuration, p)| {
+            let what = format!("the paper-like model's stiffness trends ({configuration})");
+            let (slopes, at) = rayon::join(
+                || stiffness_slopes(p, &what),
+                || -> Result<Vec<(DesignKind, f64, f64)>, ReproduceError> {
+                    if *configuration != "baseline" {
+                        return Ok(Vec::new());
+                    }
+                    TREND_FACTORS
+                        .par_iter()
+                        .map(|&(kind, factor)| {
+                            let mut q = p.clone();
+                            for e in &mut q.blade.elements {
+                                *kind.value_mut(e) *= factor;
+                            }
+                            let a = Analysis::run(&q, &newton()).map_err(|e| failed(&what, e))?;
+                            Ok((kind, factor, output_values(&a)["fz_4p"]))
+                        })
+                        .collect()
+                },
+            );
+            let (slopes, values) = slopes?;
+            Ok(PaperLikeTrends {
+                configuration: configuration.to_string(),
+                fz_4p: values["fz_4p"],
                 slopes,
+                fz_4p_at: at?,
             })
         })
         .collect()

@@ -407,6 +407,7 @@ fn tables(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
         csv += "\n";
     }
     w.text("stiffness_trends.csv", &csv)?;
+    w.json("paper_like_trends.json", &r.paper_like_trends)?;
     w.json("trend_breakdowns.json", &r.trend_breakdowns)
 }
 

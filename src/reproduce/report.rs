@@ -127,10 +127,26 @@ fn robustness_table(r: &Results) -> String {
         t += "---|---|";
     }
     t += "\n";
-    for v in &r.robustness {
-        t += &format!("| {} |", cell(&v.label));
+    let like = r
+        .paper_like_trends
+        .iter()
+        .find(|t| t.configuration == "baseline")
+        .map(|t| {
+            (
+                "the paper-like model (no bending rotary inertia, no tension–torsion stiffness; \
+                 its own rows above, paper_like_trends.json)",
+                &t.slopes,
+            )
+        });
+    let rows = r
+        .robustness
+        .iter()
+        .map(|v| (v.label.as_str(), &v.slopes))
+        .chain(like);
+    for (label, slopes) in rows {
+        t += &format!("| {} |", cell(label));
         for o in ROBUSTNESS_OUTPUTS {
-            let (flap, lag) = v.slopes[o];
+            let (flap, lag) = slopes[o];
             t += &format!(" {flap:+.3} | {lag:+.3} |");
         }
         t += "\n";

@@ -5,7 +5,8 @@
 use serde::Serialize;
 
 use super::compute::{
-    BELOW_RESONANCE, FIG89_NSM_ELEMENT, PAPER_LIKE, Results, TREND_STEP, TrendBreakdown,
+    BELOW_RESONANCE, FIG89_NSM_ELEMENT, PAPER_LIKE, PaperLikeTrends, Results, TREND_STEP,
+    TrendBreakdown,
 };
 use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
 use crate::problem::DesignKind;
@@ -1041,6 +1042,40 @@ fn explained(r: &Results, configuration: &str, lag: bool) -> String {
     })
 }
 
+/// The paper-like model's stiffness trends of a configuration.
+fn paper_like<'a>(r: &'a Results, configuration: &str) -> Option<&'a PaperLikeTrends> {
+    r.paper_like_trends
+        .iter()
+        .find(|t| t.configuration == configuration)
+}
+
+/// The paper-like model's F_z 4P at a uniform factor on a stiffness, % from its design's.
+fn paper_like_change(t: &PaperLikeTrends, kind: DesignKind, factor: f64) -> f64 {
+    t.fz_4p_at
+        .iter()
+        .find(|(k, f, _)| *k == kind && *f == factor)
+        .map_or(f64::NAN, |(_, _, fz)| change(t.fz_4p, *fz))
+}
+
+/// What the `why` of a paper-like row starts with: which model, and whether it changes
+/// the full model's verdict (`full`) to its own (`like`).
+fn paper_like_why(full: Verdict, like: Verdict) -> String {
+    format!(
+        "the paper-like model (discretisation.rotary_inertia and tension_torsion false: no \
+         bending rotary inertia, no tension–torsion stiffness), by the rule of the full \
+         model's row above; {}",
+        if full == like {
+            format!("it keeps that row's verdict ({})", full.text())
+        } else {
+            format!(
+                "it changes that row's verdict, {} → {}",
+                full.text(),
+                like.text()
+            )
+        }
+    )
+}
+
 fn fig7(r: &Results, out: &mut Vec<Statement>) {
     let section = "Fig. 7";
     let base = &r.baseline_case.outputs;
@@ -1130,17 +1165,20 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
     let (robust_lag, lag_range) = robust(r, "fz_4p", true);
     let slope_lag = r.robustness[0].slopes["fz_4p"].1;
     let slight = change(f0, value(lag, 0.95, "fz_4p"));
+    let slight_text = "A slight reduction of the lag bending stiffness from the baseline value \
+                       reduces the vertical hub shear";
+    let lag_verdict = trend_verdict(slight < 0.0, robust_lag);
     push(
         out,
         section,
-        "A slight reduction of the lag bending stiffness from the baseline value reduces the \
-         vertical hub shear",
+        slight_text,
         "reduces",
         format!(
-            "EI_z × 0.95: F_z 4P {slight:+.1}%; exact d ln F_z/d ln EI_z = {slope_lag:+.2} (so \
-             softening raises it)"
+            "full model: EI_z × 0.95: F_z 4P {slight:+.1}%; exact d ln F_z/d ln EI_z = \
+             {slope_lag:+.2} (so softening {} it)",
+            if slope_lag < 0.0 { "raises" } else { "lowers" }
         ),
-        trend_verdict(slight < 0.0, robust_lag),
+        lag_verdict,
         (if slight < 0.0 {
             format!("as the paper; {lag_range}")
         } else if robust_lag {
@@ -1156,6 +1194,26 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
             format!("the sign depends on the model: {lag_range}.")
         }) + &explained(r, "baseline", true),
     );
+    if let Some(t) = paper_like(r, "baseline") {
+        let like_slight = paper_like_change(t, DesignKind::EiLag, 0.95);
+        let like_slope = t.slopes["fz_4p"].1;
+        let like = trend_verdict(
+            like_slight < 0.0,
+            robust_lag && like_slope.signum() == slope_lag.signum(),
+        );
+        push(
+            out,
+            section,
+            slight_text,
+            "reduces",
+            format!(
+                "paper-like model: EI_z × 0.95: F_z 4P {like_slight:+.1}%; exact d ln F_z/d ln \
+                 EI_z = {like_slope:+.2} (full model {slope_lag:+.2})"
+            ),
+            like,
+            paper_like_why(lag_verdict, like) + ".",
+        );
+    }
     let peak = lag
         .cases
         .iter()
@@ -1198,20 +1256,29 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         change(f0, value(flap, 0.9, "fz_4p")),
         change(f0, value(flap, 1.1, "fz_4p")),
     );
+    let flap_text = "The softening of the flap bending stiffness somewhat reduces the vertical \
+                     hub shear, whereas the stiffening increases it";
+    let flap_verdict = |soft: f64, stiff: f64, robust: bool| {
+        if (soft < 0.0) != (stiff > 0.0) {
+            Verdict::Partly
+        } else {
+            trend_verdict(soft < 0.0 && stiff > 0.0, robust)
+        }
+    };
     let agrees = soft < 0.0 && stiff > 0.0;
     let partly = (soft < 0.0) != (stiff > 0.0);
+    let full_flap = flap_verdict(soft, stiff, robust_flap);
+    let slope_flap = r.robustness[0].slopes["fz_4p"].0;
     push(
         out,
         section,
-        "The softening of the flap bending stiffness somewhat reduces the vertical hub shear, \
-         whereas the stiffening increases it",
+        flap_text,
         "softer: lower",
-        format!("EI_y × 0.9: {soft:+.1}%, × 1.1: {stiff:+.1}%"),
-        if partly {
-            Verdict::Partly
-        } else {
-            trend_verdict(agrees, robust_flap)
-        },
+        format!(
+            "full model: EI_y × 0.9: {soft:+.1}%, × 1.1: {stiff:+.1}%; exact d ln F_z/d ln \
+             EI_y = {slope_flap:+.2}"
+        ),
+        full_flap,
         (if agrees || partly {
             format!("{flap_range}.")
         } else if robust_flap {
@@ -1224,6 +1291,27 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
             format!("the sign depends on the model: {flap_range}.")
         }) + &explained(r, "baseline", false),
     );
+    if let Some(t) = paper_like(r, "baseline") {
+        let (like_soft, like_stiff) = (
+            paper_like_change(t, DesignKind::EiFlap, 0.9),
+            paper_like_change(t, DesignKind::EiFlap, 1.1),
+        );
+        let like_slope = t.slopes["fz_4p"].0;
+        let robust = robust_flap && like_slope.signum() == slope_flap.signum();
+        let like = flap_verdict(like_soft, like_stiff, robust);
+        push(
+            out,
+            section,
+            flap_text,
+            "softer: lower",
+            format!(
+                "paper-like model: EI_y × 0.9: {like_soft:+.1}%, × 1.1: {like_stiff:+.1}%; \
+                 exact d ln F_z/d ln EI_y = {like_slope:+.2} (full model {slope_flap:+.2})"
+            ),
+            like,
+            paper_like_why(full_flap, like) + ".",
+        );
+    }
     let gj_spread = spreads[2].1;
     push(
         out,
@@ -1473,16 +1561,18 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             })
             .sum::<f64>()
             / r.derivatives[which].outputs["fz_4p"].value;
+        let statement = format!(
+            "Softening of lag bending stiffness reduces the 4/rev vertical shear considerably \
+             ({configuration})"
+        );
+        let full = trend_verdict(lag > 0.0, robust_lag);
         push(
             out,
             section,
-            &format!(
-                "Softening of lag bending stiffness reduces the 4/rev vertical shear \
-                 considerably ({configuration})"
-            ),
+            &statement,
             "d F_z/d EI_z > 0",
-            format!("d ln F_z/d ln EI_z (uniform) = {lag:+.2}"),
-            trend_verdict(lag > 0.0, robust_lag),
+            format!("full model: d ln F_z/d ln EI_z (uniform) = {lag:+.2}"),
+            full,
             format!(
                 "{} Fig. 7: {lag_range}.{}",
                 if lag > 0.0 {
@@ -1493,6 +1583,25 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
                 explained(r, configuration, true)
             ),
         );
+        if let Some(t) = paper_like(r, configuration) {
+            let like_lag = t.slopes["fz_4p"].1;
+            let like = trend_verdict(
+                like_lag > 0.0,
+                robust_lag && like_lag.signum() == lag.signum(),
+            );
+            push(
+                out,
+                section,
+                &statement,
+                "d F_z/d EI_z > 0",
+                format!(
+                    "paper-like model: d ln F_z/d ln EI_z (uniform) = {like_lag:+.2} (full \
+                     model {lag:+.2})"
+                ),
+                like,
+                paper_like_why(full, like) + ".",
+            );
+        }
     }
 }
 
