@@ -710,13 +710,16 @@ fn robustness(problem: &Problem) -> Result<Vec<Robustness>, ReproduceError> {
         .collect()
 }
 
+/// Output → (d ln O/d ln EI_flap, d ln O/d ln EI_lag), as [`Robustness::slopes`].
+type Slopes = BTreeMap<String, (f64, f64)>;
+
 /// The uniform-stiffness trends d ln O/d ln EI_flap and d ln O/d ln EI_lag of the
 /// [`ROBUSTNESS_OUTPUTS`] of a design, from the exact derivatives with respect to its EI
 /// flap and EI lag variables, and the outputs' values.
 fn stiffness_slopes(
     problem: &Problem,
     what: &str,
-) -> Result<(BTreeMap<String, (f64, f64)>, BTreeMap<String, f64>), ReproduceError> {
+) -> Result<(Slopes, BTreeMap<String, f64>), ReproduceError> {
     let variables: Vec<DesignVariable> = problem
         .design_variables()
         .into_iter()
