@@ -29,7 +29,8 @@ use crate::modes::{self, ModeSet, ModesError};
 use crate::problem::{DesignVariable, InflowModel, Problem};
 use crate::quadrature::gauss_legendre;
 use crate::structure::element::{
-    self, DISPLACEMENT_ROWS, ElementModel, FIELDS, MassMoments, PITCH, PITCH_RATE, Station, field,
+    self, DISPLACEMENT_ROWS, ElementModel, FIELDS, KineticParts, MassMoments, PITCH, PITCH_RATE,
+    Station, field,
 };
 use crate::structure::{BladeStructure, Property};
 use crate::time_element::{TimeMesh, TimeShape};
@@ -55,8 +56,9 @@ const AIRLOAD_SLOTS: [usize; 4] = [field::U, field::V, field::W, field::PHI];
 /// motion, so they are differentiated together.
 #[derive(Debug, Clone, Copy)]
 pub struct KineticWithAir<T> {
-    /// Mass moments of the section or point mass.
-    pub moments: MassMoments<T>,
+    /// Mass moments of the section or point mass, by the part of the kinetic energy they
+    /// are in (the bending rotary inertia's option, [`element::KineticParts`]).
+    pub inertia: KineticParts<MassMoments<T>>,
     /// The airfoil, where the section is outboard of the cut-out.
     pub airfoil: Option<AeroSection>,
 }
@@ -69,10 +71,15 @@ impl<T: DualNum<Primitive = f64> + Copy> element::Density<T, 14> for KineticWith
         station: &Station<S>,
         lift: fn(T) -> S,
     ) -> S {
-        let motion = element::section_motion(f, station);
-        let mut t = element::kinetic_energy(&motion, &self.moments.map(lift));
+        let motions = KineticParts::of(
+            &self.inertia,
+            f,
+            station,
+            element::section_motion(f, station),
+        );
+        let mut t = element::kinetic_energy_of_parts(&motions, &self.inertia.moments_map(lift));
         if let Some(a) = &self.airfoil {
-            t += aero::apparent_mass_density(a, &motion);
+            t += aero::apparent_mass_density(a, &motions.whole);
         }
         t
     }
@@ -641,13 +648,12 @@ impl ForwardFlight {
     /// Sets up the forward-flight model of a problem: modes at the reference pitch,
     /// spatial points, time mesh.
     pub fn new(problem: &Problem) -> Result<Self, ResponseError> {
-        if let Some(option) = problem
-            .discretisation
-            .options_off()
-            .into_iter()
-            .find(|o| *o != "tension_torsion")
-        {
-            return Err(ResponseError::ModelOption { option });
+        // The stretched equilibrium is what the modal coordinates are measured from and
+        // what the foreshortening is taken about: the response has no other.
+        if !problem.discretisation.stretched_tension {
+            return Err(ResponseError::ModelOption {
+                option: "stretched_tension",
+            });
         }
         let reference = flight::reference_pitch(problem);
         let modal_structure = BladeStructure::from_problem(problem, reference);
@@ -917,7 +923,7 @@ impl ForwardFlight {
             let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
             let (kinetic, strain) = self.densities(point);
             let kinetic = KineticWithAir {
-                moments: kinetic.moments.map(Dual::from_re),
+                inertia: kinetic.inertia.moments_map(Dual::from_re),
                 airfoil: kinetic.airfoil,
             };
             element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
@@ -1435,28 +1441,46 @@ impl ForwardFlight {
         &self,
         point: &SpatialPoint<T>,
     ) -> (KineticWithAir<T>, Option<Elastic<T>>) {
+        let inertia = self
+            .inertia(point)
+            .unwrap_or_else(|| KineticParts::whole(MassMoments::point(T::zero(), T::zero())));
         match &point.body {
             Body::Section(section, airfoil) => (
                 KineticWithAir {
-                    moments: section.mass_moments(),
+                    inertia,
                     airfoil: *airfoil,
                 },
                 Some(Elastic::Beam(element::Strain(section.stiffness_moments()))),
             ),
-            Body::Point(moments) => (
+            Body::Point(_) => (
                 KineticWithAir {
-                    moments: *moments,
+                    inertia,
                     airfoil: None,
                 },
                 None,
             ),
             Body::Hinge(spring) => (
                 KineticWithAir {
-                    moments: MassMoments::point(T::zero(), T::zero()),
+                    inertia,
                     airfoil: None,
                 },
                 Some(Elastic::Hinge(*spring)),
             ),
+        }
+    }
+
+    /// The mass moments at a point by the part of the kinetic energy they are in: a
+    /// section's as the structure's modes take them ([`element::Section::inertia`], with
+    /// the bending rotary inertia or without it), a point mass's in the whole motion;
+    /// none at the massless hinge springs.
+    fn inertia<T: Real>(&self, point: &SpatialPoint<T>) -> Option<KineticParts<MassMoments<T>>> {
+        match &point.body {
+            Body::Section(section, _) => {
+                let rotary = self.elements[point.element].bending_rotary_inertia;
+                Some(section.inertia(rotary))
+            }
+            Body::Point(moments) => Some(KineticParts::whole(*moments)),
+            Body::Hinge(_) => None,
         }
     }
 
@@ -1608,13 +1632,13 @@ impl ForwardFlight {
         let motion = element::section_motion(fields, &station);
         let mut out = [S::zero(); LOAD_OUTPUTS];
         let mut generalised = [S::zero(); 4];
-        let moments = match &point.body {
-            Body::Section(section, _) => section.mass_moments(),
-            Body::Point(moments) => *moments,
-            // Massless and out of the air: the springs carry nothing to the hub.
-            Body::Hinge(_) => return (out, generalised),
+        // Massless and out of the air, the springs carry nothing to the hub.
+        let Some(inertia) = self.inertia(point) else {
+            return (out, generalised);
         };
-        let (lin, ang) = element::momentum(&motion, &moments.map(lift));
+        let motions = KineticParts::of(&inertia, fields, &station, motion);
+        let (lin, ang) = element::momentum_of_parts(&motions, &inertia.moments_map(lift));
+        let motion = motions.whole;
         out[6..9].copy_from_slice(&lin);
         out[9..12].copy_from_slice(&ang);
         if let Body::Section(_, Some(a)) = &point.body {
@@ -2426,6 +2450,99 @@ mod tests {
             if scale == 0.0 { 0.0 } else { error / scale }
         };
         (worst(|x| x.re), worst(|x| x.eps))
+    }
+
+    /// The forward-flight response's inertia is the structure's modes' with either
+    /// setting of `discretisation.rotary_inertia`: with the air taken away, the equations
+    /// of motion linearised at rest at the stretched equilibrium and the reference pitch
+    /// (in hover, the cyclic at zero) have the kept modes' frequencies once their
+    /// gyroscopic (velocity) block, which the modes' eigenproblem has no counterpart of, is
+    /// set aside. The two share no code for this: the modes come from the element
+    /// matrices' eigenproblem, the linearisation from dual-number passes through the
+    /// response's densities in modal coordinates, with its own foreshortening kinematics.
+    /// Without the bending rotary inertia they agree to 1e-8 (observed 3e-10: the modes'
+    /// eigensolver and the dual passes' round-off), gyroscopic block or not (nothing
+    /// couples at rest: the axial modes are left out here). Taking the bending rotary
+    /// inertia out lowers lag 2 by 1.0% and lag 3 by 2.4% (tests/model_options.rs): a
+    /// response that kept the full section inertia while the modes left it out would miss
+    /// them by that much, a million times the tolerance.
+    ///
+    /// With the bending rotary inertia the first lag and flap modes differ by up to 2.5e-5
+    /// (observed; the other modes by 1e-6 and less), a difference between the modes'
+    /// eigenproblem and the response's linearisation in the slope terms of the rotary
+    /// inertia that the default model has always had and that this test does not chase;
+    /// held to 5e-5. Its gyroscopic block then moves the frequencies by up to 2.4e-4
+    /// (torsion 1: the rotary inertia couples the bending slopes' rates with the twist
+    /// rate), held to 3e-4.
+    #[test]
+    fn at_rest_in_vacuum_the_response_has_the_modes_frequencies() {
+        let frequencies = |a: &DMatrix<f64>| {
+            let mut out: Vec<f64> = a
+                .complex_eigenvalues()
+                .iter()
+                .filter(|l| l.im > 0.0)
+                .map(|l| l.im)
+                .collect();
+            out.sort_by(f64::total_cmp);
+            out
+        };
+        for rotary_inertia in [true, false] {
+            let mut problem = Problem::from_json(
+                include_str!("../../problems/lim-chopra-baseline.json"),
+                "problems/lim-chopra-baseline.json",
+            )
+            .unwrap();
+            problem.flight.advance_ratio = 0.0;
+            problem.discretisation.rotary_inertia = rotary_inertia;
+            (
+                problem.discretisation.modes.flap,
+                problem.discretisation.modes.lag,
+            ) = (3, 3);
+            problem.discretisation.modes.axial = 0;
+            let mut model = ForwardFlight::new(&problem).unwrap();
+            for point in &mut model.points {
+                if let Body::Section(_, airfoil) = &mut point.body {
+                    *airfoil = None;
+                }
+            }
+            let m = model.modes_kept();
+            let mut trim = flight::rigid_trim(&model.flight);
+            (trim.theta_75, trim.theta_1c, trim.theta_1s) =
+                (flight::reference_pitch(&problem), 0.0, 0.0);
+            let at_rest = DMatrix::zeros(model.mesh.nodes(), m);
+            let a = model.linearised(&at_rest, &trim, 0.0);
+            let mut undamped = a.clone();
+            undamped.view_mut((m, m), (m, m)).fill(0.0);
+            let mut modes: Vec<(f64, String)> = model
+                .modes
+                .kept
+                .iter()
+                .map(|&k| {
+                    let mode = &model.modes.all[k];
+                    let name = format!("{:?} {}", mode.kind, mode.kind_index);
+                    (mode.frequency_per_rev, name)
+                })
+                .collect();
+            modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (ours, gyroscopic) = (frequencies(&undamped), frequencies(&a));
+            assert_eq!(ours.len(), modes.len(), "rotary inertia {rotary_inertia}");
+            for ((got, with_gyroscopic), (expected, name)) in
+                ours.iter().zip(&gyroscopic).zip(&modes)
+            {
+                let agree = if rotary_inertia { 5e-5 } else { 1e-8 };
+                assert!(
+                    (got / expected - 1.0).abs() <= agree,
+                    "rotary inertia {rotary_inertia}, {name}: {got} /rev against the modes' \
+                     {expected}"
+                );
+                let moved = (with_gyroscopic / got - 1.0).abs();
+                let most = if rotary_inertia { 3e-4 } else { 1e-8 };
+                assert!(
+                    moved <= most,
+                    "rotary inertia {rotary_inertia}, {name}: the gyroscopic block moves it by {moved:e}"
+                );
+            }
+        }
     }
 
     /// The design tangents' points (the plain points' values, derivative parts projected
