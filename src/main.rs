@@ -31,6 +31,30 @@ fn parse_scale(text: &str) -> Result<(Property, f64), String> {
     Ok((property, factor))
 }
 
+/// Parses `--starts N`: a whole number, at least 1.
+fn parse_starts(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!(
+            "`{text}`: give a whole number of starts, at least 1 (start 0 is the file's design)"
+        )),
+    }
+}
+
+/// Parses one cap of `--mass-caps`: a positive finite ratio to the file's design's mass.
+fn parse_mass_cap(text: &str) -> Result<f64, String> {
+    let cap: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number; give caps like 1.0,1.05,1.1"))?;
+    if !cap.is_finite() || cap <= 0.0 {
+        return Err(format!(
+            "`{text}`: a cap is a ratio to the file's design's blade mass, a positive finite number"
+        ));
+    }
+    Ok(cap)
+}
+
 /// What every command's exit status means (printed after each `--help`).
 const EXIT_STATUS: &str = "Exit status:
   0  success
@@ -285,6 +309,28 @@ enum Command {
         /// Relative step of --gradients fd (times each variable's scale).
         #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
         step: f64,
+        /// Run N optimisations, from N starts: start 0 is the file's design, starts 1 to
+        /// N−1 a maximin Latin hypercube in the design variables scaled to their ranges
+        /// (seed 16), each a whole run in DIR/start-K (at most as many at a time as there
+        /// are cores, one thread each); every run keeps the file's design as its baseline
+        /// (the objective's normalisers, the mass and inertia references). Then groups
+        /// the converged optima into distinct designs (every scaled variable within 0.02
+        /// of the group's best), orders them by objective then start, and writes
+        /// DIR/comparison.json, comparison.csv/.md, starts.json/.csv and
+        /// optima_<kind>.svg. Exits 1 only if no start converged (the others are
+        /// reported, never dropped). --resume resumes the unfinished runs and reads the
+        /// finished ones back; --force restarts them all.
+        #[arg(long, value_name = "N", value_parser = parse_starts, conflicts_with = "mass_caps")]
+        starts: Option<usize>,
+        /// Run one optimisation per mass cap (optimization.max_mass_ratio replaced by
+        /// each, a problem without one included), in the order given, each in
+        /// DIR/mass-cap-X and started from the optimum of the last cap before it that
+        /// converged (the first from the file's design), the file's design the baseline
+        /// throughout; writes DIR/trade_off.json/.csv and trade_off.svg (the objective
+        /// against the cap). Exits 1 if any cap's run did not converge. --resume and
+        /// --force as for --starts.
+        #[arg(long, value_name = "CAPS", value_delimiter = ',', value_parser = parse_mass_cap)]
+        mass_caps: Option<Vec<f64>>,
     },
     /// Designs side by side: design properties, mass, inertia, frequencies, trim and hub
     /// loads, with the change against the first.
@@ -485,8 +531,21 @@ fn run(command: Command) -> Result<(), CliError> {
             force,
             gradients,
             step,
-        } => gradient_method(gradients, step)
-            .and_then(|method| run_optimize(&file, &out, resume, force, method)),
+            starts,
+            mass_caps,
+        } => gradient_method(gradients, step).and_then(|method| {
+            let options = rotoropt::optimization::studies::StudyOptions {
+                out: out.clone(),
+                resume,
+                force,
+                gradients: method,
+            };
+            match (starts, mass_caps) {
+                (Some(n), _) => run_starts(&file, &options, n),
+                (None, Some(caps)) => run_mass_caps(&file, &options, &caps),
+                (None, None) => run_optimize(&file, &out, resume, force, method),
+            }
+        }),
         Command::Compare { files, json, plots } => run_compare(&files, json, plots.as_deref()),
         Command::Sensitivity {
             file,
@@ -1586,6 +1645,199 @@ fn run_optimize(
             "{name}: the optimiser stopped without meeting the KKT conditions ({:?}); the last design is in {}",
             outcome.status,
             out.join("optimum.json").display()
+        )));
+    }
+    Ok(())
+}
+
+/// The problem of a study, checked against the limits for `runs` optimisations.
+fn study_problem(
+    file: &Path,
+    options: &rotoropt::optimization::studies::StudyOptions,
+    runs: usize,
+    option: &str,
+) -> Result<Problem, CliError> {
+    let problem = forward_flight_problem(file)?;
+    let fd = matches!(
+        options.gradients,
+        rotoropt::optimization::GradientMethod::FiniteDifference { .. }
+    );
+    within_limits(
+        &limits::optimization(&problem, fd)
+            .repeated(runs as f64, limits::Driver::new(option, runs, runs as f64)),
+        file,
+        "the optimisations (each at its iteration limit)",
+    )?;
+    Ok(problem)
+}
+
+/// A study's progress on stderr: one bar for the runs done, and one for each run going.
+struct StudyBars {
+    multi: indicatif::MultiProgress,
+    total: indicatif::ProgressBar,
+    iterations: u64,
+    running: std::sync::Mutex<std::collections::BTreeMap<String, indicatif::ProgressBar>>,
+}
+
+impl StudyBars {
+    fn new(runs: usize, iterations: usize) -> StudyBars {
+        let multi = indicatif::MultiProgress::new();
+        let total = multi.add(indicatif::ProgressBar::new(runs as u64));
+        total.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} runs done {elapsed}")
+                .expect("the template is valid"),
+        );
+        StudyBars {
+            multi,
+            total,
+            iterations: iterations as u64,
+            running: std::sync::Mutex::new(std::collections::BTreeMap::new()),
+        }
+    }
+
+    fn finish(&self) {
+        self.total.finish_and_clear();
+        let _ = self.multi.clear();
+    }
+}
+
+impl rotoropt::optimization::studies::StudyProgress for StudyBars {
+    fn started(&self, run: &str, resumed: bool) {
+        let bar = self.multi.add(indicatif::ProgressBar::new(self.iterations));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{prefix:>16} {bar:20} {pos}/{len} {msg}")
+                .expect("the template is valid"),
+        );
+        bar.set_prefix(run.to_string());
+        if resumed {
+            bar.set_message("resuming");
+        }
+        self.running
+            .lock()
+            .expect("no bar update panics")
+            .insert(run.to_string(), bar);
+    }
+
+    fn iteration(&self, run: &str, record: &rotoropt::sqp::IterationRecord) {
+        if let Some(bar) = self.running.lock().expect("no bar update panics").get(run) {
+            bar.set_position(record.iteration as u64);
+            bar.set_message(format!(
+                "objective {:.4} violation {:.1e} KKT {:.1e}",
+                record.objective, record.max_violation, record.kkt.stationarity
+            ));
+        }
+    }
+
+    fn finished(&self, run: &str, how: &str) {
+        if let Some(bar) = self
+            .running
+            .lock()
+            .expect("no bar update panics")
+            .remove(run)
+        {
+            bar.finish_and_clear();
+            self.multi.remove(&bar);
+        }
+        let _ = self.multi.println(format!("{run}: {how}"));
+        self.total.inc(1);
+    }
+}
+
+/// A study's error as the command reports it.
+fn study_error(error: rotoropt::optimization::studies::StudyError) -> CliError {
+    if error.is_input() {
+        CliError::Usage(error.to_string())
+    } else {
+        CliError::CheckFailed(error.to_string())
+    }
+}
+
+fn run_starts(
+    file: &Path,
+    options: &rotoropt::optimization::studies::StudyOptions,
+    starts: usize,
+) -> Result<(), CliError> {
+    use rotoropt::optimization::studies::multistart;
+    let problem = study_problem(file, options, starts, "--starts")?;
+    let name = file.display().to_string();
+    let iterations = problem
+        .optimization
+        .as_ref()
+        .map_or(0, |o| o.max_iterations);
+    let bars = StudyBars::new(starts, iterations);
+    let comparison = multistart::run_starts(&problem, &name, options, starts, &bars);
+    bars.finish();
+    let comparison = comparison.map_err(study_error)?;
+    let mut text = format!(
+        "{name}: {starts} starts, {} converged, {} distinct optima (scaled variables within {} of each other are one design)\n\n{}",
+        comparison.converged(),
+        comparison.optima.len(),
+        multistart::SAME_DESIGN,
+        comparison.short_table()
+    );
+    for r in comparison.runs.iter().filter(|r| r.error.is_some()) {
+        text += &format!(
+            "\nstart {} failed: {}",
+            r.start,
+            r.error.as_deref().unwrap_or_default()
+        );
+    }
+    text += &format!("\nwritten to {}", options.out.display());
+    emit(&text);
+    let unconverged: Vec<String> = comparison
+        .runs
+        .iter()
+        .filter(|r| !r.status.is_some_and(|s| s.is_converged()))
+        .map(|r| r.dir.clone())
+        .collect();
+    if comparison.converged() == 0 {
+        return Err(CliError::CheckFailed(format!(
+            "{name}: no start converged; the runs' last designs are in {}",
+            options.out.join("start-K").display()
+        )));
+    }
+    if !unconverged.is_empty() {
+        eprintln!(
+            "warning: {name}: {} of {starts} starts did not converge ({}); they are reported beside the optima",
+            unconverged.len(),
+            unconverged.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn run_mass_caps(
+    file: &Path,
+    options: &rotoropt::optimization::studies::StudyOptions,
+    caps: &[f64],
+) -> Result<(), CliError> {
+    use rotoropt::optimization::studies::mass_caps;
+    mass_caps::check_caps(caps).map_err(study_error)?;
+    let problem = study_problem(file, options, caps.len(), "--mass-caps")?;
+    let name = file.display().to_string();
+    let iterations = problem
+        .optimization
+        .as_ref()
+        .map_or(0, |o| o.max_iterations);
+    let bars = StudyBars::new(caps.len(), iterations);
+    let trade_off = mass_caps::run_mass_caps(&problem, &name, options, caps, &bars);
+    bars.finish();
+    let trade_off = trade_off.map_err(study_error)?;
+    emit(&format!(
+        "{name}: the optimum against the mass cap\n\n{}\nwritten to {}",
+        trade_off.markdown(),
+        options.out.display()
+    ));
+    if !trade_off.all_converged() {
+        let failed: Vec<String> = trade_off
+            .points
+            .iter()
+            .filter(|p| !p.status.is_some_and(|s| s.is_converged()))
+            .map(|p| p.dir.clone())
+            .collect();
+        return Err(CliError::CheckFailed(format!(
+            "{name}: the optimisation did not converge at {}: the trade-off is incomplete",
+            failed.join(", ")
         )));
     }
     Ok(())

@@ -75,12 +75,29 @@ pub struct Checkpoint {
 /// from a crate: it guards against resuming with the wrong file, not against forgery,
 /// and two different problems share a digest with odds of 1 in 2⁶⁴.
 pub fn problem_digest(problem: &Problem, gradients: GradientMethod) -> String {
+    problem_digest_from(problem, gradients, None)
+}
+
+/// [`problem_digest`] of a run started from the design `x0` rather than the file's
+/// (see [`run_from`]): the start's values go in as their exact bits, so that a resume
+/// from any other start is refused. Without a start it is [`problem_digest`].
+pub fn problem_digest_from(
+    problem: &Problem,
+    gradients: GradientMethod,
+    x0: Option<&[f64]>,
+) -> String {
     let mut p = problem.clone();
     p.schema = None;
     p.description.clear();
-    let text = p.to_json()
+    let mut text = p.to_json()
         + "\n"
         + &serde_json::to_string(&gradients).expect("gradient methods serialise");
+    if let Some(x0) = x0 {
+        text += "\nstart";
+        for v in x0 {
+            text += &format!(" {:016x}", v.to_bits());
+        }
+    }
     format!("fnv1a64:{:016x}", fnv1a_64(text.as_bytes()))
 }
 
@@ -235,6 +252,35 @@ pub fn run(
     options: &RunOptions,
     progress: &mut dyn FnMut(&IterationRecord),
 ) -> Result<OptimizationOutcome, OptimizationError> {
+    run_from(problem, file, options, None, progress)
+}
+
+/// [`run`] with the SQP started from the design `x0` (the design variables' values, in
+/// the order of [`Problem::design_variables`]; projected onto the bounds) instead of
+/// the file's design, which stays the baseline: the objective is still normalised by
+/// the file's design's loads and the mass and inertia constraints are still ratios to
+/// its mass and inertia, so that runs from different starts report comparable
+/// objectives. The start is part of the run's digest ([`problem_digest_from`]): a
+/// resume from another start is refused. `None` is [`run`].
+pub fn run_from(
+    problem: &Problem,
+    file: &str,
+    options: &RunOptions,
+    x0: Option<&[f64]>,
+    progress: &mut dyn FnMut(&IterationRecord),
+) -> Result<OptimizationOutcome, OptimizationError> {
+    if let Some(x0) = x0 {
+        let n = problem.design_variables().len();
+        if x0.len() != n || x0.iter().any(|v| !v.is_finite()) {
+            return Err(OptimizationError::Setup {
+                file: file.to_string(),
+                message: format!(
+                    "a start of {} values, not all finite or not one per design variable ({n})",
+                    x0.len()
+                ),
+            });
+        }
+    }
     let clock = Instant::now();
     let start = match (options.resume, options.force) {
         (false, false) => Start::Fresh,
@@ -250,7 +296,7 @@ pub fn run(
     let written = report::file_names(problem.design_variables.iter().map(|v| v.kind));
     let every_output = report::file_names(crate::problem::DesignKind::ALL);
     let out = OutDir::prepare(&options.out, start, &written, &every_output)?;
-    let digest = problem_digest(problem, options.gradients);
+    let digest = problem_digest_from(problem, options.gradients, x0);
     let setup = |error: super::SetupError| match error {
         super::SetupError::Input(message) => OptimizationError::Setup {
             file: file.to_string(),
@@ -312,7 +358,7 @@ pub fn run(
         rotor.warm_starts = c.warm_starts.clone();
         c
     } else {
-        let x0 = rotor.start_values();
+        let x0 = x0.map_or_else(|| rotor.start_values(), <[f64]>::to_vec);
         let state = sqp.start(&mut rotor, &x0).map_err(sqp_error)?;
         Checkpoint {
             state,

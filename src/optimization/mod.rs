@@ -13,13 +13,15 @@ mod constraints;
 mod driver;
 mod out_dir;
 mod report;
+pub mod studies;
 mod warm_start;
 
 pub use warm_start::{WarmFlight, WarmStarts};
 
 pub use constraints::{Constraint, Damping, Reference, StabilityCase};
 pub use driver::{
-    Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, problem_digest, run,
+    Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, problem_digest,
+    problem_digest_from, run, run_from,
 };
 pub use report::{ConditionSummary, ConstraintValue, LoadChange, Summary};
 

@@ -369,27 +369,16 @@ fn draw_designs(
             kinds.push(v.kind);
         }
     }
-    let steps = |p: &Problem, kind: DesignKind| -> Vec<(f64, f64)> {
-        let mut x = 0.0;
-        let mut points = Vec::new();
-        for e in &p.blade.elements {
-            let value = kind.value(e);
-            points.push((x, value));
-            x += e.length;
-            points.push((x, value));
-        }
-        points
-    };
     for kind in kinds {
         let series = vec![
             Series {
                 label: "baseline".to_string(),
-                points: steps(rotor.start(), kind),
+                points: spanwise(rotor.start(), kind),
                 reference: false,
             },
             Series {
                 label: "optimum".to_string(),
-                points: steps(optimum, kind),
+                points: spanwise(optimum, kind),
                 reference: false,
             },
         ];
@@ -413,6 +402,20 @@ fn draw_designs(
         )?;
     }
     Ok(())
+}
+
+/// One kind of design property of `p` along the span as a step curve (constant over
+/// each element, as the model has it): (r/R, value) at each element's two ends.
+pub(super) fn spanwise(p: &Problem, kind: DesignKind) -> Vec<(f64, f64)> {
+    let mut x = 0.0;
+    let mut points = Vec::new();
+    for e in &p.blade.elements {
+        let value = kind.value(e);
+        points.push((x, value));
+        x += e.length;
+        points.push((x, value));
+    }
+    points
 }
 
 fn draw_hub_loads(conditions: &[ConditionSummary], out: &Path) -> Result<(), OptimizationError> {
