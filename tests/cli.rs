@@ -564,3 +564,43 @@ fn sweep_rejects_bad_values_with_what_is_allowed() {
         assert!(!stderr.contains("panicked"));
     }
 }
+
+/// `optimize --starts` and `--mass-caps` refuse what cannot be run, exit 2, before any
+/// analysis, naming the option, the value and what is allowed.
+#[test]
+fn optimize_studies_reject_bad_starts_and_caps() {
+    let dir = scratch("optimize-studies");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let file = "problems/lim-chopra-optimization.json";
+    let cases: [(&[&str], &str); 9] = [
+        (&["--starts", "0"], "at least 1"),
+        (&["--starts", "2.5"], "whole number of starts"),
+        (&["--mass-caps", "1.0,-1"], "positive finite"),
+        (&["--mass-caps", "1.0,abc"], "`abc` is not a number"),
+        (&["--mass-caps", "1.0,inf"], "positive finite"),
+        (&["--mass-caps", "1.1,1.10"], "1.1 is given twice"),
+        (&["--mass-caps", "5000"], "optimization.max_mass_ratio"),
+        (
+            &["--starts", "2", "--mass-caps", "1.0"],
+            "cannot be used with",
+        ),
+        (
+            &["--starts", "2", "--resume", "--force"],
+            "cannot be used with",
+        ),
+    ];
+    for (flags, says) in cases {
+        let mut args = vec!["optimize", file, "--out", out];
+        args.extend_from_slice(flags);
+        let run = rotoropt(&args);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.contains(says), "{flags:?}: {stderr}");
+    }
+    assert!(
+        !dir.join("out").join("start-0").exists() && !dir.join("out").join("mass-cap-1").exists(),
+        "a refused study starts no run"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

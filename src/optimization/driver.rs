@@ -453,5 +453,18 @@ mod tests {
         let mut moved = p.clone();
         moved.design_variables[0].upper *= 1.01;
         assert_ne!(problem_digest(&moved, GradientMethod::Analytic), digest);
+        // A start is part of the digest, to its last bit; no start is the file's design.
+        assert_eq!(
+            problem_digest_from(&p, GradientMethod::Analytic, None),
+            digest
+        );
+        let n = p.design_variables().len();
+        let x0 = vec![0.01_f64; n];
+        let mut nudged = x0.clone();
+        nudged[n - 1] = f64::from_bits(nudged[n - 1].to_bits() + 1);
+        let from = |x: &[f64]| problem_digest_from(&p, GradientMethod::Analytic, Some(x));
+        assert_ne!(from(&x0), digest);
+        assert_ne!(from(&x0), from(&nudged));
+        assert_eq!(from(&x0), from(&x0.clone()));
     }
 }
