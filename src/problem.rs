@@ -285,6 +285,14 @@ pub struct DampingConstraint {
     /// only).
     #[serde(default = "default_floquet_steps")]
     pub floquet_steps: usize,
+    /// The flight conditions where the constraint applies: indices into
+    /// `optimization.flight_conditions` (0 alone where that is absent: the problem's
+    /// own flight). Absent: every condition in hover, the first only in forward flight
+    /// (each Floquet gradient costs minutes). In hover the constraint applies once per
+    /// distinct C_W/σ among them (hover at that weight), in forward flight once per
+    /// distinct flight.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<Vec<usize>>,
 }
 
 fn default_floquet_steps() -> usize {
@@ -299,10 +307,14 @@ pub struct Optimization {
     /// design.
     #[serde(default)]
     pub objective: LoadWeights,
-    /// Rotating frequencies kept inside bands.
+    /// Rotating frequencies kept inside bands, once: the frequencies of the modes of
+    /// the first flight condition's analysis, which are computed at
+    /// `discretisation.reference_pitch_deg`, or else at the rigid-blade trim collective
+    /// of the first flight condition (`flight_conditions[0]` if listed, else `flight`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub frequency_bands: Vec<FrequencyBand>,
-    /// Modal damping ratios kept at or above values.
+    /// Modal damping ratios kept at or above values (each in the flight conditions it
+    /// names: see [`DampingConstraint::conditions`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub damping: Vec<DampingConstraint>,
     /// Blade mass at most this times the starting design's (0.001 to 1000).
@@ -313,8 +325,11 @@ pub struct Optimization {
     pub min_inertia_ratio: Option<f64>,
     /// Flight conditions over which the objective is summed, each normalised by the
     /// starting design's loads in that condition, so that a design is not tuned to one
-    /// point; absent, the problem's own flight. The constraints are evaluated in the
-    /// first condition (give the design point first).
+    /// point; absent, the problem's own flight. The frequency bands are evaluated in
+    /// the first condition (give the design point first), the damping constraints in
+    /// the conditions each names (by default: hover at each distinct C_W/σ, forward
+    /// flight in the first condition only); mass and inertia do not depend on the
+    /// flight.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub flight_conditions: Vec<FlightCondition>,
     /// Most SQP iterations.
@@ -1277,6 +1292,9 @@ impl Problem {
                 false,
             )?;
             check.at_least_usize(&p("floquet_steps"), d.floquet_steps, 8)?;
+            if let Some(listed) = &d.conditions {
+                check_condition_indices(check, &p("conditions"), listed, o)?;
+            }
         }
         for (i, c) in o.flight_conditions.iter().enumerate() {
             let p = format!("optimization.flight_conditions[{i}]");
@@ -1426,6 +1444,45 @@ impl Problem {
         }
         Ok(())
     }
+}
+
+/// A damping constraint's `conditions`: at least one, each an index into the flight
+/// conditions (0 alone where none are listed), none twice.
+fn check_condition_indices(
+    check: &Checker,
+    path: &str,
+    listed: &[usize],
+    o: &Optimization,
+) -> Result<(), ProblemError> {
+    if listed.is_empty() {
+        return Err(check.invalid(
+            path,
+            "[]",
+            "list at least one flight condition, or leave the field out for the default"
+                .to_string(),
+        ));
+    }
+    let count = o.flight_conditions.len().max(1);
+    let allowed = if o.flight_conditions.is_empty() {
+        "the problem lists no optimization.flight_conditions, so its own flight is the one \
+         condition: 0 is the only index"
+            .to_string()
+    } else {
+        format!(
+            "an index into optimization.flight_conditions, which lists {count} (0 to {})",
+            count - 1
+        )
+    };
+    for (j, &c) in listed.iter().enumerate() {
+        let at = format!("{path}[{j}]");
+        if c >= count {
+            return Err(check.invalid(&at, c, allowed));
+        }
+        if listed[..j].contains(&c) {
+            return Err(check.invalid(&at, c, "each condition once".to_string()));
+        }
+    }
+    Ok(())
 }
 
 /// The JSON path of a parse error, e.g. `blade.elements[2].ei_lag` ("." for the top

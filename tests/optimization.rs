@@ -2,7 +2,10 @@
 //! differences, and a run interrupted and resumed from a checkpoint.
 
 use rotoropt::optimization::{Bound, RotorProblem};
-use rotoropt::problem::{DesignKind, DesignVariableSpec, FlightCondition, Problem};
+use rotoropt::problem::{
+    DampingConstraint, DesignKind, DesignVariableSpec, FlightCondition, ModeKind, Problem,
+    StabilityFlight,
+};
 use rotoropt::sqp::{NlpProblem, Sqp};
 
 /// The shipped optimisation problem cut to three design variables at the 70% span
@@ -170,18 +173,12 @@ fn multi_condition_gradients_match_central_differences() {
 
 /// The multi-condition objective at a moved design is the weighted mean (2:1) of the
 /// single-condition objectives, each normalised in its own condition, and is 1 at the
-/// start; the constraints are the first condition's.
+/// start; the constraints are the first condition's, then the hover damping at the
+/// second condition's C_W/σ, as a single-condition problem there has it.
 #[test]
 fn multi_condition_objective_is_the_weighted_mean_of_the_conditions() {
     let p = two_conditions(small_problem());
-    let single = |k: usize| {
-        let mut q = p.clone();
-        let c = q.optimization.as_mut().unwrap().flight_conditions.remove(k);
-        q.optimization.as_mut().unwrap().flight_conditions.clear();
-        q.flight.advance_ratio = c.advance_ratio;
-        q.flight.weight_coefficient_over_solidity = c.weight_coefficient_over_solidity;
-        RotorProblem::new(&q).unwrap()
-    };
+    let single = |k: usize| RotorProblem::new(&single_condition(&p, k)).unwrap();
     let mut both = RotorProblem::new(&p).unwrap();
     let x0 = both.start_values();
     assert!((both.evaluate(&x0).unwrap().objective - 1.0).abs() < 1e-9);
@@ -206,14 +203,166 @@ fn multi_condition_objective_is_the_weighted_mean_of_the_conditions() {
     // The same constraints to the Newton tolerance (1e-12), not bit for bit: each
     // analysis starts from the nearest design this problem object has evaluated, and
     // `both` had evaluated the start first.
-    for (g, h) in v.inequality.iter().zip(&a.inequality) {
+    let names = rotoropt::optimization::constraint_names(&p);
+    let first = rotoropt::optimization::constraint_names(&single_condition(&p, 0));
+    let second = rotoropt::optimization::constraint_names(&single_condition(&p, 1));
+    assert_eq!(names[..first.len()], first[..]);
+    let further: Vec<(f64, f64)> = second
+        .iter()
+        .zip(&b.inequality)
+        .filter(|(name, _)| name.ends_with("(hover)"))
+        .map(|(name, &h)| {
+            let named = name.replace("(hover)", "(hover, C_W/σ 0.06)");
+            let k = names.iter().position(|n| *n == named).expect(&named);
+            (v.inequality[k], h)
+        })
+        .collect();
+    assert_eq!(further.len(), 2, "the lag and torsion hover damping");
+    assert_eq!(names.len(), first.len() + further.len());
+    let pairs = v.inequality.iter().zip(&a.inequality);
+    for (g, h) in pairs.map(|(g, h)| (*g, *h)).chain(further) {
         assert!(
             (g - h).abs() <= 1e-10,
-            "{:?} vs {:?}",
+            "{:?} vs {:?} and {:?}",
             v.inequality,
-            a.inequality
+            a.inequality,
+            b.inequality
         );
     }
+}
+
+/// `p` with its `k`th flight condition as its own flight, and no others.
+fn single_condition(p: &Problem, k: usize) -> Problem {
+    let mut q = p.clone();
+    let o = q.optimization.as_mut().unwrap();
+    let c = o.flight_conditions.remove(k);
+    o.flight_conditions.clear();
+    q.flight.advance_ratio = c.advance_ratio;
+    q.flight.weight_coefficient_over_solidity = c.weight_coefficient_over_solidity;
+    q
+}
+
+/// The shipped problem's constraint names, as a single-condition run names them.
+const SHIPPED_NAMES: [&str; 8] = [
+    "lag 2 ≥ 4.15/rev",
+    "flap 2 ≥ 3.2/rev",
+    "flap 2 ≤ 3.8/rev",
+    "torsion 1 ≥ 4.2/rev",
+    "lag 1 damping ≥ 0.01 (hover)",
+    "torsion 1 damping ≥ 0.015 (hover)",
+    "mass ≤ 1.1 × start",
+    "inertia ≥ 1 × start",
+];
+
+fn condition(advance_ratio: f64, weight_coefficient_over_solidity: f64) -> FlightCondition {
+    FlightCondition {
+        advance_ratio,
+        weight_coefficient_over_solidity,
+        weight: 1.0,
+    }
+}
+
+/// A forward-flight (Floquet) damping constraint on the first torsion mode.
+fn floquet_torsion(conditions: Option<Vec<usize>>, floquet_steps: usize) -> DampingConstraint {
+    DampingConstraint {
+        mode: ModeKind::Torsion,
+        index: 1,
+        min_damping_ratio: 0.01,
+        flight: StabilityFlight::ForwardFlight,
+        floquet_steps,
+        conditions,
+    }
+}
+
+/// Where each constraint applies, by its name: the frequency bands, mass and inertia
+/// once; hover damping once per distinct C_W/σ (the first condition's keeping their
+/// single-condition names); forward-flight damping in the conditions it names, once per
+/// distinct flight. The first condition's constraints come first, as a single-condition
+/// problem lists them.
+#[test]
+fn constraints_are_listed_and_named_by_condition() {
+    let shipped = small_problem();
+    assert_eq!(
+        rotoropt::optimization::constraint_names(&shipped),
+        SHIPPED_NAMES
+    );
+    // The problem's own flight listed as the one condition: the same names.
+    let mut own = shipped.clone();
+    own.optimization.as_mut().unwrap().flight_conditions = vec![condition(0.3, 0.07)];
+    own.validate("own").unwrap();
+    assert_eq!(
+        rotoropt::optimization::constraint_names(&own),
+        SHIPPED_NAMES
+    );
+
+    let mut p = shipped.clone();
+    let o = p.optimization.as_mut().unwrap();
+    o.flight_conditions = vec![
+        condition(0.3, 0.07),
+        condition(0.15, 0.07),
+        condition(0.35, 0.08),
+        condition(0.3, 0.08),
+        condition(0.35, 0.08),
+    ];
+    o.damping.push(floquet_torsion(Some(vec![4, 0, 2, 3]), 180));
+    o.damping.push(floquet_torsion(None, 90));
+    p.validate("five conditions").unwrap();
+    let mut expected: Vec<String> = SHIPPED_NAMES.map(String::from).to_vec();
+    expected.splice(
+        6..6,
+        vec!["torsion 1 damping ≥ 0.01 (forward flight)".to_string(); 2],
+    );
+    expected.extend(
+        [
+            // μ = 0.15 at 0.07: hover as the first condition, and no Floquet named.
+            // μ = 0.35 at 0.08 (and its twin, condition 4):
+            "lag 1 damping ≥ 0.01 (hover, C_W/σ 0.08)",
+            "torsion 1 damping ≥ 0.015 (hover, C_W/σ 0.08)",
+            "torsion 1 damping ≥ 0.01 (forward flight, μ 0.35, C_W/σ 0.08)",
+            // μ = 0.3 at 0.08: hover as condition 2.
+            "torsion 1 damping ≥ 0.01 (forward flight, μ 0.3, C_W/σ 0.08)",
+        ]
+        .map(String::from),
+    );
+    assert_eq!(rotoropt::optimization::constraint_names(&p), expected);
+
+    // Hover limited to the conditions named: the second's thrust is the first's.
+    let o = p.optimization.as_mut().unwrap();
+    o.damping.truncate(2);
+    o.damping[0].conditions = Some(vec![0, 1]);
+    o.damping[1].conditions = Some(vec![1]);
+    let names = rotoropt::optimization::constraint_names(&p);
+    assert_eq!(names[..], SHIPPED_NAMES[..], "hover at 0.07 is the first's");
+    p.optimization.as_mut().unwrap().damping[1].conditions = Some(vec![3]);
+    let names = rotoropt::optimization::constraint_names(&p);
+    assert_eq!(names.len(), 8);
+    assert!(!names.contains(&SHIPPED_NAMES[5].to_string()));
+    assert_eq!(names[7], "torsion 1 damping ≥ 0.015 (hover, C_W/σ 0.08)");
+}
+
+/// The constraints of a further condition, hover and forward flight (Floquet) damping,
+/// against central differences, with the objective over both conditions. Without the
+/// axial modes (up to 66/rev, which a Floquet analysis needs 168 Runge–Kutta steps a
+/// revolution to resolve) the highest kept mode is torsion 2 at 13.5/rev, and 48 steps
+/// resolve it: the derivatives are checked, not the converged damping.
+#[test]
+fn further_condition_constraint_gradients_match_central_differences() {
+    let mut p = small_problem();
+    p.discretisation.modes.axial = 0;
+    let o = p.optimization.as_mut().unwrap();
+    o.flight_conditions = vec![condition(0.3, 0.07), condition(0.35, 0.08)];
+    o.damping.push(floquet_torsion(Some(vec![1]), 48));
+    p.validate("a further condition").unwrap();
+    let names = rotoropt::optimization::constraint_names(&p);
+    assert_eq!(
+        names[8..],
+        [
+            "lag 1 damping ≥ 0.01 (hover, C_W/σ 0.08)",
+            "torsion 1 damping ≥ 0.015 (hover, C_W/σ 0.08)",
+            "torsion 1 damping ≥ 0.01 (forward flight, μ 0.35, C_W/σ 0.08)",
+        ]
+    );
+    assert_gradients_match_central_differences(&p);
 }
 
 /// A run stopped after its first iteration, its state sent through JSON (as
@@ -221,9 +370,26 @@ fn multi_condition_objective_is_the_weighted_mean_of_the_conditions() {
 /// iterates, bit for bit, as an uninterrupted run.
 #[test]
 fn an_interrupted_run_resumes_to_the_same_result() {
-    let p = small_problem();
+    let warm = assert_resumes_to_the_same_result(&small_problem());
+    assert!(!warm.contains("stability_in"), "one condition: {warm}");
+}
+
+/// The same with two conditions, each with its own hover analysis (the second's warm
+/// starts kept apart from the first's).
+#[test]
+fn an_interrupted_multi_condition_run_resumes_to_the_same_result() {
+    let warm = assert_resumes_to_the_same_result(&two_conditions(small_problem()));
+    assert!(warm.contains(r#"{"stability":"hover"}"#), "{warm}");
+    assert!(
+        warm.contains(r#"{"stability_in":{"flight":"hover","condition":1}}"#),
+        "{warm}"
+    );
+}
+
+/// Returns the warm starts' JSON, as checkpointed.
+fn assert_resumes_to_the_same_result(p: &Problem) -> String {
     let whole = {
-        let mut rotor = RotorProblem::new(&p).unwrap();
+        let mut rotor = RotorProblem::new(p).unwrap();
         let sqp = Sqp::new(rotor.settings());
         let x0 = rotor.start_values();
         let mut state = sqp.start(&mut rotor, &x0).unwrap();
@@ -233,8 +399,8 @@ fn an_interrupted_run_resumes_to_the_same_result() {
         .unwrap();
         state
     };
-    let resumed = {
-        let mut rotor = RotorProblem::new(&p).unwrap();
+    let (resumed, warm) = {
+        let mut rotor = RotorProblem::new(p).unwrap();
         let sqp = Sqp::new(rotor.settings());
         let x0 = rotor.start_values();
         let mut state = sqp.start(&mut rotor, &x0).unwrap();
@@ -247,18 +413,19 @@ fn an_interrupted_run_resumes_to_the_same_result() {
         // The analyses' warm starts are the rest of the optimiser's state, and go through
         // the checkpoint's JSON with it.
         let warm = serde_json::to_string(&rotor.warm_starts).unwrap();
-        let mut fresh = RotorProblem::new(&p).unwrap();
+        let mut fresh = RotorProblem::new(p).unwrap();
         fresh.warm_starts = serde_json::from_str(&warm).unwrap();
         assert_eq!(fresh.warm_starts, rotor.warm_starts);
         sqp.run(&mut fresh, &mut state, |_, _| {
             std::ops::ControlFlow::Continue(())
         })
         .unwrap();
-        state
+        (state, warm)
     };
     assert_eq!(whole.iteration(), resumed.iteration());
     assert_eq!(whole.x(), resumed.x());
     assert_eq!(whole.objective().to_bits(), resumed.objective().to_bits());
+    warm
 }
 
 /// A scratch directory for one test, emptied first.

@@ -1145,6 +1145,71 @@ fn flight_conditions_with_no_positive_weight_are_rejected() {
     );
 }
 
+/// A damping constraint's `conditions` index the flight conditions: one past the last,
+/// any index but 0 where none are listed, an empty list and an index named twice are
+/// each refused at the entry's path, with the value and what is allowed.
+#[test]
+fn damping_condition_indices_outside_the_conditions_are_rejected() {
+    let with = |problem: &mut Value, conditions: Value| {
+        set(problem, "/optimization/damping/1/conditions", conditions);
+    };
+    let mut problem = with_flight_conditions();
+    with(&mut problem, json!([0, 2]));
+    let message = expect_invalid(
+        &problem,
+        "optimization.damping[1].conditions[1]",
+        "2",
+        &["optimization.flight_conditions", "lists 2 (0 to 1)"],
+    );
+    assert_contains(&message, "an index into");
+
+    let mut problem: Value = serde_json::from_str(OPTIMIZATION).expect("valid JSON");
+    with(&mut problem, json!([1]));
+    expect_invalid(
+        &problem,
+        "optimization.damping[1].conditions[0]",
+        "1",
+        &[
+            "lists no optimization.flight_conditions",
+            "0 is the only index",
+        ],
+    );
+
+    let mut problem = with_flight_conditions();
+    with(&mut problem, json!([]));
+    expect_invalid(
+        &problem,
+        "optimization.damping[1].conditions",
+        "[]",
+        &["at least one flight condition"],
+    );
+
+    let mut problem = with_flight_conditions();
+    with(&mut problem, json!([1, 0, 1]));
+    expect_invalid(
+        &problem,
+        "optimization.damping[1].conditions[2]",
+        "1",
+        &["each condition once"],
+    );
+
+    let mut problem = with_flight_conditions();
+    with(&mut problem, json!([-1]));
+    let message = load(&problem)
+        .expect_err("a negative index is refused")
+        .to_string();
+    assert_contains(&message, "optimization.damping[1].conditions[0]");
+
+    // Within the conditions: accepted, and kept.
+    let mut problem = with_flight_conditions();
+    with(&mut problem, json!([1, 0]));
+    let p = load(&problem).expect("indices 1 and 0 of two conditions are valid");
+    assert_eq!(
+        p.optimization.unwrap().damping[1].conditions,
+        Some(vec![1, 0])
+    );
+}
+
 #[test]
 fn a_flight_condition_with_an_unknown_or_missing_field_is_rejected() {
     let mut problem = with_flight_conditions();

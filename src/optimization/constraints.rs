@@ -1,12 +1,23 @@
 //! The inequality constraints of the rotor problem, listed once from the problem's
-//! `optimization` section: their names, values and gradients all come from the one
-//! list, so a new kind of constraint (modal damping, say) is one more variant here.
+//! `optimization` section and its flight conditions: their names, values and gradients
+//! all come from the one list, so a new kind of constraint (modal damping, say) is one
+//! more variant here.
+//!
+//! Where each applies: the frequency bands once, in the modes of the first condition
+//! (they depend on the flight only through the reference pitch); a hover damping
+//! constraint once per distinct C_W/σ among its conditions (every condition by
+//! default); a forward-flight one once per distinct flight among the conditions it
+//! names (the first by default); mass and inertia once. The list is the first
+//! condition's constraints in the order they had before there were several conditions,
+//! then each further condition's, so that a single-condition problem's list, and its
+//! names, are what they were.
 
 use std::collections::BTreeMap;
 
 use crate::analysis::Analysis;
 use crate::problem::{
-    DesignKind, DesignVariable, ModeKind, Optimization, Problem, StabilityFlight,
+    DampingConstraint, DesignKind, DesignVariable, Flight, ModeKind, Optimization, Problem,
+    StabilityFlight,
 };
 use crate::sensitivity::{Gradient, Sensitivities};
 use crate::sqp::EvaluationError;
@@ -43,9 +54,11 @@ pub enum Constraint {
         /// Lowest allowed damping ratio.
         bound: f64,
         /// Where the stability is analysed.
-        flight: StabilityFlight,
-        /// Runge–Kutta steps a revolution (forward flight).
-        steps: usize,
+        case: StabilityCase,
+        /// The advance ratio of the case's condition (for its name).
+        advance_ratio: f64,
+        /// Its C_W/σ (for its name).
+        weight_coefficient: f64,
     },
     /// Blade mass at most `ratio` times the starting design's.
     MassMax {
@@ -68,9 +81,12 @@ pub struct Reference {
     pub inertia: f64,
 }
 
-/// The constraints of an optimization section, in the order of the SQP's inequality
-/// vector: frequency bands (min before max), then damping, then mass, then inertia.
-pub fn list(o: &Optimization) -> Vec<Constraint> {
+/// The constraints of an optimization section over the objective's flight conditions
+/// `flights` (the first is the design point), in the order of the SQP's inequality
+/// vector: frequency bands (min before max), then the damping constraints of the first
+/// condition, then mass, then inertia; then the damping constraints of each further
+/// condition, in the order of `o.damping`.
+pub fn list(o: &Optimization, flights: &[Flight]) -> Vec<Constraint> {
     let mut list = Vec::new();
     for band in &o.frequency_bands {
         if let Some(bound) = band.min {
@@ -88,22 +104,58 @@ pub fn list(o: &Optimization) -> Vec<Constraint> {
             });
         }
     }
-    for d in &o.damping {
-        list.push(Constraint::DampingMin {
-            mode: d.mode,
-            index: d.index,
-            bound: d.min_damping_ratio,
-            flight: d.flight,
-            steps: d.floquet_steps,
-        });
-    }
+    let damping_in = |condition: usize| {
+        o.damping
+            .iter()
+            .filter(move |d| applies_in(d, flights).contains(&condition))
+            .map(move |d| Constraint::DampingMin {
+                mode: d.mode,
+                index: d.index,
+                bound: d.min_damping_ratio,
+                case: StabilityCase::of(d, condition),
+                advance_ratio: flights[condition].advance_ratio,
+                weight_coefficient: flights[condition].weight_coefficient_over_solidity,
+            })
+    };
+    list.extend(damping_in(0));
     if let Some(ratio) = o.max_mass_ratio {
         list.push(Constraint::MassMax { ratio });
     }
     if let Some(ratio) = o.min_inertia_ratio {
         list.push(Constraint::InertiaMin { ratio });
     }
+    for condition in 1..flights.len() {
+        list.extend(damping_in(condition));
+    }
     list
+}
+
+/// The conditions (indices into `flights`) where damping constraint `d` is evaluated:
+/// of those it names (by default every one in hover, the first in forward flight),
+/// the first of each distinct hover weight (hover) or flight (forward flight), in
+/// increasing order. Two conditions that fly the stability analysis alike give one
+/// constraint, not the same one twice.
+pub fn applies_in(d: &DampingConstraint, flights: &[Flight]) -> Vec<usize> {
+    let named: Vec<usize> = match (&d.conditions, d.flight) {
+        (Some(listed), _) => listed.clone(),
+        (None, StabilityFlight::Hover) => (0..flights.len()).collect(),
+        (None, StabilityFlight::ForwardFlight) => vec![0],
+    };
+    let alike = |a: &Flight, b: &Flight| {
+        a.weight_coefficient_over_solidity == b.weight_coefficient_over_solidity
+            && (d.flight == StabilityFlight::Hover || a.advance_ratio == b.advance_ratio)
+    };
+    let mut applies: Vec<usize> = named
+        .iter()
+        .map(|&c| {
+            (0..c)
+                .find(|&j| alike(&flights[j], &flights[c]))
+                .unwrap_or(c)
+        })
+        .collect();
+    applies.sort_unstable();
+    applies.dedup();
+    applies
 }
 
 fn mode_name(mode: ModeKind, index: usize) -> String {
@@ -130,10 +182,33 @@ fn frequency(analysis: &Analysis, kind: ModeKind, index: usize) -> f64 {
         .expect("validation keeps band modes among the kept ones")
 }
 
-/// Where a damping constraint's stability analysis runs: the flight and the Floquet
-/// steps (zero in hover, where there are none). Constraints sharing one share the
-/// analysis.
-pub type StabilityCase = (StabilityFlight, usize);
+/// Where a damping constraint's stability analysis runs: the flight, the Floquet steps
+/// (zero in hover, where there are none) and the condition flown. Constraints sharing
+/// one share the analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct StabilityCase {
+    /// Hover or forward flight.
+    pub flight: StabilityFlight,
+    /// Runge–Kutta steps a revolution of the Floquet transition matrix (0 in hover).
+    pub steps: usize,
+    /// The objective's flight condition (index) whose flight is analysed, in hover at
+    /// its C_W/σ: the first of those alike ([`applies_in`]).
+    pub condition: usize,
+}
+
+impl StabilityCase {
+    /// The case of damping constraint `d` in condition `condition`.
+    fn of(d: &DampingConstraint, condition: usize) -> Self {
+        StabilityCase {
+            flight: d.flight,
+            steps: match d.flight {
+                StabilityFlight::Hover => 0,
+                StabilityFlight::ForwardFlight => d.floquet_steps,
+            },
+            condition,
+        }
+    }
+}
 
 /// The damping ratios (`damping_ratio_lag_1`, …) of each stability case a design's
 /// constraints need, with their gradients when the gradients are asked for.
@@ -147,23 +222,21 @@ pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
     cases
 }
 
-/// The design `problem` (in its own flight) in a stability case's flight.
+/// The design `problem`, flown in the case's condition, in the case's flight (hover at
+/// the condition's C_W/σ, or the condition's forward flight).
 pub fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
     let mut p = problem.derived();
-    if case.0 == StabilityFlight::Hover {
+    if case.flight == StabilityFlight::Hover {
         p.flight.advance_ratio = 0.0;
     }
     p
 }
 
 impl Constraint {
-    /// The stability case of a damping constraint (hover has no Floquet steps).
-    fn case(&self) -> Option<StabilityCase> {
+    /// The stability case of a damping constraint.
+    pub fn case(&self) -> Option<StabilityCase> {
         match *self {
-            Constraint::DampingMin { flight, steps, .. } => Some(match flight {
-                StabilityFlight::Hover => (flight, 0),
-                StabilityFlight::ForwardFlight => (flight, steps),
-            }),
+            Constraint::DampingMin { case, .. } => Some(case),
             _ => None,
         }
     }
@@ -171,18 +244,13 @@ impl Constraint {
     /// The damping ratio output a damping constraint reads, from its case.
     fn damping<'a>(&self, damping: &'a Damping) -> Result<&'a Gradient, EvaluationError> {
         let Constraint::DampingMin {
-            mode,
-            index,
-            flight,
-            ..
+            mode, index, case, ..
         } = *self
         else {
             unreachable!("only damping constraints read damping ratios")
         };
         let name = mode_output("damping_ratio", mode, index);
-        let case = self
-            .case()
-            .expect("a damping constraint has a stability case");
+        let flight = case.flight;
         damping
             .get(&case)
             .and_then(|outputs| outputs.get(&name))
@@ -207,12 +275,18 @@ impl Constraint {
                 mode,
                 index,
                 bound,
-                flight,
-                ..
+                case,
+                advance_ratio,
+                weight_coefficient,
             } => {
-                let place = match flight {
-                    StabilityFlight::Hover => "hover",
-                    StabilityFlight::ForwardFlight => "forward flight",
+                // The first condition's keep the names they had with one condition.
+                let place = match (case.flight, case.condition) {
+                    (StabilityFlight::Hover, 0) => "hover".to_string(),
+                    (StabilityFlight::ForwardFlight, 0) => "forward flight".to_string(),
+                    (StabilityFlight::Hover, _) => format!("hover, C_W/σ {weight_coefficient}"),
+                    (StabilityFlight::ForwardFlight, _) => {
+                        format!("forward flight, μ {advance_ratio}, C_W/σ {weight_coefficient}")
+                    }
                 };
                 format!("{} damping ≥ {bound} ({place})", mode_name(*mode, *index))
             }

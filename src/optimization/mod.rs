@@ -1,8 +1,8 @@
 //! The rotor design problem for the SQP optimiser: minimise the weighted sum of squares
 //! of the N_b/rev hub loads (each normalised by its value at the starting design),
 //! optionally summed over several flight conditions, over the design variables, with
-//! rotating frequencies kept in bands, the blade mass capped and the autorotational
-//! inertia kept up. Values from the trimmed analyses, gradients from the exact
+//! rotating frequencies kept in bands, modes' damping kept up (in the conditions each
+//! constraint names), the blade mass capped and the autorotational inertia kept up. Values from the trimmed analyses, gradients from the exact
 //! sensitivities (or central differences, for comparison).
 //!
 //! [`RotorProblem`] is the [`NlpProblem`]; [`run`] is the whole `optimize` driver
@@ -17,7 +17,7 @@ mod warm_start;
 
 pub use warm_start::{WarmFlight, WarmStarts};
 
-pub use constraints::{Constraint, Damping, Reference, StabilityCase};
+pub use constraints::{Constraint, Damping, Reference, StabilityCase, applies_in};
 pub use driver::{
     Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, problem_digest, run,
 };
@@ -68,7 +68,12 @@ pub fn constraint_names(problem: &Problem) -> Vec<String> {
     problem
         .optimization
         .as_ref()
-        .map(|o| constraints::list(o).iter().map(Constraint::name).collect())
+        .map(|o| {
+            constraints::list(o, &flights(problem))
+                .iter()
+                .map(Constraint::name)
+                .collect()
+        })
         .unwrap_or_default()
 }
 
@@ -185,6 +190,14 @@ struct Evaluated {
     stability: BTreeMap<StabilityCase, Analysis>,
 }
 
+/// The flights of the objective, without their weights.
+fn flights(problem: &Problem) -> Vec<Flight> {
+    condition_flights(problem)
+        .into_iter()
+        .map(|(flight, _)| flight)
+        .collect()
+}
+
 /// The flights of the objective with their weights: the problem's own flight unless
 /// the optimization section lists several.
 fn condition_flights(problem: &Problem) -> Vec<(Flight, f64)> {
@@ -256,6 +269,7 @@ impl RotorProblem {
         let mut warm_starts = WarmStarts::default();
         let mut newton_iterations = 0;
         let mut conditions = Vec::new();
+        let flights = flights(problem);
         for (flight, weight) in condition_flights(problem) {
             let mut p = problem.clone();
             p.flight = flight.clone();
@@ -264,21 +278,19 @@ impl RotorProblem {
                 weight_coefficient: flight.weight_coefficient_over_solidity,
                 message: e.to_string(),
             })?;
-            if conditions.is_empty() {
-                // The damping constraints are evaluated in the first condition: their
-                // Runge–Kutta steps must resolve its kept modes.
-                for (i, d) in optimization.damping.iter().enumerate() {
-                    let floquet = d.flight == StabilityFlight::ForwardFlight;
-                    if floquet {
-                        stability::check_steps(&analysis.model, d.floquet_steps, false).map_err(
-                            |message| {
-                                SetupError::Input(format!(
-                                    "optimization.damping[{i}].floquet_steps = {}: {message}",
-                                    d.floquet_steps
-                                ))
-                            },
-                        )?;
-                    }
+            // A forward-flight damping constraint's Runge–Kutta steps must resolve the
+            // kept modes of each condition it is evaluated in.
+            for (i, d) in optimization.damping.iter().enumerate() {
+                let floquet = d.flight == StabilityFlight::ForwardFlight;
+                if floquet && applies_in(d, &flights).contains(&conditions.len()) {
+                    stability::check_steps(&analysis.model, d.floquet_steps, false).map_err(
+                        |message| {
+                            SetupError::Input(format!(
+                                "optimization.damping[{i}].floquet_steps = {}: {message}",
+                                d.floquet_steps
+                            ))
+                        },
+                    )?;
                 }
             }
             newton_iterations += analysis.solution.history.len() - 1;
@@ -296,7 +308,7 @@ impl RotorProblem {
         Ok(RotorProblem {
             start: problem.clone(),
             variables,
-            constraints: constraints::list(&optimization),
+            constraints: constraints::list(&optimization, &flights),
             optimization,
             analyses: conditions.len(),
             conditions,
@@ -487,27 +499,28 @@ impl RotorProblem {
     }
 
     /// The damping ratios of the stability cases the constraints need, at the design
-    /// `problem` (the first condition's flight, whose trimmed analysis may be given);
-    /// with their gradients if `gradients` (exact, or central differences with the
-    /// finite-difference method). The analyses of the cases with their own flight are
-    /// taken from `kept` where there, and left there when run for the values.
+    /// `x`, each in its condition (whose trimmed analyses, one per condition, may be
+    /// given); with their gradients if `gradients` (exact, or central differences with
+    /// the finite-difference method). The analyses of the cases with their own flight
+    /// are taken from `kept` where there, and left there when run for the values.
     fn damping(
         &mut self,
         x: &[f64],
-        problem: &Problem,
-        analysis: Option<&Analysis>,
+        analyses: Option<&[Analysis]>,
         gradients: bool,
         kept: &mut BTreeMap<StabilityCase, Analysis>,
     ) -> Result<Damping, EvaluationError> {
         let fail = |e: &dyn std::fmt::Display| EvaluationError::new(e.to_string());
         let mut damping = Damping::new();
         for case in constraints::stability_cases(&self.constraints) {
-            let p = constraints::stability_problem(problem, case);
-            let steps = case.1.max(1);
+            let problem = self.problem_in(x, &self.conditions[case.condition]);
+            let p = constraints::stability_problem(&problem, case);
+            let analysis = analyses.map(|a| &a[case.condition]);
+            let steps = case.steps.max(1);
             let outputs = if gradients {
                 match self.gradients {
                     GradientMethod::Analytic => {
-                        let own = match (case.0, analysis) {
+                        let own = match (case.flight, analysis) {
                             (StabilityFlight::ForwardFlight, Some(a)) => Some(a),
                             _ => kept.get(&case),
                         };
@@ -547,10 +560,11 @@ impl RotorProblem {
                     }
                 }
             } else {
-                let own = match (case.0, analysis) {
+                let own = match (case.flight, analysis) {
                     (StabilityFlight::ForwardFlight, Some(a)) => a,
                     _ => {
-                        let computed = self.analyse(&p, x, WarmFlight::Stability(case.0))?;
+                        let flight = WarmFlight::stability(case.flight, case.condition);
+                        let computed = self.analyse(&p, x, flight)?;
                         kept.entry(case).insert_entry(computed).into_mut()
                     }
                 };
@@ -624,7 +638,6 @@ impl NlpProblem for RotorProblem {
 
     fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
         let mut loads = Vec::with_capacity(self.conditions.len());
-        let mut inequality = Vec::new();
         self.evaluated = None;
         let mut analyses = Vec::with_capacity(self.conditions.len());
         let mut stability = BTreeMap::new();
@@ -632,18 +645,17 @@ impl NlpProblem for RotorProblem {
             let problem = self.problem_in(x, &self.conditions[i]);
             let analysis = self.analyse(&problem, x, WarmFlight::Condition(i))?;
             loads.push(analysis.vibratory_hub_loads());
-            // The constraints are the first condition's (the frequencies depend on the
-            // flight only through the reference pitch of the modes).
-            if i == 0 {
-                let damping = self.damping(x, &problem, Some(&analysis), false, &mut stability)?;
-                inequality = self
-                    .constraints
-                    .iter()
-                    .map(|g| g.value(&problem, &analysis, &damping, &self.reference))
-                    .collect::<Result<_, _>>()?;
-            }
             analyses.push(analysis);
         }
+        let damping = self.damping(x, Some(&analyses), false, &mut stability)?;
+        // The frequencies are the first condition's (they depend on the flight only
+        // through the reference pitch of the modes); each damping ratio is its case's.
+        let problem = self.problem_in(x, &self.conditions[0]);
+        let inequality = self
+            .constraints
+            .iter()
+            .map(|g| g.value(&problem, &analyses[0], &damping, &self.reference))
+            .collect::<Result<_, _>>()?;
         self.evaluated = Some(Evaluated {
             x: x.to_vec(),
             conditions: analyses,
@@ -660,7 +672,7 @@ impl NlpProblem for RotorProblem {
         let (w, wc) = self.weights();
         let nb = self.start.rotor.blades;
         let mut objective = vec![0.0; self.variables.len()];
-        let mut inequality = Vec::new();
+        let mut first = None;
         let mut residuals = LeastSquares {
             residuals: Vec::new(),
             jacobian: Vec::new(),
@@ -689,18 +701,21 @@ impl NlpProblem for RotorProblem {
                 }
             }
             if i == 0 {
-                let (analysis, kept) = match &mut evaluated {
-                    Some(e) => (Some(&e.conditions[0]), &mut e.stability),
-                    None => (None, &mut no_stability),
-                };
-                let damping = self.damping(x, &problem, analysis, true, kept)?;
-                inequality = self
-                    .constraints
-                    .iter()
-                    .map(|g| g.gradient(&problem, &self.variables, &s, &damping, &self.reference))
-                    .collect::<Result<_, _>>()?;
+                first = Some((problem, s));
             }
         }
+        let (analyses, kept) = match &mut evaluated {
+            Some(e) => (Some(e.conditions.as_slice()), &mut e.stability),
+            None => (None, &mut no_stability),
+        };
+        let damping = self.damping(x, analyses, true, kept)?;
+        // The frequency rows from the first condition's sensitivities, as the values.
+        let (problem, s) = first.expect("there is at least one condition");
+        let inequality = self
+            .constraints
+            .iter()
+            .map(|g| g.gradient(&problem, &self.variables, &s, &damping, &self.reference))
+            .collect::<Result<_, _>>()?;
         self.evaluated = evaluated;
         self.least_squares = Some((x.to_vec(), residuals));
         Ok(Jacobians {

@@ -17,14 +17,33 @@ use crate::response::{Solution, WarmStart};
 use crate::sqp::exact;
 
 /// Which flight an analysis trims to: one of the objective's conditions, or a
-/// stability case with its own trim (hover).
+/// stability case with its own trim (hover) in one of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WarmFlight {
     /// The objective's flight condition of this index.
     Condition(usize),
-    /// A damping constraint's own trim.
+    /// A damping constraint's own trim in the first condition (hover at its C_W/σ).
+    /// Its own variant, as it was before further conditions had stability cases, so
+    /// that a single-condition run's checkpoint reads and writes as it did.
     Stability(StabilityFlight),
+    /// A damping constraint's own trim in a further condition.
+    StabilityIn {
+        /// Hover or forward flight.
+        flight: StabilityFlight,
+        /// The condition's index (1 or more).
+        condition: usize,
+    },
+}
+
+impl WarmFlight {
+    /// The own trim of a stability case in `flight` in condition `condition`.
+    pub fn stability(flight: StabilityFlight, condition: usize) -> Self {
+        match condition {
+            0 => WarmFlight::Stability(flight),
+            _ => WarmFlight::StabilityIn { flight, condition },
+        }
+    }
 }
 
 /// One converged solution, at a design.
