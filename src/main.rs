@@ -1241,11 +1241,22 @@ struct DesignRow {
     objective: Option<f64>,
     /// That problem's constraints g ≤ 0 at this design, by name.
     constraints: std::collections::BTreeMap<String, f64>,
+    /// This design in each flight condition of that problem: hub loads and objective.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    conditions: Vec<rotoropt::optimization::ConditionLoads>,
 }
 
 /// Steps a revolution for the Floquet analysis of `compare` (180 resolve the flap, lag
 /// and torsion exponents to 1e-5 of the 720-step result).
 const COMPARE_FLOQUET_STEPS: usize = 180;
+
+/// A flight condition in a table or a plot, e.g. `μ 0.3, C_W/σ 0.07`.
+fn condition_label(c: &rotoropt::optimization::ConditionLoads) -> String {
+    format!(
+        "μ {}, C_W/σ {}",
+        c.advance_ratio, c.weight_coefficient_over_solidity
+    )
+}
 
 fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<(), CliError> {
     use rotoropt::optimization::{RotorProblem, autorotational_inertia, blade_mass};
@@ -1307,6 +1318,7 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
             }
         }
         let (mut objective, mut constraints) = (None, std::collections::BTreeMap::new());
+        let mut conditions = Vec::new();
         if let Some((rotor, names)) = &mut rotor {
             let n = problem.blade.elements.len();
             if rotor.variables().iter().all(|v| v.element < n) {
@@ -1320,6 +1332,7 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
                     .map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
                 objective = Some(values.objective);
                 constraints = names.iter().cloned().zip(values.inequality).collect();
+                conditions = rotor.evaluated_conditions().unwrap_or_default();
             }
         }
         let mut properties = std::collections::BTreeMap::new();
@@ -1344,6 +1357,7 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
             damping,
             objective,
             constraints,
+            conditions,
         });
         bar.inc(1);
     }
@@ -1426,6 +1440,27 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
                     .collect(),
             );
         }
+        // Several conditions: each design's objective and loads in each.
+        let several = if first.conditions.len() > 1 {
+            first.conditions.as_slice()
+        } else {
+            &[]
+        };
+        for (k, c) in several.iter().enumerate() {
+            let at = condition_label(c);
+            let of = |value: &dyn Fn(&rotoropt::optimization::ConditionLoads) -> f64| {
+                rows.iter()
+                    .map(|r| r.conditions.get(k).map_or(f64::NAN, value))
+                    .collect()
+            };
+            line(&format!("objective at {at}"), of(&|c| c.objective));
+            for (j, name) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
+                line(
+                    &format!("{name} 4P at {at}"),
+                    of(&|c| c.hub_loads_4p.to_array()[j]),
+                );
+            }
+        }
         if let Some((_, names)) = &rotor {
             for c in names {
                 line(
@@ -1472,6 +1507,24 @@ fn run_compare(files: &[PathBuf], json: bool, plots: Option<&Path>) -> Result<()
                     .collect(),
             },
         )?;
+        if rows[0].conditions.len() > 1 {
+            plots::bar_chart(
+                &dir.join("objective_by_condition.svg"),
+                &plots::BarChart {
+                    title: "objective in each flight condition (1 at the problem's start)",
+                    y_label: "Σ w_k (F_k/F_k,first)²",
+                    categories: rows[0].conditions.iter().map(condition_label).collect(),
+                    series: rows
+                        .iter()
+                        .enumerate()
+                        .map(|(k, r)| {
+                            let values = r.conditions.iter().map(|c| c.objective);
+                            (format!("[{k}] {}", r.file), values.collect())
+                        })
+                        .collect(),
+                },
+            )?;
+        }
         // Spanwise distributions of the design properties, one chart each.
         for name in ["nsm", "nsm_offset", "cg_offset", "ei_flap", "ei_lag", "gj"] {
             let n = rows[0].properties[name].len();

@@ -232,6 +232,75 @@ fn compare_puts_designs_side_by_side() {
     assert_eq!(one.status.code(), Some(2), "one file is a usage error");
 }
 
+/// With a problem of several flight conditions first, each design's row gives its hub
+/// loads and its objective in each condition: 1 in each for the problem's own start
+/// design, the row's objective their weighted mean, the first condition (the problem's
+/// own flight) the file's own loads; the constraints are named by condition, and the
+/// objective in each condition is drawn.
+#[test]
+fn compare_gives_each_design_in_each_flight_condition() {
+    let dir = scratch("compare-conditions");
+    let mut v: serde_json::Value =
+        serde_json::from_str(include_str!("../problems/lim-chopra-optimization.json")).unwrap();
+    v["optimization"]["flight_conditions"] = serde_json::json!([
+        {"advance_ratio": 0.3, "weight_coefficient_over_solidity": 0.07, "weight": 3.0},
+        {"advance_ratio": 0.15, "weight_coefficient_over_solidity": 0.08, "weight": 1.0}
+    ]);
+    let start = dir.join("start.json");
+    std::fs::write(&start, serde_json::to_string(&v).unwrap()).unwrap();
+    v["blade"]["elements"][2]["ei_lag"] = 0.03.into();
+    let moved = dir.join("moved.json");
+    std::fs::write(&moved, serde_json::to_string(&v).unwrap()).unwrap();
+    let plots = dir.join("plots");
+    let out = rotoropt(&[
+        "compare",
+        start.to_str().unwrap(),
+        moved.to_str().unwrap(),
+        "--json",
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    let number = |v: &serde_json::Value| v.as_f64().unwrap();
+    for (k, row) in rows.iter().enumerate() {
+        let conditions = row["conditions"].as_array().unwrap();
+        assert_eq!(conditions.len(), 2);
+        assert_eq!(number(&conditions[1]["advance_ratio"]), 0.15);
+        let objectives: Vec<f64> = conditions.iter().map(|c| number(&c["objective"])).collect();
+        let mean = (3.0 * objectives[0] + objectives[1]) / 4.0;
+        assert!((number(&row["objective"]) - mean).abs() <= 1e-12 * mean);
+        for (name, own) in row["hub_loads_4p"].as_object().unwrap() {
+            let there = number(&conditions[0]["hub_loads_4p"][name]);
+            assert!(
+                (there - number(own)).abs() <= 1e-6 * number(own),
+                "{name}: {there} in condition 0, {own} in the file's own flight"
+            );
+        }
+        for objective in objectives {
+            if k == 0 {
+                assert!((objective - 1.0).abs() < 1e-9, "the start: {objective}");
+            } else {
+                assert!(
+                    (objective - 1.0).abs() > 1e-4,
+                    "the moved design: {objective}"
+                );
+            }
+        }
+        assert!(
+            row["constraints"]["torsion 1 damping ≥ 0.015 (hover, C_W/σ 0.08)"].is_f64(),
+            "{}",
+            row["constraints"]
+        );
+    }
+    assert!(plots.join("objective_by_condition.svg").is_file());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 #[test]
 fn stability_json_lists_every_mode_with_its_damping() {
     let dir = scratch("stability");

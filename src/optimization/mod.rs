@@ -156,6 +156,23 @@ pub struct Condition {
     pub normalisers: [f64; 6],
 }
 
+/// One flight condition's N_b/rev hub loads at a design, and the design's objective in
+/// that condition alone ([`RotorProblem::evaluated_conditions`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionLoads {
+    /// μ.
+    pub advance_ratio: f64,
+    /// C_W/σ.
+    pub weight_coefficient_over_solidity: f64,
+    /// The condition's weight in the objective, as given.
+    pub weight: f64,
+    /// The six N_b/rev hub loads.
+    pub hub_loads_4p: crate::analysis::Loads,
+    /// Σ_k w_k (F_k/F_k,start)² in this condition (component weights normalised): 1 at
+    /// the start; the objective is the conditions' weighted mean of it.
+    pub objective: f64,
+}
+
 /// The rotor problem as an [`NlpProblem`] over the design variables' property values.
 pub struct RotorProblem {
     start: Problem,
@@ -220,6 +237,13 @@ fn condition_flights(problem: &Problem) -> Vec<(Flight, f64)> {
             (flight, c.weight)
         })
         .collect()
+}
+
+/// Σ_k w_k (F_k/F_k,start)² in condition `c`, for component weights `w` summing to 1.
+fn condition_objective(w: &[f64; 6], c: &Condition, loads: &[f64; 6]) -> f64 {
+    (0..6)
+        .map(|k| w[k] * (loads[k] / c.normalisers[k]).powi(2))
+        .sum()
 }
 
 /// Why a problem cannot be set up for the optimiser ([`RotorProblem::new`]).
@@ -490,12 +514,31 @@ impl RotorProblem {
             .iter()
             .zip(loads)
             .zip(&wc)
-            .map(|((c, l), wc)| {
-                wc * (0..6)
-                    .map(|k| w[k] * (l[k] / c.normalisers[k]).powi(2))
-                    .sum::<f64>()
-            })
+            .map(|((c, l), wc)| wc * condition_objective(&w, c, l))
             .sum()
+    }
+
+    /// The design evaluated last ([`NlpProblem::evaluate`]), condition by condition:
+    /// its hub loads and its objective in each; none before an evaluation or after a
+    /// failed one.
+    pub fn evaluated_conditions(&self) -> Option<Vec<ConditionLoads>> {
+        let evaluated = self.evaluated.as_ref()?;
+        let (w, _) = self.weights();
+        let conditions = self.conditions.iter().zip(&evaluated.conditions);
+        Some(
+            conditions
+                .map(|(c, analysis)| {
+                    let loads = analysis.vibratory_hub_loads();
+                    ConditionLoads {
+                        advance_ratio: c.flight.advance_ratio,
+                        weight_coefficient_over_solidity: c.flight.weight_coefficient_over_solidity,
+                        weight: c.weight,
+                        hub_loads_4p: crate::analysis::Loads::from_array(loads),
+                        objective: condition_objective(&w, c, &loads),
+                    }
+                })
+                .collect(),
+        )
     }
 
     /// The damping ratios of the stability cases the constraints need, at the design
