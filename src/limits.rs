@@ -344,20 +344,25 @@ pub fn sensitivity(
 
 /// An optimisation's worst case: every iteration up to `optimization.max_iterations`,
 /// each one evaluation and one gradient in every flight condition and of every damping
-/// constraint.
+/// constraint in each condition it applies in; and the analyses outside the iterations,
+/// of the start in each condition (which normalise the objective) and of the start and
+/// the optimum in each for the summary.
 pub fn optimization(problem: &Problem, finite_differences: bool) -> Estimate {
     let Some(o) = &problem.optimization else {
         return analysis(problem);
     };
-    let conditions = o.flight_conditions.len().max(1) as f64;
-    let per_iteration = sensitivity(problem, finite_differences, None).repeated(
-        conditions,
+    let flights = crate::optimization::flights(problem);
+    let conditions = flights.len() as f64;
+    let conditions_driver = || {
         Driver::new(
             "optimization.flight_conditions",
             format!("{conditions} conditions"),
             conditions / 3.0,
-        ),
-    );
+        )
+    };
+    let outside = analysis(problem).repeated(3.0 * conditions, conditions_driver());
+    let per_iteration =
+        sensitivity(problem, finite_differences, None).repeated(conditions, conditions_driver());
     let variables = problem.design_variables().len() as f64;
     let per_iteration = o
         .damping
@@ -369,7 +374,8 @@ pub fn optimization(problem: &Problem, finite_differences: bool) -> Estimate {
             // A hover constraint is one trim and an eigenproblem with its derivatives
             // (about an analysis and a fifth); a Floquet one about 2.5 stability analyses
             // a variable.
-            let runs = if hover { 1.2 } else { 1.0 + 2.5 * variables };
+            let places = crate::optimization::applies_in(d, &flights).len() as f64;
+            let runs = places * if hover { 1.2 } else { 1.0 + 2.5 * variables };
             total.then(stability(problem, d.floquet_steps, &field, hover).repeated(
                 runs,
                 Driver::new(
@@ -380,14 +386,14 @@ pub fn optimization(problem: &Problem, finite_differences: bool) -> Estimate {
             ))
         });
     let iterations = o.max_iterations as f64;
-    per_iteration.repeated(
+    outside.then(per_iteration.repeated(
         iterations,
         Driver::new(
             "optimization.max_iterations",
             o.max_iterations,
             iterations / 30.0,
         ),
-    )
+    ))
 }
 
 #[cfg(test)]

@@ -207,8 +207,9 @@ struct Evaluated {
     stability: BTreeMap<StabilityCase, Analysis>,
 }
 
-/// The flights of the objective, without their weights.
-fn flights(problem: &Problem) -> Vec<Flight> {
+/// The flights of the objective's conditions, without their weights: the problem's own
+/// flight unless the optimization section lists several.
+pub fn flights(problem: &Problem) -> Vec<Flight> {
     condition_flights(problem)
         .into_iter()
         .map(|(flight, _)| flight)
