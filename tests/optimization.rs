@@ -8,28 +8,17 @@ use rotoropt::problem::{
 };
 use rotoropt::sqp::{NlpProblem, Sqp};
 
+mod common;
+
 /// The shipped optimisation problem cut to three design variables at the 70% span
 /// element, with non-structural mass present so that the mass and inertia constraints
 /// have derivatives.
 fn small_problem() -> Problem {
-    let mut p = Problem::from_json(
-        include_str!("../problems/lim-chopra-optimization.json"),
-        "problems/lim-chopra-optimization.json",
-    )
-    .unwrap();
-    p.blade.elements[3].nsm = 0.01;
-    let spec = |kind, lower, upper| DesignVariableSpec {
-        kind,
-        elements: Some(vec![3]),
-        lower,
-        upper,
-        scale: None,
-    };
-    p.design_variables = vec![
-        spec(DesignKind::Nsm, 0.0, 0.05),
-        spec(DesignKind::CgOffset, -0.011, 0.011),
-        spec(DesignKind::EiLag, 0.01876, 0.03484),
-    ];
+    let mut p = common::shipped_problem_at_element_3(&[
+        (DesignKind::Nsm, 0.0, 0.05),
+        (DesignKind::CgOffset, -0.011, 0.011),
+        (DesignKind::EiLag, 0.01876, 0.03484),
+    ]);
     p.optimization.as_mut().unwrap().max_iterations = 3;
     p.validate("small").unwrap();
     p

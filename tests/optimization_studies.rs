@@ -7,30 +7,19 @@ use rotoropt::optimization::studies::{Silent, StudyOptions, mass_caps, multistar
 use rotoropt::optimization::{
     GradientMethod, OptimizationError, RotorProblem, RunOptions, blade_mass, run, run_from,
 };
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignKind, Problem};
 use rotoropt::sqp::NlpProblem;
+
+mod common;
 
 /// The shipped problem cut to two variables at the 70% span element (non-structural
 /// mass present, so the mass cap has a derivative), no damping constraint, fewer modes
 /// and time elements, `max_iterations` iterations.
 fn small_problem(max_iterations: usize) -> Problem {
-    let mut p = Problem::from_json(
-        include_str!("../problems/lim-chopra-optimization.json"),
-        "problems/lim-chopra-optimization.json",
-    )
-    .unwrap();
-    p.blade.elements[3].nsm = 0.01;
-    let spec = |kind, lower, upper| DesignVariableSpec {
-        kind,
-        elements: Some(vec![3]),
-        lower,
-        upper,
-        scale: None,
-    };
-    p.design_variables = vec![
-        spec(DesignKind::Nsm, 0.0, 0.05),
-        spec(DesignKind::EiLag, 0.01876, 0.03484),
-    ];
+    let mut p = common::shipped_problem_at_element_3(&[
+        (DesignKind::Nsm, 0.0, 0.05),
+        (DesignKind::EiLag, 0.01876, 0.03484),
+    ]);
     let o = p.optimization.as_mut().unwrap();
     o.damping.clear();
     o.max_iterations = max_iterations;

@@ -1,0 +1,27 @@
+//! Fixtures shared by test files (each test file that uses them says `mod common;`).
+
+use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+
+/// The shipped optimisation problem with its design variables replaced by `variables`
+/// (kind, lower, upper), all at the 70% span element, which is given 0.01 m0 of
+/// non-structural mass so that the mass and inertia constraints have derivatives there.
+/// Not validated: the caller cuts it down further first.
+pub fn shipped_problem_at_element_3(variables: &[(DesignKind, f64, f64)]) -> Problem {
+    let mut p = Problem::from_json(
+        include_str!("../../problems/lim-chopra-optimization.json"),
+        "problems/lim-chopra-optimization.json",
+    )
+    .unwrap();
+    p.blade.elements[3].nsm = 0.01;
+    p.design_variables = variables
+        .iter()
+        .map(|&(kind, lower, upper)| DesignVariableSpec {
+            kind,
+            elements: Some(vec![3]),
+            lower,
+            upper,
+            scale: None,
+        })
+        .collect();
+    p
+}
