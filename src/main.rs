@@ -682,6 +682,13 @@ fn run_modes(
                     matched.mac
                 );
             }
+            if let Some(with) = &m.kept_with {
+                out += &format!(
+                    "{}: kept beyond the problem's counts, beside {with}: the two share each \
+                     other's shapes, and keeping both keeps the basis continuous as they veer\n",
+                    m.name()
+                );
+            }
         }
     }
     for warning in set.identity_warnings() {

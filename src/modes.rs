@@ -82,6 +82,11 @@ pub struct StartMatch {
     /// True when `mac` is less than [`MATCH_MAJORITY`] times `runner_up_mac`: neither
     /// energy nor shape names the mode clearly, and the label is a guess.
     pub ambiguous: bool,
+    /// The other member of the mixture: this design's mode (its position among all the
+    /// modes, ascending) that now carries the runner-up's name. A kept ambiguous mode
+    /// keeps it in the basis too ([`select`]).
+    #[serde(skip)]
+    pub partner: Option<usize>,
 }
 
 /// A mode is named by its kinetic energy alone where its largest fraction is at least
@@ -103,6 +108,9 @@ pub struct ModeSet {
     pub all: Vec<Mode>,
     /// Indices into `all` of the kept modes, in ascending frequency.
     pub kept: Vec<usize>,
+    /// Those of `kept` beyond the problem's counts: each the other member of a kept
+    /// mode's mixture, kept with it ([`select`]). Empty where every name is clear.
+    pub partners: Vec<usize>,
     /// The matrices the modes were computed from.
     pub matrices: GlobalMatrices<f64>,
 }
@@ -183,9 +191,15 @@ pub fn rotating_modes(
         }
     }
     let kept = select(&all, counts)?;
+    let partners = kept
+        .iter()
+        .copied()
+        .filter(|&i| all[i].kind_index > wanted(counts, all[i].kind))
+        .collect();
     Ok(ModeSet {
         all,
         kept,
+        partners,
         matrices,
     })
 }
@@ -324,35 +338,63 @@ pub fn label_against(modes: &mut [Mode], window: usize, reference: &[Mode], mass
                 .collect()
         })
         .collect();
-    for (row, column) in crate::assignment::maximise(&mac).into_iter().enumerate() {
-        let Some(j) = column else { continue };
+    let assigned = crate::assignment::maximise(&mac);
+    let mut runner_ups = Vec::with_capacity(assigned.len());
+    for (row, &column) in assigned.iter().enumerate() {
+        let Some(j) = column else {
+            runner_ups.push(None);
+            continue;
+        };
         let namesake = &columns[j];
         let runner_up = (0..columns.len())
             .filter(|&c| c != j)
-            .max_by(|&a, &b| mac[row][a].total_cmp(&mac[row][b]))
-            .map_or((namesake, 0.0), |c| (&columns[c], mac[row][c]));
+            .max_by(|&a, &b| mac[row][a].total_cmp(&mac[row][b]));
+        runner_ups.push(runner_up);
+        let (runner_up_mode, runner_up_mac) =
+            runner_up.map_or((namesake, 0.0), |c| (&columns[c], mac[row][c]));
         let m = &mut modes[ambiguous[row]];
         m.kind = namesake.kind;
         m.matched = Some(StartMatch {
             kind: namesake.kind,
             kind_index: namesake.kind_index,
             mac: mac[row][j],
-            runner_up: (runner_up.0.kind, runner_up.0.kind_index),
-            runner_up_mac: runner_up.1,
-            ambiguous: mac[row][j] < MATCH_MAJORITY * runner_up.1,
+            runner_up: (runner_up_mode.kind, runner_up_mode.kind_index),
+            runner_up_mac,
+            ambiguous: mac[row][j] < MATCH_MAJORITY * runner_up_mac,
+            partner: None,
         });
     }
     number_within_kinds(modes);
+    // The partner is the mode matched to the runner-up where one was; else the mode
+    // that now carries the runner-up's name, which energy alone named.
+    for (row, runner_up) in runner_ups.into_iter().enumerate() {
+        let Some(c) = runner_up else { continue };
+        let partner = assigned
+            .iter()
+            .position(|&a| a == Some(c))
+            .map(|r| ambiguous[r])
+            .or_else(|| {
+                let (kind, index) = (columns[c].kind, columns[c].kind_index);
+                (0..window).find(|&i| modes[i].kind == kind && modes[i].kind_index == index)
+            });
+        if let Some(matched) = modes[ambiguous[row]].matched.as_mut() {
+            matched.partner = partner;
+        }
+    }
 }
 
-/// The lowest `counts` modes of each kind, as indices in ascending frequency.
+/// The lowest `counts` modes of each kind, as indices in ascending frequency, and with
+/// each kept mode whose name is a guess ([`StartMatch::ambiguous`]) the other member of
+/// its mixture ([`StartMatch::partner`]).
+///
+/// Why the partner: where two modes veer, each is half of both namesakes and the name
+/// passes from one to the other as the design moves through the veering. Keeping only
+/// the named one would swap a mode of the basis for another there, and the response,
+/// the hub loads and the objective would jump (4.8e-3 of the optimisation's objective,
+/// where the axial 1 and lag 4 modes veer near 20.4/rev). With both kept the basis spans
+/// the pair's plane on both sides, which moves continuously with the design.
 pub fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesError> {
-    let wanted = |kind: DofKind| match kind {
-        DofKind::Axial => counts.axial,
-        DofKind::Lag => counts.lag,
-        DofKind::Flap => counts.flap,
-        DofKind::Torsion => counts.torsion,
-    };
+    let wanted = |kind: DofKind| wanted(counts, kind);
     for kind in KINDS {
         let found = all.iter().filter(|m| m.kind == kind).count();
         if found < wanted(kind) {
@@ -363,12 +405,28 @@ pub fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesErro
             });
         }
     }
+    let named = |m: &Mode| m.kind_index <= wanted(m.kind);
+    let partners: Vec<usize> = all
+        .iter()
+        .filter(|m| named(m))
+        .filter_map(|m| m.matched.filter(|s| s.ambiguous)?.partner)
+        .collect();
     Ok(all
         .iter()
         .enumerate()
-        .filter(|(_, m)| m.kind_index <= wanted(m.kind))
+        .filter(|(i, m)| named(m) || partners.contains(i))
         .map(|(i, _)| i)
         .collect())
+}
+
+/// How many modes of `kind` the problem keeps.
+fn wanted(counts: &ModeCounts, kind: DofKind) -> usize {
+    match kind {
+        DofKind::Axial => counts.axial,
+        DofKind::Lag => counts.lag,
+        DofKind::Flap => counts.flap,
+        DofKind::Torsion => counts.torsion,
+    }
 }
 
 /// Exact partial derivatives of the global matrices with respect to one property of one
@@ -591,6 +649,10 @@ pub struct ModeSummary {
     /// The start design's mode it is named after, where the energy did not decide.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub matched: Option<StartMatch>,
+    /// Where the mode is kept beyond the problem's counts ([`ModeSet::partners`]): the
+    /// name of the kept mode whose mixture it is the other member of.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept_with: Option<String>,
 }
 
 impl ModeSummary {
@@ -643,6 +705,15 @@ impl ModeSet {
                         torsion,
                     },
                     matched: m.matched,
+                    kept_with: self.partners.contains(&i).then(|| {
+                        self.kept
+                            .iter()
+                            .map(|&j| &self.all[j])
+                            .find(|o| o.matched.and_then(|s| s.partner) == Some(i))
+                            .map_or_else(String::new, |o| {
+                                crate::stability::mode_name(o.kind, o.kind_index)
+                            })
+                    }),
                 }
             })
             .collect()

@@ -162,13 +162,20 @@ pub struct Problem {
     /// What `rotoropt optimize` minimises and keeps true.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimization: Option<Optimization>,
-    /// The blade as written in the file this problem was derived from (by
-    /// [`Problem::derived`]: an optimiser's design, a sweep's case, a perturbed design);
-    /// `None` for a problem as read. Where a mode's kinetic energy does not say clearly
-    /// what kind it is, its label is the start design's mode it resembles most
-    /// ([`crate::modes::label_against`]), so that labels are a function of the design
-    /// and the file alone: never of the design evaluated before.
-    #[serde(skip)]
+    /// The blade this design was derived from: the problem file's, for an optimiser's
+    /// design (its `optimum.json` carries it), a sweep's case or a perturbed design
+    /// ([`Problem::derived`]). Where a mode's kinetic energy does not say clearly what
+    /// kind it is, the mode is named after the mode of this blade it resembles most
+    /// ([`crate::modes::label_against`]), so that names are a function of the design and
+    /// the file alone (never of the design evaluated before) and a design read back
+    /// names its modes as the run that made it did. It must have the blade's element
+    /// lengths. Leave it out of a problem file written by hand: its own modes then name
+    /// themselves.
+    #[serde(
+        default,
+        rename = "mode_names_from",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub start_design: Option<std::sync::Arc<Blade>>,
 }
 
@@ -1016,77 +1023,24 @@ impl Problem {
         check.range("rotor.chord", rotor.chord, &ranges::CHORD)?;
 
         let blade = &self.blade;
-        check.within(
-            "blade.elastic_axis_chord",
-            blade.elastic_axis_chord,
-            0.0,
-            1.0,
-            true,
-        )?;
-        if blade.elements.is_empty() {
-            return Err(check.invalid(
-                "blade.elements",
-                "[]",
-                "the blade needs at least one beam element".to_string(),
-            ));
-        }
-        // Chordwise offsets are from the elastic axis, positive forward: the leading
-        // edge is at +x_ea·c and the trailing edge at −(1 − x_ea)·c.
+        validate_blade(&check, "blade", blade, rotor.chord)?;
+        // Chordwise offsets are from the elastic axis, positive forward.
         let leading = blade.elastic_axis_chord * rotor.chord;
         let trailing = -(1.0 - blade.elastic_axis_chord) * rotor.chord;
-        for (i, e) in blade.elements.iter().enumerate() {
-            let p = |name: &str| format!("blade.elements[{i}].{name}");
-            check.range(&p("length"), e.length, &ranges::LENGTH)?;
-            check.range(&p("mass"), e.mass, &ranges::MASS)?;
-            check.range(&p("ei_flap"), e.ei_flap, &ranges::BENDING)?;
-            check.range(&p("ei_lag"), e.ei_lag, &ranges::BENDING)?;
-            check.range(&p("gj"), e.gj, &ranges::BENDING)?;
-            check.range(&p("ea"), e.ea, &ranges::AXIAL)?;
-            check.range(&p("k_a"), e.k_a, &ranges::GYRATION)?;
-            check.range(&p("k_m1"), e.k_m1, &ranges::GYRATION)?;
-            check.range(&p("k_m2"), e.k_m2, &ranges::GYRATION)?;
-            if e.k_m1 * e.k_m1 + e.k_m2 * e.k_m2 <= 0.0 {
+        if let Some(start) = &self.start_design {
+            validate_blade(&check, "mode_names_from", start, rotor.chord)?;
+            let lengths = |b: &Blade| b.elements.iter().map(|e| e.length).collect::<Vec<_>>();
+            if lengths(start) != lengths(&self.blade) {
                 return Err(check.invalid(
-                    &p("k_m2"),
-                    Short(e.k_m2),
-                    "k_m1 and k_m2 cannot both be zero: the section would have no \
-                     torsional inertia"
-                        .to_string(),
+                    "mode_names_from.elements[*].length",
+                    format!("{:?}", lengths(start)),
+                    format!(
+                        "must be the blade's own element lengths, {:?}: the modes are named \
+                         after this design's on the same mesh",
+                        lengths(&self.blade)
+                    ),
                 ));
             }
-            for (name, value) in [
-                ("cg_offset", e.cg_offset),
-                ("ac_offset", e.ac_offset),
-                ("tension_offset", e.tension_offset),
-                ("nsm_offset", e.nsm_offset),
-            ] {
-                if !(trailing..=leading).contains(&value) {
-                    return Err(check.invalid(
-                        &p(name),
-                        Short(value),
-                        format!(
-                            "must lie within the chord: from {trailing} (trailing edge) to \
-                             {leading} (leading edge), for c/R = {} with the elastic axis at \
-                             {}% chord",
-                            rotor.chord,
-                            100.0 * blade.elastic_axis_chord
-                        ),
-                    ));
-                }
-            }
-            check.within(&p("pretwist_deg"), e.pretwist_deg, -45.0, 45.0, true)?;
-            check.range(&p("nsm"), e.nsm, &ranges::NSM)?;
-            check.within(&p("nsm_station"), e.nsm_station, 0.0, 1.0, true)?;
-        }
-        let total: f64 = blade.elements.iter().map(|e| e.length).sum();
-        if (total - 1.0).abs() > LENGTH_TOLERANCE {
-            return Err(check.invalid(
-                "blade.elements[*].length",
-                Short(total),
-                format!(
-                    "the element lengths must add up to the blade length 1 (R), within {LENGTH_TOLERANCE}"
-                ),
-            ));
         }
 
         let airfoil = &self.airfoil;
@@ -1512,6 +1466,90 @@ fn strip_position(message: &str) -> String {
         Some(index) => message[..index].to_string(),
         None => message.to_string(),
     }
+}
+
+/// Checks a blade's sections at JSON path `prefix` (`blade`, or `mode_names_from`) for
+/// a rotor of chord `chord`.
+fn validate_blade(
+    check: &Checker,
+    prefix: &str,
+    blade: &Blade,
+    chord: f64,
+) -> Result<(), ProblemError> {
+    check.within(
+        &format!("{prefix}.elastic_axis_chord"),
+        blade.elastic_axis_chord,
+        0.0,
+        1.0,
+        true,
+    )?;
+    if blade.elements.is_empty() {
+        return Err(check.invalid(
+            &format!("{prefix}.elements"),
+            "[]",
+            "the blade needs at least one beam element".to_string(),
+        ));
+    }
+    // Chordwise offsets are from the elastic axis, positive forward: the leading
+    // edge is at +x_ea·c and the trailing edge at −(1 − x_ea)·c.
+    let leading = blade.elastic_axis_chord * chord;
+    let trailing = -(1.0 - blade.elastic_axis_chord) * chord;
+    for (i, e) in blade.elements.iter().enumerate() {
+        let p = |name: &str| format!("{prefix}.elements[{i}].{name}");
+        check.range(&p("length"), e.length, &ranges::LENGTH)?;
+        check.range(&p("mass"), e.mass, &ranges::MASS)?;
+        check.range(&p("ei_flap"), e.ei_flap, &ranges::BENDING)?;
+        check.range(&p("ei_lag"), e.ei_lag, &ranges::BENDING)?;
+        check.range(&p("gj"), e.gj, &ranges::BENDING)?;
+        check.range(&p("ea"), e.ea, &ranges::AXIAL)?;
+        check.range(&p("k_a"), e.k_a, &ranges::GYRATION)?;
+        check.range(&p("k_m1"), e.k_m1, &ranges::GYRATION)?;
+        check.range(&p("k_m2"), e.k_m2, &ranges::GYRATION)?;
+        if e.k_m1 * e.k_m1 + e.k_m2 * e.k_m2 <= 0.0 {
+            return Err(check.invalid(
+                &p("k_m2"),
+                Short(e.k_m2),
+                "k_m1 and k_m2 cannot both be zero: the section would have no \
+                 torsional inertia"
+                    .to_string(),
+            ));
+        }
+        for (name, value) in [
+            ("cg_offset", e.cg_offset),
+            ("ac_offset", e.ac_offset),
+            ("tension_offset", e.tension_offset),
+            ("nsm_offset", e.nsm_offset),
+        ] {
+            if !(trailing..=leading).contains(&value) {
+                return Err(check.invalid(
+                    &p(name),
+                    Short(value),
+                    format!(
+                        "must lie within the chord: from {trailing} (trailing edge) to \
+                         {leading} (leading edge), for c/R = {} with the elastic axis at \
+                         {}% chord",
+                        chord,
+                        100.0 * blade.elastic_axis_chord
+                    ),
+                ));
+            }
+        }
+        check.within(&p("pretwist_deg"), e.pretwist_deg, -45.0, 45.0, true)?;
+        check.range(&p("nsm"), e.nsm, &ranges::NSM)?;
+        check.within(&p("nsm_station"), e.nsm_station, 0.0, 1.0, true)?;
+    }
+    let total: f64 = blade.elements.iter().map(|e| e.length).sum();
+    if (total - 1.0).abs() > LENGTH_TOLERANCE {
+        return Err(check.invalid(
+            &format!("{prefix}.elements[*].length"),
+            Short(total),
+            format!(
+                "the element lengths must add up to the blade length 1 (R), within {LENGTH_TOLERANCE}"
+            ),
+        ));
+    }
+
+    Ok(())
 }
 
 struct Checker<'a> {

@@ -308,16 +308,32 @@ fn clipping_stops_a_curve_at_the_edge() {
 /// of `kind` between `lower` and `upper`, and constraints on torsion 1: frequency at
 /// least 4.2/rev and hover damping at least 0.015.
 fn torsion_constrained(kind: &str, lower: f64, upper: f64) -> RotorProblem {
+    hover_problem(
+        kind,
+        lower,
+        upper,
+        serde_json::json!({
+            "frequency_bands": [{ "mode": "torsion", "index": 1, "min": 4.2 }],
+            "damping": [{ "mode": "torsion", "index": 1, "min_damping_ratio": 0.015 }]
+        }),
+    )
+}
+
+/// The optimiser's problem of the hover baseline with one design variable per element
+/// of `kind` between `lower` and `upper`, and the given `optimization` section.
+fn hover_problem(
+    kind: &str,
+    lower: f64,
+    upper: f64,
+    optimization: serde_json::Value,
+) -> RotorProblem {
     let mut json: serde_json::Value =
         serde_json::from_str(include_str!("../problems/lim-chopra-baseline.json")).unwrap();
     json["flight"]["advance_ratio"] = 0.0.into();
     json["design_variables"] =
         serde_json::json!([{ "kind": kind, "lower": lower, "upper": upper }]);
-    json["optimization"] = serde_json::json!({
-        "frequency_bands": [{ "mode": "torsion", "index": 1, "min": 4.2 }],
-        "damping": [{ "mode": "torsion", "index": 1, "min_damping_ratio": 0.015 }]
-    });
-    let p = Problem::from_json(&json.to_string(), "torsion-constrained").unwrap();
+    json["optimization"] = optimization;
+    let p = Problem::from_json(&json.to_string(), "constrained").unwrap();
     RotorProblem::new(&p).unwrap()
 }
 
@@ -560,5 +576,173 @@ fn mixed_modes_are_named_together() {
     assert!(
         warning.contains("named lag 1 after the start design's lag 1"),
         "{warning}"
+    );
+}
+
+/// The baseline with the c.g. at 30% chord and every element's GJ times `factor`,
+/// derived from the file (so that its modes are named against the file's).
+fn aft_cg_torsion_scaled(factor: f64) -> Problem {
+    let mut file = baseline();
+    file.design_variables.clear();
+    let mut p = file.derived();
+    let offset = (0.25 - 0.30) * p.rotor.chord;
+    for e in &mut p.blade.elements {
+        e.cg_offset = offset;
+        e.gj *= factor;
+    }
+    p
+}
+
+/// Whether the name torsion 2 is on the upper of the two modes between 13 and 15/rev.
+fn torsion_2_on_upper_branch(set: &ModeSet) -> bool {
+    let pair: Vec<_> = set
+        .all
+        .iter()
+        .filter(|m| (13.0..15.0).contains(&m.frequency_per_rev))
+        .collect();
+    assert_eq!(pair.len(), 2, "two modes between 13 and 15/rev");
+    pair[1].kind == DofKind::Torsion && pair[1].kind_index == 2
+}
+
+/// With the c.g. at 30% chord, torsion 2 (kept) crosses flap 4 (left out by the counts)
+/// as GJ grows past about 1.05 times the baseline's: the two veer, and the name torsion
+/// 2 passes from the lower branch to the upper. Kept alone, the named mode would change
+/// from one branch to the other there, and the hub loads with it. Both are kept where
+/// the name is a guess, so the basis spans the same plane on both sides: across the
+/// designs where the name passes (found by bisection to 1e-9 in the factor) the 4P loads
+/// agree to 1e-6 relative, where a step of 1e-9 moves them by about that fraction of
+/// their gradient (well below 1e-6), and a basis that swapped a mode would move them by
+/// the left-out mode's share (the 4.8e-3 jump of the optimisation's objective where
+/// axial 1 and lag 4 veer).
+#[test]
+fn a_kept_mode_veering_with_a_left_out_one_keeps_both() {
+    let (mut below, mut above) = (1.0, 1.2);
+    assert!(!torsion_2_on_upper_branch(&design_modes(
+        &aft_cg_torsion_scaled(below)
+    )));
+    assert!(torsion_2_on_upper_branch(&design_modes(
+        &aft_cg_torsion_scaled(above)
+    )));
+    while above - below > 1e-9 {
+        let middle = 0.5 * (below + above);
+        if torsion_2_on_upper_branch(&design_modes(&aft_cg_torsion_scaled(middle))) {
+            above = middle;
+        } else {
+            below = middle;
+        }
+    }
+    let kept_frequencies = |set: &ModeSet| -> Vec<f64> {
+        set.kept
+            .iter()
+            .map(|&i| set.all[i].frequency_per_rev)
+            .collect()
+    };
+    let (lower, upper) = (
+        design_modes(&aft_cg_torsion_scaled(below)),
+        design_modes(&aft_cg_torsion_scaled(above)),
+    );
+    for set in [&lower, &upper] {
+        assert_eq!(set.partners.len(), 1, "one mode kept as a partner");
+        let partner = &set.all[set.partners[0]];
+        assert!(
+            (13.0..15.0).contains(&partner.frequency_per_rev),
+            "the partner is the other member of the veering pair: {partner:?}"
+        );
+    }
+    for (a, b) in kept_frequencies(&lower)
+        .iter()
+        .zip(kept_frequencies(&upper))
+    {
+        assert!((a - b).abs() < 1e-6, "kept frequencies {a} and {b}");
+    }
+    let loads = |factor: f64| {
+        Analysis::run(&aft_cg_torsion_scaled(factor), &NewtonSettings::default())
+            .unwrap()
+            .vibratory_hub_loads()
+    };
+    let (l, u) = (loads(below), loads(above));
+    for (k, (a, b)) in l.iter().zip(&u).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-6 * a.abs().max(b.abs()),
+            "4P load {k}: {a:e} below and {b:e} above where torsion 2's name passes"
+        );
+    }
+}
+
+/// A design where a constrained mode's name is a guess is refused by the optimiser's
+/// evaluation, as a design that does not trim is (the step is rejected and a shorter
+/// one tried), with the reason; the same problem evaluates at designs whose modes
+/// name themselves. Lag 2 and flap 2 veer near EI lag × 0.49, and a band on lag 2 is
+/// the constraint.
+#[test]
+fn a_constrained_mode_without_a_clear_name_refuses_the_design() {
+    let ei_lag = baseline().blade.elements[0].ei_lag;
+    let mut problem = hover_problem(
+        "ei_lag",
+        0.1 * ei_lag,
+        1.5 * ei_lag,
+        serde_json::json!({ "frequency_bands": [{ "mode": "lag", "index": 2, "min": 3.0 }] }),
+    );
+    let ambiguous = (0..=150)
+        .map(|k| 0.485 + 0.0001 * k as f64)
+        .find(|&f| {
+            let set = design_modes(&lag_softened(f));
+            set.kept.iter().any(|&i| {
+                let m = &set.all[i];
+                m.kind == DofKind::Lag && m.kind_index == 2 && m.identity_warning().is_some()
+            })
+        })
+        .expect("lag 2's name is a guess somewhere in the veering");
+    let start = problem.start_values();
+    let at = |f: f64| -> Vec<f64> { start.iter().map(|v| v * f).collect() };
+    let refused = problem.evaluate(&at(ambiguous)).unwrap_err();
+    assert!(
+        refused
+            .message
+            .contains("lag 2 is constrained and its name is a guess"),
+        "{}",
+        refused.message
+    );
+    for f in [1.0, 0.6] {
+        problem
+            .evaluate(&at(f))
+            .unwrap_or_else(|e| panic!("EI lag × {f}: {}", e.message));
+    }
+}
+
+/// A derived design written out (as `optimum.json` is) carries the file's blade as
+/// `mode_names_from`, so that read back it names its modes as the run did: here a
+/// design where two modes share a veering and one is named by shape. A
+/// `mode_names_from` on another mesh is refused, naming the field.
+#[test]
+fn a_written_design_names_its_modes_as_the_run_did() {
+    let design = aft_cg_torsion_scaled(1.05);
+    let written = design.to_json();
+    assert!(written.contains("\"mode_names_from\""));
+    let read = Problem::from_json(&written, "optimum.json").unwrap();
+    let labels = |set: &ModeSet| -> Vec<(DofKind, usize, u64)> {
+        set.kept
+            .iter()
+            .map(|&i| {
+                let m = &set.all[i];
+                (m.kind, m.kind_index, m.frequency_per_rev.to_bits())
+            })
+            .collect()
+    };
+    let (ours, theirs) = (design_modes(&design), design_modes(&read));
+    assert!(
+        ours.all.iter().any(|m| m.matched.is_some()),
+        "a mode named by shape"
+    );
+    assert_eq!(labels(&ours), labels(&theirs));
+
+    let mut json: serde_json::Value = serde_json::from_str(&written).unwrap();
+    json["mode_names_from"]["elements"][0]["length"] = 0.1.into();
+    json["mode_names_from"]["elements"][1]["length"] = 0.3.into();
+    let error = Problem::from_json(&json.to_string(), "optimum.json").unwrap_err();
+    let message = error.to_string();
+    assert!(
+        message.contains("mode_names_from.elements[*].length"),
+        "{message}"
     );
 }

@@ -15,6 +15,7 @@
 use std::collections::BTreeMap;
 
 use crate::analysis::Analysis;
+use crate::modes::Mode;
 use crate::problem::{
     DampingConstraint, DesignKind, DesignVariable, Flight, ModeKind, Optimization, Problem,
     StabilityFlight,
@@ -168,18 +169,39 @@ fn mode_output(quantity: &str, mode: ModeKind, index: usize) -> String {
     format!("{quantity}_{}_{index}", format!("{mode:?}").to_lowercase())
 }
 
-/// A kept mode's rotating frequency, /rev.
-fn frequency(analysis: &Analysis, kind: ModeKind, index: usize) -> f64 {
+/// The kept mode of `analysis` named `kind` `index`.
+fn kept_mode(analysis: &Analysis, kind: ModeKind, index: usize) -> Option<&Mode> {
     let wanted = format!("{kind:?}").to_lowercase();
-    analysis
-        .model
-        .modes
+    let modes = &analysis.model.modes;
+    modes
         .kept
         .iter()
-        .map(|&i| &analysis.model.modes.all[i])
+        .map(|&i| &modes.all[i])
         .find(|m| format!("{:?}", m.kind).to_lowercase() == wanted && m.kind_index == index)
+}
+
+/// A kept mode's rotating frequency, /rev.
+fn frequency(analysis: &Analysis, kind: ModeKind, index: usize) -> f64 {
+    kept_mode(analysis, kind, index)
         .map(|m| m.frequency_per_rev)
         .expect("validation keeps band modes among the kept ones")
+}
+
+/// Why the design `analysis` solves cannot be held to `constraints`: a mode that a
+/// frequency or damping constraint names has no clear identity there
+/// ([`Mode::identity_warning`]), so the constraint would read whichever of a mixture
+/// took the name. The optimiser refuses such a design as it refuses one that does not
+/// trim, and steps back towards designs whose modes name themselves: an optimum found
+/// by reading a torsion floor on a half-flap mode is no optimum (a start of the
+/// several-starts study reached a 28% lower objective that way).
+pub fn identity_refusal(constraints: &[Constraint], analysis: &Analysis) -> Option<String> {
+    constraints.iter().filter_map(Constraint::mode).find_map(|(kind, index)| {
+        let warning = kept_mode(analysis, kind, index)?.identity_warning()?;
+        Some(format!(
+            "the design is refused because {} is constrained and its name is a guess ({warning})",
+            mode_name(kind, index)
+        ))
+    })
 }
 
 /// Where a damping constraint's stability analysis runs: the flight, the Floquet steps
@@ -233,6 +255,16 @@ pub fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
 }
 
 impl Constraint {
+    /// The mode a frequency or damping constraint names.
+    pub fn mode(&self) -> Option<(ModeKind, usize)> {
+        match *self {
+            Constraint::FrequencyMin { mode, index, .. }
+            | Constraint::FrequencyMax { mode, index, .. }
+            | Constraint::DampingMin { mode, index, .. } => Some((mode, index)),
+            Constraint::MassMax { .. } | Constraint::InertiaMin { .. } => None,
+        }
+    }
+
     /// The stability case of a damping constraint.
     pub fn case(&self) -> Option<StabilityCase> {
         match *self {

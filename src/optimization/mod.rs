@@ -694,6 +694,13 @@ impl NlpProblem for RotorProblem {
             analyses.push(analysis);
         }
         let damping = self.damping(x, Some(&analyses), false, &mut stability)?;
+        if let Some(refusal) = analyses
+            .iter()
+            .chain(stability.values())
+            .find_map(|a| constraints::identity_refusal(&self.constraints, a))
+        {
+            return Err(EvaluationError::new(refusal));
+        }
         // The frequencies are the first condition's (they depend on the flight only
         // through the reference pitch of the modes); each damping ratio is its case's.
         let problem = self.problem_in(x, &self.conditions[0]);
