@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::plots::PlotError;
 use crate::problem::Problem;
 use crate::response::ResponseError;
-use crate::sqp::{IterationRecord, Sqp, SqpError, SqpState, SqpStatus};
+use crate::sqp::{IterationRecord, Sqp, SqpError, SqpState, SqpStatus, StepOutcome};
 
 use super::out_dir::{OutDir, Start};
 use super::report::{self, Summary};
@@ -67,6 +67,9 @@ pub struct Checkpoint {
     /// resumed run needs to start each analysis where the uninterrupted one would.
     #[serde(default)]
     pub warm_starts: super::WarmStarts,
+    /// Every trial design refused so far, with its reason.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub refusals: Vec<super::Refusal>,
 }
 
 /// A digest of what a run optimises: the problem as parsed (its canonical JSON, so the
@@ -369,15 +372,23 @@ pub fn run_from(
             problem_digest: Some(digest.clone()),
             newton_iterations: rotor.newton_iterations,
             warm_starts: rotor.warm_starts.clone(),
+            refusals: Vec::new(),
         }
     };
     let earlier = checkpoint.seconds;
     let mut state = checkpoint.state;
     let mut history = checkpoint.history;
+    let mut refusals = checkpoint.refusals;
     // `Sqp::run`'s loop, by hand: the checkpoint needs the problem's analysis count
     // between iterations.
     while state.status() == SqpStatus::Running {
         let record = sqp.step(&mut rotor, &mut state).map_err(sqp_error)?;
+        if record.outcome == StepOutcome::EvaluationFailed {
+            refusals.push(super::Refusal {
+                iteration: record.iteration,
+                reason: rotor.last_failure.clone().unwrap_or_default(),
+            });
+        }
         history.push(record);
         // Checkpoint after every iteration, before anything else can stop the run: an
         // interrupted run loses nothing.
@@ -390,6 +401,7 @@ pub fn run_from(
             problem_digest: Some(digest.clone()),
             newton_iterations: rotor.newton_iterations,
             warm_starts: rotor.warm_starts.clone(),
+            refusals: refusals.clone(),
         };
         out.write(
             CHECKPOINT,
@@ -401,7 +413,7 @@ pub fn run_from(
     let optimum = rotor.problem_at(&design.x);
     let seconds = earlier + clock.elapsed().as_secs_f64();
     let summary = report::write(
-        &rotor, &state, &history, &design, &optimum, seconds, &digest, &out,
+        &rotor, &state, &history, &refusals, &design, &optimum, seconds, &digest, &out,
     )?;
     Ok(OptimizationOutcome {
         status: state.status(),

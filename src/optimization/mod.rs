@@ -199,6 +199,21 @@ pub struct RotorProblem {
     pub warm_starts: WarmStarts,
     /// Newton iterations of the trimmed analyses run so far, for the history.
     pub newton_iterations: usize,
+    /// Why the last evaluation that failed failed: the reason the driver records for a
+    /// refused trial step ([`Refusal`]).
+    pub last_failure: Option<String>,
+}
+
+/// A trial design the optimiser could not use, and why: its trim or response did not
+/// converge, or a constrained mode had no clear identity there
+/// ([`constraints::identity_refusal`]). A run that ends at its iteration limit with its
+/// trust radius collapsed says by these what stopped it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Refusal {
+    /// The SQP iteration whose trial design it was.
+    pub iteration: usize,
+    /// The reason.
+    pub reason: String,
 }
 
 /// The trimmed analyses of one design: one per flight condition, and one per stability
@@ -349,6 +364,7 @@ impl RotorProblem {
             least_squares: None,
             warm_starts,
             newton_iterations,
+            last_failure: None,
         })
     }
 
@@ -683,6 +699,26 @@ impl NlpProblem for RotorProblem {
     }
 
     fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
+        let values = self.evaluate_design(x);
+        self.last_failure = values.as_ref().err().map(|e| e.message.clone());
+        values
+    }
+
+    fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
+        self.design_gradients(x)
+    }
+
+    fn least_squares(&mut self, x: &[f64]) -> Option<LeastSquares> {
+        self.least_squares
+            .as_ref()
+            .filter(|(at, _)| at == x)
+            .map(|(_, ls)| ls.clone())
+    }
+}
+
+impl RotorProblem {
+    /// The objective and constraints at design `x` ([`NlpProblem::evaluate`]).
+    fn evaluate_design(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
         let mut loads = Vec::with_capacity(self.conditions.len());
         self.evaluated = None;
         let mut analyses = Vec::with_capacity(self.conditions.len());
@@ -721,7 +757,8 @@ impl NlpProblem for RotorProblem {
         })
     }
 
-    fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
+    /// The gradients at design `x` ([`NlpProblem::gradients`]).
+    fn design_gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
         let (w, wc) = self.weights();
         let nb = self.start.rotor.blades;
         let mut objective = vec![0.0; self.variables.len()];
@@ -776,12 +813,5 @@ impl NlpProblem for RotorProblem {
             equality: Vec::new(),
             inequality,
         })
-    }
-
-    fn least_squares(&mut self, x: &[f64]) -> Option<LeastSquares> {
-        self.least_squares
-            .as_ref()
-            .filter(|(at, _)| at == x)
-            .map(|(_, ls)| ls.clone())
     }
 }

@@ -138,6 +138,9 @@ pub struct Summary {
     pub inactive_variables: Vec<InactiveVariable>,
     /// The hub loads in each flight condition.
     pub conditions: Vec<ConditionSummary>,
+    /// The trial designs refused on the way, with their reasons ([`super::Refusal`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub refusals: Vec<super::Refusal>,
 }
 
 /// Writes the outputs of a finished run to `out` and returns the summary.
@@ -146,6 +149,7 @@ pub(super) fn write(
     rotor: &RotorProblem,
     state: &SqpState,
     history: &[IterationRecord],
+    refusals: &[super::Refusal],
     design: &OptimumDesign,
     optimum: &Problem,
     seconds: f64,
@@ -190,6 +194,7 @@ pub(super) fn write(
         constraints,
         active_bounds: design.active_bounds.clone(),
         inactive_variables: design.inactive.clone(),
+        refusals: refusals.to_vec(),
         conditions,
     };
     out.write(
