@@ -383,10 +383,15 @@ pub fn run_from(
     // between iterations.
     while state.status() == SqpStatus::Running {
         let record = sqp.step(&mut rotor, &mut state).map_err(sqp_error)?;
-        if record.outcome == StepOutcome::EvaluationFailed {
+        let reason = match record.outcome {
+            StepOutcome::EvaluationFailed => Some(rotor.last_failure.clone().unwrap_or_default()),
+            StepOutcome::Rejected => rotor.basis_change(),
+            _ => None,
+        };
+        if let Some(reason) = reason {
             refusals.push(super::Refusal {
                 iteration: record.iteration,
-                reason: rotor.last_failure.clone().unwrap_or_default(),
+                reason,
             });
         }
         history.push(record);

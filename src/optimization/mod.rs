@@ -202,12 +202,18 @@ pub struct RotorProblem {
     /// Why the last evaluation that failed failed: the reason the driver records for a
     /// refused trial step ([`Refusal`]).
     pub last_failure: Option<String>,
+    /// The kept modes (names) of the design evaluated last, in the first condition.
+    trial_basis: Option<Vec<String>>,
+    /// The kept modes of the design whose gradients were computed last: the iterate.
+    iterate_basis: Option<Vec<String>>,
 }
 
 /// A trial design the optimiser could not use, and why: its trim or response did not
-/// converge, or a constrained mode had no clear identity there
-/// ([`constraints::identity_refusal`]). A run that ends at its iteration limit with its
-/// trust radius collapsed says by these what stopped it.
+/// converge, a constrained mode had no clear identity there
+/// ([`constraints::identity_refusal`]), or the merit function refused it where it keeps
+/// another modal basis than the iterate ([`RotorProblem::basis_change`]). A run that
+/// ends at its iteration limit with its trust radius collapsed says by these what
+/// stopped it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Refusal {
     /// The SQP iteration whose trial design it was.
@@ -222,6 +228,16 @@ struct Evaluated {
     x: Vec<f64>,
     conditions: Vec<Analysis>,
     stability: BTreeMap<StabilityCase, Analysis>,
+}
+
+/// The names of the kept modes of `analysis`, in ascending frequency.
+fn kept_modes(analysis: &Analysis) -> Vec<String> {
+    let modes = &analysis.model.modes;
+    modes
+        .kept
+        .iter()
+        .map(|&i| stability::mode_name(modes.all[i].kind, modes.all[i].kind_index))
+        .collect()
 }
 
 /// The flights of the objective's conditions, without their weights: the problem's own
@@ -365,6 +381,8 @@ impl RotorProblem {
             warm_starts,
             newton_iterations,
             last_failure: None,
+            trial_basis: None,
+            iterate_basis: None,
         })
     }
 
@@ -385,6 +403,25 @@ impl RotorProblem {
         self.newton_iterations += analysis.solution.history.len() - 1;
         self.warm_starts.record(flight, x, &analysis.solution);
         Ok(analysis)
+    }
+
+    /// Where the design evaluated last keeps other modes in its basis than the iterate
+    /// does (a mode kept beside a kept one whose name is a guess, [`crate::modes::select`]),
+    /// what the two keep: the objective jumps where the kept basis changes, and a step
+    /// across that is refused by the merit function whatever its length. Only a
+    /// diagnosis for the record ([`Refusal`]); the iteration does not read it.
+    pub fn basis_change(&self) -> Option<String> {
+        let (trial, iterate) = (self.trial_basis.as_ref()?, self.iterate_basis.as_ref()?);
+        (trial != iterate).then(|| {
+            format!(
+                "the trial design keeps the modes {} where the iterate keeps {}: the \
+                 objective is discontinuous where the kept basis changes (a kept mode whose \
+                 name is a guess keeps its partner); more kept modes \
+                 (discretisation.modes) move the change out of the way",
+                trial.join(", "),
+                iterate.join(", ")
+            )
+        })
     }
 
     /// The same problem with gradients computed by `method`.
@@ -745,6 +782,7 @@ impl RotorProblem {
             .iter()
             .map(|g| g.value(&problem, &analyses[0], &damping, &self.reference))
             .collect::<Result<_, _>>()?;
+        self.trial_basis = Some(kept_modes(&analyses[0]));
         self.evaluated = Some(Evaluated {
             x: x.to_vec(),
             conditions: analyses,
@@ -759,6 +797,7 @@ impl RotorProblem {
 
     /// The gradients at design `x` ([`NlpProblem::gradients`]).
     fn design_gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
+        self.iterate_basis.clone_from(&self.trial_basis);
         let (w, wc) = self.weights();
         let nb = self.start.rotor.blades;
         let mut objective = vec![0.0; self.variables.len()];
