@@ -194,7 +194,7 @@ pub fn rotating_modes(
     let partners = kept
         .iter()
         .copied()
-        .filter(|&i| all[i].kind_index > wanted(counts, all[i].kind))
+        .filter(|&i| !within_counts(&all[i], counts))
         .collect();
     Ok(ModeSet {
         all,
@@ -395,6 +395,7 @@ pub fn label_against(modes: &mut [Mode], window: usize, reference: &[Mode], mass
 /// the pair's plane on both sides, which moves continuously with the design.
 pub fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesError> {
     let wanted = |kind: DofKind| wanted(counts, kind);
+    let named = |m: &Mode| within_counts(m, counts);
     for kind in KINDS {
         let found = all.iter().filter(|m| m.kind == kind).count();
         if found < wanted(kind) {
@@ -405,7 +406,6 @@ pub fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesErro
             });
         }
     }
-    let named = |m: &Mode| m.kind_index <= wanted(m.kind);
     let partners: Vec<usize> = all
         .iter()
         .filter(|m| named(m))
@@ -417,6 +417,11 @@ pub fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesErro
         .filter(|(i, m)| named(m) || partners.contains(i))
         .map(|(i, _)| i)
         .collect())
+}
+
+/// Whether `m` is among the lowest `counts` modes of its kind.
+fn within_counts(m: &Mode, counts: &ModeCounts) -> bool {
+    m.kind_index <= wanted(counts, m.kind)
 }
 
 /// How many modes of `kind` the problem keeps.

@@ -575,6 +575,18 @@ pub struct Blade {
     pub elements: Vec<ElementProperties>,
 }
 
+impl Blade {
+    /// The chord's extent about the elastic axis, (trailing edge, leading edge), in R,
+    /// for a chord of `chord`: offsets are measured from the axis, positive forward, so
+    /// the leading edge is at +x_ea·c and the trailing edge at −(1 − x_ea)·c.
+    pub fn chord_extent(&self, chord: f64) -> (f64, f64) {
+        (
+            -(1.0 - self.elastic_axis_chord) * chord,
+            self.elastic_axis_chord * chord,
+        )
+    }
+}
+
 fn default_elastic_axis() -> f64 {
     0.25
 }
@@ -1024,9 +1036,7 @@ impl Problem {
 
         let blade = &self.blade;
         validate_blade(&check, "blade", blade, rotor.chord)?;
-        // Chordwise offsets are from the elastic axis, positive forward.
-        let leading = blade.elastic_axis_chord * rotor.chord;
-        let trailing = -(1.0 - blade.elastic_axis_chord) * rotor.chord;
+        let (trailing, leading) = blade.chord_extent(rotor.chord);
         if let Some(start) = &self.start_design {
             validate_blade(&check, "mode_names_from", start, rotor.chord)?;
             let lengths = |b: &Blade| b.elements.iter().map(|e| e.length).collect::<Vec<_>>();
@@ -1490,10 +1500,7 @@ fn validate_blade(
             "the blade needs at least one beam element".to_string(),
         ));
     }
-    // Chordwise offsets are from the elastic axis, positive forward: the leading
-    // edge is at +x_ea·c and the trailing edge at −(1 − x_ea)·c.
-    let leading = blade.elastic_axis_chord * chord;
-    let trailing = -(1.0 - blade.elastic_axis_chord) * chord;
+    let (trailing, leading) = blade.chord_extent(chord);
     for (i, e) in blade.elements.iter().enumerate() {
         let p = |name: &str| format!("{prefix}.elements[{i}].{name}");
         check.range(&p("length"), e.length, &ranges::LENGTH)?;

@@ -742,61 +742,9 @@ impl NlpProblem for RotorProblem {
     }
 
     fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
-        self.design_gradients(x)
-    }
-
-    fn least_squares(&mut self, x: &[f64]) -> Option<LeastSquares> {
-        self.least_squares
-            .as_ref()
-            .filter(|(at, _)| at == x)
-            .map(|(_, ls)| ls.clone())
-    }
-}
-
-impl RotorProblem {
-    /// The objective and constraints at design `x` ([`NlpProblem::evaluate`]).
-    fn evaluate_design(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
-        let mut loads = Vec::with_capacity(self.conditions.len());
-        self.evaluated = None;
-        let mut analyses = Vec::with_capacity(self.conditions.len());
-        let mut stability = BTreeMap::new();
-        for i in 0..self.conditions.len() {
-            let problem = self.problem_in(x, &self.conditions[i]);
-            let analysis = self.analyse(&problem, x, WarmFlight::Condition(i))?;
-            loads.push(analysis.vibratory_hub_loads());
-            analyses.push(analysis);
-        }
-        let damping = self.damping(x, Some(&analyses), false, &mut stability)?;
-        if let Some(refusal) = analyses
-            .iter()
-            .chain(stability.values())
-            .find_map(|a| constraints::identity_refusal(&self.constraints, a))
-        {
-            return Err(EvaluationError::new(refusal));
-        }
-        // The frequencies are the first condition's (they depend on the flight only
-        // through the reference pitch of the modes); each damping ratio is its case's.
-        let problem = self.problem_in(x, &self.conditions[0]);
-        let inequality = self
-            .constraints
-            .iter()
-            .map(|g| g.value(&problem, &analyses[0], &damping, &self.reference))
-            .collect::<Result<_, _>>()?;
-        self.trial_basis = Some(kept_modes(&analyses[0]));
-        self.evaluated = Some(Evaluated {
-            x: x.to_vec(),
-            conditions: analyses,
-            stability,
-        });
-        Ok(Values {
-            objective: self.objective(&loads),
-            equality: Vec::new(),
-            inequality,
-        })
-    }
-
-    /// The gradients at design `x` ([`NlpProblem::gradients`]).
-    fn design_gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
+        // The SQP asks for gradients only at the design it has just evaluated and is
+        // accepting (unless those gradients fail): the design evaluated last is the new
+        // iterate, for the diagnosis of basis_change.
         self.iterate_basis.clone_from(&self.trial_basis);
         let (w, wc) = self.weights();
         let nb = self.start.rotor.blades;
@@ -849,6 +797,56 @@ impl RotorProblem {
         self.least_squares = Some((x.to_vec(), residuals));
         Ok(Jacobians {
             objective,
+            equality: Vec::new(),
+            inequality,
+        })
+    }
+
+    fn least_squares(&mut self, x: &[f64]) -> Option<LeastSquares> {
+        self.least_squares
+            .as_ref()
+            .filter(|(at, _)| at == x)
+            .map(|(_, ls)| ls.clone())
+    }
+}
+
+impl RotorProblem {
+    /// The objective and constraints at design `x` ([`NlpProblem::evaluate`]).
+    fn evaluate_design(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
+        let mut loads = Vec::with_capacity(self.conditions.len());
+        self.evaluated = None;
+        let mut analyses = Vec::with_capacity(self.conditions.len());
+        let mut stability = BTreeMap::new();
+        for i in 0..self.conditions.len() {
+            let problem = self.problem_in(x, &self.conditions[i]);
+            let analysis = self.analyse(&problem, x, WarmFlight::Condition(i))?;
+            loads.push(analysis.vibratory_hub_loads());
+            analyses.push(analysis);
+        }
+        let damping = self.damping(x, Some(&analyses), false, &mut stability)?;
+        if let Some(refusal) = analyses
+            .iter()
+            .chain(stability.values())
+            .find_map(|a| constraints::identity_refusal(&self.constraints, a))
+        {
+            return Err(EvaluationError::new(refusal));
+        }
+        // The frequencies are the first condition's (they depend on the flight only
+        // through the reference pitch of the modes); each damping ratio is its case's.
+        let problem = self.problem_in(x, &self.conditions[0]);
+        let inequality = self
+            .constraints
+            .iter()
+            .map(|g| g.value(&problem, &analyses[0], &damping, &self.reference))
+            .collect::<Result<_, _>>()?;
+        self.trial_basis = Some(kept_modes(&analyses[0]));
+        self.evaluated = Some(Evaluated {
+            x: x.to_vec(),
+            conditions: analyses,
+            stability,
+        });
+        Ok(Values {
+            objective: self.objective(&loads),
             equality: Vec::new(),
             inequality,
         })
