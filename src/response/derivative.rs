@@ -22,10 +22,12 @@
 use nalgebra::{DMatrix, DVector, SMatrix};
 use num_dual::{Dual, Dual64, DualSVec64};
 
-use super::{
-    AccelerationAt, BladeLoadsAt, Body, DesignTangent, ForwardFlight, LOAD_VARS, LOCALS,
-    LoadHarmonics, SpatialPoint, point_key,
-};
+use super::dual::{Real, jacobian, seeded};
+use super::loads::{BladeLoadsAt, LoadHarmonics, PointLoads};
+use super::motion::{AccelerationAt, PointForces};
+use super::section::{AIRLOAD_SLOTS, LOAD_OUTPUTS, LOAD_VARS, LOCALS};
+use super::trim::trim_equations;
+use super::{Body, DesignTangent, ForwardFlight, Solution, SpatialPoint, map_point, point_key};
 use crate::aero;
 use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::lanes::HyperDualLanes;
@@ -564,7 +566,7 @@ impl ForwardFlight {
     }
 
     /// The gradients of the kinetic bases of the parts of a point's kinetic energy.
-    fn kinetic_bases_at<T: super::Real>(
+    fn kinetic_bases_at<T: Real>(
         &self,
         point: &SpatialPoint<T>,
         f: &[f64; FIELDS],
@@ -595,14 +597,14 @@ impl ForwardFlight {
 
     fn locals_along_at(&self, trim: &Trim, x: f64, psi: f64) -> LocalsAt {
         // The trim seeded in its own directions, the azimuth carrying the rate.
-        let trim = super::seeded(trim.to_array()).map(Dual::from_re);
+        let trim = seeded(trim.to_array()).map(Dual::from_re);
         let azimuth = Dual::new(DualSVec64::from_re(psi), DualSVec64::from_re(1.0));
         let along = self.locals_at(&trim, x, azimuth);
         LocalsAt {
             value: along.map(|x| x.re.re),
             rate: along.map(|x| x.eps.re),
-            d_value: super::jacobian(&along.map(|x| x.re)),
-            d_rate: super::jacobian(&along.map(|x| x.eps)),
+            d_value: jacobian(&along.map(|x| x.re)),
+            d_rate: jacobian(&along.map(|x| x.eps)),
         }
     }
 
@@ -678,13 +680,13 @@ impl ForwardFlight {
     }
 
     /// The weak form's [`WeakFormLinearisation`] at a solution.
-    pub fn weak_form_linearisation(&self, solution: &super::Solution) -> WeakFormLinearisation {
+    pub fn weak_form_linearisation(&self, solution: &Solution) -> WeakFormLinearisation {
         let t = solution.trim.to_array();
         let m = solution.nodal.ncols();
         let lifted: Vec<PointData> = self
             .points
             .iter()
-            .map(|q| PointData::new(&super::map_point(q, Dual64::from)))
+            .map(|q| PointData::new(&map_point(q, Dual64::from)))
             .collect();
         let mut fields = FieldsAlong::new(m);
         let zero = vec![0.0; m];
@@ -712,8 +714,8 @@ impl ForwardFlight {
         }
         let loads = &solution.weak_form.loads;
         let mean = self.mean_linearisation(&solution.nodal, &solution.trim, loads);
-        let (mean_loads, _) = crate::hub_loads::mean_hub_loads(self, loads);
-        let (_, trim_jacobian) = super::trim_equations(&self.flight, &mean_loads, &solution.trim);
+        let (mean_loads, _) = super::hub_loads::mean_hub_loads(self, loads);
+        let (_, trim_jacobian) = trim_equations(&self.flight, &mean_loads, &solution.trim);
         WeakFormLinearisation {
             bases,
             plain,
@@ -731,7 +733,7 @@ impl ForwardFlight {
     pub fn residual_partials_kept(
         &self,
         tangents: &[DesignTangent],
-        solution: &super::Solution,
+        solution: &Solution,
         linearisation: &WeakFormLinearisation,
     ) -> Vec<DVector<f64>> {
         let nodal = &solution.nodal;
@@ -871,15 +873,15 @@ impl ForwardFlight {
             .collect();
         for at in loads {
             let (p, pdot) = self.modal_state(nodal, &at.shape);
-            let weights = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
-            let w: [[f64; super::LOAD_OUTPUTS]; 6] =
+            let weights = super::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
+            let w: [[f64; LOAD_OUTPUTS]; 6] =
                 std::array::from_fn(|o| std::array::from_fn(|q| weights[(o, q)]));
             for ((point, kept), out) in self.points.iter().zip(&at.points).zip(&mut points) {
                 let f = self.field_map(point, &p, &pdot).f;
                 // ∂mean/∂f at this point, with u′'s foreshortening folded into v′ and w′.
                 let mut c = [[0.0; 6]; FIELDS];
                 for (i, ci) in c.iter_mut().enumerate() {
-                    let column: [f64; super::LOAD_OUTPUTS] =
+                    let column: [f64; LOAD_OUTPUTS] =
                         std::array::from_fn(|q| kept.jacobian[(q, i)]);
                     for (co, wo) in ci.iter_mut().zip(&w) {
                         *co =
@@ -1039,7 +1041,7 @@ impl ForwardFlight {
             let motion = element::section_motion(&fields.f, &station);
             let motions = KineticParts::of(moments, &fields.f, &station, motion);
             let (lin, ang) = element::momentum_of_parts(&motions, moments);
-            let w = crate::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
+            let w = super::hub_loads::mean_weights(at.psi, self.flight.blades) * at.weight;
             for (o, x) in mean.iter_mut().enumerate() {
                 *x += point.weight
                     * (0..3)
@@ -1095,7 +1097,7 @@ impl ForwardFlight {
         let lifted: Vec<PointData> = self
             .points
             .iter()
-            .map(|q| PointData::new(&super::map_point(q, Dual64::from)))
+            .map(|q| PointData::new(&map_point(q, Dual64::from)))
             .collect();
         let points = shapes
             .iter()
@@ -1132,8 +1134,8 @@ impl ForwardFlight {
         (p, pdot, pddot): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
         acceleration_loads: &DMatrix<f64>,
         locals: &LocalsAt,
-        forces: &super::PointForces,
-        kept: &super::PointLoads,
+        forces: &PointForces,
+        kept: &PointLoads,
     ) -> MotionPoint {
         let m = p.len();
         let map = self.field_map(point, p, pdot);
@@ -1214,7 +1216,7 @@ impl ForwardFlight {
                     }
                 }
                 if airfoil.is_some() {
-                    for (k, &slot) in super::AIRLOAD_SLOTS.iter().enumerate() {
+                    for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
                         for j in 0..LOAD_VARS {
                             d_force[slot][j] += kept.airloads[(k, j)];
                         }
@@ -1316,7 +1318,7 @@ impl ForwardFlight {
 
     /// The kinetic energy's gradient in the rates and the section momenta (with the
     /// apparent mass's, where `air`) of a point, in any number type.
-    fn momenta<S: crate::lanes::Kinematic, T: super::Real>(
+    fn momenta<S: crate::lanes::Kinematic, T: Real>(
         &self,
         point: &SpatialPoint<T>,
         fields: &[S; FIELDS],

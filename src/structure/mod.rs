@@ -14,6 +14,7 @@ use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use serde::{Deserialize, Serialize};
 
+pub use crate::linalg::solve_dense;
 use crate::problem::{ElementProperties, Hinge, Problem};
 use element::{ELEMENT_DOFS, ElementMatrices, ElementModel, PointMass, Section};
 
@@ -540,45 +541,6 @@ impl<T: DualNum<Primitive = f64> + Copy> Assembly<T> {
             equilibrium,
         }
     }
-}
-
-/// Dense Gaussian elimination with partial pivoting, generic over the number type so
-/// that dual parts carry exact derivatives through the solve. For the small systems here
-/// (the axial dofs), this is cheaper than converting to and from a library type.
-pub fn solve_dense<T: DualNum<Primitive = f64> + Copy>(
-    mut a: DMatrix<T>,
-    mut b: DVector<T>,
-) -> DVector<T> {
-    let n = b.len();
-    for col in 0..n {
-        let pivot = (col..n)
-            .max_by(|&i, &j| a[(i, col)].re().abs().total_cmp(&a[(j, col)].re().abs()))
-            .unwrap();
-        a.swap_rows(col, pivot);
-        b.swap_rows(col, pivot);
-        let diag = a[(col, col)];
-        for row in col + 1..n {
-            let factor = a[(row, col)] / diag;
-            if factor.re() == 0.0 && factor == T::zero() {
-                continue;
-            }
-            for k in col..n {
-                let v = a[(col, k)];
-                a[(row, k)] -= factor * v;
-            }
-            let v = b[col];
-            b[row] -= factor * v;
-        }
-    }
-    let mut x = DVector::from_element(n, T::zero());
-    for row in (0..n).rev() {
-        let mut sum = b[row];
-        for k in row + 1..n {
-            sum -= a[(row, k)] * x[k];
-        }
-        x[row] = sum / a[(row, row)];
-    }
-    x
 }
 
 /// Total blade mass (structural plus non-structural), in units of m0·R.

@@ -18,12 +18,17 @@
 //! over the N_b identical blades, phase-shifted by 2π/N_b; only the harmonics at
 //! multiples of N_b survive the sum, and each is N_b times the single blade's.
 
-use nalgebra::{DMatrix, DVector, Matrix3};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-use crate::flight::TRIM_VARIABLES;
-use crate::response::{BladeLoadsAt, ForwardFlight, LOAD_OUTPUTS};
+use nalgebra::{DMatrix, DVector, Matrix3};
+use num_dual::Dual64;
+use serde::{Deserialize, Serialize};
+
+use super::loads::{BladeLoadsAt, LoadHarmonics};
+use super::section::LOAD_OUTPUTS;
+use super::{DesignTangent, ForwardFlight};
+use crate::flight::{TRIM_VARIABLES, Trim};
+use crate::time_element::TimeShape;
 
 /// Cosine and sine parts of one harmonic of the six load components (Fx, Fy, Fz, Mx, My,
 /// Mz), f(ψ) = Σ cₙ cos nψ + sₙ sin nψ (the mean is c₀).
@@ -188,11 +193,7 @@ impl HubLoads {
 /// Gauss quadrature in each time element against cos nψ and sin nψ, one blade in the
 /// rotating frame, N_b blades in the fixed frame. The fixed-frame mean is the one the
 /// trim balances.
-pub fn hub_loads(
-    model: &ForwardFlight,
-    nodal: &DMatrix<f64>,
-    trim: &crate::flight::Trim,
-) -> HubLoads {
+pub fn hub_loads(model: &ForwardFlight, nodal: &DMatrix<f64>, trim: &Trim) -> HubLoads {
     let h = model.load_harmonics(nodal, trim);
     let loads = model.blade_loads(nodal, trim);
     hub_loads_from(model, &h, &loads)
@@ -202,8 +203,8 @@ pub fn hub_loads(
 /// points, computed already.
 pub fn hub_loads_from(
     model: &ForwardFlight,
-    h: &crate::response::LoadHarmonics<f64>,
-    loads: &[crate::response::BladeLoadsAt],
+    h: &LoadHarmonics<f64>,
+    loads: &[BladeLoadsAt],
 ) -> HubLoads {
     let mean = harmonic_part(model, loads, Frame::Fixed, Part::Mean).0;
     let mut fixed = vec![Harmonic {
@@ -234,7 +235,7 @@ pub fn hub_loads_from(
 pub fn root_loads_at(
     model: &ForwardFlight,
     nodal: &DMatrix<f64>,
-    trim: &crate::flight::Trim,
+    trim: &Trim,
     psi: f64,
 ) -> [f64; 6] {
     model.root_loads(nodal, trim, psi)
@@ -245,7 +246,7 @@ pub fn root_loads_at(
 pub fn hub_loads_at(
     model: &ForwardFlight,
     nodal: &DMatrix<f64>,
-    trim: &crate::flight::Trim,
+    trim: &Trim,
     psi: f64,
 ) -> [f64; 6] {
     let nb = model.flight.blades;
@@ -263,4 +264,44 @@ pub fn hub_loads_at(
         }
     }
     total
+}
+
+impl ForwardFlight {
+    /// Mean fixed-frame hub loads on the force-summation rule (the mean that
+    /// [`hub_loads`] reports) at fixed state; with a design tangent,
+    /// their partial derivative with respect to that design variable instead.
+    pub fn mean_hub_loads_with(
+        &self,
+        tangent: Option<&DesignTangent>,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+    ) -> [f64; 6] {
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let mean_of = |values: &dyn Fn(&TimeShape) -> [f64; LOAD_OUTPUTS]| {
+            let mut mean = [0.0; 6];
+            for shape in &shapes {
+                let v = values(shape);
+                let w = mean_weights(shape.psi, self.flight.blades) * shape.weight;
+                for i in 0..6 {
+                    for (k, x) in v.iter().enumerate() {
+                        mean[i] += x * w[(i, k)];
+                    }
+                }
+            }
+            mean
+        };
+        match tangent {
+            None => mean_of(&|shape| {
+                self.blade_load_values(&self.points, shape, nodal, &trim.to_array())
+            }),
+            Some(tangent) => {
+                let nodal = nodal.map(Dual64::from);
+                let t = trim.to_array().map(Dual64::from);
+                mean_of(&|shape| {
+                    self.blade_load_values(&tangent.points, shape, &nodal, &t)
+                        .map(|x| x.eps)
+                })
+            }
+        }
+    }
 }

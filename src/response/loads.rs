@@ -1,0 +1,489 @@
+//! Force summation: one blade's root loads at a time point, F = f_aero − k×P − Ṗ − ṗ_am
+//! with the momenta's rates along the motion (the accelerations from [`super::motion`]),
+//! their harmonics in the rotating frame and the hub loads' in the fixed frame, and the
+//! blade totals of the force-summation quantities with their state derivatives (what the
+//! trim equations' mean and the harmonic parts of [`super::hub_loads`] are built from).
+//! Beside each: its derivative along a design variable by one dual-number pass, the
+//! reference the kept linearisations ([`super::derivative`]) are tested against.
+
+use nalgebra::{DMatrix, DVector, SMatrix};
+use num_dual::{Dual64, DualNum, DualSVec64};
+
+use super::dual::{Real, derivatives};
+use super::motion::AccelerationAt;
+use super::section::{LOAD_OUTPUTS, LOAD_VARS, LOCALS, seeded_vars};
+use super::{Body, DesignTangent, ForwardFlight, SpatialPoint, map_point};
+use crate::aero;
+use crate::flight::{TRIM_VARIABLES, Trim};
+use crate::structure::element::{self, FIELDS};
+use crate::time_element::TimeShape;
+
+/// One blade's root loads at a time point (forces then moments) and apart the two
+/// integrals of the force summation they add up to.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RootLoadParts<T> {
+    pub(super) total: [T; 6],
+    /// f_aero − ṗ_am: the airloads and the apparent mass of the air.
+    pub(super) aerodynamic: [T; 6],
+    /// −k×P − Ṗ: the blade's own momentum.
+    pub(super) inertial: [T; 6],
+}
+
+/// Cosine and sine parts of the load harmonics, six components each.
+#[derive(Debug, Clone)]
+pub struct LoadHarmonics<T> {
+    /// The fixed-frame orders, /rev.
+    pub fixed_orders: Vec<usize>,
+    /// Fixed-frame hub loads at those orders: (cos, sin).
+    pub fixed: Vec<([T; 6], [T; 6])>,
+    /// One blade's rotating-frame root loads at 0..6/rev: (cos, sin); the mean is the
+    /// cosine part at 0.
+    pub rotating: Vec<([T; 6], [T; 6])>,
+}
+
+impl<T: Copy> LoadHarmonics<T> {
+    /// The same harmonics through `f`.
+    pub fn map<S>(&self, f: impl Fn(T) -> S + Copy) -> LoadHarmonics<S> {
+        let both = |(c, s): &([T; 6], [T; 6])| (c.map(f), s.map(f));
+        LoadHarmonics {
+            fixed_orders: self.fixed_orders.clone(),
+            fixed: self.fixed.iter().map(both).collect(),
+            rotating: self.rotating.iter().map(both).collect(),
+        }
+    }
+}
+
+/// Blade totals of the force-summation quantities at one time point and their
+/// derivatives: F_aero, M_aero (about the hub), P, H, p_am, h_am in rotating axes.
+#[derive(Debug, Clone)]
+pub struct BladeLoadsAt {
+    /// Azimuth.
+    pub psi: f64,
+    /// Quadrature weight in ψ.
+    pub weight: f64,
+    /// The 18 values.
+    pub values: [f64; LOAD_OUTPUTS],
+    /// Derivatives with respect to p (18 × m).
+    pub d_p: DMatrix<f64>,
+    /// Derivatives with respect to ṗ (18 × m).
+    pub d_pdot: DMatrix<f64>,
+    /// Derivatives with respect to the trim (18 × 6).
+    pub d_trim: DMatrix<f64>,
+    /// The time shape functions of the point.
+    pub shape: TimeShape,
+    /// At each spatial point of the model, the Jacobians in the fields and locals, kept
+    /// for the design derivatives.
+    pub(super) points: Vec<PointLoads>,
+}
+
+/// The force-summation quantities of one spatial point differentiated in its fields and
+/// locals (the [`LOAD_VARS`] variables).
+#[derive(Debug, Clone)]
+pub(super) struct PointLoads {
+    /// The [`LOAD_OUTPUTS`] quantities.
+    pub(super) jacobian: SMatrix<f64, LOAD_OUTPUTS, LOAD_VARS>,
+    /// The airloads as generalised forces on u, v, w, φ.
+    pub(super) airloads: SMatrix<f64, 4, LOAD_VARS>,
+}
+
+impl ForwardFlight {
+    /// Force-summation quantities of the whole blade at a time point, with derivatives.
+    pub fn blade_loads_at(
+        &self,
+        shape: &TimeShape,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+    ) -> BladeLoadsAt {
+        let m = self.modes_kept();
+        let (p, pdot) = self.modal_state(nodal, shape);
+        let mut values = [0.0; LOAD_OUTPUTS];
+        let mut d_p = DMatrix::zeros(LOAD_OUTPUTS, m);
+        let mut d_pdot = DMatrix::zeros(LOAD_OUTPUTS, m);
+        let mut d_trim = DMatrix::zeros(LOAD_OUTPUTS, TRIM_VARIABLES);
+        let mut points = Vec::with_capacity(self.points.len());
+        for point in &self.points {
+            let map = self.field_map(point, &p, &pdot);
+            let f = map.f;
+            let (locals, locals_trim) = self.locals(trim, point.x, shape.psi);
+            let v = seeded_vars(&f, &locals);
+            let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
+            let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
+            let (out, generalised) =
+                self.point_outputs(point, &fields, &loc, DualSVec64::from, true);
+            let mut kept = PointLoads {
+                jacobian: SMatrix::zeros(),
+                airloads: SMatrix::zeros(),
+            };
+            let rows = out.iter().chain(&generalised).enumerate();
+            for (k, o) in rows {
+                for (j, d) in derivatives(o).into_iter().enumerate() {
+                    if k < LOAD_OUTPUTS {
+                        kept.jacobian[(k, j)] = d;
+                    } else {
+                        kept.airloads[(k - LOAD_OUTPUTS, j)] = d;
+                    }
+                }
+            }
+            points.push(kept);
+            let w = point.weight;
+            for (k, o) in out.iter().enumerate() {
+                values[k] += w * o.re;
+                let Some(eps) = o.eps.0.as_ref() else {
+                    continue;
+                };
+                for j in 0..m {
+                    let mut sd = 0.0;
+                    let mut sr = 0.0;
+                    for r in 0..FIELDS {
+                        sd += eps[r] * map.dp[(r, j)];
+                        sr += eps[r] * map.dv[(r, j)];
+                    }
+                    d_p[(k, j)] += w * sd;
+                    d_pdot[(k, j)] += w * sr;
+                }
+                for j in 0..TRIM_VARIABLES {
+                    let mut s = 0.0;
+                    for l in 0..LOCALS {
+                        s += eps[FIELDS + l] * locals_trim[(l, j)];
+                    }
+                    d_trim[(k, j)] += w * s;
+                }
+            }
+        }
+        BladeLoadsAt {
+            psi: shape.psi,
+            weight: shape.weight,
+            values,
+            d_p,
+            d_pdot,
+            d_trim,
+            shape: shape.clone(),
+            points,
+        }
+    }
+
+    /// Force-summation quantities of the whole blade at a time point, values only, for
+    /// the points `points` in any number type.
+    pub(super) fn blade_load_values<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        shape: &TimeShape,
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+    ) -> [T; LOAD_OUTPUTS] {
+        let (p, pdot) = self.modal_state(nodal, shape);
+        let mut values = [T::zero(); LOAD_OUTPUTS];
+        for point in points {
+            let f = self.field_map(point, &p, &pdot).f;
+            let locals = self.locals_at(trim, point.x, shape.psi);
+            let out = self.point_outputs(point, &f, &locals, |x| x, true).0;
+            for k in 0..LOAD_OUTPUTS {
+                values[k] += out[k] * point.weight;
+            }
+        }
+        values
+    }
+
+    /// Blade loads at every force-summation point of the revolution.
+    pub fn blade_loads(&self, nodal: &DMatrix<f64>, trim: &Trim) -> Vec<BladeLoadsAt> {
+        self.mesh
+            .points_with(&self.loads_rule)
+            .iter()
+            .map(|shape| self.blade_loads_at(shape, nodal, trim))
+            .collect()
+    }
+
+    /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments),
+    /// F = f_aero − k×P − Ṗ − ṗ_am with the momentum rates along the motion: the fields'
+    /// rates ḟ = (∂f/∂p)ṗ + (∂f/∂ṗ)p̈ with p̈ from the equations of motion, and the
+    /// rates of the pitch and of the air velocity, carried by one dual number; with its
+    /// two integrals apart as well, the aerodynamic f_aero − ṗ_am (the air's apparent
+    /// mass with the airload) and the inertial −k×P − Ṗ.
+    pub(super) fn root_load_parts_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+        psi: f64,
+        pddot: Option<DVector<T>>,
+    ) -> RootLoadParts<T> {
+        let (e, xi) = self.mesh.locate(psi);
+        let shape = self.mesh.shape(e, xi, 0.0);
+        let (p, pdot) = self.modal_state(nodal, &shape);
+        let pddot = pddot.unwrap_or_else(|| {
+            self.acceleration_with(points, &p, &pdot, trim, psi, &mut |_, _| {})
+                .0
+        });
+        let trim_t: [num_dual::Dual<T>; TRIM_VARIABLES] = trim.map(num_dual::Dual::from_re);
+        let azimuth = num_dual::Dual::<T>::new(T::from(psi), T::one());
+        let mut totals = [num_dual::Dual::<T>::from_re(T::zero()); LOAD_OUTPUTS];
+        for point in points {
+            let (map, fields, locals) =
+                self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
+            // Only the momenta's rates are needed: the airloads are taken at their values.
+            let out = self
+                .point_outputs(point, &fields, &locals, num_dual::Dual::from_re, false)
+                .0;
+            for k in 0..LOAD_OUTPUTS {
+                totals[k] += out[k] * point.weight;
+            }
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let local_values = locals.map(|l| l.re);
+                let station = self.station(point, local_values[0], local_values[1]);
+                let motion = element::section_motion(&map.f, &station);
+                let air = [local_values[2], local_values[3], local_values[4]];
+                let loads = aero::section_loads(airfoil, &motion, &air, self.precone);
+                for i in 0..3 {
+                    totals[i].re += loads.force[i] * point.weight;
+                    totals[3 + i].re += loads.hub_moment[i] * point.weight;
+                }
+            }
+        }
+        let mut parts = RootLoadParts {
+            total: [T::zero(); 6],
+            aerodynamic: [T::zero(); 6],
+            inertial: [T::zero(); 6],
+        };
+        for block in 0..2 {
+            let o = 3 * block;
+            let momentum = [totals[6 + o].re, totals[7 + o].re];
+            let k_cross = [-momentum[1], momentum[0], T::zero()];
+            for i in 0..3 {
+                parts.total[o + i] =
+                    totals[o + i].re - k_cross[i] - totals[6 + o + i].eps - totals[12 + o + i].eps;
+                parts.aerodynamic[o + i] = totals[o + i].re - totals[12 + o + i].eps;
+                parts.inertial[o + i] = -k_cross[i] - totals[6 + o + i].eps;
+            }
+        }
+        parts
+    }
+
+    /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments).
+    pub fn root_loads(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> [f64; 6] {
+        self.root_load_parts_with(&self.points, nodal, &trim.to_array(), psi, None)
+            .total
+    }
+
+    /// The harmonics of the root loads (rotating frame, 0 to 6/rev) and of the hub loads
+    /// (fixed frame, N_b and 2N_b/rev), cosine and sine parts, from the root-load time
+    /// history on the force-summation rule; for the points `points` in any number type.
+    pub(super) fn load_harmonics_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+        accelerations: Option<&[DVector<T>]>,
+    ) -> LoadHarmonics<T> {
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let history: Vec<[T; 6]> = shapes
+            .iter()
+            .enumerate()
+            .map(|(k, shape)| {
+                let given = accelerations.map(|a| a[k].clone());
+                self.root_load_parts_with(points, nodal, trim, shape.psi, given)
+                    .total
+            })
+            .collect();
+        self.harmonics_of(&shapes, &history)
+    }
+
+    /// The harmonics of the root and hub loads of a state.
+    pub fn load_harmonics(&self, nodal: &DMatrix<f64>, trim: &Trim) -> LoadHarmonics<f64> {
+        self.load_harmonics_with(&self.points, nodal, &trim.to_array(), None)
+    }
+
+    /// [`Self::load_harmonics`] with the accelerations of [`Self::accelerations`].
+    pub fn load_harmonics_given(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        accelerations: &[AccelerationAt],
+    ) -> LoadHarmonics<f64> {
+        let pddot: Vec<DVector<f64>> = accelerations.iter().map(|a| a.pddot.clone()).collect();
+        self.load_harmonics_with(&self.points, nodal, &trim.to_array(), Some(&pddot))
+    }
+
+    /// The harmonics of the aerodynamic and the inertial parts of the root loads
+    /// ([`Self::root_load_parts_with`]), in that order, with the accelerations given at
+    /// every force-summation point.
+    pub(super) fn load_harmonic_parts_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+        accelerations: &[DVector<T>],
+    ) -> [LoadHarmonics<T>; 2] {
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let parts: Vec<RootLoadParts<T>> = shapes
+            .iter()
+            .zip(accelerations)
+            .map(|(shape, a)| {
+                self.root_load_parts_with(points, nodal, trim, shape.psi, Some(a.clone()))
+            })
+            .collect();
+        let aerodynamic: Vec<[T; 6]> = parts.iter().map(|p| p.aerodynamic).collect();
+        let inertial: Vec<[T; 6]> = parts.iter().map(|p| p.inertial).collect();
+        [
+            self.harmonics_of(&shapes, &aerodynamic),
+            self.harmonics_of(&shapes, &inertial),
+        ]
+    }
+
+    /// The harmonics of the aerodynamic and the inertial parts of a state's root and hub
+    /// loads, in that order, with the modal accelerations `pddot` at every force-summation
+    /// point: with those of [`Self::accelerations`] they add up to
+    /// [`Self::load_harmonics_given`] (to round-off: the same terms summed apart).
+    pub fn load_harmonic_parts(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        pddot: &[DVector<f64>],
+    ) -> [LoadHarmonics<f64>; 2] {
+        self.load_harmonic_parts_with(&self.points, nodal, &trim.to_array(), pddot)
+    }
+
+    /// The load harmonics (aerodynamic and inertial parts) of the blade held at rest at
+    /// the modal coordinates `reference` over the whole revolution, at the trim `trim`.
+    pub fn static_load_harmonic_parts(
+        &self,
+        trim: &Trim,
+        reference: &DVector<f64>,
+    ) -> [LoadHarmonics<f64>; 2] {
+        let m = self.modes_kept();
+        let nodal = DMatrix::from_fn(self.mesh.nodes(), m, |_, j| reference[j]);
+        let at_rest = vec![DVector::zeros(m); self.mesh.points_with(&self.loads_rule).len()];
+        self.load_harmonic_parts_with(&self.points, &nodal, &trim.to_array(), &at_rest)
+    }
+
+    /// Each kept mode's first-order part of a state's load harmonics (aerodynamic and
+    /// inertial parts, in that order), about the blade at rest at the modal coordinates
+    /// `reference` with the trim held: the force summation linearised there and applied
+    /// to that mode's coordinate history alone (p_j − reference_j, ṗ_j, and p̈_j from
+    /// `pddot`, the solution's modal accelerations at every force-summation point). The
+    /// linearisation is the force summation itself
+    /// evaluated in dual numbers, as [`Self::load_harmonics_derivative`] does along a
+    /// design variable, so it holds every term the loads hold.
+    pub fn modal_load_harmonic_parts(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        pddot: &[DVector<f64>],
+        reference: &DVector<f64>,
+    ) -> Vec<[LoadHarmonics<f64>; 2]> {
+        let m = self.modes_kept();
+        let points: Vec<SpatialPoint<Dual64>> = self
+            .points
+            .iter()
+            .map(|p| map_point(p, Dual64::from))
+            .collect();
+        let t = trim.to_array().map(Dual64::from);
+        (0..m)
+            .map(|mode| {
+                let along = |k: usize, value: f64| if k == mode { value } else { 0.0 };
+                let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, k| {
+                    Dual64::new(reference[k], along(k, nodal[(i, k)] - reference[k]))
+                });
+                let pddot: Vec<DVector<Dual64>> = pddot
+                    .iter()
+                    .map(|a| DVector::from_fn(m, |k, _| Dual64::new(0.0, along(k, a[k]))))
+                    .collect();
+                self.load_harmonic_parts_with(&points, &nodal, &t, &pddot)
+                    .map(|h| h.map(|x| x.eps))
+            })
+            .collect()
+    }
+
+    /// The harmonics of a root-load time history on the force-summation points.
+    pub(super) fn harmonics_of<T: DualNum<Primitive = f64> + Copy>(
+        &self,
+        shapes: &[TimeShape],
+        history: &[[T; 6]],
+    ) -> LoadHarmonics<T> {
+        let nb = self.flight.blades;
+        let fixed_orders = [nb, 2 * nb];
+        let mut fixed = vec![([T::zero(); 6], [T::zero(); 6]); fixed_orders.len()];
+        let mut rotating = vec![([T::zero(); 6], [T::zero(); 6]); 7];
+        for (shape, &r) in shapes.iter().zip(history) {
+            let (s, c) = shape.psi.sin_cos();
+            let mut turned = r;
+            for block in 0..2 {
+                let o = 3 * block;
+                turned[o] = r[o] * c - r[o + 1] * s;
+                turned[o + 1] = r[o] * s + r[o + 1] * c;
+            }
+            for (n, slot) in rotating.iter_mut().enumerate() {
+                let (cn, sn) = if n == 0 {
+                    (1.0 / (2.0 * std::f64::consts::PI), 0.0)
+                } else {
+                    let (sn, cn) = (n as f64 * shape.psi).sin_cos();
+                    (cn / std::f64::consts::PI, sn / std::f64::consts::PI)
+                };
+                for (i, &value) in r.iter().enumerate() {
+                    slot.0[i] += value * (shape.weight * cn);
+                    slot.1[i] += value * (shape.weight * sn);
+                }
+            }
+            for (k, slot) in fixed.iter_mut().enumerate() {
+                let n = fixed_orders[k] as f64;
+                let (sn, cn) = (n * shape.psi).sin_cos();
+                let scale = nb as f64 / std::f64::consts::PI * shape.weight;
+                for (i, &value) in turned.iter().enumerate() {
+                    slot.0[i] += value * (scale * cn);
+                    slot.1[i] += value * (scale * sn);
+                }
+            }
+        }
+        LoadHarmonics {
+            fixed_orders: fixed_orders.to_vec(),
+            fixed,
+            rotating,
+        }
+    }
+
+    /// The total derivative of the load harmonics along a design variable, given the
+    /// derivative of the converged state (nodal values node by node, then the trim) and
+    /// the state's accelerations: one evaluation in dual numbers that carries the design
+    /// tangent and the state's derivative together, with the accelerations' derivative
+    /// from the equations of motion δp̈ = −(∂²L/∂ṗ²)⁻¹δE (first derivatives only).
+    ///
+    /// A pass through the whole model for every variable: the reference that
+    /// [`Self::load_harmonics_kept`], which the sensitivities use, is tested against.
+    pub fn load_harmonics_derivative(
+        &self,
+        tangent: &DesignTangent,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        d_state: &DVector<f64>,
+        accelerations: &[AccelerationAt],
+    ) -> LoadHarmonics<f64> {
+        let m = self.modes_kept();
+        let n_resp = self.mesh.nodes() * m;
+        let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
+            Dual64::new(nodal[(i, j)], d_state[i * m + j])
+        });
+        let t = trim.to_array();
+        let trim: [Dual64; TRIM_VARIABLES] =
+            std::array::from_fn(|k| Dual64::new(t[k], d_state[n_resp + k]));
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        let pddot: Vec<DVector<Dual64>> = shapes
+            .iter()
+            .zip(accelerations)
+            .map(|(shape, AccelerationAt { pddot, mass, .. })| {
+                let (p, pdot) = self.modal_state(&nodal, shape);
+                let held = pddot.map(Dual64::from);
+                let e = self.motion_equation_with(
+                    &tangent.points,
+                    (&p, &pdot, &held),
+                    &trim,
+                    shape.psi,
+                );
+                let change = mass
+                    .solve(&e.map(|x| -x.eps))
+                    .expect("the modal mass matrix is positive definite");
+                DVector::from_fn(m, |j, _| Dual64::new(pddot[j], change[j]))
+            })
+            .collect();
+        self.load_harmonics_with(&tangent.points, &nodal, &trim, Some(&pddot))
+            .map(|x| x.eps)
+    }
+}

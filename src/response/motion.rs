@@ -1,0 +1,217 @@
+//! The blade's equations of motion at one time point: Lagrange's equations in the modal
+//! coordinates solved for the accelerations (the paper's Eq. 34), and their residual at
+//! given accelerations, whose dual parts give the accelerations' derivatives without any
+//! Hessian. The force summation needs the accelerations for the momenta's rates; the
+//! stability and the derivatives linearise the residual.
+
+use nalgebra::{DMatrix, DVector, SMatrix};
+
+use super::dual::Real;
+use super::section::{AIRLOAD_SLOTS, FieldMap, KineticWithAir, LOCALS};
+use super::{Body, ForwardFlight, SpatialPoint};
+use crate::flight::{TRIM_VARIABLES, Trim};
+use crate::linalg::Factorised;
+use crate::structure::element::{self, FIELDS, PITCH, field};
+
+/// The equations of motion at one force-summation point of a state.
+pub struct AccelerationAt {
+    /// The modal accelerations p̈.
+    pub pddot: DVector<f64>,
+    /// The modal mass matrix ∂²L/∂ṗ², factorised.
+    pub mass: Factorised,
+    /// At each spatial point of the model, what the design derivatives need.
+    pub(super) points: Vec<PointForces>,
+}
+
+/// The field forces at one spatial point of a force-summation point.
+pub(super) struct PointForces {
+    /// ∂L/∂f + Q: the kinetic minus the elastic energy's gradient plus the airloads.
+    pub(super) force: [f64; FIELDS],
+    /// The kinetic energy's (with the apparent mass) Hessian: rows the fields, columns
+    /// the [`element::VARS`] variables.
+    pub(super) kinetic_hessian: SMatrix<f64, FIELDS, { element::VARS }>,
+}
+
+impl ForwardFlight {
+    /// Modal accelerations from the equations of motion (the paper's Eq. 34): Lagrange's
+    /// equations d/dψ(∂L/∂ṗ) − ∂L/∂p = Q solved for p̈,
+    /// p̈ = (∂²L/∂ṗ²)⁻¹ [∂L/∂p + Q − (∂²L/∂ṗ∂p) ṗ − (∂²L/∂ṗ∂ℓ) ℓ̇],
+    /// with ℓ the pitch and pitch rate that the controls prescribe.
+    pub fn acceleration(
+        &self,
+        p: &DVector<f64>,
+        pdot: &DVector<f64>,
+        trim: &Trim,
+        psi: f64,
+    ) -> DVector<f64> {
+        self.acceleration_with(&self.points, p, pdot, &trim.to_array(), psi, &mut |_, _| {})
+            .0
+    }
+
+    /// [`Self::acceleration`] for the points `points` in any number type. Only the kinetic
+    /// energy depends on the rates, so only its Hessian is needed; the strain energy and
+    /// the airloads enter through their values.
+    pub(super) fn acceleration_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        p: &DVector<T>,
+        pdot: &DVector<T>,
+        trim: &[T; TRIM_VARIABLES],
+        psi: f64,
+        keep: &mut dyn FnMut(&[T; FIELDS], &element::DensityDerivatives<T>),
+    ) -> (DVector<T>, DMatrix<T>) {
+        let m = p.len();
+        let mut r_d = DVector::zeros(m);
+        let mut j_rd = DMatrix::zeros(m, m);
+        let mut j_rr = DMatrix::zeros(m, m);
+        let mut j_rl = DMatrix::zeros(m, 2);
+        for point in points {
+            let map = self.field_map(point, p, pdot);
+            let f = map.f;
+            let locals = self.locals_at(trim, point.x, psi);
+            let station = self.station(point, locals[0], locals[1]);
+            let mut d = element::DensityDerivatives::zeros();
+            let (kinetic, strain) = self.densities(point);
+            element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
+            let mut g: [T; FIELDS] = std::array::from_fn(|i| d.gradient[i]);
+            if let Some(strain) = &strain {
+                let mut gs = nalgebra::SVector::<T, { element::VARS }>::zeros();
+                strain.add_gradient(&mut gs, &f, &station, -1.0);
+                for (i, gi) in g.iter_mut().enumerate() {
+                    *gi += gs[i];
+                }
+            }
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let q = self.generalised_airloads(point, airfoil, &f, &locals);
+                for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
+                    g[slot] += q[k];
+                }
+            }
+            keep(&g, &d);
+            let w = T::from(point.weight);
+            let gv = DVector::from_column_slice(&g);
+            r_d += map.dp.transpose() * &gv * w;
+            let h = DMatrix::from_fn(FIELDS, FIELDS, |i, j| d.hessian[(i, j)]);
+            let h_dv = &h * &map.dv;
+            // ∂²U̇/∂p∂ṗ = −S: the foreshortening's curvature of the field map.
+            j_rd += (h_dv.transpose() * &map.dp - &point.foreshortening * g[field::RATE0]) * w;
+            j_rr += map.dv.transpose() * &h_dv * w;
+            let h_l = DMatrix::from_fn(FIELDS, 2, |i, j| d.hessian[(i, PITCH + j)]);
+            j_rl += map.dv.transpose() * h_l * w;
+        }
+        let (s, c) = psi.sin_cos();
+        let pitch_rate = -trim[1] * s + trim[2] * c;
+        let pitch_acceleration = -trim[1] * c - trim[2] * s;
+        let rhs =
+            r_d - &j_rd * pdot - j_rl.column(0) * pitch_rate - j_rl.column(1) * pitch_acceleration;
+        (crate::structure::solve_dense(j_rr.clone(), rhs), j_rr)
+    }
+
+    /// The fields and locals at a point as dual numbers whose derivative parts are their
+    /// rates along the motion: ḟ = (∂f/∂p)ṗ + (∂f/∂ṗ)p̈, and the pitch and air velocity's
+    /// rates through the azimuth (`azimuth` carries a unit derivative part).
+    #[allow(clippy::type_complexity)]
+    pub(super) fn along_motion<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        p: &DVector<T>,
+        pdot: &DVector<T>,
+        pddot: &DVector<T>,
+        trim: &[num_dual::Dual<T>; TRIM_VARIABLES],
+        azimuth: num_dual::Dual<T>,
+    ) -> (
+        FieldMap<T>,
+        [num_dual::Dual<T>; FIELDS],
+        [num_dual::Dual<T>; LOCALS],
+    ) {
+        let map = self.field_map(point, p, pdot);
+        let rates = &map.dp * pdot + &map.dv * pddot;
+        let fields = std::array::from_fn(|i| num_dual::Dual::new(map.f[i], rates[i]));
+        let locals = self.locals_at(trim, point.x, azimuth);
+        (map, fields, locals)
+    }
+
+    /// The equations of motion's residual in modal form, E = d/dψ(∂L/∂ṗ) − ∂L/∂p − Q,
+    /// at given accelerations p̈, without any Hessian: ∂L/∂ṗ by first-order dual numbers,
+    /// its rate along the motion by a second dual number carrying ḟ and the pitch rate.
+    /// Zero at the accelerations of [`Self::acceleration`]; in dual numbers along a
+    /// design or state direction (p̈ held), its derivative part δE gives the
+    /// accelerations' derivative δp̈ = −(∂²L/∂ṗ²)⁻¹δE.
+    pub(super) fn motion_equation_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        (p, pdot, pddot): (&DVector<T>, &DVector<T>, &DVector<T>),
+        trim: &[T; TRIM_VARIABLES],
+        psi: f64,
+    ) -> DVector<T> {
+        use num_dual::Dual;
+        let m = p.len();
+        let mut e = DVector::zeros(m);
+        let trim_t: [Dual<T>; TRIM_VARIABLES] = trim.map(Dual::from_re);
+        let azimuth = Dual::<T>::new(T::from(psi), T::one());
+        for point in points {
+            let (map, fields, locals) = self.along_motion(point, p, pdot, pddot, &trim_t, azimuth);
+            let station = self.station(point, locals[0], locals[1]);
+            let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
+            let (kinetic, strain) = self.densities(point);
+            let kinetic = KineticWithAir {
+                inertia: kinetic.inertia.moments_map(Dual::from_re),
+                airfoil: kinetic.airfoil,
+            };
+            element::add_gradient(&mut g, &fields, &station, &kinetic, 1.0);
+            let values: [T; FIELDS] = std::array::from_fn(|i| map.f[i]);
+            let local_values = locals.map(|l| l.re);
+            let mut force: [T; FIELDS] = std::array::from_fn(|i| g[i].re);
+            // The strain energy does not depend on the rates, so its gradient's rate along
+            // the motion meets only zero rows of ∂f/∂ṗ: its value is all that is needed.
+            if let Some(strain) = &strain {
+                let at = self.station(point, local_values[0], local_values[1]);
+                let mut gs = nalgebra::SVector::<T, { element::VARS }>::zeros();
+                strain.add_gradient(&mut gs, &values, &at, -1.0);
+                for (i, fi) in force.iter_mut().enumerate() {
+                    *fi += gs[i];
+                }
+            }
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let q = self.generalised_airloads(point, airfoil, &values, &local_values);
+                for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
+                    force[slot] += q[k];
+                }
+            }
+            let w = T::from(point.weight);
+            let g_rate = DVector::from_fn(FIELDS, |i, _| g[i].eps);
+            let g_value = DVector::from_column_slice(&force);
+            // d/dψ(∂f/∂ṗ)ᵀ g: only the foreshortening row moves, by −(Sṗ)ᵀ.
+            let moving = &point.foreshortening * pdot * g[field::RATE0].re;
+            e += (map.dv.transpose() * g_rate - moving - map.dp.transpose() * g_value) * w;
+        }
+        e
+    }
+
+    /// The accelerations and modal mass matrices at every force-summation point of a
+    /// state, computed once and shared by the derivatives along every design variable.
+    pub fn accelerations(&self, nodal: &DMatrix<f64>, trim: &Trim) -> Vec<AccelerationAt> {
+        let t = trim.to_array();
+        self.mesh
+            .points_with(&self.loads_rule)
+            .iter()
+            .map(|shape| {
+                let (p, pdot) = self.modal_state(nodal, shape);
+                let mut points = Vec::with_capacity(self.points.len());
+                let mut keep = |g: &[f64; FIELDS], d: &element::DensityDerivatives<f64>| {
+                    points.push(PointForces {
+                        force: *g,
+                        kinetic_hessian: d.hessian.fixed_rows::<FIELDS>(0).into_owned(),
+                    })
+                };
+                let (pddot, mass) =
+                    self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi, &mut keep);
+                AccelerationAt {
+                    pddot,
+                    mass: Factorised::new(&mass).expect("the modal mass matrix is finite"),
+                    points,
+                }
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,247 @@
+//! The Newton solve of the coupled trim and periodic response: its settings, its
+//! residual history, its errors, where it starts and what it returns.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::ForwardFlight;
+use super::weak_form::WeakForm;
+use crate::flight::{self, TRIM_VARIABLES, Trim};
+use crate::linalg::Factorised;
+use crate::modes::ModesError;
+
+/// Settings of the Newton iteration.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NewtonSettings {
+    /// Most iterations before giving up.
+    pub max_iterations: usize,
+    /// Converged when the largest response and trim residuals are below this.
+    pub tolerance: f64,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        NewtonSettings {
+            max_iterations: 40,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// One Newton iteration, for the residual history.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NewtonStep {
+    /// Iteration number (0 is the first guess).
+    pub iteration: usize,
+    /// Largest response residual (modal generalised force).
+    pub response_residual: f64,
+    /// Largest trim residual (forces and moments over the weight; inflow over C_W).
+    pub trim_residual: f64,
+    /// Largest change of any unknown in the step that followed (0 at the last).
+    pub step: f64,
+    /// Line-search factor of that step.
+    pub step_length: f64,
+}
+
+/// Why the forward-flight solution failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ResponseError {
+    /// A model option is off that the forward-flight response does not offer.
+    #[error(
+        "discretisation.{option} = false: the forward-flight response keeps this term (only `modes` can leave it out)"
+    )]
+    ModelOption {
+        /// The option's problem-file name.
+        option: &'static str,
+    },
+    /// The modes could not be computed.
+    #[error(transparent)]
+    Modes(#[from] ModesError),
+    /// Newton did not converge.
+    #[error("the coupled trim and response did not converge in {} iterations: {}", .history.len().saturating_sub(1), format_history(.history))]
+    NotConverged {
+        /// The residual history.
+        history: Vec<NewtonStep>,
+    },
+    /// Newton converged, but the force summation's mean hub loads do not balance the
+    /// trim equations: the time mesh is too coarse for the loads, and the answer is not
+    /// a trimmed rotor.
+    #[error(
+        "the solution converged but is not trimmed: the force summation's mean hub loads leave the {equation} equation unbalanced by {:.2}% of the weight (tolerance {:.2}%); the time discretisation is too coarse for the loads (add time elements)",
+        100.0 * .imbalance.abs(),
+        100.0 * .tolerance
+    )]
+    Unbalanced {
+        /// The worst trim equation.
+        equation: String,
+        /// Its residual, over the weight (the thrust for the inflow equation).
+        imbalance: f64,
+        /// The tolerance it exceeds.
+        tolerance: f64,
+    },
+    /// The Jacobian is singular.
+    #[error("the coupled trim Jacobian is singular at iteration {iteration}: {}", format_history(.history))]
+    Singular {
+        /// The iteration.
+        iteration: usize,
+        /// The residual history.
+        history: Vec<NewtonStep>,
+    },
+}
+
+/// The residual history as a table.
+pub fn format_history(history: &[NewtonStep]) -> String {
+    let mut out = String::from("\n  iter  response residual  trim residual  step      length\n");
+    for h in history {
+        out += &format!(
+            "  {:>4}  {:>17.3e}  {:>13.3e}  {:>8.2e}  {:>6.3}\n",
+            h.iteration, h.response_residual, h.trim_residual, h.step, h.step_length
+        );
+    }
+    out
+}
+
+/// Where Newton's method starts ([`ForwardFlight::solve_from`]): the trim and the nodal
+/// modal coordinates of a converged solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    /// The trim.
+    pub trim: Trim,
+    /// Modal coordinates at each time node (nodes × m).
+    pub nodal: DMatrix<f64>,
+}
+
+impl WarmStart {
+    /// The start a converged solution gives.
+    pub fn of(solution: &Solution) -> Self {
+        WarmStart {
+            trim: solution.trim,
+            nodal: solution.nodal.clone(),
+        }
+    }
+}
+
+/// The converged periodic response and trim.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Trim.
+    pub trim: Trim,
+    /// Modal coordinates at each time node (nodes × m).
+    pub nodal: DMatrix<f64>,
+    /// Residual history.
+    pub history: Vec<NewtonStep>,
+    /// The converged Jacobian of the coupled system (unknowns: nodal values node by
+    /// node, then the trim).
+    pub jacobian: DMatrix<f64>,
+    /// The weak form linearised where the Jacobian was taken.
+    pub weak_form: WeakForm,
+}
+
+impl ForwardFlight {
+    /// Adds a step (nodal values node by node, then the trim) to a state.
+    pub(super) fn stepped(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        step: &DVector<f64>,
+        length: f64,
+    ) -> (DMatrix<f64>, Trim) {
+        let m = self.modes_kept();
+        let n_resp = self.mesh.nodes() * m;
+        let mut next = nodal.clone();
+        for node in 0..self.mesh.nodes() {
+            for j in 0..m {
+                next[(node, j)] += length * step[node * m + j];
+            }
+        }
+        let mut t = trim.to_array();
+        for (j, tj) in t.iter_mut().enumerate() {
+            *tj += length * step[n_resp + j];
+        }
+        (next, Trim::from_array(&t))
+    }
+
+    /// Solves the coupled trim and periodic response by Newton's method from the
+    /// rigid-blade trim and zero elastic response, backtracking on the residual norm
+    /// (residuals alone are cheap to evaluate).
+    ///
+    /// Two refinements were tried and measured over μ = 0…0.4 and C_W/σ = 0.05…0.10 and
+    /// left out: a first phase with the controls held, and the natural monotonicity test
+    /// of affine-invariant Newton methods (or a residual scaled by each mode's ω²). Both
+    /// take fewer iterations at most points but fail to converge at some; the plain test
+    /// converged everywhere on that grid.
+    pub fn solve(&self, settings: &NewtonSettings) -> Result<Solution, ResponseError> {
+        self.solve_from(settings, None)
+    }
+
+    /// [`Self::solve`] from `start`, a converged solution of a nearby design or flight
+    /// (an optimiser's warm start), instead of the rigid-blade trim; from the rigid
+    /// blade where `start` is `None` or does not fit this model (another number of
+    /// time nodes or kept modes). The modal coordinates carry over as they are: a
+    /// nearby design's modes are nearly the same shapes, and Newton corrects the rest.
+    pub fn solve_from(
+        &self,
+        settings: &NewtonSettings,
+        start: Option<&WarmStart>,
+    ) -> Result<Solution, ResponseError> {
+        let n_resp = self.mesh.nodes() * self.modes_kept();
+        let fits = |w: &&WarmStart| {
+            w.nodal.nrows() == self.mesh.nodes() && w.nodal.ncols() == self.modes_kept()
+        };
+        let (mut nodal, mut trim) = match start.filter(fits) {
+            Some(w) => (w.nodal.clone(), w.trim),
+            None => (
+                DMatrix::zeros(self.mesh.nodes(), self.modes_kept()),
+                flight::rigid_trim(&self.flight),
+            ),
+        };
+        let mut history = Vec::new();
+        let (mut r, mut jac, mut weak_form) = self.linearised_system(&nodal, &trim);
+        for iteration in 0..=settings.max_iterations {
+            let response = r.rows(0, n_resp).amax();
+            let trim_residual = r.rows(n_resp, TRIM_VARIABLES).amax();
+            history.push(NewtonStep {
+                iteration,
+                response_residual: response,
+                trim_residual,
+                step: 0.0,
+                step_length: 0.0,
+            });
+            if !(response.is_finite() && trim_residual.is_finite()) {
+                break;
+            }
+            if response < settings.tolerance && trim_residual < settings.tolerance {
+                return Ok(Solution {
+                    trim,
+                    nodal,
+                    history,
+                    jacobian: jac,
+                    weak_form,
+                });
+            }
+            if iteration == settings.max_iterations {
+                break;
+            }
+            let step = Factorised::new(&jac).and_then(|lu| lu.solve(&(-&r)));
+            let Some(step) = step else {
+                return Err(ResponseError::Singular { iteration, history });
+            };
+            let merit = r.norm();
+            let mut length: f64 = 1.0;
+            loop {
+                let (trial_nodal, trial_trim) = self.stepped(&nodal, &trim, &step, length);
+                let norm = self.residual(&trial_nodal, &trial_trim).norm();
+                if norm <= (1.0 - 1e-4 * length) * merit || length < 1.0 / 64.0 {
+                    break;
+                }
+                length *= 0.5;
+            }
+            let last = history.last_mut().expect("pushed above");
+            last.step = length * step.amax();
+            last.step_length = length;
+            (nodal, trim) = self.stepped(&nodal, &trim, &step, length);
+            (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
+        }
+        Err(ResponseError::NotConverged { history })
+    }
+}

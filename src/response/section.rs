@@ -1,0 +1,396 @@
+//! What is at one spatial point of the blade, at one time point: the section's fields
+//! from the modal state (the field map, with the foreshortening), the locals the trim
+//! prescribes (pitch, pitch rate, air velocity), the section's station, its kinetic
+//! and elastic energy densities, its airloads, and the force-summation quantities
+//! (airload, momenta) that the loads sum over the span. Everything here is generic in the
+//! number type, so that the layers above take values, Jacobians and design derivatives
+//! from the same code.
+
+use nalgebra::{DMatrix, DVector, SMatrix};
+use num_dual::{DualNum, DualSVec64};
+
+use super::dual::{Real, jacobian, seeded};
+use super::{Body, ForwardFlight, SpatialPoint};
+use crate::aero::{self, AeroSection};
+use crate::flight::{self, TRIM_VARIABLES, Trim};
+use crate::problem::InflowModel;
+use crate::structure::element::{self, FIELDS, KineticParts, MassMoments, Station, field};
+
+/// Local inputs of the airloads besides the fields: pitch change, pitch rate, and the
+/// air velocity at the section in the rotating hub frame.
+pub const LOCALS: usize = 5;
+
+/// Variables the point loads are differentiated in: fields, then the locals.
+pub(super) const LOAD_VARS: usize = FIELDS + LOCALS;
+
+/// Outputs of the point loads used by force summation: aerodynamic force and moment
+/// about the hub, blade momentum and angular momentum, and the apparent mass's.
+pub const LOAD_OUTPUTS: usize = 18;
+
+/// The field slots the airloads' generalised forces act on: u, v, w, φ.
+pub(super) const AIRLOAD_SLOTS: [usize; 4] = [field::U, field::V, field::W, field::PHI];
+
+/// The blade's kinetic energy and the air's apparent mass: they share the section
+/// motion, so they are differentiated together.
+#[derive(Debug, Clone, Copy)]
+pub struct KineticWithAir<T> {
+    /// Mass moments of the section or point mass, by the part of the kinetic energy they
+    /// are in (the bending rotary inertia's option, [`element::KineticParts`]).
+    pub inertia: KineticParts<MassMoments<T>>,
+    /// The airfoil, where the section is outboard of the cut-out.
+    pub airfoil: Option<AeroSection>,
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> element::Density<T, 14> for KineticWithAir<T> {
+    const SLOTS: [usize; 14] = element::KINETIC_VARIABLES;
+    fn eval<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        f: &[S; FIELDS],
+        station: &Station<S>,
+        lift: fn(T) -> S,
+    ) -> S {
+        let motions = KineticParts::of(
+            &self.inertia,
+            f,
+            station,
+            element::section_motion(f, station),
+        );
+        let mut t = element::kinetic_energy_of_parts(&motions, &self.inertia.moments_map(lift));
+        if let Some(a) = &self.airfoil {
+            t += aero::apparent_mass_density(a, &motions.whole);
+        }
+        t
+    }
+}
+
+/// The fields at a point and their Jacobians in p and ṗ (16 × m each).
+pub(super) struct FieldMap<T: nalgebra::Scalar> {
+    pub(super) f: [T; FIELDS],
+    pub(super) dp: DMatrix<T>,
+    pub(super) dv: DMatrix<T>,
+}
+
+/// The elastic energy at a point, taken with −: a beam section's strain energy or the
+/// hinge springs'.
+pub(super) enum Elastic<T> {
+    Beam(element::Strain<T>),
+    Hinge(element::HingeSpring),
+}
+
+impl<T: DualNum<Primitive = f64> + Copy> Elastic<T> {
+    /// Adds `scale` times its gradient to `out`.
+    pub(super) fn add_gradient(
+        &self,
+        out: &mut nalgebra::SVector<T, { element::VARS }>,
+        f: &[T; FIELDS],
+        station: &Station<T>,
+        scale: f64,
+    ) {
+        match self {
+            Elastic::Beam(s) => element::add_gradient(out, f, station, s, scale),
+            Elastic::Hinge(h) => element::add_gradient(out, f, station, h, scale),
+        }
+    }
+
+    /// Adds `scale` times its gradient and Hessian to `out`.
+    pub(super) fn add_hessian(
+        &self,
+        out: &mut element::DensityDerivatives<T>,
+        f: &[T; FIELDS],
+        station: &Station<T>,
+        scale: f64,
+    ) {
+        match self {
+            Elastic::Beam(s) => element::add_hessian(out, f, station, s, scale),
+            Elastic::Hinge(h) => element::add_hessian(out, f, station, h, scale),
+        }
+    }
+}
+
+/// The flow at one aerodynamic section ([`ForwardFlight::section_flows`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionFlow {
+    /// Radius x/R.
+    pub x: f64,
+    /// Spanwise quadrature weight (a length, in R).
+    pub weight: f64,
+    /// Angle of attack at the three-quarter chord, radians; `None` in reverse flow.
+    pub angle_of_attack: Option<f64>,
+}
+
+impl ForwardFlight {
+    /// The section fields at a spatial point and their derivatives in the modal
+    /// coordinates and velocities.
+    ///
+    /// The axial modes carry the elastic stretch u_e; the axial displacement is
+    /// u = u_e − s with the foreshortening s(x) = ½∫₀ˣ(v′² + w′²)dx = ½pᵀS(x)p, so the
+    /// strain u′ + (v′² + w′²)/2 is the elastic u_e′ and bending does not have to stretch
+    /// the stiff axial modes to shorten the blade (which would lock the flapping).
+    pub(super) fn field_map<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        p: &DVector<T>,
+        pdot: &DVector<T>,
+    ) -> FieldMap<T> {
+        let m = p.len();
+        let d = &point.displacement * p;
+        let r = &point.rate * pdot;
+        let mut f: [T; FIELDS] = std::array::from_fn(|i| {
+            if i < 10 {
+                point.base[i] + d[i]
+            } else {
+                r[i - 10]
+            }
+        });
+        let mut dp = DMatrix::zeros(FIELDS, m);
+        let mut dv = DMatrix::zeros(FIELDS, m);
+        dp.rows_mut(0, 10).copy_from(&point.displacement);
+        dv.rows_mut(10, 6).copy_from(&point.rate);
+        let sp = &point.foreshortening * p;
+        let sv = &point.foreshortening * pdot;
+        let (v1, w1) = (f[field::V1], f[field::W1]);
+        f[field::U] -= p.dot(&sp) * 0.5;
+        f[field::U1] -= (v1 * v1 + w1 * w1) * 0.5;
+        f[field::RATE0] -= p.dot(&sv);
+        for j in 0..m {
+            dp[(field::U, j)] -= sp[j];
+            dp[(field::U1, j)] -=
+                v1 * point.displacement[(field::V1, j)] + w1 * point.displacement[(field::W1, j)];
+            dp[(field::RATE0, j)] -= sv[j];
+            dv[(field::RATE0, j)] -= sp[j];
+        }
+        FieldMap { f, dp, dv }
+    }
+
+    /// The second-derivative terms of the field map contracted with the field forces g:
+    /// Σᵢ gᵢ ∂²fᵢ/∂p² and Σᵢ gᵢ ∂²fᵢ/∂p∂ṗ.
+    pub(super) fn field_curvature(
+        &self,
+        point: &SpatialPoint<f64>,
+        g: &[f64; FIELDS],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let v1 = point.displacement.row(field::V1);
+        let w1 = point.displacement.row(field::W1);
+        let pp = -(&point.foreshortening * g[field::U])
+            - (v1.transpose() * v1 + w1.transpose() * w1) * g[field::U1];
+        let pv = -(&point.foreshortening * g[field::RATE0]);
+        (pp, pv)
+    }
+
+    /// Pitch change, pitch rate and air velocity at radius x and azimuth ψ, and their
+    /// derivatives with respect to the trim.
+    pub fn locals(
+        &self,
+        trim: &Trim,
+        x: f64,
+        psi: f64,
+    ) -> ([f64; LOCALS], SMatrix<f64, LOCALS, TRIM_VARIABLES>) {
+        let out = self.locals_at(&seeded(trim.to_array()), x, psi);
+        (out.map(|v| v.re), jacobian(&out))
+    }
+
+    /// [`locals_of`] at radius x and azimuth ψ for this flight condition and inflow model.
+    pub(super) fn locals_at<S, P>(&self, trim: &[S; TRIM_VARIABLES], x: f64, psi: P) -> [S; LOCALS]
+    where
+        S: DualNum<Primitive = f64> + Copy,
+        P: Into<S> + Copy + DualNum<Primitive = f64>,
+    {
+        locals_of(trim, x, psi, self.flight.advance_ratio, self.inflow)
+    }
+
+    pub(super) fn station<S: crate::lanes::Kinematic, T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        pitch: S,
+        pitch_rate: S,
+    ) -> Station<S> {
+        let model = &self.elements[point.element];
+        let base = model.station(point.xi, self.precone, 1.0, 0.0, 0.0);
+        Station {
+            x: base.x,
+            pitch: S::from(base.pitch) + pitch,
+            pitch_rate: S::from(base.pitch_rate) + pitch_rate,
+            twist_rate: S::from(base.twist_rate),
+            precone: base.precone,
+            rotation: base.rotation,
+        }
+    }
+
+    /// The densities at a spatial point: kinetic energy with the air's apparent mass
+    /// (taken with +), and the strain energy of a section (taken with −).
+    pub(super) fn densities<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+    ) -> (KineticWithAir<T>, Option<Elastic<T>>) {
+        let inertia = self
+            .inertia(point)
+            .unwrap_or_else(|| KineticParts::whole(MassMoments::point(T::zero(), T::zero())));
+        match &point.body {
+            Body::Section(section, airfoil) => (
+                KineticWithAir {
+                    inertia,
+                    airfoil: *airfoil,
+                },
+                Some(Elastic::Beam(element::Strain(section.stiffness_moments()))),
+            ),
+            Body::Point(_) => (
+                KineticWithAir {
+                    inertia,
+                    airfoil: None,
+                },
+                None,
+            ),
+            Body::Hinge(spring) => (
+                KineticWithAir {
+                    inertia,
+                    airfoil: None,
+                },
+                Some(Elastic::Hinge(*spring)),
+            ),
+        }
+    }
+
+    /// The mass moments at a point by the part of the kinetic energy they are in: a
+    /// section's as the structure's modes take them ([`element::Section::inertia`], with
+    /// the bending rotary inertia or without it), a point mass's in the whole motion;
+    /// none at the massless hinge springs.
+    pub(super) fn inertia<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+    ) -> Option<KineticParts<MassMoments<T>>> {
+        match &point.body {
+            Body::Section(section, _) => {
+                let rotary = self.elements[point.element].bending_rotary_inertia;
+                Some(section.inertia(rotary))
+            }
+            Body::Point(moments) => Some(KineticParts::whole(*moments)),
+            Body::Hinge(_) => None,
+        }
+    }
+
+    /// Airloads as generalised forces on (u, v, w, φ) at a point, in any number type.
+    pub(super) fn generalised_airloads<S: DualNum<Primitive = f64> + Copy, T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        airfoil: &AeroSection,
+        fields: &[S; FIELDS],
+        locals: &[S; LOCALS],
+    ) -> [S; 4] {
+        let station = self.station(point, locals[0], locals[1]);
+        let motion = element::section_motion(fields, &station);
+        let air = [locals[2], locals[3], locals[4]];
+        aero::section_loads(airfoil, &motion, &air, self.precone).generalised
+    }
+
+    /// Force-summation quantities at a spatial point, in any number type: airload and
+    /// its moment about the hub (left at zero without `airloads`), momentum and angular
+    /// momentum of the blade and of the apparent mass.
+    pub(super) fn point_outputs<S: DualNum<Primitive = f64> + Copy, T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        fields: &[S; FIELDS],
+        locals: &[S; LOCALS],
+        lift: fn(T) -> S,
+        airloads: bool,
+    ) -> ([S; LOAD_OUTPUTS], [S; 4]) {
+        let station = self.station(point, locals[0], locals[1]);
+        let motion = element::section_motion(fields, &station);
+        let mut out = [S::zero(); LOAD_OUTPUTS];
+        let mut generalised = [S::zero(); 4];
+        // Massless and out of the air, the springs carry nothing to the hub.
+        let Some(inertia) = self.inertia(point) else {
+            return (out, generalised);
+        };
+        let motions = KineticParts::of(&inertia, fields, &station, motion);
+        let (lin, ang) = element::momentum_of_parts(&motions, &inertia.moments_map(lift));
+        let motion = motions.whole;
+        out[6..9].copy_from_slice(&lin);
+        out[9..12].copy_from_slice(&ang);
+        if let Body::Section(_, Some(a)) = &point.body {
+            if airloads {
+                let air = [locals[2], locals[3], locals[4]];
+                let loads = aero::section_loads(a, &motion, &air, self.precone);
+                out[0..3].copy_from_slice(&loads.force);
+                out[3..6].copy_from_slice(&loads.hub_moment);
+                generalised = loads.generalised;
+            }
+            let (lin, ang) = aero::apparent_mass_momentum(a, &motion);
+            out[12..15].copy_from_slice(&lin);
+            out[15..18].copy_from_slice(&ang);
+        }
+        (out, generalised)
+    }
+
+    /// The angle of attack of every aerodynamic section at azimuth ψ, with its radius and
+    /// spanwise quadrature weight (`None` in reverse flow): what the model's validity is
+    /// judged by.
+    pub fn section_flows(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> Vec<SectionFlow> {
+        let (e, xi) = self.mesh.locate(psi);
+        let shape = self.mesh.shape(e, xi, 0.0);
+        let (p, pdot) = self.modal_state(nodal, &shape);
+        let controls = trim.to_array();
+        self.points
+            .iter()
+            .filter_map(|point| {
+                let Body::Section(_, Some(airfoil)) = &point.body else {
+                    return None;
+                };
+                let map = self.field_map(point, &p, &pdot);
+                let locals: [f64; LOCALS] = self.locals_at(&controls, point.x, psi);
+                let station = self.station(point, locals[0], locals[1]);
+                let motion = element::section_motion(&map.f, &station);
+                let air = [locals[2], locals[3], locals[4]];
+                Some(SectionFlow {
+                    x: point.x,
+                    weight: point.weight,
+                    angle_of_attack: aero::angle_of_attack(airfoil, &motion, &air),
+                })
+            })
+            .collect()
+    }
+}
+
+/// Fields and locals as dual numbers, each seeded in its own direction.
+pub(super) fn seeded_vars(
+    f: &[f64; FIELDS],
+    locals: &[f64; LOCALS],
+) -> [DualSVec64<LOAD_VARS>; LOAD_VARS] {
+    seeded(std::array::from_fn(|i| {
+        if i < FIELDS { f[i] } else { locals[i - FIELDS] }
+    }))
+}
+
+/// Pitch change, pitch rate and air velocity (rotating hub frame) at (x, ψ) from the trim.
+pub fn locals_of<
+    S: DualNum<Primitive = f64> + Copy,
+    P: Into<S> + Copy + DualNum<Primitive = f64>,
+>(
+    trim: &[S; TRIM_VARIABLES],
+    x: f64,
+    psi: P,
+    mu: f64,
+    model: InflowModel,
+) -> [S; LOCALS] {
+    let (s, c): (S, S) = (psi.sin().into(), psi.cos().into());
+    let pitch = trim[0] + trim[1] * c + trim[2] * s;
+    let pitch_rate = -trim[1] * s + trim[2] * c;
+    let air = flight::wind_to_shaft(trim[3], trim[4], [S::from(mu), S::zero(), S::zero()]);
+    let lambda0 = trim[5];
+    // In hover the in-plane speed is identically zero; its square root would have no
+    // derivative there.
+    let mu_in = if mu == 0.0 {
+        S::zero()
+    } else {
+        (air[0] * air[0] + air[1] * air[1]).sqrt()
+    };
+    let lambda = lambda0 - air[2];
+    let (kx, ky) = aero::inflow_gradients(model, mu_in, lambda);
+    let induced = lambda0 * (S::one() + kx * (c * x) + ky * (s * x));
+    [
+        pitch,
+        pitch_rate,
+        air[0] * c + air[1] * s,
+        -air[0] * s + air[1] * c,
+        air[2] - induced,
+    ]
+}

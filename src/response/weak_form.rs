@@ -1,0 +1,320 @@
+//! The weak form in time: the coupled residual, the response's weak-form equations
+//! summed over the time elements' quadrature points and the trim equations at the mean
+//! hub loads, with its exact Jacobian (the Hessian of the Lagrangian density and the
+//! airloads' Jacobian from dual numbers at every spatial point), and beside it the
+//! residual's partial derivative along a design variable at fixed state.
+
+use nalgebra::{DMatrix, DVector, SMatrix};
+use num_dual::{Dual64, DualSVec64};
+
+use super::dual::{Real, derivatives};
+use super::hub_loads;
+use super::loads::BladeLoadsAt;
+use super::section::{AIRLOAD_SLOTS, LOAD_VARS, LOCALS, seeded_vars};
+use super::trim::{trim_equations, trim_equations_of};
+use super::{Body, DesignTangent, ForwardFlight, SpatialPoint};
+use crate::flight::{TRIM_VARIABLES, Trim};
+use crate::structure::element::{self, FIELDS, PITCH, PITCH_RATE};
+use crate::time_element::TimeShape;
+
+/// Modal terms of the weak form at one time point, summed over the span.
+#[derive(Debug, Clone)]
+pub(super) struct TimePointTerms {
+    pub(super) r_d: DVector<f64>,
+    pub(super) r_r: DVector<f64>,
+    pub(super) j_dd: DMatrix<f64>,
+    pub(super) j_dr: DMatrix<f64>,
+    pub(super) j_rd: DMatrix<f64>,
+    pub(super) j_rr: DMatrix<f64>,
+    pub(super) j_dt: DMatrix<f64>,
+    pub(super) j_rt: DMatrix<f64>,
+    /// At each spatial point, what the design derivatives need.
+    pub(super) points: Vec<WeakFormPoint>,
+}
+
+/// The weak form's field forces at one spatial point of one time point.
+#[derive(Debug, Clone)]
+pub(super) struct WeakFormPoint {
+    /// ∂L/∂f + Q.
+    pub(super) force: [f64; FIELDS],
+    /// Their Jacobian in the fields.
+    pub(super) jacobian: SMatrix<f64, FIELDS, FIELDS>,
+}
+
+/// The weak form linearised at every spatial point of every time point, kept from the
+/// last Newton Jacobian for the design derivatives at fixed state.
+#[derive(Debug, Clone)]
+pub struct WeakForm {
+    /// By time point, then spatial point of the model.
+    pub(super) points: Vec<Vec<WeakFormPoint>>,
+    /// The blade loads at the weak form's time points (the trim equations' mean).
+    pub(super) loads: Vec<BladeLoadsAt>,
+}
+
+impl ForwardFlight {
+    /// The weak-form terms at one time point: modal residual parts and their exact
+    /// derivatives.
+    pub(super) fn time_point_terms(
+        &self,
+        shape: &TimeShape,
+        p: &DVector<f64>,
+        pdot: &DVector<f64>,
+        trim: &Trim,
+    ) -> TimePointTerms {
+        let m = self.modes_kept();
+        let mut t = TimePointTerms {
+            r_d: DVector::zeros(m),
+            r_r: DVector::zeros(m),
+            j_dd: DMatrix::zeros(m, m),
+            j_dr: DMatrix::zeros(m, m),
+            j_rd: DMatrix::zeros(m, m),
+            j_rr: DMatrix::zeros(m, m),
+            j_dt: DMatrix::zeros(m, TRIM_VARIABLES),
+            j_rt: DMatrix::zeros(m, TRIM_VARIABLES),
+            points: Vec::with_capacity(self.points.len()),
+        };
+        for point in &self.points {
+            let map = self.field_map(point, p, pdot);
+            let f = map.f;
+            let (locals, locals_trim) = self.locals(trim, point.x, shape.psi);
+            let station = self.station(point, locals[0], locals[1]);
+            let mut d = element::DensityDerivatives::zeros();
+            let (kinetic, strain) = self.densities(point);
+            element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
+            if let Some(strain) = &strain {
+                strain.add_hessian(&mut d, &f, &station, -1.0);
+            }
+            // Airloads on the fields u, v, w, φ, with their Jacobian in the fields and
+            // the locals.
+            let mut q_value = [0.0; FIELDS];
+            let mut q_jac = SMatrix::<f64, FIELDS, LOAD_VARS>::zeros();
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let v = seeded_vars(&f, &locals);
+                let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
+                let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
+                let g = self.generalised_airloads(point, airfoil, &fields, &loc);
+                for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
+                    q_value[slot] = g[k].re;
+                    for (j, d) in derivatives(&g[k]).into_iter().enumerate() {
+                        q_jac[(slot, j)] = d;
+                    }
+                }
+            }
+            let w = point.weight;
+            let g: [f64; FIELDS] = std::array::from_fn(|i| d.gradient[i] + q_value[i]);
+            let gv = DVector::from_column_slice(&g);
+            t.r_d += map.dp.transpose() * &gv * w;
+            t.r_r += map.dv.transpose() * &gv * w;
+            let a = DMatrix::from_fn(FIELDS, FIELDS, |i, j| d.hessian[(i, j)] + q_jac[(i, j)]);
+            t.points.push(WeakFormPoint {
+                force: g,
+                jacobian: SMatrix::from_fn(|i, j| a[(i, j)]),
+            });
+            let (curve_pp, curve_pv) = self.field_curvature(point, &g);
+            let a_dp = &a * &map.dp;
+            let a_dv = &a * &map.dv;
+            t.j_dd += (map.dp.transpose() * &a_dp + curve_pp) * w;
+            t.j_dr += (map.dp.transpose() * &a_dv + &curve_pv) * w;
+            t.j_rd += (map.dv.transpose() * &a_dp + curve_pv.transpose()) * w;
+            t.j_rr += map.dv.transpose() * &a_dv * w;
+            // Locals: the structure sees the pitch and pitch rate, the airloads all five.
+            let a_l = DMatrix::from_fn(FIELDS, LOCALS, |i, j| {
+                let structural = match j {
+                    0 => d.hessian[(i, PITCH)],
+                    1 => d.hessian[(i, PITCH_RATE)],
+                    _ => 0.0,
+                };
+                structural + q_jac[(i, FIELDS + j)]
+            });
+            let lt = DMatrix::from_fn(LOCALS, TRIM_VARIABLES, |i, j| locals_trim[(i, j)]);
+            t.j_dt += map.dp.transpose() * &a_l * &lt * w;
+            t.j_rt += map.dv.transpose() * a_l * lt * w;
+        }
+        t
+    }
+
+    /// The weak-form residual parts alone at one time point (gradients by first-order
+    /// dual numbers, airloads as plain values), for the points `points` in any number
+    /// type.
+    pub(super) fn time_point_residual<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        shape: &TimeShape,
+        p: &DVector<T>,
+        pdot: &DVector<T>,
+        trim: &[T; TRIM_VARIABLES],
+    ) -> (DVector<T>, DVector<T>) {
+        let m = p.len();
+        let (mut r_d, mut r_r) = (DVector::zeros(m), DVector::zeros(m));
+        for point in points {
+            let map = self.field_map(point, p, pdot);
+            let f = map.f;
+            let locals = self.locals_at(trim, point.x, shape.psi);
+            let station = self.station(point, locals[0], locals[1]);
+            let mut g = nalgebra::SVector::<T, { element::VARS }>::zeros();
+            let (kinetic, strain) = self.densities(point);
+            element::add_gradient(&mut g, &f, &station, &kinetic, 1.0);
+            if let Some(strain) = &strain {
+                strain.add_gradient(&mut g, &f, &station, -1.0);
+            }
+            if let Body::Section(_, Some(airfoil)) = &point.body {
+                let q = self.generalised_airloads(point, airfoil, &f, &locals);
+                for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
+                    g[slot] += q[k];
+                }
+            }
+            let w = T::from(point.weight);
+            let gv = DVector::from_fn(FIELDS, |i, _| g[i]);
+            r_d += map.dp.transpose() * &gv * w;
+            r_r += map.dv.transpose() * gv * w;
+        }
+        (r_d, r_r)
+    }
+
+    /// Residual of the coupled system at (nodal, trim).
+    pub fn residual(&self, nodal: &DMatrix<f64>, trim: &Trim) -> DVector<f64> {
+        self.residual_with(&self.points, nodal, &trim.to_array())
+    }
+
+    /// Residual of the coupled system for the points `points` in any number type: with
+    /// dual numbers whose derivative parts are a design derivative of the model, its
+    /// derivative part is the residual's partial derivative at fixed state.
+    pub(super) fn residual_with<T: Real>(
+        &self,
+        points: &[SpatialPoint<T>],
+        nodal: &DMatrix<T>,
+        trim: &[T; TRIM_VARIABLES],
+    ) -> DVector<T> {
+        let m = nodal.ncols();
+        let n_resp = self.mesh.nodes() * m;
+        let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
+        let shapes = self.mesh.quadrature_points();
+        for shape in &shapes {
+            let (p, pdot) = self.modal_state(nodal, shape);
+            let (r_d, r_r) = self.time_point_residual(points, shape, &p, &pdot, trim);
+            for (a, &node) in shape.nodes.iter().enumerate() {
+                for i in 0..m {
+                    r[node * m + i] +=
+                        (r_d[i] * shape.value[a] + r_r[i] * shape.rate[a]) * shape.weight;
+                }
+            }
+        }
+        let mut mean = [T::zero(); 6];
+        for shape in &shapes {
+            let values = self.blade_load_values(points, shape, nodal, trim);
+            let w = hub_loads::mean_weights(shape.psi, self.flight.blades) * shape.weight;
+            for i in 0..6 {
+                for (k, v) in values.iter().enumerate() {
+                    mean[i] += *v * w[(i, k)];
+                }
+            }
+        }
+        let x: [T; 12] = std::array::from_fn(|i| if i < 6 { mean[i] } else { trim[i - 6] });
+        let trim_residual = trim_equations_of(&self.flight, &x);
+        for i in 0..TRIM_VARIABLES {
+            r[n_resp + i] = trim_residual[i];
+        }
+        r
+    }
+
+    /// Partial derivative of the coupled residual with respect to a design variable at
+    /// fixed state, from the model data's dual parts: the reference that
+    /// [`Self::residual_partials_kept`], which the sensitivities use, is tested against.
+    pub fn residual_partial(
+        &self,
+        tangent: &DesignTangent,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+    ) -> DVector<f64> {
+        let nodal = nodal.map(Dual64::from);
+        let t = trim.to_array().map(Dual64::from);
+        self.residual_with(&tangent.points, &nodal, &t)
+            .map(|x| x.eps)
+    }
+
+    /// Residual and Jacobian of the coupled system at (nodal, trim).
+    pub fn residual_and_jacobian(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+    ) -> (DVector<f64>, DMatrix<f64>) {
+        let (r, jac, _) = self.linearised_system(nodal, trim);
+        (r, jac)
+    }
+
+    /// [`Self::residual_and_jacobian`] with the weak form's linearisation at every point.
+    pub(super) fn linearised_system(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+    ) -> (DVector<f64>, DMatrix<f64>, WeakForm) {
+        let m = self.modes_kept();
+        let n_resp = self.mesh.nodes() * m;
+        let n = n_resp + TRIM_VARIABLES;
+        let mut r = DVector::zeros(n);
+        let mut jac = DMatrix::zeros(n, n);
+        let mut weak_form = Vec::new();
+        for shape in self.mesh.quadrature_points() {
+            let (p, pdot) = self.modal_state(nodal, &shape);
+            let mut t = self.time_point_terms(&shape, &p, &pdot, trim);
+            weak_form.push(std::mem::take(&mut t.points));
+            let w = shape.weight;
+            for (a, &node_a) in shape.nodes.iter().enumerate() {
+                let (na, ra) = (shape.value[a], shape.rate[a]);
+                let row = node_a * m;
+                for i in 0..m {
+                    r[row + i] += w * (na * t.r_d[i] + ra * t.r_r[i]);
+                    for j in 0..TRIM_VARIABLES {
+                        jac[(row + i, n_resp + j)] +=
+                            w * (na * t.j_dt[(i, j)] + ra * t.j_rt[(i, j)]);
+                    }
+                }
+                for (b, &node_b) in shape.nodes.iter().enumerate() {
+                    let (nb, rb) = (shape.value[b], shape.rate[b]);
+                    let col = node_b * m;
+                    for i in 0..m {
+                        for j in 0..m {
+                            jac[(row + i, col + j)] += w
+                                * (na * nb * t.j_dd[(i, j)]
+                                    + na * rb * t.j_dr[(i, j)]
+                                    + ra * nb * t.j_rd[(i, j)]
+                                    + ra * rb * t.j_rr[(i, j)]);
+                        }
+                    }
+                }
+            }
+        }
+        // Trim rows from the mean hub loads, on the weak form's time points: the mean
+        // integrand is smooth and of low harmonic content.
+        let loads: Vec<BladeLoadsAt> = self
+            .mesh
+            .quadrature_points()
+            .iter()
+            .map(|shape| self.blade_loads_at(shape, nodal, trim))
+            .collect();
+        let (mean, d_mean) = hub_loads::mean_hub_loads(self, &loads);
+        let (trim_residual, d_residual) = trim_equations(&self.flight, &mean, trim);
+        for i in 0..TRIM_VARIABLES {
+            r[n_resp + i] = trim_residual[i];
+            for j in 0..n_resp {
+                let mut s = 0.0;
+                for k in 0..6 {
+                    s += d_residual[(i, k)] * d_mean[(k, j)];
+                }
+                jac[(n_resp + i, j)] = s;
+            }
+            for j in 0..TRIM_VARIABLES {
+                let mut s = d_residual[(i, 6 + j)];
+                for k in 0..6 {
+                    s += d_residual[(i, k)] * d_mean[(k, n_resp + j)];
+                }
+                jac[(n_resp + i, n_resp + j)] = s;
+            }
+        }
+        let weak_form = WeakForm {
+            points: weak_form,
+            loads,
+        };
+        (r, jac, weak_form)
+    }
+}
