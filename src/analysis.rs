@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::flight::Trim;
 use crate::hub_load_breakdown::HubLoadBreakdown;
-use crate::hub_loads::{self, Harmonic, HubLoads};
 use crate::modes::ModeSummary;
 use crate::problem::Problem;
+use crate::response::hub_loads::{self, Harmonic, HubLoads};
 
 use crate::response::{
     AccelerationAt, BladeLoadsAt, ForwardFlight, NewtonSettings, NewtonStep, ResponseError,

@@ -23,9 +23,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Analysis, COMPONENTS};
 use crate::flight::{TRIM_NAMES, TRIM_VARIABLES};
-use crate::hub_loads;
 use crate::modes::ModesError;
 use crate::problem::{DesignVariable, Problem};
+use crate::response::hub_loads;
 use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
 use crate::structure::DofKind;
 
