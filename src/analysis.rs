@@ -16,7 +16,7 @@ use crate::response::{
     AccelerationAt, BladeLoadsAt, ForwardFlight, NewtonSettings, NewtonStep, ResponseError,
     Solution,
 };
-use crate::stability::Stability;
+use crate::structure::DofKind;
 
 /// The six load components, in order.
 pub const COMPONENTS: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
@@ -124,6 +124,46 @@ pub struct AnalysisReport {
     /// [`crate::hub_load_breakdown`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hub_load_breakdown: Option<HubLoadBreakdown>,
+}
+
+// The stability report's types are defined here, with the report that carries them, so
+// that the analysis does not depend on the stability computation, which is built on a
+// trimmed analysis ([`crate::stability`] fills them in and re-exports them).
+
+/// The stability of one mode.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ModeStability {
+    /// The kind of the mode that dominates the eigenvector.
+    pub kind: DofKind,
+    /// Its index among modes of that kind (1 is the lowest).
+    pub index: usize,
+    /// Frequency, /rev.
+    pub frequency_per_rev: f64,
+    /// Real part σ of the exponent, /rev (negative is stable).
+    pub real_part: f64,
+    /// Damping ratio −σ/√(σ² + ω²).
+    pub damping_ratio: f64,
+    /// Whether the mode's frequency is locked to a multiple of ½/rev, its exponents split
+    /// into two real ones that both carry its label.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub locked: bool,
+    /// The mode this one has coalesced with (`"lag 2"`): the two exponents sit at one
+    /// frequency, each eigenvector holding much of both modes, one growing as the other
+    /// decays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coalesced_with: Option<String>,
+}
+
+/// The stability report (`rotoropt stability --json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Stability {
+    /// "hover eigenanalysis" or "Floquet".
+    pub method: String,
+    /// Whether every mode decays.
+    pub stable: bool,
+    /// One entry per characteristic exponent (one of each conjugate pair), in ascending
+    /// frequency, labelled by the kept mode that dominates it.
+    pub modes: Vec<ModeStability>,
 }
 
 /// A solved analysis: the model, the solution and its hub loads.

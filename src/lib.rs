@@ -10,7 +10,8 @@
 //! 4. [`aero`], [`flight`], [`time_element`], [`response`]: airloads and inflow, the
 //!    trim variables and frames, finite elements in time, and the coupled trim and
 //!    periodic response solved by Newton on the exact Jacobian;
-//! 5. [`hub_loads`]: force summation and the rotating- and fixed-frame harmonics, and
+//! 5. [`hub_loads`] (the response's top loads layer, [`response::hub_loads`]): force
+//!    summation and the rotating- and fixed-frame harmonics, and
 //!    [`hub_load_breakdown`]: what drives each hub load, by integral and by mode;
 //! 6. [`analysis`]: one trimmed analysis as a report;
 //! 7. [`sensitivity`]: exact design derivatives of it (direct and adjoint);
@@ -21,8 +22,9 @@
 //! the paper's results with a report that sets each of its statements beside ours.
 //! [`assignment`] solves the assignment problem that labels exponents and curves by mode.
 //! [`plots`] writes SVG; [`files`] writes files whole (a temporary renamed into place);
-//! [`quadrature`] holds the Gauss rules; [`lanes`] the many-direction hyper-dual numbers
-//! the design derivatives linearise the momenta in.
+//! [`quadrature`] holds the Gauss rules; [`linalg`] the dense LU and Gaussian
+//! elimination; [`lanes`] the many-direction hyper-dual numbers the design derivatives
+//! linearise the momenta in.
 //!
 //! Everything inside is non-dimensional (lengths by R, mass per length by m0, time by
 //! 1/Ω, so frequencies are in /rev). Angles in problem files are degrees, inside radians.

@@ -11,6 +11,7 @@
 
 mod constraints;
 mod driver;
+mod error;
 mod out_dir;
 mod report;
 pub mod studies;

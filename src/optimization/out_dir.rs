@@ -8,8 +8,11 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::driver::OptimizationError;
+use super::error::OptimizationError;
 use crate::files;
+
+/// The checkpoint's file name in the output directory.
+pub(super) const CHECKPOINT: &str = "checkpoint.json";
 
 /// The lock's file name inside the output directory.
 const LOCK: &str = ".lock";

@@ -12,8 +12,8 @@ use crate::problem::{DesignKind, Problem};
 use crate::response::NewtonSettings;
 use crate::sqp::{IterationRecord, KktResidual, SqpState, SqpStatus};
 
-use super::driver::{CHECKPOINT, OptimizationError};
-use super::out_dir::OutDir;
+use super::error::OptimizationError;
+use super::out_dir::{CHECKPOINT, OutDir};
 use super::{ActiveBound, GradientMethod, InactiveVariable, OptimumDesign, RotorProblem};
 
 const OPTIMUM: &str = "optimum.json";

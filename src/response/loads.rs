@@ -21,12 +21,12 @@ use crate::time_element::TimeShape;
 /// One blade's root loads at a time point (forces then moments) and apart the two
 /// integrals of the force summation they add up to.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct RootLoadParts<T> {
-    pub(super) total: [T; 6],
+struct RootLoadParts<T> {
+    total: [T; 6],
     /// f_aero − ṗ_am: the airloads and the apparent mass of the air.
-    pub(super) aerodynamic: [T; 6],
+    aerodynamic: [T; 6],
     /// −k×P − Ṗ: the blade's own momentum.
-    pub(super) inertial: [T; 6],
+    inertial: [T; 6],
 }
 
 /// Cosine and sine parts of the load harmonics, six components each.
@@ -199,7 +199,7 @@ impl ForwardFlight {
     /// rates of the pitch and of the air velocity, carried by one dual number; with its
     /// two integrals apart as well, the aerodynamic f_aero − ṗ_am (the air's apparent
     /// mass with the airload) and the inertial −k×P − Ṗ.
-    pub(super) fn root_load_parts_with<T: Real>(
+    fn root_load_parts_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,
@@ -267,7 +267,7 @@ impl ForwardFlight {
     /// The harmonics of the root loads (rotating frame, 0 to 6/rev) and of the hub loads
     /// (fixed frame, N_b and 2N_b/rev), cosine and sine parts, from the root-load time
     /// history on the force-summation rule; for the points `points` in any number type.
-    pub(super) fn load_harmonics_with<T: Real>(
+    fn load_harmonics_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,
@@ -306,7 +306,7 @@ impl ForwardFlight {
     /// The harmonics of the aerodynamic and the inertial parts of the root loads
     /// ([`Self::root_load_parts_with`]), in that order, with the accelerations given at
     /// every force-summation point.
-    pub(super) fn load_harmonic_parts_with<T: Real>(
+    fn load_harmonic_parts_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,

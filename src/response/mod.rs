@@ -25,24 +25,24 @@
 //! its values beside their derivatives (the dual-number passes along a design variable
 //! sit with the value they differentiate).
 //!
+//! - `dual.rs`: the number types the model is evaluated in and the seeding of vector dual
+//!   numbers for Jacobians;
 //! - this root: the model data ([`ForwardFlight`], and [`DesignTangent`], the same data
 //!   differentiated along a design variable) and the spatial point set the span
 //!   integrals run over, with the modal state at a time point;
-//! - [`dual`]: the number types the model is evaluated in and the seeding of vector dual
-//!   numbers for Jacobians;
-//! - [`section`]: what is at one spatial point: the section kinematics (field map,
+//! - `section.rs`: what is at one spatial point: the section kinematics (field map,
 //!   locals, station), the energies, the airloads and the force-summation quantities;
-//! - [`motion`]: the blade's equations of motion at one time point, solved for the modal
+//! - `motion.rs`: the blade's equations of motion at one time point, solved for the modal
 //!   accelerations (the paper's Eq. 34) that the force summation needs;
-//! - [`loads`]: force summation, one blade's root loads and their harmonics, and
+//! - `loads.rs`: force summation, one blade's root loads and their harmonics, and
 //!   [`hub_loads`]: the rotor's hub loads in the fixed frame and their harmonic parts;
-//! - [`trim`]: the vehicle's trim equations at the mean hub loads;
-//! - [`weak_form`]: the weak form in time: the coupled residual and its exact Jacobian;
-//! - [`newton`]: the Newton solve of the coupled trim and response, its settings and
+//! - `trim.rs`: the vehicle's trim equations at the mean hub loads;
+//! - `weak_form.rs`: the weak form in time: the coupled residual and its exact Jacobian;
+//! - `newton.rs`: the Newton solve of the coupled trim and response, its settings and
 //!   errors (its linear algebra, [`Factorised`], is [`crate::linalg`]);
-//! - on top: [`linearised`], the equations of motion linearised about the periodic
-//!   solution (for stability) and its design derivative; [`tangent`], the design
-//!   tangents of the model data; and [`derivative`], the design derivatives of the
+//! - on top: `linearised.rs`, the equations of motion linearised about the periodic
+//!   solution (for stability) and its design derivative; `tangent.rs`, the design
+//!   tangents of the model data; and `derivative/`, the design derivatives of the
 //!   residual and of the loads from the linearisations the analysis keeps.
 
 use nalgebra::{DMatrix, DVector, SMatrix};
@@ -58,7 +58,7 @@ use crate::structure::element::{self, DISPLACEMENT_ROWS, ElementModel, MassMomen
 use crate::time_element::{TimeMesh, TimeShape};
 
 mod derivative;
-pub mod dual;
+mod dual;
 pub mod hub_loads;
 mod linearised;
 mod loads;
@@ -82,7 +82,7 @@ pub use weak_form::WeakForm;
 
 /// What is at a spatial integration point.
 #[derive(Debug, Clone)]
-pub(super) enum Body<T> {
+enum Body<T> {
     /// A structural section, with its airfoil where it is outboard of the cut-out.
     Section(element::Section<T>, Option<AeroSection>),
     /// The non-structural mass of an element.
@@ -94,7 +94,7 @@ pub(super) enum Body<T> {
 /// A spatial integration point with its modal shape functions, in the number type `T`
 /// (plain values, or dual numbers carrying a design derivative).
 #[derive(Debug, Clone)]
-pub(super) struct SpatialPoint<T: nalgebra::Scalar> {
+struct SpatialPoint<T: nalgebra::Scalar> {
     /// Quadrature weight times element length (1 for a point mass).
     weight: f64,
     /// Element and local coordinate.
@@ -115,7 +115,7 @@ pub(super) struct SpatialPoint<T: nalgebra::Scalar> {
 
 /// A point in another number type (`f` maps every entry: e.g. plain values into dual
 /// numbers with zero derivative parts).
-pub(super) fn map_point<T: Real, S: nalgebra::Scalar>(
+fn map_point<T: Real, S: nalgebra::Scalar>(
     p: &SpatialPoint<T>,
     f: impl Fn(T) -> S + Copy,
 ) -> SpatialPoint<S> {
@@ -137,10 +137,10 @@ pub(super) fn map_point<T: Real, S: nalgebra::Scalar>(
 }
 
 /// The shape-matrix rows of the slopes v′ and w′, which the foreshortening integrates.
-pub(super) const SLOPE_ROWS: [usize; 2] = [field::V1, field::W1];
+const SLOPE_ROWS: [usize; 2] = [field::V1, field::W1];
 
 /// The rows of a global matrix at an element's dofs (zero where the root is held).
-pub(super) fn element_rows<T: Real>(
+fn element_rows<T: Real>(
     map: &[Option<usize>; element::ELEMENT_DOFS],
     global: &DMatrix<T>,
 ) -> DMatrix<T> {
@@ -151,7 +151,7 @@ pub(super) fn element_rows<T: Real>(
 
 /// Rows `rows` of a shape matrix times `local` (element dofs × k), skipping the shape
 /// matrix's zeros: each row has at most four entries.
-pub(super) fn shape_times(
+fn shape_times(
     b: &SMatrix<f64, 10, { element::ELEMENT_DOFS }>,
     rows: &[usize],
     local: &DMatrix<f64>,
@@ -173,7 +173,7 @@ pub(super) fn shape_times(
 /// The spatial points of a blade: every Gauss point of every element, and each
 /// non-structural mass that `with_point_mass` keeps, with their modal shape functions and
 /// the foreshortening matrix from the root.
-pub(super) fn build_points<T: Real>(
+fn build_points<T: Real>(
     problem: &Problem,
     elements: &[ElementModel<T>],
     structure: &BladeStructure<f64>,
@@ -264,7 +264,7 @@ pub(super) fn build_points<T: Real>(
 
 /// Which point a spatial point is: element, local coordinate, and section, point mass
 /// or hinge.
-pub(super) fn point_key<T: nalgebra::Scalar>(point: &SpatialPoint<T>) -> (usize, u64, u8) {
+fn point_key<T: nalgebra::Scalar>(point: &SpatialPoint<T>) -> (usize, u64, u8) {
     let body = match point.body {
         Body::Section(..) => 0,
         Body::Point(_) => 1,

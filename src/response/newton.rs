@@ -139,7 +139,7 @@ pub struct Solution {
 
 impl ForwardFlight {
     /// Adds a step (nodal values node by node, then the trim) to a state.
-    pub(super) fn stepped(
+    fn stepped(
         &self,
         nodal: &DMatrix<f64>,
         trim: &Trim,

@@ -19,10 +19,10 @@ use crate::structure::element::{self, DISPLACEMENT_ROWS, ElementModel, MassMomen
 /// computed once for all the design variables: per point, its shape matrix and its slope
 /// moments QΦ (empty at the hinge, which nothing foreshortens), and each element's over
 /// its whole length.
-pub(super) struct Projections {
-    pub(super) shapes: Vec<SMatrix<f64, 10, { element::ELEMENT_DOFS }>>,
-    pub(super) slope_moments: Vec<DMatrix<f64>>,
-    pub(super) element_slope_moments: Vec<DMatrix<f64>>,
+struct Projections {
+    shapes: Vec<SMatrix<f64, 10, { element::ELEMENT_DOFS }>>,
+    slope_moments: Vec<DMatrix<f64>>,
+    element_slope_moments: Vec<DMatrix<f64>>,
 }
 
 impl ForwardFlight {
@@ -51,7 +51,7 @@ impl ForwardFlight {
             .collect()
     }
 
-    pub(super) fn design_tangent(
+    fn design_tangent(
         &self,
         plain: &modes::PlainElements,
         points: &[SpatialPoint<f64>],
@@ -84,7 +84,7 @@ impl ForwardFlight {
     }
 
     /// The [`Projections`] of the plain points `plain`.
-    pub(super) fn projections(&self, plain: &[SpatialPoint<f64>]) -> Projections {
+    fn projections(&self, plain: &[SpatialPoint<f64>]) -> Projections {
         let rule = gauss_legendre(3);
         let locals: Vec<_> = (0..self.elements.len())
             .map(|e| element_rows(&self.modal_structure.dof_map(e), &self.basis))
@@ -126,7 +126,7 @@ impl ForwardFlight {
     /// the derivative parts by the same projections of dΦ and dq₀ in plain numbers (the
     /// foreshortening's, d(ΦᵀQΦ) = (QΦ)ᵀdΦ + dΦᵀ(QΦ), from the slope moments QΦ of
     /// `projections`).
-    pub(super) fn tangent_points(
+    fn tangent_points(
         &self,
         plain: &[SpatialPoint<f64>],
         projections: &Projections,

@@ -19,17 +19,17 @@ use crate::time_element::TimeShape;
 
 /// Modal terms of the weak form at one time point, summed over the span.
 #[derive(Debug, Clone)]
-pub(super) struct TimePointTerms {
-    pub(super) r_d: DVector<f64>,
-    pub(super) r_r: DVector<f64>,
-    pub(super) j_dd: DMatrix<f64>,
-    pub(super) j_dr: DMatrix<f64>,
-    pub(super) j_rd: DMatrix<f64>,
-    pub(super) j_rr: DMatrix<f64>,
-    pub(super) j_dt: DMatrix<f64>,
-    pub(super) j_rt: DMatrix<f64>,
+struct TimePointTerms {
+    r_d: DVector<f64>,
+    r_r: DVector<f64>,
+    j_dd: DMatrix<f64>,
+    j_dr: DMatrix<f64>,
+    j_rd: DMatrix<f64>,
+    j_rr: DMatrix<f64>,
+    j_dt: DMatrix<f64>,
+    j_rt: DMatrix<f64>,
     /// At each spatial point, what the design derivatives need.
-    pub(super) points: Vec<WeakFormPoint>,
+    points: Vec<WeakFormPoint>,
 }
 
 /// The weak form's field forces at one spatial point of one time point.
@@ -54,7 +54,7 @@ pub struct WeakForm {
 impl ForwardFlight {
     /// The weak-form terms at one time point: modal residual parts and their exact
     /// derivatives.
-    pub(super) fn time_point_terms(
+    fn time_point_terms(
         &self,
         shape: &TimeShape,
         p: &DVector<f64>,
@@ -136,7 +136,7 @@ impl ForwardFlight {
     /// The weak-form residual parts alone at one time point (gradients by first-order
     /// dual numbers, airloads as plain values), for the points `points` in any number
     /// type.
-    pub(super) fn time_point_residual<T: Real>(
+    fn time_point_residual<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         shape: &TimeShape,
@@ -179,7 +179,7 @@ impl ForwardFlight {
     /// Residual of the coupled system for the points `points` in any number type: with
     /// dual numbers whose derivative parts are a design derivative of the model, its
     /// derivative part is the residual's partial derivative at fixed state.
-    pub(super) fn residual_with<T: Real>(
+    fn residual_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         nodal: &DMatrix<T>,

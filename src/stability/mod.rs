@@ -16,47 +16,12 @@ pub mod sensitivity;
 
 use faer::{Mat, c64};
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
+
+pub use crate::analysis::{ModeStability, Stability};
 
 use crate::analysis::Analysis;
 use crate::response::{ForwardFlight, Linearisation};
 use crate::structure::DofKind;
-
-/// The stability of one mode.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct ModeStability {
-    /// The kind of the mode that dominates the eigenvector.
-    pub kind: DofKind,
-    /// Its index among modes of that kind (1 is the lowest).
-    pub index: usize,
-    /// Frequency, /rev.
-    pub frequency_per_rev: f64,
-    /// Real part σ of the exponent, /rev (negative is stable).
-    pub real_part: f64,
-    /// Damping ratio −σ/√(σ² + ω²).
-    pub damping_ratio: f64,
-    /// Whether the mode's frequency is locked to a multiple of ½/rev, its exponents split
-    /// into two real ones that both carry its label.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub locked: bool,
-    /// The mode this one has coalesced with (`"lag 2"`): the two exponents sit at one
-    /// frequency, each eigenvector holding much of both modes, one growing as the other
-    /// decays.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub coalesced_with: Option<String>,
-}
-
-/// The stability report (`rotoropt stability --json`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Stability {
-    /// "hover eigenanalysis" or "Floquet".
-    pub method: String,
-    /// Whether every mode decays.
-    pub stable: bool,
-    /// One entry per characteristic exponent (one of each conjugate pair), in ascending
-    /// frequency, labelled by the kept mode that dominates it.
-    pub modes: Vec<ModeStability>,
-}
 
 /// Runge–Kutta steps a revolution for the transition matrix.
 pub const FLOQUET_STEPS: usize = 720;

@@ -20,8 +20,8 @@ use crate::problem::Problem;
 use crate::response::ResponseError;
 use crate::sqp::IterationRecord;
 
-use super::driver::{CHECKPOINT, OptimizationError};
-use super::out_dir::{OutDir, Start};
+use super::error::OptimizationError;
+use super::out_dir::{CHECKPOINT, OutDir, Start};
 use super::report::{self, Summary};
 use super::{GradientMethod, RunOptions, problem_digest_from, run_from};
 
