@@ -1,0 +1,225 @@
+//! `rotoropt analyze`: one trimmed analysis, its hub loads and what drives them, and
+//! optionally its stability, as a summary or JSON, with plots.
+
+use std::path::{Path, PathBuf};
+
+use rotoropt::analysis::Analysis;
+use rotoropt::limits;
+use rotoropt::plots::{self, LineChart, Series};
+use rotoropt::response::{NewtonSettings, format_history};
+
+use super::{
+    CliError, check_resolved_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
+    within_limits,
+};
+
+/// The arguments of `rotoropt analyze`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The problem file.
+    file: PathBuf,
+    /// Print JSON on stdout instead of a summary.
+    #[arg(long)]
+    json: bool,
+    /// Print the Newton residual history on stderr.
+    #[arg(long)]
+    verbose: bool,
+    /// Write SVG plots (tip response against azimuth, root-load harmonics, the phasors
+    /// of each N_b/rev hub load by integral and by mode) here.
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
+    /// Most Newton iterations before the run counts as not converged.
+    #[arg(long, default_value_t = NewtonSettings::default().max_iterations)]
+    max_iterations: usize,
+    /// Convergence tolerance on the largest response and trim residual.
+    #[arg(long, default_value_t = NewtonSettings::default().tolerance, allow_negative_numbers = true)]
+    tolerance: f64,
+    /// Also the aeroelastic stability after the trim (Floquet or hover eigenanalysis;
+    /// "stability" in --json). With 720 steps it costs about 20 trimmed analyses.
+    #[arg(long)]
+    stability: bool,
+    /// Runge–Kutta steps a revolution for --stability.
+    #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
+    steps: usize,
+}
+
+/// Runs `rotoropt analyze`.
+pub fn run(args: Args) -> Result<(), CliError> {
+    run_analyze(
+        &args.file,
+        args.json,
+        args.verbose,
+        args.plots.as_deref(),
+        &NewtonSettings {
+            max_iterations: args.max_iterations,
+            tolerance: args.tolerance,
+        },
+        args.stability.then_some(args.steps),
+    )
+}
+
+fn run_analyze(
+    file: &Path,
+    json: bool,
+    verbose: bool,
+    plots: Option<&Path>,
+    settings: &NewtonSettings,
+    stability_steps: Option<usize>,
+) -> Result<(), CliError> {
+    let problem = forward_flight_problem(file)?;
+    let name = file.display().to_string();
+    if !(settings.tolerance > 0.0 && settings.tolerance.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--tolerance {}: must be a positive number",
+            settings.tolerance
+        )));
+    }
+    if settings.max_iterations == 0 {
+        return Err(CliError::Usage(
+            "--max-iterations 0: Newton needs at least one iteration".to_string(),
+        ));
+    }
+    if let Some(steps) = stability_steps {
+        check_steps(steps)?;
+    }
+    let estimate = match stability_steps {
+        Some(steps) => limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
+        None => limits::analysis(&problem),
+    };
+    within_limits(&estimate, file, "the analysis")?;
+    let started = std::time::Instant::now();
+    let analysis = Analysis::run(&problem, settings).map_err(|source| CliError::Response {
+        file: name.clone(),
+        source,
+    })?;
+    let elapsed = started.elapsed();
+    if let Some(steps) = stability_steps {
+        check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
+    }
+    let mut report = analysis.report();
+    warn(&name, &report.warnings);
+    report.stability =
+        stability_steps.map(|steps| rotoropt::stability::stability(&analysis, steps, false));
+    let breakdown = rotoropt::hub_load_breakdown::hub_load_breakdown(&analysis);
+    report.hub_load_breakdown = Some(breakdown.clone());
+    if verbose {
+        eprintln!(
+            "{}: converged in {} iterations ({:.0} ms){}",
+            name,
+            report.iterations,
+            elapsed.as_secs_f64() * 1e3,
+            format_history(&report.residual_history)
+        );
+    }
+    if json {
+        emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
+    } else {
+        let t = &report.trim;
+        let mut out = format!(
+            "{name}: trimmed in {} Newton iterations ({:.0} ms)\n\
+             trim: θ_0.75 {:.3}°, θ_1c {:.3}°, θ_1s {:.3}°, α_s {:.3}°, φ_s {:.3}°, λ₀ {:.5}\n\
+             C_T/σ {:.5}\n\
+             hub loads, fixed frame (forces /m0Ω²R², moments /m0Ω²R³):\n\
+             {:>10} {:>12} {:>12}\n",
+            report.iterations,
+            elapsed.as_secs_f64() * 1e3,
+            t.theta_75_deg,
+            t.theta_1c_deg,
+            t.theta_1s_deg,
+            t.alpha_s_deg,
+            t.phi_s_deg,
+            t.inflow,
+            report.thrust_coefficient_over_solidity,
+            "",
+            "mean",
+            format!("{}P", problem.rotor.blades)
+        );
+        let mean = report.hub_loads_mean.to_array();
+        let vib = report.hub_loads_4p.to_array();
+        for (k, name) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
+            out += &format!("{:>10} {:>12.4e} {:>12.4e}\n", name, mean[k], vib[k]);
+        }
+        out += &breakdown.table();
+        if let Some(stability) = &report.stability {
+            out += &super::stability::table(&name, stability);
+        }
+        emit(&out);
+    }
+    if let Some(dir) = plots {
+        draw_analysis(dir, &analysis)?;
+        breakdown.draw(dir)?;
+        if !json {
+            emit(&format!("plots written to {}", dir.display()));
+        }
+    }
+    Ok(())
+}
+
+fn draw_analysis(dir: &Path, analysis: &Analysis) -> Result<(), CliError> {
+    create_dir(dir)?;
+    let samples: Vec<f64> = (0..=360).map(|k| k as f64).collect();
+    let tips: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|&deg| {
+            analysis
+                .model
+                .tip_response(&analysis.solution.nodal, deg.to_radians())
+        })
+        .collect();
+    for (k, (file, title, label, scale)) in [
+        ("tip_flap.svg", "Tip flap response", "w/R", 1.0),
+        ("tip_lag.svg", "Tip lag response", "v/R", 1.0),
+        (
+            "tip_torsion.svg",
+            "Tip elastic twist",
+            "φ (deg)",
+            180.0 / std::f64::consts::PI,
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let points: Vec<(f64, f64)> = samples
+            .iter()
+            .zip(&tips)
+            .map(|(&d, t)| (d, t[k] * scale))
+            .collect();
+        let (low, high) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                (l.min(p.1), h.max(p.1))
+            });
+        let pad = 0.1 * (high - low).max(1e-9);
+        plots::line_chart(
+            &dir.join(file),
+            &LineChart {
+                title,
+                x_label: "azimuth ψ (deg)",
+                y_label: label,
+                x_range: (0.0, 360.0),
+                y_range: (low - pad, high + pad),
+                series: vec![Series {
+                    label: label.to_string(),
+                    points,
+                    reference: false,
+                }],
+            },
+        )?;
+    }
+    // The paper's Fig. 1: harmonics of the radial and vertical root shears and the flap
+    // moment in the rotating frame.
+    let rotating = &analysis.hub_loads.rotating;
+    let pick = |component: usize| {
+        rotating
+            .iter()
+            .filter(|h| h.n > 0)
+            .map(|h| h.amplitude()[component])
+            .collect()
+    };
+    plots::root_load_harmonics(
+        &dir.join("root_load_harmonics.svg"),
+        "Harmonics of the blade root loads, rotating frame",
+        &pick,
+    )?;
+    Ok(())
+}

@@ -1,0 +1,350 @@
+//! `rotoropt sensitivity`: exact design derivatives of every output, as a table or JSON,
+//! checked against central differences with `--check`, drawn as the paper's bar charts
+//! with `--plots`.
+
+use std::path::{Path, PathBuf};
+
+use rotoropt::analysis::Analysis;
+use rotoropt::limits;
+use rotoropt::plots;
+use rotoropt::problem::Problem;
+use rotoropt::response::NewtonSettings;
+
+use super::{
+    CliError, check_floquet_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
+    within_limits,
+};
+
+/// How `rotoropt sensitivity` computes derivatives.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum MethodArg {
+    /// Direct or adjoint, whichever needs fewer solves.
+    Auto,
+    /// One solve per design variable.
+    Direct,
+    /// One transposed solve per output.
+    Adjoint,
+    /// Central finite differences (the check and the timing baseline).
+    Fd,
+}
+
+/// The arguments of `rotoropt sensitivity`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The problem file (with a design_variables section).
+    file: PathBuf,
+    /// auto picks direct or adjoint by the counts; fd is central differences.
+    #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
+    method: MethodArg,
+    /// Relative step of the finite differences (times each variable's scale).
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
+    step: f64,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Run the analytic method and central differences side by side, print the worst
+    /// disagreement per output, exit 1 if any exceeds --check-tolerance.
+    #[arg(long)]
+    check: bool,
+    /// Tolerance of --check, relative to each output's largest scaled gradient
+    /// component.
+    #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
+    check_tolerance: f64,
+    /// Draw the paper's Figs. 2, 3, 8 and 9 as SVG bar charts here (derivatives by
+    /// design variable and element, analytic beside central differences).
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
+    /// Also the damping of every mode (outputs real_part_lag_1, damping_ratio_lag_1,
+    /// …; Floquet or hover eigenanalysis, exact derivatives through the transition
+    /// matrix). Costs about 2.5 stability analyses per design variable.
+    #[arg(long)]
+    stability: bool,
+    /// Runge–Kutta steps a revolution for --stability.
+    #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
+    steps: usize,
+    /// Azimuth of the tip-response outputs, degrees (repeat for several; outputs
+    /// tip_flap_<DEG>deg, ...).
+    #[arg(
+        long = "azimuth",
+        value_name = "DEG",
+        default_values_t = [0.0],
+        allow_negative_numbers = true
+    )]
+    azimuths: Vec<f64>,
+}
+
+/// Runs `rotoropt sensitivity`.
+pub fn run(args: Args) -> Result<(), CliError> {
+    run_sensitivity(
+        &args.file,
+        args.method,
+        (args.step, &args.azimuths),
+        args.json,
+        (args.check, args.check_tolerance),
+        args.plots.as_deref(),
+        args.stability.then_some(args.steps),
+    )
+}
+
+fn run_sensitivity(
+    file: &Path,
+    method: MethodArg,
+    (step, azimuths): (f64, &[f64]),
+    json: bool,
+    (check, check_tolerance): (bool, f64),
+    plots: Option<&Path>,
+    stability_steps: Option<usize>,
+) -> Result<(), CliError> {
+    use rotoropt::sensitivity::{self, Method};
+    use rotoropt::stability::sensitivity as damping;
+    let problem = forward_flight_problem(file)?;
+    let name = file.display().to_string();
+    if !(step > 0.0 && step < 0.5) {
+        return Err(CliError::Usage(format!(
+            "--step {step}: the relative step must lie in (0, 0.5)"
+        )));
+    }
+    if let Some(bad) = azimuths.iter().find(|a| !a.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--azimuth {bad}: the azimuth must be a finite number of degrees"
+        )));
+    }
+    if problem.design_variables.is_empty() {
+        return Err(CliError::Problem(
+            rotoropt::problem::ProblemError::Invalid {
+                file: name.clone(),
+                path: "design_variables".to_string(),
+                value: "absent".to_string(),
+                allowed: "sensitivity differentiates with respect to the design variables: give \
+                      at least one"
+                    .to_string(),
+            },
+        ));
+    }
+    if let Some(steps) = stability_steps {
+        check_steps(steps)?;
+    }
+    let finite_differences = method == MethodArg::Fd || check || plots.is_some();
+    within_limits(
+        &limits::sensitivity(&problem, finite_differences, stability_steps),
+        file,
+        "the sensitivities",
+    )?;
+    if let Some(steps) = stability_steps {
+        check_floquet_steps(&problem, &name, "--steps", steps)?;
+    }
+    let outputs = |analysis: &Analysis| {
+        let mut values = sensitivity::output_values_at(analysis, azimuths);
+        if let Some(steps) = stability_steps {
+            values.extend(damping::output_values(&rotoropt::stability::stability(
+                analysis, steps, false,
+            )));
+        }
+        values
+    };
+    let wrap = |source| CliError::Sensitivity {
+        file: name.clone(),
+        source,
+    };
+    let settings = NewtonSettings {
+        tolerance: 1e-12,
+        ..NewtonSettings::default()
+    };
+    let variables = problem.design_variables();
+    let fd = |problem: &Problem| {
+        let bar = indicatif::ProgressBar::new(variables.len() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "central differences {bar:30} {pos}/{len} variables {elapsed}",
+            )
+            .expect("the template is valid"),
+        );
+        let result = sensitivity::finite_difference_of(
+            problem,
+            step,
+            &settings,
+            &outputs,
+            &mut |done, _| bar.set_position(done as u64),
+        );
+        bar.finish_and_clear();
+        result
+    };
+    let started = std::time::Instant::now();
+    let report = match method {
+        MethodArg::Fd => fd(&problem).map_err(wrap)?,
+        other => {
+            let chosen = match other {
+                MethodArg::Direct => Method::Direct,
+                MethodArg::Adjoint => Method::Adjoint,
+                // Both share the partials; the solves are the difference.
+                _ if variables.len() > 40 => Method::Adjoint,
+                _ => Method::Direct,
+            };
+            let mut report =
+                sensitivity::analytic_at(&problem, chosen, &settings, azimuths).map_err(wrap)?;
+            if let Some(steps) = stability_steps {
+                let modes = damping::damping_sensitivities(&problem, &settings, steps).map_err(
+                    |source| CliError::Damping {
+                        file: name.clone(),
+                        source,
+                    },
+                )?;
+                report.outputs.extend(modes.outputs());
+            }
+            report
+        }
+    };
+    let elapsed = started.elapsed();
+    warn(&name, &report.warnings);
+    if json && !check {
+        emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
+    } else if !check {
+        let mut out = format!(
+            "{name}: derivatives of {} outputs with respect to {} design variables ({:.2} s)\n",
+            report.outputs.len(),
+            report.design_variables.len(),
+            elapsed.as_secs_f64()
+        );
+        for (output, g) in &report.outputs {
+            out += &format!("\n{output} = {:.6e}\n", g.value);
+            for (v, d) in report.design_variables.iter().zip(&g.gradient) {
+                out += &format!("  d/d{v:<16} {d:>14.6e}\n");
+            }
+        }
+        emit(&out);
+    }
+    let reference = if check || plots.is_some() {
+        Some(fd(&problem).map_err(wrap)?)
+    } else {
+        None
+    };
+    if let (Some(dir), Some(reference)) = (plots, &reference) {
+        draw_sensitivities(dir, &problem, &report, reference)?;
+        if !json {
+            emit(&format!("plots written to {}", dir.display()));
+        }
+    }
+    if let (true, Some(reference)) = (check, &reference) {
+        let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();
+        let worst = sensitivity::disagreements(&report, reference, &scales);
+        let mut out = format!(
+            "worst disagreement with central differences (step {step}), relative to each \
+             output's largest scaled gradient component:\n"
+        );
+        let mut failed = Vec::new();
+        let mut unresolved = Vec::new();
+        for (output, d) in &worst {
+            let noise = sensitivity::difference_noise(d.value, step);
+            let w = d.relative();
+            let verdict = if w <= check_tolerance {
+                "ok"
+            } else if d.worst <= check_tolerance * d.largest + noise {
+                unresolved.push(format!("{output} ({:.1e} against {noise:.1e})", d.worst));
+                "ok, within the differences' round-off"
+            } else {
+                failed.push(output.clone());
+                "FAILS"
+            };
+            out += &format!("  {output:<24} {w:>10.2e}  {verdict}\n");
+        }
+        if !unresolved.is_empty() {
+            out += &format!(
+                "within round-off: the largest difference of a scaled component is within \
+                 the tolerance plus what central differences can resolve, |value| × {:e} / \
+                 (2 × step) (a gradient that small, such as an axial frequency's against a \
+                 stiffness, exactly zero, is only bounded by differences): {}\n",
+                sensitivity::OUTPUT_ROUND_OFF,
+                unresolved.join(", ")
+            );
+        }
+        emit(&out);
+        if !failed.is_empty() {
+            return Err(CliError::CheckFailed(format!(
+                "{name}: {} outputs disagree with central differences by more than {check_tolerance}: {}",
+                failed.len(),
+                failed.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The paper's sensitivity figures: each a bar chart of one output's derivatives, the
+/// analytic value beside the central difference, scaled by the variable's scale so that
+/// the kinds compare. Figs. 2 and 3: the six kinds at the midspan element; Figs. 8 and 9:
+/// every design variable.
+fn draw_sensitivities(
+    dir: &Path,
+    problem: &Problem,
+    analytic: &rotoropt::sensitivity::Sensitivities,
+    fd: &rotoropt::sensitivity::Sensitivities,
+) -> Result<(), CliError> {
+    create_dir(dir)?;
+    let variables = problem.design_variables();
+    let midspan = problem.blade.elements.len() / 2;
+    let nb = problem.rotor.blades;
+    let figures = [
+        (
+            "fig2_tip_flap.svg",
+            "tip_flap_0deg".to_string(),
+            "Tip flap response at ψ = 0",
+            true,
+        ),
+        (
+            "fig3_vertical_shear.svg",
+            format!("fz_{nb}p"),
+            "4P vertical hub shear",
+            true,
+        ),
+        (
+            "fig8_vertical_shear.svg",
+            format!("fz_{nb}p"),
+            "4P vertical hub shear",
+            false,
+        ),
+        (
+            "fig9_rolling_moment.svg",
+            format!("mx_{nb}p"),
+            "4P rolling hub moment",
+            false,
+        ),
+    ];
+    for (file, output, what, midspan_only) in figures {
+        let (Some(a), Some(f)) = (analytic.outputs.get(&output), fd.outputs.get(&output)) else {
+            continue;
+        };
+        let picked: Vec<usize> = (0..variables.len())
+            .filter(|&j| !midspan_only || variables[j].element == midspan)
+            .collect();
+        let title = if midspan_only {
+            format!("{what}: derivatives at element {midspan} (× variable scale)")
+        } else {
+            format!("{what}: derivatives (× variable scale)")
+        };
+        plots::bar_chart(
+            &dir.join(file),
+            &plots::BarChart {
+                title: &title,
+                y_label: "dO/dD × scale",
+                categories: picked.iter().map(|&j| variables[j].name()).collect(),
+                series: vec![
+                    (
+                        "analytic".to_string(),
+                        picked
+                            .iter()
+                            .map(|&j| a.gradient[j] * variables[j].scale)
+                            .collect(),
+                    ),
+                    (
+                        "central differences".to_string(),
+                        picked
+                            .iter()
+                            .map(|&j| f.gradient[j] * variables[j].scale)
+                            .collect(),
+                    ),
+                ],
+            },
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! `rotoropt stability`: the aeroelastic stability about the trimmed response, as a table
+//! or JSON.
+
+use std::path::{Path, PathBuf};
+
+use rotoropt::analysis::Analysis;
+use rotoropt::limits;
+use rotoropt::response::NewtonSettings;
+
+use super::{
+    CliError, check_resolved_steps, check_steps, emit, forward_flight_problem, warn, within_limits,
+};
+
+/// The arguments of `rotoropt stability`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The problem file.
+    file: PathBuf,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Runge–Kutta steps a revolution for the Floquet transition matrix.
+    #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
+    steps: usize,
+}
+
+/// Runs `rotoropt stability`.
+pub fn run(args: Args) -> Result<(), CliError> {
+    run_stability(&args.file, args.json, args.steps)
+}
+
+fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> {
+    let problem = forward_flight_problem(file)?;
+    let name = file.display().to_string();
+    check_steps(steps)?;
+    within_limits(
+        &limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
+        file,
+        "the stability analysis",
+    )?;
+    let analysis = Analysis::run(&problem, &NewtonSettings::default()).map_err(|source| {
+        CliError::Response {
+            file: name.clone(),
+            source,
+        }
+    })?;
+    check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
+    warn(&name, &rotoropt::analysis::validity(&analysis));
+    let report = rotoropt::stability::stability(&analysis, steps, false);
+    if json {
+        emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
+        return Ok(());
+    }
+    emit(&table(&name, &report));
+    Ok(())
+}
+
+/// The stability report as a table.
+pub fn table(name: &str, report: &rotoropt::stability::Stability) -> String {
+    let mut out = format!(
+        "{name}: {} — {}\n{:<12} {:>10} {:>12} {:>14}\n",
+        report.method,
+        if report.stable { "stable" } else { "UNSTABLE" },
+        "mode",
+        "ω /rev",
+        "σ /rev",
+        "damping ratio"
+    );
+    for m in &report.modes {
+        out += &format!(
+            "{:<12} {:>10.4} {:>12.5} {:>14.5}{}\n",
+            format!("{:?} {}", m.kind, m.index).to_lowercase(),
+            m.frequency_per_rev,
+            m.real_part,
+            m.damping_ratio,
+            if m.real_part >= 0.0 { "  unstable" } else { "" }
+        );
+    }
+    for note in report.notes() {
+        out += &format!("note: {note}\n");
+    }
+    out
+}

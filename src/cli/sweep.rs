@@ -1,0 +1,200 @@
+//! `rotoropt sweep`: one design property varied over a list of values, each case trimmed
+//! with its loads, frequencies and stability, as a table or JSON, with plots.
+
+use std::path::{Path, PathBuf};
+
+use rotoropt::limits;
+use rotoropt::response::NewtonSettings;
+use rotoropt::sweep::SweepSettings;
+
+use super::{
+    CliError, check_floquet_steps, create_dir, emit, forward_flight_problem, warn, within_limits,
+    write_file,
+};
+
+/// What `rotoropt sweep` varies.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
+enum VaryArg {
+    /// Non-structural mass added at each element in turn (values: element numbers,
+    /// 0 = root).
+    NsmElement,
+    /// Uniform c.g. offset e_g/R, positive forward of the elastic axis (values: offsets).
+    CgOffset,
+    /// Uniform scaling of EI flap (values: factors on the baseline).
+    EiFlap,
+    /// Uniform scaling of EI lag (values: factors on the baseline).
+    EiLag,
+    /// Uniform scaling of GJ (values: factors on the baseline).
+    Gj,
+    /// The weight coefficient over solidity C_W/σ (values: C_W/σ), and with it the
+    /// trimmed collective.
+    WeightCoefficient,
+}
+
+/// The arguments of `rotoropt sweep`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The problem file.
+    file: PathBuf,
+    /// What to vary.
+    #[arg(long, value_enum)]
+    vary: VaryArg,
+    /// The values: start:stop:count (evenly spaced, ends included) or a comma list.
+    /// Element numbers (0 = root) for nsm_element, e_g/R for cg_offset, factors on
+    /// the baseline for ei_flap, ei_lag and gj.
+    #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
+    over: String,
+    /// nsm_element: the added mass as a fraction of the blade mass [default: 0.05].
+    #[arg(long, value_name = "FRACTION", allow_negative_numbers = true)]
+    nsm_fraction: Option<f64>,
+    /// nsm_element: its chordwise offset y_ns/R from the elastic axis, positive
+    /// forward (0.0055 is 15% chord for c/R = 0.055 with the axis at 25%)
+    /// [default: 0].
+    #[arg(long, value_name = "OFFSET", allow_hyphen_values = true)]
+    nsm_offset: Option<f64>,
+    /// Outputs to plot and tabulate, as `rotoropt sensitivity` names them.
+    #[arg(long, value_delimiter = ',', default_value = "fz_4p,root_my_3p")]
+    plot: Vec<String>,
+    /// Write sweep.json, sweep.csv and one SVG per plotted output here.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the results as JSON on stdout instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Runge–Kutta steps a revolution for the Floquet transition matrix.
+    #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
+    floquet_steps: usize,
+    /// Most Newton iterations before a case counts as not trimmed.
+    #[arg(long, default_value_t = NewtonSettings::default().max_iterations)]
+    max_iterations: usize,
+}
+
+/// Runs `rotoropt sweep`.
+pub fn run(args: Args) -> Result<(), CliError> {
+    run_sweep(
+        &args.file,
+        args.vary,
+        &args.over,
+        (args.nsm_fraction, args.nsm_offset),
+        &args.plot,
+        args.out.as_deref(),
+        args.json,
+        SweepSettings {
+            newton: NewtonSettings {
+                max_iterations: args.max_iterations,
+                ..NewtonSettings::default()
+            },
+            floquet_steps: args.floquet_steps,
+        },
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_sweep(
+    file: &Path,
+    vary: VaryArg,
+    over: &str,
+    (nsm_fraction, nsm_offset): (Option<f64>, Option<f64>),
+    plot: &[String],
+    out: Option<&Path>,
+    json: bool,
+    settings: SweepSettings,
+) -> Result<(), CliError> {
+    use rotoropt::problem::DesignKind;
+    use rotoropt::sweep::{self, Variation};
+    let problem = forward_flight_problem(file)?;
+    let name = file.display().to_string();
+    let variation = match vary {
+        VaryArg::NsmElement => Variation::NsmElement {
+            fraction: nsm_fraction.unwrap_or(0.05),
+            offset: nsm_offset.unwrap_or(0.0),
+        },
+        _ if nsm_fraction.is_some() || nsm_offset.is_some() => {
+            return Err(CliError::Usage(
+                "--nsm-fraction and --nsm-offset go with --vary nsm_element only".to_string(),
+            ));
+        }
+        VaryArg::CgOffset => Variation::CgOffset,
+        VaryArg::EiFlap => Variation::Scale(DesignKind::EiFlap),
+        VaryArg::EiLag => Variation::Scale(DesignKind::EiLag),
+        VaryArg::Gj => Variation::Scale(DesignKind::Gj),
+        VaryArg::WeightCoefficient => Variation::Weight,
+    };
+    if settings.floquet_steps < 16 {
+        return Err(CliError::Usage(format!(
+            "--floquet-steps {}: use at least 16 steps a revolution",
+            settings.floquet_steps
+        )));
+    }
+    if settings.newton.max_iterations == 0 {
+        return Err(CliError::Usage(
+            "--max-iterations 0: Newton needs at least one iteration".to_string(),
+        ));
+    }
+    let values = sweep::parse_values(over)?;
+    let case = limits::stability(&problem, settings.floquet_steps, "--floquet-steps", false);
+    let count = values.len() as f64;
+    within_limits(
+        &case.repeated(count, limits::Driver::new("--over", over, count / 15.0)),
+        file,
+        "the sweep",
+    )?;
+    check_floquet_steps(&problem, &name, "--floquet-steps", settings.floquet_steps)?;
+    let cases = sweep::cases(&problem, &name, variation, &values)?;
+    let bar = indicatif::ProgressBar::new(cases.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("sweep {bar:30} {pos}/{len} cases {elapsed}")
+            .expect("the template is valid"),
+    );
+    let results = sweep::run(&cases, &settings, &|_| bar.inc(1));
+    bar.finish_and_clear();
+    for case in &results {
+        warn(&format!("{name} ({})", case.label), &case.warnings);
+    }
+    let result = sweep::Sweep {
+        variation,
+        axis_label: variation.axis_label(),
+        floquet_steps: settings.floquet_steps,
+        cases: results,
+    };
+    let series = [(variation.name(), &result)];
+    if let Some(dir) = out {
+        create_dir(dir)?;
+        write_file(
+            &dir.join("sweep.json"),
+            &serde_json::to_string_pretty(&result).expect("sweeps serialise"),
+        )?;
+        write_file(&dir.join("sweep.csv"), &sweep::to_csv(&series))?;
+    }
+    // The output names are known once a case has run; the data is written by then.
+    for output in plot {
+        sweep::check_output(&series, output)
+            .map_err(|m| CliError::Usage(format!("--plot: {m}")))?;
+    }
+    if json {
+        emit(&serde_json::to_string_pretty(&result).expect("sweeps serialise"));
+    } else {
+        emit(&format!(
+            "{name}: sweep of {}\n{}",
+            variation.name(),
+            sweep::table(&result, plot)
+        ));
+    }
+    if let Some(dir) = out {
+        for output in plot {
+            sweep::plot(
+                &dir.join(format!("{output}.svg")),
+                &format!("{output} against {}", variation.name()),
+                output,
+                output,
+                &series,
+                None,
+            )?;
+        }
+        if !json {
+            emit(&format!("written to {}", dir.display()));
+        }
+    }
+    Ok(())
+}
