@@ -17,7 +17,8 @@
 //! 8. [`sqp`]: the optimiser (trust-region SQP with Clarabel QP subproblems).
 //!
 //! [`stability`] gives the Floquet stability of a trimmed blade, [`sweep`] runs
-//! parametric studies of one design property in parallel, and [`reproduce`] regenerates
+//! parametric studies of one design property in parallel, [`compare`] sets designs side
+//! by side, [`convergence`] studies the loads against the discretisation, and [`reproduce`] regenerates
 //! the paper's results with a report that sets each of its statements beside ours.
 //! [`assignment`] solves the assignment problem that labels exponents and curves by mode.
 //! [`plots`] writes SVG; [`files`] writes files whole (a temporary renamed into place);
@@ -32,6 +33,8 @@
 pub mod aero;
 pub mod analysis;
 pub mod assignment;
+pub mod compare;
+pub mod convergence;
 pub mod files;
 pub mod flight;
 pub mod hub_load_breakdown;

@@ -223,11 +223,30 @@ fn compare_puts_designs_side_by_side() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let rows = v.as_array().unwrap();
+    let rows = v["designs"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     // The two files describe the same blade: the same hub loads.
     assert_eq!(rows[0]["hub_loads_4p"], rows[1]["hub_loads_4p"]);
     assert!(rows[0]["frequencies"]["lag 1"].as_f64().unwrap() > 0.6);
+    // The table holds the designs' own numbers: the same blade, so no change but zero.
+    let table = v["table"].as_array().unwrap();
+    let row = |quantity: &str| {
+        table
+            .iter()
+            .find(|r| r["quantity"] == quantity)
+            .unwrap_or_else(|| panic!("no row {quantity}"))
+    };
+    assert_eq!(row("fz 4P")["values"][1], rows[1]["hub_loads_4p"]["fz"]);
+    assert_eq!(
+        row("lag 1 frequency")["values"][0],
+        rows[0]["frequencies"]["lag 1"]
+    );
+    for r in table {
+        assert!(r["changes"][0].is_null(), "{r}");
+        if let Some(change) = r["changes"][1].as_f64() {
+            assert_eq!(change, 0.0, "{r}");
+        }
+    }
     let one = rotoropt(&["compare", "problems/lim-chopra-baseline.json"]);
     assert_eq!(one.status.code(), Some(2), "one file is a usage error");
 }
@@ -265,8 +284,19 @@ fn compare_gives_each_design_in_each_flight_condition() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["designs"].as_array().unwrap();
     let number = |v: &serde_json::Value| v.as_f64().unwrap();
+    // The table has each condition's objective at each design.
+    let at = v["table"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["quantity"] == "objective at μ 0.15, C_W/σ 0.08")
+        .expect("a row for the second condition's objective");
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(at["values"][k], row["conditions"][1]["objective"]);
+    }
     for (k, row) in rows.iter().enumerate() {
         let conditions = row["conditions"].as_array().unwrap();
         assert_eq!(conditions.len(), 2);
@@ -298,6 +328,147 @@ fn compare_gives_each_design_in_each_flight_condition() {
         );
     }
     assert!(plots.join("objective_by_condition.svg").is_file());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The text of `compare` is a table a person reads: every column aligned whatever the
+/// length of the row's name (the constraints' names are the longest), each quantity in
+/// its usual notation (a mass 1.0000, not 1.00000e0), a constraint's change a difference
+/// and a load's a percentage, the same rows and numbers as `--json`'s table.
+#[test]
+fn compare_prints_an_aligned_table_with_each_change_as_it_is_read() {
+    let dir = scratch("compare-table");
+    let mut v: serde_json::Value =
+        serde_json::from_str(include_str!("../problems/lim-chopra-optimization.json")).unwrap();
+    let start = dir.join("start.json");
+    std::fs::write(&start, serde_json::to_string(&v).unwrap()).unwrap();
+    v["blade"]["elements"][2]["ei_lag"] = 0.03.into();
+    v["blade"]["elements"][1]["cg_offset"] = 0.005.into();
+    let moved = dir.join("moved.json");
+    std::fs::write(&moved, serde_json::to_string(&v).unwrap()).unwrap();
+    let files = [start.to_str().unwrap(), moved.to_str().unwrap()];
+    let text = rotoropt(&["compare", files[0], files[1]]);
+    assert!(
+        text.status.success(),
+        "{}",
+        String::from_utf8_lossy(&text.stderr)
+    );
+    let json = rotoropt(&["compare", files[0], files[1], "--json"]);
+    assert!(json.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let table = v["table"].as_array().unwrap();
+    let text = String::from_utf8(text.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], format!("[0] {}", files[0]));
+    assert_eq!(lines[1], format!("[1] {}", files[1]));
+    let header = lines[3];
+    assert!(header.starts_with("quantity"), "{header}");
+    // Where each right-aligned column ends, in characters, from the header.
+    let end_of = |line: &str, cell: &str| {
+        let at = line
+            .rfind(cell)
+            .unwrap_or_else(|| panic!("no {cell} in {line}"));
+        line[..at].chars().count() + cell.chars().count()
+    };
+    let ends = [
+        end_of(header, "[0]"),
+        end_of(header, "[1]"),
+        end_of(header, "change"),
+    ];
+    let body = &lines[4..];
+    assert_eq!(body.len(), table.len(), "{text}");
+    let name_width = header.find("unit").unwrap();
+    // Half a unit in the last place a cell prints (5.488e-4: 5e-8), so that the printed
+    // number is the value rounded.
+    let half_unit = |cell: &str| {
+        let (mantissa, exponent) = cell
+            .split_once('e')
+            .map_or((cell, 0), |(m, e)| (m, e.parse::<i32>().unwrap()));
+        let decimals = mantissa.split('.').nth(1).map_or(0, str::len) as i32;
+        0.5000001 * 10f64.powi(exponent - decimals)
+    };
+    for (line, row) in body.iter().zip(table) {
+        let quantity = row["quantity"].as_str().unwrap();
+        assert!(line.starts_with(quantity), "{line} against {quantity}");
+        // The unit column starts at the same place on every line.
+        let unit = row["unit"].as_str().unwrap();
+        let at_unit: String = line
+            .chars()
+            .skip(name_width)
+            .take(unit.chars().count())
+            .collect();
+        assert_eq!(at_unit, unit, "{line}");
+        // From the right: the change (if any), then the two values, each ending under
+        // its header.
+        let chars: Vec<char> = line.chars().collect();
+        let mut tokens = Vec::new();
+        let mut end = chars.len();
+        while tokens.len() < 3 && end > 0 {
+            let start = chars[..end]
+                .iter()
+                .rposition(|c| *c == ' ')
+                .map_or(0, |p| p + 1);
+            tokens.push((chars[start..end].iter().collect::<String>(), end));
+            end = chars[..start]
+                .iter()
+                .rposition(|c| *c != ' ')
+                .map_or(0, |p| p + 1);
+        }
+        let has_change = !row["changes"][1].is_null();
+        let (values, change) = if has_change {
+            (&tokens[1..3], Some(&tokens[0]))
+        } else {
+            (&tokens[0..2], None)
+        };
+        assert_eq!(values[1].1, ends[0], "{line}: [0] out of line");
+        assert_eq!(values[0].1, ends[1], "{line}: [1] out of line");
+        for (k, (cell, _)) in [&values[1], &values[0]].into_iter().enumerate() {
+            let value = row["values"][k].as_f64().unwrap();
+            assert!(!cell.contains("e0"), "{line}");
+            let printed: f64 = cell.parse().unwrap();
+            assert!(
+                (printed - value).abs() <= half_unit(cell),
+                "{line}: {cell} against {value}"
+            );
+        }
+        if let Some((cell, end)) = change {
+            assert_eq!(*end, ends[2], "{line}: the change out of line");
+            let change = row["changes"][1].as_f64().unwrap();
+            match row["change"].as_str().unwrap() {
+                "percent" => {
+                    let p: f64 = cell.trim_end_matches('%').parse().unwrap();
+                    assert!(cell.ends_with('%') && (p - change).abs() <= 0.051, "{line}");
+                }
+                "difference" => {
+                    assert!(!cell.contains('%'), "{line}");
+                    let d: f64 = cell.parse().unwrap();
+                    let diff =
+                        row["values"][1].as_f64().unwrap() - row["values"][0].as_f64().unwrap();
+                    assert!(
+                        (d - diff).abs() <= half_unit(cell),
+                        "{line}: {d} against {diff}"
+                    );
+                }
+                other => panic!("{line}: change {other}"),
+            }
+        }
+    }
+    let row = |quantity: &str| {
+        let at = table
+            .iter()
+            .position(|r| r["quantity"] == quantity)
+            .unwrap_or_else(|| panic!("no row {quantity}"));
+        (body[at], &table[at])
+    };
+    let (line, _) = row("mass");
+    assert!(line.contains(" 1.0000 "), "{line}");
+    let (line, g) = row("g: torsion 1 damping ≥ 0.015 (hover)");
+    assert_eq!(g["change"], "difference", "{line}");
+    assert_eq!(row("fz 4P").1["change"], "percent");
+    assert_eq!(row("ei_lag[2]").1["change"], "percent");
+    assert_eq!(row("cg_offset[1]").1["change"], "difference");
+    // Properties no design changes are left out.
+    assert!(table.iter().all(|r| r["quantity"] != "gj[0]"));
     std::fs::remove_dir_all(dir).unwrap();
 }
 
