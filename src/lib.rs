@@ -21,7 +21,7 @@
 //! by side, [`convergence`] studies the loads against the discretisation, and [`reproduce`] regenerates
 //! the paper's results with a report that sets each of its statements beside ours.
 //! [`assignment`] solves the assignment problem that labels exponents and curves by mode.
-//! [`plots`] writes SVG; [`files`] writes files whole (a temporary renamed into place);
+//! [`plots`] writes SVG, [`figures`] the commands' figures from their reports; [`files`] writes files whole (a temporary renamed into place);
 //! [`quadrature`] holds the Gauss rules; [`lanes`] the many-direction hyper-dual numbers
 //! the design derivatives linearise the momenta in.
 //!
@@ -35,6 +35,7 @@ pub mod analysis;
 pub mod assignment;
 pub mod compare;
 pub mod convergence;
+pub mod figures;
 pub mod files;
 pub mod flight;
 pub mod hub_load_breakdown;

@@ -629,3 +629,92 @@ pub fn disagreement(a: &Sensitivities, b: &Sensitivities, scales: &[f64]) -> BTr
         .map(|(name, d)| (name, d.relative()))
         .collect()
 }
+
+/// How one output's analytic gradient fares against central differences.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Within the tolerance, relative to the largest scaled component.
+    Agrees,
+    /// Beyond it, but the largest difference is within the tolerance plus what central
+    /// differences can resolve ([`difference_noise`]): the gradient is bounded, not
+    /// checked.
+    WithinRoundOff,
+    /// Beyond both: the derivative is wrong (or the step too coarse).
+    Fails,
+}
+
+/// One output of a [`GradientCheck`].
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckedOutput {
+    /// The output's name.
+    pub output: String,
+    /// How far the two gradients are apart.
+    pub worst: f64,
+    /// The largest scaled component of the analytic gradient.
+    pub largest: f64,
+    /// `worst` relative to `largest` ([`Disagreement::relative`]).
+    pub relative: f64,
+    /// What central differences of this step resolve of a scaled component.
+    pub noise: f64,
+    /// The outcome.
+    pub verdict: Verdict,
+}
+
+/// Analytic gradients checked against central differences, output by output.
+#[derive(Debug, Clone, Serialize)]
+pub struct GradientCheck {
+    /// The relative step of the differences.
+    pub step: f64,
+    /// The tolerance, relative to each output's largest scaled component.
+    pub tolerance: f64,
+    /// Every output both reports have, by name.
+    pub outputs: Vec<CheckedOutput>,
+}
+
+impl GradientCheck {
+    /// The outputs whose verdict is `verdict`.
+    pub fn with(&self, verdict: Verdict) -> impl Iterator<Item = &CheckedOutput> {
+        self.outputs.iter().filter(move |o| o.verdict == verdict)
+    }
+}
+
+/// Checks `analytic` against `differences` (central, of relative step `step`), with each
+/// variable's component scaled by `scales`: an output agrees when its largest difference
+/// is within `tolerance` of its largest component, and is within round-off when beyond
+/// that but within `tolerance × largest` plus [`difference_noise`].
+pub fn check(
+    analytic: &Sensitivities,
+    differences: &Sensitivities,
+    scales: &[f64],
+    step: f64,
+    tolerance: f64,
+) -> GradientCheck {
+    let outputs = disagreements(analytic, differences, scales)
+        .into_iter()
+        .map(|(output, d)| {
+            let noise = difference_noise(d.value, step);
+            let relative = d.relative();
+            let verdict = if relative <= tolerance {
+                Verdict::Agrees
+            } else if d.worst <= tolerance * d.largest + noise {
+                Verdict::WithinRoundOff
+            } else {
+                Verdict::Fails
+            };
+            CheckedOutput {
+                output,
+                worst: d.worst,
+                largest: d.largest,
+                relative,
+                noise,
+                verdict,
+            }
+        })
+        .collect();
+    GradientCheck {
+        step,
+        tolerance,
+        outputs,
+    }
+}

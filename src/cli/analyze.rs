@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
-use rotoropt::plots::{self, LineChart, Series};
 use rotoropt::response::{NewtonSettings, format_history};
 
 use super::{
@@ -146,80 +145,12 @@ fn run_analyze(
         emit(&out);
     }
     if let Some(dir) = plots {
-        draw_analysis(dir, &analysis)?;
+        create_dir(dir)?;
+        rotoropt::figures::draw_analysis(dir, &analysis)?;
         breakdown.draw(dir)?;
         if !json {
             emit(&format!("plots written to {}", dir.display()));
         }
     }
-    Ok(())
-}
-
-fn draw_analysis(dir: &Path, analysis: &Analysis) -> Result<(), CliError> {
-    create_dir(dir)?;
-    let samples: Vec<f64> = (0..=360).map(|k| k as f64).collect();
-    let tips: Vec<[f64; 3]> = samples
-        .iter()
-        .map(|&deg| {
-            analysis
-                .model
-                .tip_response(&analysis.solution.nodal, deg.to_radians())
-        })
-        .collect();
-    for (k, (file, title, label, scale)) in [
-        ("tip_flap.svg", "Tip flap response", "w/R", 1.0),
-        ("tip_lag.svg", "Tip lag response", "v/R", 1.0),
-        (
-            "tip_torsion.svg",
-            "Tip elastic twist",
-            "φ (deg)",
-            180.0 / std::f64::consts::PI,
-        ),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let points: Vec<(f64, f64)> = samples
-            .iter()
-            .zip(&tips)
-            .map(|(&d, t)| (d, t[k] * scale))
-            .collect();
-        let (low, high) = points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
-                (l.min(p.1), h.max(p.1))
-            });
-        let pad = 0.1 * (high - low).max(1e-9);
-        plots::line_chart(
-            &dir.join(file),
-            &LineChart {
-                title,
-                x_label: "azimuth ψ (deg)",
-                y_label: label,
-                x_range: (0.0, 360.0),
-                y_range: (low - pad, high + pad),
-                series: vec![Series {
-                    label: label.to_string(),
-                    points,
-                    reference: false,
-                }],
-            },
-        )?;
-    }
-    // The paper's Fig. 1: harmonics of the radial and vertical root shears and the flap
-    // moment in the rotating frame.
-    let rotating = &analysis.hub_loads.rotating;
-    let pick = |component: usize| {
-        rotating
-            .iter()
-            .filter(|h| h.n > 0)
-            .map(|h| h.amplitude()[component])
-            .collect()
-    };
-    plots::root_load_harmonics(
-        &dir.join("root_load_harmonics.svg"),
-        "Harmonics of the blade root loads, rotating frame",
-        &pick,
-    )?;
     Ok(())
 }

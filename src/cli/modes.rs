@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use rotoropt::limits;
 use rotoropt::modes::{self, ModeSummary};
-use rotoropt::plots::{self, LineChart};
 use rotoropt::problem::Problem;
 use rotoropt::structure::{BladeStructure, Property};
 
@@ -142,26 +141,10 @@ fn run_modes(
     if let Some(out) = fan {
         let diagram =
             modes::fan_diagram(&structure, start.as_ref(), counts, 1.2).map_err(modes_error)?;
-        draw_fan(out, &diagram)?;
+        rotoropt::figures::draw_fan(out, &diagram)?;
         if !json {
             emit(&format!("fan diagram written to {}", out.display()));
         }
     }
-    Ok(())
-}
-
-fn draw_fan(out: &Path, diagram: &modes::FanDiagram) -> Result<(), CliError> {
-    let series = plots::fan_series(diagram);
-    plots::line_chart(
-        out,
-        &LineChart {
-            title: "Fan diagram: rotating natural frequencies",
-            x_label: "rotor speed Ω/Ω₀",
-            y_label: "frequency ω/Ω₀",
-            x_range: (0.0, 1.2),
-            y_range: plots::FAN_FREQUENCY_RANGE,
-            series,
-        },
-    )?;
     Ok(())
 }

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
-use rotoropt::plots;
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
+use rotoropt::sensitivity::{GradientCheck, Verdict};
 
 use super::{
     CliError, check_floquet_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
@@ -219,45 +219,20 @@ fn run_sensitivity(
         None
     };
     if let (Some(dir), Some(reference)) = (plots, &reference) {
-        draw_sensitivities(dir, &problem, &report, reference)?;
+        create_dir(dir)?;
+        rotoropt::figures::draw_sensitivities(dir, &problem, &report, reference)?;
         if !json {
             emit(&format!("plots written to {}", dir.display()));
         }
     }
     if let (true, Some(reference)) = (check, &reference) {
         let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();
-        let worst = sensitivity::disagreements(&report, reference, &scales);
-        let mut out = format!(
-            "worst disagreement with central differences (step {step}), relative to each \
-             output's largest scaled gradient component:\n"
-        );
-        let mut failed = Vec::new();
-        let mut unresolved = Vec::new();
-        for (output, d) in &worst {
-            let noise = sensitivity::difference_noise(d.value, step);
-            let w = d.relative();
-            let verdict = if w <= check_tolerance {
-                "ok"
-            } else if d.worst <= check_tolerance * d.largest + noise {
-                unresolved.push(format!("{output} ({:.1e} against {noise:.1e})", d.worst));
-                "ok, within the differences' round-off"
-            } else {
-                failed.push(output.clone());
-                "FAILS"
-            };
-            out += &format!("  {output:<24} {w:>10.2e}  {verdict}\n");
-        }
-        if !unresolved.is_empty() {
-            out += &format!(
-                "within round-off: the largest difference of a scaled component is within \
-                 the tolerance plus what central differences can resolve, |value| × {:e} / \
-                 (2 × step) (a gradient that small, such as an axial frequency's against a \
-                 stiffness, exactly zero, is only bounded by differences): {}\n",
-                sensitivity::OUTPUT_ROUND_OFF,
-                unresolved.join(", ")
-            );
-        }
-        emit(&out);
+        let checked = sensitivity::check(&report, reference, &scales, step, check_tolerance);
+        emit(&check_table(&checked));
+        let failed: Vec<&str> = checked
+            .with(Verdict::Fails)
+            .map(|o| o.output.as_str())
+            .collect();
         if !failed.is_empty() {
             return Err(CliError::CheckFailed(format!(
                 "{name}: {} outputs disagree with central differences by more than {check_tolerance}: {}",
@@ -269,82 +244,34 @@ fn run_sensitivity(
     Ok(())
 }
 
-/// The paper's sensitivity figures: each a bar chart of one output's derivatives, the
-/// analytic value beside the central difference, scaled by the variable's scale so that
-/// the kinds compare. Figs. 2 and 3: the six kinds at the midspan element; Figs. 8 and 9:
-/// every design variable.
-fn draw_sensitivities(
-    dir: &Path,
-    problem: &Problem,
-    analytic: &rotoropt::sensitivity::Sensitivities,
-    fd: &rotoropt::sensitivity::Sensitivities,
-) -> Result<(), CliError> {
-    create_dir(dir)?;
-    let variables = problem.design_variables();
-    let midspan = problem.blade.elements.len() / 2;
-    let nb = problem.rotor.blades;
-    let figures = [
-        (
-            "fig2_tip_flap.svg",
-            "tip_flap_0deg".to_string(),
-            "Tip flap response at ψ = 0",
-            true,
-        ),
-        (
-            "fig3_vertical_shear.svg",
-            format!("fz_{nb}p"),
-            "4P vertical hub shear",
-            true,
-        ),
-        (
-            "fig8_vertical_shear.svg",
-            format!("fz_{nb}p"),
-            "4P vertical hub shear",
-            false,
-        ),
-        (
-            "fig9_rolling_moment.svg",
-            format!("mx_{nb}p"),
-            "4P rolling hub moment",
-            false,
-        ),
-    ];
-    for (file, output, what, midspan_only) in figures {
-        let (Some(a), Some(f)) = (analytic.outputs.get(&output), fd.outputs.get(&output)) else {
-            continue;
+/// The check of `--check`, an output a line, and which outputs only bounded.
+fn check_table(checked: &GradientCheck) -> String {
+    let mut out = format!(
+        "worst disagreement with central differences (step {}), relative to each \
+         output's largest scaled gradient component:\n",
+        checked.step
+    );
+    for o in &checked.outputs {
+        let verdict = match o.verdict {
+            Verdict::Agrees => "ok",
+            Verdict::WithinRoundOff => "ok, within the differences' round-off",
+            Verdict::Fails => "FAILS",
         };
-        let picked: Vec<usize> = (0..variables.len())
-            .filter(|&j| !midspan_only || variables[j].element == midspan)
-            .collect();
-        let title = if midspan_only {
-            format!("{what}: derivatives at element {midspan} (× variable scale)")
-        } else {
-            format!("{what}: derivatives (× variable scale)")
-        };
-        plots::bar_chart(
-            &dir.join(file),
-            &plots::BarChart {
-                title: &title,
-                y_label: "dO/dD × scale",
-                categories: picked.iter().map(|&j| variables[j].name()).collect(),
-                series: vec![
-                    (
-                        "analytic".to_string(),
-                        picked
-                            .iter()
-                            .map(|&j| a.gradient[j] * variables[j].scale)
-                            .collect(),
-                    ),
-                    (
-                        "central differences".to_string(),
-                        picked
-                            .iter()
-                            .map(|&j| f.gradient[j] * variables[j].scale)
-                            .collect(),
-                    ),
-                ],
-            },
-        )?;
+        out += &format!("  {:<24} {:>10.2e}  {verdict}\n", o.output, o.relative);
     }
-    Ok(())
+    let unresolved: Vec<String> = checked
+        .with(Verdict::WithinRoundOff)
+        .map(|o| format!("{} ({:.1e} against {:.1e})", o.output, o.worst, o.noise))
+        .collect();
+    if !unresolved.is_empty() {
+        out += &format!(
+            "within round-off: the largest difference of a scaled component is within \
+             the tolerance plus what central differences can resolve, |value| × {:e} / \
+             (2 × step) (a gradient that small, such as an axial frequency's against a \
+             stiffness, exactly zero, is only bounded by differences): {}\n",
+            rotoropt::sensitivity::OUTPUT_ROUND_OFF,
+            unresolved.join(", ")
+        );
+    }
+    out
 }
