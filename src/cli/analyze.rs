@@ -1,7 +1,7 @@
 //! `rotoropt analyze`: one trimmed analysis, its hub loads and what drives them, and
 //! optionally its stability, as a summary or JSON, with plots.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
@@ -44,27 +44,17 @@ pub struct Args {
 
 /// Runs `rotoropt analyze`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    run_analyze(
-        &args.file,
+    let (file, json, verbose, plots) = (
+        args.file.as_path(),
         args.json,
         args.verbose,
         args.plots.as_deref(),
-        &NewtonSettings {
-            max_iterations: args.max_iterations,
-            tolerance: args.tolerance,
-        },
-        args.stability.then_some(args.steps),
-    )
-}
-
-fn run_analyze(
-    file: &Path,
-    json: bool,
-    verbose: bool,
-    plots: Option<&Path>,
-    settings: &NewtonSettings,
-    stability_steps: Option<usize>,
-) -> Result<(), CliError> {
+    );
+    let settings = &NewtonSettings {
+        max_iterations: args.max_iterations,
+        tolerance: args.tolerance,
+    };
+    let stability_steps = args.stability.then_some(args.steps);
     let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     if !(settings.tolerance > 0.0 && settings.tolerance.is_finite()) {

@@ -1,7 +1,7 @@
 //! `rotoropt modes`: the coupled rotating natural modes, as a table or JSON, and the fan
 //! diagram.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rotoropt::limits;
 use rotoropt::modes::{self, ModeSummary};
@@ -49,22 +49,13 @@ pub struct Args {
 
 /// Runs `rotoropt modes`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    run_modes(
-        &args.file,
+    let (file, json, fan, refine, scale) = (
+        args.file.as_path(),
         args.json,
         args.fan.as_deref(),
         args.refine as usize,
-        &args.scale,
-    )
-}
-
-fn run_modes(
-    file: &Path,
-    json: bool,
-    fan: Option<&Path>,
-    refine: usize,
-    scale: &[(Property, f64)],
-) -> Result<(), CliError> {
+        args.scale.as_slice(),
+    );
     let mut problem = Problem::from_file(file)?;
     if !scale.is_empty() {
         problem = problem.derived();

@@ -1,7 +1,7 @@
 //! `rotoropt reproduce`: regenerates the paper's results and says how its statements
 //! compare with ours.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::{CliError, emit};
 
@@ -15,10 +15,7 @@ pub struct Args {
 
 /// Runs `rotoropt reproduce`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    run_reproduce(&args.out)
-}
-
-fn run_reproduce(out: &Path) -> Result<(), CliError> {
+    let out = args.out.as_path();
     let started = std::time::Instant::now();
     let progress = indicatif::MultiProgress::new();
     let outcome = rotoropt::reproduce::reproduce(out, &progress)?;

@@ -2,7 +2,7 @@
 //! checked against central differences with `--check`, drawn as the paper's bar charts
 //! with `--plots`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
@@ -75,26 +75,15 @@ pub struct Args {
 
 /// Runs `rotoropt sensitivity`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    run_sensitivity(
-        &args.file,
+    let (file, method, step, azimuths, json) = (
+        args.file.as_path(),
         args.method,
-        (args.step, &args.azimuths),
+        args.step,
+        args.azimuths.as_slice(),
         args.json,
-        (args.check, args.check_tolerance),
-        args.plots.as_deref(),
-        args.stability.then_some(args.steps),
-    )
-}
-
-fn run_sensitivity(
-    file: &Path,
-    method: MethodArg,
-    (step, azimuths): (f64, &[f64]),
-    json: bool,
-    (check, check_tolerance): (bool, f64),
-    plots: Option<&Path>,
-    stability_steps: Option<usize>,
-) -> Result<(), CliError> {
+    );
+    let (check, check_tolerance, plots) = (args.check, args.check_tolerance, args.plots.as_deref());
+    let stability_steps = args.stability.then_some(args.steps);
     use rotoropt::sensitivity::{self, Method};
     use rotoropt::stability::sensitivity as damping;
     let problem = forward_flight_problem(file)?;

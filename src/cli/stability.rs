@@ -1,7 +1,7 @@
 //! `rotoropt stability`: the aeroelastic stability about the trimmed response, as a table
 //! or JSON.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
@@ -26,10 +26,7 @@ pub struct Args {
 
 /// Runs `rotoropt stability`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    run_stability(&args.file, args.json, args.steps)
-}
-
-fn run_stability(file: &Path, json: bool, steps: usize) -> Result<(), CliError> {
+    let (file, json, steps) = (args.file.as_path(), args.json, args.steps);
     let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     check_steps(steps)?;

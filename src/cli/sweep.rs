@@ -1,7 +1,7 @@
 //! `rotoropt sweep`: one design property varied over a list of values, each case trimmed
 //! with its loads, frequencies and stability, as a table or JSON, with plots.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rotoropt::limits;
 use rotoropt::response::NewtonSettings;
@@ -72,35 +72,22 @@ pub struct Args {
 
 /// Runs `rotoropt sweep`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    run_sweep(
-        &args.file,
+    let (file, vary, over, plot, out, json) = (
+        args.file.as_path(),
         args.vary,
-        &args.over,
-        (args.nsm_fraction, args.nsm_offset),
-        &args.plot,
+        args.over.as_str(),
+        args.plot.as_slice(),
         args.out.as_deref(),
         args.json,
-        SweepSettings {
-            newton: NewtonSettings {
-                max_iterations: args.max_iterations,
-                ..NewtonSettings::default()
-            },
-            floquet_steps: args.floquet_steps,
+    );
+    let (nsm_fraction, nsm_offset) = (args.nsm_fraction, args.nsm_offset);
+    let settings = SweepSettings {
+        newton: NewtonSettings {
+            max_iterations: args.max_iterations,
+            ..NewtonSettings::default()
         },
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run_sweep(
-    file: &Path,
-    vary: VaryArg,
-    over: &str,
-    (nsm_fraction, nsm_offset): (Option<f64>, Option<f64>),
-    plot: &[String],
-    out: Option<&Path>,
-    json: bool,
-    settings: SweepSettings,
-) -> Result<(), CliError> {
+        floquet_steps: args.floquet_steps,
+    };
     use rotoropt::problem::DesignKind;
     use rotoropt::sweep::{self, Variation};
     let problem = forward_flight_problem(file)?;
