@@ -538,3 +538,62 @@ impl Comparison {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_written_in_their_notation_and_zero_has_no_sign() {
+        let fixed = Notation::Fixed { decimals: 4 };
+        assert_eq!(fixed.format(1.1), "1.1000");
+        assert_eq!(fixed.format(-1e-10), "0.0000");
+        assert_eq!(fixed.format(f64::NAN), "—");
+        assert_eq!(fixed.format_difference(0.0123), "+0.0123");
+        let scientific = Notation::Scientific { decimals: 3 };
+        assert_eq!(scientific.format(5.48757e-4), "5.488e-4");
+        assert_eq!(scientific.format_difference(-1.5e-5), "-1.500e-5");
+    }
+
+    #[test]
+    fn significant_digits_follow_the_largest_value() {
+        // 0.011 has its first digit at 1e-2: four significant digits are five decimals.
+        assert_eq!(
+            Notation::significant(&[0.0, -0.0025, 0.011], 4),
+            Notation::Fixed { decimals: 5 }
+        );
+        assert_eq!(
+            Notation::significant(&[200.0, 180.0], 4),
+            Notation::Fixed { decimals: 1 }
+        );
+        assert_eq!(
+            Notation::significant(&[0.0, 0.0], 4),
+            Notation::Fixed { decimals: 3 }
+        );
+    }
+
+    /// A percentage of zero is undefined, not infinite; a difference is the difference;
+    /// the first design has no change.
+    #[test]
+    fn changes_are_percentages_or_differences_against_the_first() {
+        let fixed = Notation::Fixed { decimals: 5 };
+        let row = Row::new(
+            "g",
+            "",
+            fixed,
+            Change::Difference,
+            vec![-0.0124, 0.0, 0.002],
+        );
+        assert_eq!(row.changes[0], None);
+        assert!((row.changes[1].unwrap() - 0.0124).abs() < 1e-15);
+        assert_eq!(row.format_change(1), "+0.01240");
+        assert_eq!(row.format_change(2), "+0.01440");
+        let row = Row::new("m", "", fixed, Change::Percent, vec![2.0, 2.2, f64::NAN]);
+        assert!((row.changes[1].unwrap() - 10.0).abs() < 1e-12);
+        assert_eq!(row.format_change(1), "+10.0%");
+        assert_eq!(row.changes[2], None, "a missing value has no change");
+        let row = Row::new("nsm", "", fixed, Change::Percent, vec![0.0, 0.05]);
+        assert_eq!(row.changes[1], None);
+        assert_eq!(row.format_change(1), "");
+    }
+}
