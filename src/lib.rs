@@ -18,13 +18,14 @@
 //! 8. [`sqp`]: the optimiser (trust-region SQP with Clarabel QP subproblems).
 //!
 //! [`stability`] gives the Floquet stability of a trimmed blade, [`sweep`] runs
-//! parametric studies of one design property in parallel, and [`reproduce`] regenerates
+//! parametric studies of one design property in parallel, [`compare`] sets designs side
+//! by side, [`convergence`] studies the loads against the discretisation, and [`reproduce`] regenerates
 //! the paper's results with a report that sets each of its statements beside ours.
 //! [`assignment`] solves the assignment problem that labels exponents and curves by mode.
-//! [`plots`] writes SVG; [`files`] writes files whole (a temporary renamed into place);
-//! [`quadrature`] holds the Gauss rules; [`linalg`] the dense LU and Gaussian
-//! elimination; [`lanes`] the many-direction hyper-dual numbers the design derivatives
-//! linearise the momenta in.
+//! [`plots`] writes SVG, [`figures`] the commands' figures from their reports; [`files`]
+//! writes files whole (a temporary renamed into place); [`quadrature`] holds the Gauss
+//! rules; [`linalg`] the dense LU and Gaussian elimination; [`lanes`] the many-direction
+//! hyper-dual numbers the design derivatives linearise the momenta in.
 //!
 //! Everything inside is non-dimensional (lengths by R, mass per length by m0, time by
 //! 1/Ω, so frequencies are in /rev). Angles in problem files are degrees, inside radians.
@@ -34,6 +35,9 @@
 pub mod aero;
 pub mod analysis;
 pub mod assignment;
+pub mod compare;
+pub mod convergence;
+pub mod figures;
 pub mod files;
 pub mod flight;
 pub mod hub_load_breakdown;
