@@ -88,15 +88,18 @@
 
 mod bfgs;
 pub(crate) mod exact;
+mod filter;
 mod qp;
 mod structured;
 
+pub use filter::StepAcceptance;
 pub use structured::{HessianApproximation, LeastSquares};
 
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 
 use bfgs::{damped_update, dot, mat_vec};
+use filter::Filter;
 
 /// Consecutive round-off-level iterations tolerated before [`SqpStatus::SmallStep`]
 /// (five times as many while the steps still move x).
@@ -285,6 +288,8 @@ pub struct SqpSettings {
     pub qp_max_iterations: u32,
     /// The Lagrangian Hessian's approximation.
     pub hessian: HessianApproximation,
+    /// The rule that accepts or refuses trial points.
+    pub step_acceptance: StepAcceptance,
 }
 
 impl Default for SqpSettings {
@@ -306,6 +311,7 @@ impl Default for SqpSettings {
             qp_tolerance: 1e-11,
             qp_max_iterations: 200,
             hessian: HessianApproximation::default(),
+            step_acceptance: StepAcceptance::default(),
         }
     }
 }
@@ -543,6 +549,8 @@ pub struct SqpState {
     trust_radius: f64,
     #[serde(with = "exact")]
     penalty: f64,
+    /// The step-acceptance filter ([`filter`]), empty under [`StepAcceptance::L1Merit`].
+    filter: filter::Filter,
     iteration: usize,
     evaluations: usize,
     gradient_evaluations: usize,
@@ -1010,6 +1018,7 @@ impl Sqp {
             correction = structured::initial_correction(ls, n);
             hessian = ls.hessian(&correction, n);
         }
+        let start_violation = l1_violation(&values.equality, &values.inequality);
         Ok(SqpState {
             lower,
             upper,
@@ -1031,6 +1040,7 @@ impl Sqp {
             mult_in: vec![0.0; m_in],
             trust_radius: self.settings.initial_trust_radius,
             penalty: self.settings.initial_penalty,
+            filter: filter::Filter::new(start_violation),
             iteration: 0,
             evaluations: 1,
             gradient_evaluations: 1,
@@ -1185,7 +1195,19 @@ impl Sqp {
             .penalty
             .max(s.penalty_factor * mult_max)
             .min(s.max_penalty);
-        let d = sub.step;
+        // Stationary to its tolerance but not yet feasible to its own: the QP's step would
+        // still move along the constraints, for an objective already optimal enough,
+        // and its second-order violation would keep the run from the feasibility
+        // tolerance. The step to the nearest point (in B's norm) of the linearised
+        // constraints instead is Newton's method on the constraints alone.
+        let restoring = s.step_acceptance == StepAcceptance::Filter
+            && !sub.elastic
+            && kkt.stationarity <= s.stationarity_tolerance
+            && kkt.feasibility > s.feasibility_tolerance;
+        let d = match restoring.then(|| self.feasibility_step(state)).flatten() {
+            Some(step) if inf_norm(&step) > 0.0 => step,
+            _ => sub.step.clone(),
+        };
         let viol0 = l1_violation(&state.c_eq, &state.c_in);
         let d_norm = inf_norm(&d);
         // Away from feasibility, a step that reduces the linearised violation must
@@ -1246,9 +1268,42 @@ impl Sqp {
             let phi = v.objective + nu * l1_violation(&v.equality, &v.inequality);
             (phi0 - phi + noise + qp_noise) / (pred.max(0.0) + noise + qp_noise)
         };
-        let mut rho = ratio(&values);
-        let mut accepted = (rho >= s.acceptance_ratio)
-            .then(|| (d.clone(), u_trial, values.clone(), StepOutcome::Accepted));
+        let f0 = state.objective;
+        // The filter judges the steps of the plain QP; the elastic QP's steps, taken
+        // where the linearisation has no solution in the trust region, are judged by the
+        // l1 merit they were computed for, and enter the filter like feasibility steps
+        // (the restoration phase of a filter method).
+        let use_filter = s.step_acceptance == StepAcceptance::Filter && !sub.elastic;
+        let objective_reduction = self.predicted_reduction(state, &d, 0.0);
+        let objective_step = !restoring && Filter::is_objective_step(objective_reduction, viol0);
+        let violation_reduction = viol0 - linearised_violation(state, &state.c_eq, &state.c_in, &d);
+        // The ratio that sizes the trust radius when the step is accepted, `None` when it
+        // is not: for an f-type step of the filter the objective's actual against its
+        // predicted reduction, for a feasibility step the violation's.
+        let filter = state.filter.clone();
+        let judge = |v: &Values| -> Option<f64> {
+            if !use_filter {
+                let rho = ratio(v);
+                return (rho >= s.acceptance_ratio).then_some(rho);
+            }
+            let violation = l1_violation(&v.equality, &v.inequality);
+            if !filter.accepts(violation, v.objective, (viol0, f0), noise + qp_noise) {
+                return None;
+            }
+            if objective_step {
+                let rho = (f0 - v.objective + noise + qp_noise)
+                    / (objective_reduction + noise + qp_noise);
+                (rho >= s.acceptance_ratio).then_some(rho)
+            } else if violation_reduction > 0.0 {
+                Some((viol0 - violation) / violation_reduction)
+            } else {
+                Some(0.5)
+            }
+        };
+        let verdict = judge(&values);
+        let mut rho = verdict.unwrap_or_else(|| ratio(&values));
+        let mut accepted =
+            verdict.map(|_| (d.clone(), u_trial, values.clone(), StepOutcome::Accepted));
 
         if accepted.is_none() && s.second_order_correction && !sub.elastic && m_eq + m_in > 0 {
             // Re-linearise with the constraint values seen at the trial point, so the
@@ -1274,12 +1329,10 @@ impl Sqp {
                     .zip(&soc.step)
                     .map(|(u, di)| u + di)
                     .collect();
-                if let Some(v_soc) = self.try_evaluate(problem, state, &u_soc)? {
-                    let rho_soc = ratio(&v_soc);
-                    if rho_soc >= s.acceptance_ratio {
-                        rho = rho_soc;
-                        accepted = Some((soc.step, u_soc, v_soc, StepOutcome::AcceptedCorrection));
-                    }
+                let v_soc = self.try_evaluate(problem, state, &u_soc)?;
+                if let Some((v_soc, rho_soc)) = v_soc.and_then(|v| judge(&v).map(|r| (v, r))) {
+                    rho = rho_soc;
+                    accepted = Some((soc.step, u_soc, v_soc, StepOutcome::AcceptedCorrection));
                 }
             }
         }
@@ -1356,6 +1409,11 @@ impl Sqp {
         }
         state.least_squares = least_squares;
 
+        // A feasibility step's starting point enters the filter (an f-type step's does
+        // not: it would forbid the neighbourhood the run is converging in).
+        if s.step_acceptance == StepAcceptance::Filter && (sub.elastic || !objective_step) {
+            state.filter.add(viol0, f0);
+        }
         state.u = u_new;
         state.objective = v_new.objective;
         state.c_eq = v_new.equality;
@@ -1565,6 +1623,33 @@ impl Sqp {
         match qp::solve(&finer, qp::Mode::Plain, regularisation, fine, tol, max_iter) {
             qp::QpOutcome::Solved(s) if inf_norm(&s.step) < 0.99 * box_radius => s,
             _ => sol,
+        }
+    }
+
+    /// The step of least B-norm onto the linearised constraints within the trust region
+    /// (the QP without the objective's gradient); `None` when that QP has no solution.
+    fn feasibility_step(&self, state: &SqpState) -> Option<Vec<f64>> {
+        let n = state.u.len();
+        let zero = vec![0.0; n];
+        let radius = state.trust_radius;
+        let (lo, hi) = state.step_box(radius);
+        let data = qp::QpData {
+            grad: &zero,
+            ..state.qp_data(&state.c_eq, &state.c_in, &lo, &hi)
+        };
+        let (tol, max_iter) = (self.settings.qp_tolerance, self.settings.qp_max_iterations);
+        match qp::solve(&data, qp::Mode::Plain, 0.0, radius, tol, max_iter) {
+            qp::QpOutcome::Solved(sol) => {
+                let sol = self.refine(state, &data, sol, 0.0, radius, radius);
+                Some(
+                    sol.step
+                        .iter()
+                        .zip(lo.iter().zip(&hi))
+                        .map(|(d, (l, h))| d.clamp(*l, *h))
+                        .collect(),
+                )
+            }
+            _ => None,
         }
     }
 
