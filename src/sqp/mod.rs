@@ -1203,7 +1203,8 @@ impl Sqp {
         let restoring = s.step_acceptance == StepAcceptance::Filter
             && !sub.elastic
             && kkt.stationarity <= s.stationarity_tolerance
-            && kkt.feasibility > s.feasibility_tolerance;
+            && (kkt.feasibility > s.feasibility_tolerance
+                || kkt.complementarity > s.complementarity_tolerance);
         let d = match restoring.then(|| self.feasibility_step(state)).flatten() {
             Some(step) if inf_norm(&step) > 0.0 => step,
             _ => sub.step.clone(),
@@ -1627,14 +1628,32 @@ impl Sqp {
     }
 
     /// The step of least B-norm onto the linearised constraints within the trust region
-    /// (the QP without the objective's gradient); `None` when that QP has no solution.
+    /// (the QP without the objective's gradient), the inequalities with a positive
+    /// multiplier imposed as equalities (so that the step also closes the
+    /// complementarity gap of an active constraint left slightly inside); `None` when
+    /// that QP has no solution.
     fn feasibility_step(&self, state: &SqpState) -> Option<Vec<f64>> {
         let n = state.u.len();
         let zero = vec![0.0; n];
         let radius = state.trust_radius;
         let (lo, hi) = state.step_box(radius);
+        let (mut c_eq, mut jac_eq) = (state.c_eq.clone(), state.jac_eq.clone());
+        let (mut c_in, mut jac_in) = (Vec::new(), Vec::new());
+        for (j, row) in state.jac_in.chunks(n.max(1)).enumerate() {
+            let (c, jac) = if state.mult_in[j] > 0.0 {
+                (&mut c_eq, &mut jac_eq)
+            } else {
+                (&mut c_in, &mut jac_in)
+            };
+            c.push(state.c_in[j]);
+            jac.extend_from_slice(row);
+        }
         let data = qp::QpData {
             grad: &zero,
+            jac_eq: &jac_eq,
+            c_eq: &c_eq,
+            jac_in: &jac_in,
+            c_in: &c_in,
             ..state.qp_data(&state.c_eq, &state.c_in, &lo, &hi)
         };
         let (tol, max_iter) = (self.settings.qp_tolerance, self.settings.qp_max_iterations);
