@@ -20,14 +20,30 @@
 //!   from an infeasible start with a small radius), the *elastic* QP is solved instead:
 //!   the constraints are relaxed by nonnegative slacks priced at the l1 penalty, so a
 //!   step that reduces the linearised infeasibility always exists.
-//! * Steps are accepted by the ratio of actual to predicted reduction of the l1 exact
-//!   penalty merit `φ(x) = f + ν(Σ|c_eq| + Σ max(0, c_in))`, with `ν` kept above the
-//!   QP multipliers. A trust region rather than a line search is used because a failed
+//! * Steps of the plain QP are accepted by a filter ([`filter`], [`StepAcceptance`]):
+//!   a trial point is acceptable when no point the filter holds has both a lower
+//!   objective and a lower l1 violation (by a small margin); a step whose QP predicts an
+//!   objective reduction that dominates the violation (the switching condition) must
+//!   also reduce the objective by a tenth of the prediction, and the point a feasibility
+//!   step leaves enters the filter. The l1 exact penalty merit
+//!   `φ(x) = f + ν(Σ|c_eq| + Σ max(0, c_in))`, with `ν` kept above the QP multipliers,
+//!   judges the elastic QP's steps (the restoration phase), and every step under
+//!   [`StepAcceptance::L1Merit`]. The merit refuses a full step whose second-order
+//!   violation of a curved constraint outweighs its first-order objective decrease
+//!   (the Maratos effect), and on the shipped rotor problem that was every step from the
+//!   eighth on, each one paying a second evaluation (a second-order correction or a
+//!   halved radius); the filter accepts them, and the next QP's linearisation removes
+//!   the violation. A trust region rather than a line search is used because a failed
 //!   evaluation (say an aeroelastic analysis that does not converge at the trial design)
 //!   then simply shrinks the region and the QP yields a genuinely different step, and
 //!   because the box keeps the elastic QP bounded even when `B` is poor. A second-order
-//!   correction step is tried before rejecting, against the Maratos effect (the l1 merit
-//!   rejecting good steps near a curved constraint).
+//!   correction step is tried before rejecting.
+//! * Once the point is stationary to its tolerance but not yet feasible or
+//!   complementary to theirs, the step is the one of least B-norm onto the linearised
+//!   constraints, those with a positive multiplier imposed as equalities (Newton's method
+//!   on the active constraints), instead of the QP's: the QP's would keep moving along
+//!   curved constraints for an objective already optimal enough, and its second-order
+//!   violation keep the run from the feasibility tolerance.
 //! * Multipliers are Clarabel's duals `z` of the linearised constraint rows, with
 //!   inequality duals below [`SqpSettings::multiplier_threshold`] set to zero (interior-
 //!   point duals of inactive constraints are tiny, not zero). When the trust region
