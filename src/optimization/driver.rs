@@ -418,16 +418,7 @@ fn read_checkpoint(path: &Path) -> Result<Checkpoint, OptimizationError> {
     };
     let text = std::fs::read_to_string(path)
         .map_err(|e| fail(format!("cannot read the checkpoint to resume: {e}")))?;
-    serde_json::from_str(&text).map_err(|e| {
-        // The SQP's step-acceptance filter is part of its state since it was added.
-        if e.to_string().contains("missing field `filter`") {
-            fail(format!(
-                "{e}: this checkpoint was written by an earlier rotoropt, whose SQP had no step-acceptance filter, so it cannot be continued exactly; start afresh with --force"
-            ))
-        } else {
-            fail(format!("not a checkpoint: {e}"))
-        }
-    })
+    serde_json::from_str(&text).map_err(|e| fail(format!("not a checkpoint: {e}")))
 }
 
 #[cfg(test)]

@@ -64,6 +64,12 @@ pub(crate) struct Filter {
     objectives: Vec<f64>,
 }
 
+impl Default for Filter {
+    fn default() -> Self {
+        Self::new(0.0)
+    }
+}
+
 impl Filter {
     /// An empty filter for a run whose start has l1 violation `start_violation`.
     pub(crate) fn new(start_violation: f64) -> Self {

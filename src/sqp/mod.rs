@@ -566,6 +566,9 @@ pub struct SqpState {
     #[serde(with = "exact")]
     penalty: f64,
     /// The step-acceptance filter ([`filter`]), empty under [`StepAcceptance::L1Merit`].
+    /// A checkpoint from before the filter resumes with an empty one (and the largest
+    /// violation of a feasible start).
+    #[serde(default)]
     filter: filter::Filter,
     iteration: usize,
     evaluations: usize,
