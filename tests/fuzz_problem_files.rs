@@ -57,13 +57,22 @@ const WORK_LIMITS: &[&str] = &["--max-minutes", "0.05", "--max-memory-gb", "1"];
 const DEFAULT_SEED: u64 = 0x0013_F022_5EED;
 
 /// Cases when `ROTOROPT_FUZZ_CASES` is not set: about two minutes on two cores in release
-/// (measured; see the README's testing section).
+/// (measured; see results/VALIDATION.md, "What is refused").
 const DEFAULT_CASES: usize = 2400;
 
 /// Wall time a case may take before it is killed and counts as a failure, when
-/// `ROTOROPT_FUZZ_CASE_SECONDS` is not set. A full analysis takes 0.3 to 1 s; the rest is
-/// room for a loaded machine.
+/// `ROTOROPT_FUZZ_CASE_SECONDS` is not set: at least this, and at least
+/// [`CALIBRATION_MULTIPLE`] times the calibration run. A full analysis takes 0.3 to 1 s on
+/// an idle machine; the rest is room for a loaded one.
 const DEFAULT_CASE_SECONDS: f64 = 10.0;
+
+/// The bound as a multiple of the calibration run (`stability` of the baseline at 180
+/// Floquet steps, the most expensive kind of case the work limits let through, timed
+/// just before the cases on the same machine). A fixed bound failed cases that were only
+/// slow: with other builds sharing the two cores, a `stability` case took 10 s where it
+/// takes 1 s idle. Measured against the same machine's speed at that moment, the bound
+/// still catches a hang (which never ends) without mistaking load for one.
+const CALIBRATION_MULTIPLE: f64 = 10.0;
 
 /// Past this much wall time no new case is started (the rest are reported as not run): a
 /// safety net for a machine far slower than the one the case count was chosen on.
@@ -950,6 +959,38 @@ fn run_case(args: &[String], stem: &Path, work: &Path, bound: Duration) -> Ran {
     ran
 }
 
+/// The per-case bound on this machine now: [`CALIBRATION_MULTIPLE`] times the wall time of
+/// the calibration run, and never below [`DEFAULT_CASE_SECONDS`].
+fn calibrated_bound(work: &Path) -> Duration {
+    let baseline = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/lim-chopra-baseline.json"
+    );
+    let args: Vec<String> = ["stability", baseline, "--steps", "180"]
+        .iter()
+        .map(|a| a.to_string())
+        .collect();
+    let ran = run_case(
+        &args,
+        &work.join("calibration"),
+        work,
+        Duration::from_secs(600),
+    );
+    assert!(
+        matches!(ran.outcome, Outcome::Exit(0)),
+        "the calibration run (rotoropt {}) ended {:?}: {}",
+        args.join(" "),
+        ran.outcome,
+        ran.stderr
+    );
+    let seconds = DEFAULT_CASE_SECONDS.max(CALIBRATION_MULTIPLE * ran.seconds);
+    println!(
+        "fuzz: calibration run {:.2} s, so {seconds:.1} s a case",
+        ran.seconds
+    );
+    Duration::from_secs_f64(seconds)
+}
+
 /// Whether `text` has `word` as a whole word (not inside `inflow`, say).
 fn has_word(text: &str, word: &str) -> bool {
     text.match_indices(word).any(|(i, _)| {
@@ -1247,9 +1288,14 @@ fn mutated_problem_files_never_crash_and_every_refusal_names_the_field() {
     let cases: usize = env_number("ROTOROPT_FUZZ_CASES").unwrap_or(DEFAULT_CASES);
     let only: Option<usize> = env_number("ROTOROPT_FUZZ_ONLY");
     let verbose = std::env::var_os("ROTOROPT_FUZZ_VERBOSE").is_some();
-    let bound = Duration::from_secs_f64(
-        env_number("ROTOROPT_FUZZ_CASE_SECONDS").unwrap_or(DEFAULT_CASE_SECONDS),
-    );
+    let work =
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("fuzz-problem-files-{seed:x}"));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let bound = match env_number::<f64>("ROTOROPT_FUZZ_CASE_SECONDS") {
+        Some(seconds) => Duration::from_secs_f64(seconds),
+        None => calibrated_bound(&work),
+    };
     let numbers: Vec<usize> = match only {
         Some(n) => vec![n],
         None => (0..cases).collect(),
@@ -1262,10 +1308,6 @@ fn mutated_problem_files_never_crash_and_every_refusal_names_the_field() {
     );
     let sources = sources();
     assert!(!sources.is_empty(), "no problem files in problems/");
-    let work =
-        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("fuzz-problem-files-{seed:x}"));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
 
     let next = AtomicUsize::new(0);
     let not_run = AtomicUsize::new(0);
