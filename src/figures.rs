@@ -6,9 +6,11 @@ use std::path::Path;
 
 use crate::analysis::Analysis;
 use crate::modes::FanDiagram;
+use crate::output::{LoadComponent, Output};
 use crate::plots::{self, LineChart, PlotError, Series};
 use crate::problem::Problem;
 use crate::sensitivity::Sensitivities;
+use crate::structure::DofKind;
 
 /// The tip flap, lag and elastic twist against azimuth (`tip_*.svg`) and the paper's
 /// Fig. 1, the harmonics of the root loads in the rotating frame
@@ -97,25 +99,28 @@ pub fn draw_sensitivities(
     let figures = [
         (
             "fig2_tip_flap.svg",
-            "tip_flap_0deg".to_string(),
+            Output::Tip {
+                kind: DofKind::Flap,
+                azimuth_deg: 0.0,
+            },
             "Tip flap response at ψ = 0",
             true,
         ),
         (
             "fig3_vertical_shear.svg",
-            format!("fz_{nb}p"),
+            Output::hub_load(LoadComponent::Fz, nb),
             "4P vertical hub shear",
             true,
         ),
         (
             "fig8_vertical_shear.svg",
-            format!("fz_{nb}p"),
+            Output::hub_load(LoadComponent::Fz, nb),
             "4P vertical hub shear",
             false,
         ),
         (
             "fig9_rolling_moment.svg",
-            format!("mx_{nb}p"),
+            Output::hub_load(LoadComponent::Mx, nb),
             "4P rolling hub moment",
             false,
         ),

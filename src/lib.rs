@@ -47,6 +47,7 @@ pub mod limits;
 pub mod linalg;
 pub mod modes;
 pub mod optimization;
+pub mod output;
 pub mod plots;
 pub mod problem;
 pub mod quadrature;

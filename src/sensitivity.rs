@@ -10,24 +10,26 @@
 //! the stretched equilibrium, the element's section) in dual numbers: nothing is
 //! perturbed and re-solved.
 //!
-//! Outputs: the trim, the tip response at ψ = 0 (or at any azimuths), the kept modes'
-//! frequencies, the mean hub loads, the N_b/rev hub-load amplitudes (Eq. 31) and their
-//! cosine and sine parts (`fz_4p_cos`, `fz_4p_sin`, …: the optimiser's Gauss–Newton
-//! Hessian needs their Jacobian), and one blade's rotating-frame root-load harmonics
-//! (signed mean, then amplitudes at 1 to 6/rev).
+//! Outputs ([`Output`]): the trim, the tip response at ψ = 0 (or at any azimuths), the
+//! kept modes' frequencies, the mean hub loads, the N_b/rev hub-load amplitudes (Eq. 31)
+//! and their cosine and sine parts (`fz_4p_cos`, `fz_4p_sin`, …: the optimiser's
+//! Gauss–Newton Hessian needs their Jacobian), and one blade's rotating-frame root-load
+//! harmonics (signed mean, then amplitudes at 1 to 6/rev). Each output's value and its
+//! derivative are written once, side by side, in [`evaluate`]: the finite differences
+//! and the exact derivatives read the same values.
 
 use std::collections::BTreeMap;
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::{Analysis, COMPONENTS};
-use crate::flight::{TRIM_NAMES, TRIM_VARIABLES};
+use crate::analysis::Analysis;
+use crate::flight::TRIM_VARIABLES;
 use crate::modes::ModesError;
+use crate::output::{HarmonicPart, LoadComponent, Output, TIP_KINDS, TrimOutput};
 use crate::problem::{DesignVariable, Problem};
 use crate::response::hub_loads;
-use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
-use crate::structure::DofKind;
+use crate::response::{DesignTangent, Factorised, LoadHarmonics, NewtonSettings, ResponseError};
 
 /// How the derivatives are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -55,8 +57,8 @@ pub struct Gradient {
 pub struct Sensitivities {
     /// Names of the design variables, e.g. `ei_lag[3]`.
     pub design_variables: Vec<String>,
-    /// Outputs by name.
-    pub outputs: BTreeMap<String, Gradient>,
+    /// Outputs, keyed in JSON by their names (`fz_4p`, …) in the names' order.
+    pub outputs: BTreeMap<Output, Gradient>,
     /// Where the analysis differentiated lies outside the model's validity
     /// ([`crate::analysis::validity`]): its derivatives are exact, of a model that does not
     /// describe that flight. Filled by [`analytic_at`] and the finite differences; empty
@@ -84,92 +86,276 @@ pub enum SensitivityError {
     Singular,
 }
 
-/// The tip-response outputs and where they are: flap w, lag v and torsion φ.
-const TIP_OUTPUTS: [(&str, DofKind); 3] = [
-    ("flap", DofKind::Flap),
-    ("lag", DofKind::Lag),
-    ("torsion", DofKind::Torsion),
-];
-
-/// The name of a tip-response output at an azimuth in degrees, e.g. `tip_flap_90deg`.
-fn tip_name(component: &str, azimuth_deg: f64) -> String {
-    format!("tip_{component}_{azimuth_deg}deg")
-}
-
-/// The outputs of an analysis by name, in a fixed order, with the tip response at ψ = 0.
-pub fn output_values(analysis: &Analysis) -> BTreeMap<String, f64> {
-    output_values_at(analysis, &[0.0])
-}
-
-/// [`output_values`] with the tip response at each of `azimuths_deg` (degrees).
-pub fn output_values_at(analysis: &Analysis, azimuths_deg: &[f64]) -> BTreeMap<String, f64> {
-    let mut out = BTreeMap::new();
-    let trim = analysis.solution.trim.to_array();
-    for (k, name) in TRIM_NAMES.iter().enumerate() {
-        let (key, value) = trim_output(name, trim[k]);
-        out.insert(key, value);
+/// The outputs of an analysis, with the tip response at each of `azimuths_deg`
+/// (degrees): the trim, the tip response, the kept modes' frequencies, the mean hub
+/// loads, the N_b/rev hub loads and their parts, and the root-load harmonics.
+pub fn outputs_of(analysis: &Analysis, azimuths_deg: &[f64]) -> Vec<Output> {
+    let mut out: Vec<Output> = TrimOutput::ALL.into_iter().map(Output::Trim).collect();
+    for &azimuth_deg in azimuths_deg {
+        out.extend(TIP_KINDS.map(|kind| Output::Tip { kind, azimuth_deg }));
     }
-    for &azimuth in azimuths_deg {
-        let tip = analysis
-            .model
-            .tip_response(&analysis.solution.nodal, azimuth.to_radians());
-        for (k, (component, _)) in TIP_OUTPUTS.iter().enumerate() {
-            out.insert(tip_name(component, azimuth), tip[k]);
-        }
-    }
-    for &i in &analysis.model.modes.kept {
-        let mode = &analysis.model.modes.all[i];
-        out.insert(
-            frequency_name(mode.kind, mode.kind_index),
-            mode.frequency_per_rev,
+    let modes = &analysis.model.modes;
+    out.extend(
+        modes
+            .kept
+            .iter()
+            .map(|&i| Output::frequency(modes.all[i].kind, modes.all[i].kind_index)),
+    );
+    out.extend(LoadComponent::ALL.map(Output::MeanHubLoad));
+    let nb = analysis.model.flight.blades;
+    for component in LoadComponent::ALL {
+        out.extend(
+            [
+                HarmonicPart::Amplitude,
+                HarmonicPart::Cos,
+                HarmonicPart::Sin,
+            ]
+            .map(|part| Output::HubLoad {
+                component,
+                harmonic: nb,
+                part,
+            }),
         );
     }
-    let mean = analysis
-        .hub_loads
-        .fixed_at(0)
-        .expect("the mean is computed")
-        .cos;
-    for (k, c) in COMPONENTS.iter().enumerate() {
-        out.insert(format!("{c}_mean"), mean[k]);
-    }
-    let nb = analysis.model.flight.blades;
-    let harmonic = analysis
-        .hub_loads
-        .fixed_at(nb)
-        .expect("the N_b/rev harmonic is computed");
-    let vibratory = harmonic.amplitude();
-    for (k, c) in COMPONENTS.iter().enumerate() {
-        out.insert(format!("{c}_{nb}p"), vibratory[k]);
-        out.insert(format!("{c}_{nb}p_cos"), harmonic.cos[k]);
-        out.insert(format!("{c}_{nb}p_sin"), harmonic.sin[k]);
-    }
     for h in &analysis.hub_loads.rotating {
-        let v = if h.n == 0 { h.cos } else { h.amplitude() };
-        for (k, c) in COMPONENTS.iter().enumerate() {
-            out.insert(format!("root_{c}_{}p", h.n), v[k]);
-        }
+        out.extend(LoadComponent::ALL.map(|c| Output::root_load(c, h.n)));
     }
     out
 }
 
-fn trim_output(name: &str, value: f64) -> (String, f64) {
-    if name == "inflow" {
-        (name.to_string(), value)
-    } else {
-        (format!("{name}_deg"), value.to_degrees())
+/// The outputs of an analysis ([`outputs_of`]) and their values, with the tip response
+/// at ψ = 0.
+pub fn output_values(analysis: &Analysis) -> BTreeMap<Output, f64> {
+    output_values_at(analysis, &[0.0])
+}
+
+/// [`output_values`] with the tip response at each of `azimuths_deg` (degrees).
+pub fn output_values_at(analysis: &Analysis, azimuths_deg: &[f64]) -> BTreeMap<Output, f64> {
+    outputs_of(analysis, azimuths_deg)
+        .into_iter()
+        .filter_map(|o| Some((o, evaluate(&o, analysis, None)?.0)))
+        .collect()
+}
+
+/// How an output changes with the design.
+enum Derivative {
+    /// As a linear function of the state plus a design partial: ∂O/∂z, and ∂O/∂D per
+    /// design variable, to be joined by the direct solves or an adjoint.
+    Partial {
+        d_state: DVector<f64>,
+        d_design: Vec<f64>,
+    },
+    /// dO/dD itself, per design variable.
+    Total(Vec<f64>),
+}
+
+/// What the outputs' derivatives are built from, once for all outputs of an analysis.
+struct Along<'a> {
+    /// The design tangents, one per design variable.
+    tangents: &'a [DesignTangent],
+    /// ∂(mean hub loads)/∂z, a row per component.
+    d_mean: DMatrix<f64>,
+    /// ∂(mean hub loads)/∂D, per design variable.
+    design_mean: Vec<[f64; 6]>,
+    /// The total derivatives of the load harmonics (N_b/rev fixed, 0 to 6/rev rotating),
+    /// per design variable.
+    harmonics: Vec<LoadHarmonics<f64>>,
+}
+
+impl<'a> Along<'a> {
+    fn new(analysis: &Analysis, tangents: &'a [DesignTangent], states: &[DVector<f64>]) -> Self {
+        let model = &analysis.model;
+        let solution = &analysis.solution;
+        let (_, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
+        let mean_linearisation =
+            model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+        let design_mean = tangents
+            .iter()
+            .map(|t| {
+                model.mean_loads_partial(
+                    t,
+                    &mean_linearisation,
+                    &solution.nodal,
+                    &solution.trim,
+                    &analysis.blade_loads,
+                )
+            })
+            .collect();
+        // The vibratory hub loads go through the accelerations of the equations of
+        // motion, whose state derivative needs third derivatives of the Lagrangian; they
+        // are differentiated along each design variable's total direction (design
+        // tangent and state derivative together) in one dual evaluation, which needs
+        // dz/dD: the direct solves serve both methods for these outputs.
+        let linearisation = model.motion_linearisation(
+            &solution.nodal,
+            &solution.trim,
+            &analysis.accelerations,
+            &analysis.blade_loads,
+        );
+        let harmonics = model.load_harmonics_kept(
+            tangents,
+            states,
+            &solution.nodal,
+            &solution.trim,
+            &analysis.accelerations,
+            &linearisation,
+        );
+        Along {
+            tangents,
+            d_mean,
+            design_mean,
+            harmonics,
+        }
     }
 }
 
-fn frequency_name(kind: DofKind, index: usize) -> String {
-    format!("frequency_{}_{}", format!("{kind:?}").to_lowercase(), index)
-}
-
-/// An output as a linear function of the state plus a design partial: value, ∂O/∂z and,
-/// per design variable, ∂O/∂D.
-struct Linearised {
-    value: f64,
-    d_state: DVector<f64>,
-    d_design: Vec<f64>,
+/// An output's value at `analysis` and, `along` the design variables, its derivative:
+/// the one place each output is defined. `None` for an output the trimmed analysis does
+/// not have (a mode not kept, a harmonic not computed, the damping of a mode).
+fn evaluate(
+    output: &Output,
+    analysis: &Analysis,
+    along: Option<&Along>,
+) -> Option<(f64, Option<Derivative>)> {
+    let model = &analysis.model;
+    let solution = &analysis.solution;
+    let m = model.modes_kept();
+    let n_resp = model.mesh.nodes() * m;
+    let n = n_resp + TRIM_VARIABLES;
+    let nb = model.flight.blades;
+    // An amplitude √(c² + s²) or a part c, s of a harmonic, with the derivative from
+    // those of the parts (Eq. 31: d|F| = (F_c dF_c + F_s dF_s)/|F|), which `d` picks out
+    // of each variable's load-harmonic derivatives.
+    let part_of = |part: HarmonicPart,
+                   (cos, sin): (f64, f64),
+                   d: &dyn Fn(&LoadHarmonics<f64>) -> (f64, f64)| {
+        let value = match part {
+            HarmonicPart::Amplitude => cos.hypot(sin),
+            HarmonicPart::Cos => cos,
+            HarmonicPart::Sin => sin,
+        };
+        let derivative = along.map(|a| {
+            Derivative::Total(
+                a.harmonics
+                    .iter()
+                    .map(|h| {
+                        let (dc, ds) = d(h);
+                        match part {
+                            HarmonicPart::Amplitude => (cos * dc + sin * ds) / value,
+                            HarmonicPart::Cos => dc,
+                            HarmonicPart::Sin => ds,
+                        }
+                    })
+                    .collect(),
+            )
+        });
+        (value, derivative)
+    };
+    Some(match *output {
+        Output::Trim(t) => {
+            let k = t.index();
+            let value = solution.trim.to_array()[k];
+            let (value, scale) = if t.in_degrees() {
+                (value.to_degrees(), 1f64.to_degrees())
+            } else {
+                (value, 1.0)
+            };
+            let derivative = along.map(|a| {
+                let mut d_state = DVector::zeros(n);
+                d_state[n_resp + k] = scale;
+                Derivative::Partial {
+                    d_state,
+                    d_design: vec![0.0; a.tangents.len()],
+                }
+            });
+            (value, derivative)
+        }
+        // Tip response at ψ: Φ_tip p(ψ) + q₀,tip, both Φ and q₀ depending on the design.
+        Output::Tip { kind, azimuth_deg } => {
+            let k = TIP_KINDS.iter().position(|&t| t == kind)?;
+            let psi = azimuth_deg.to_radians();
+            let value = model.tip_response(&solution.nodal, psi)[k];
+            let derivative = along.map(|a| {
+                let (e, xi) = model.mesh.locate(psi);
+                let shape = model.mesh.shape(e, xi, 0.0);
+                let (p, _) = model.state_at(&solution.nodal, psi);
+                let dof = model.modal_structure.tip_dof(kind);
+                let mut d_state = DVector::zeros(n);
+                for (a, &node) in shape.nodes.iter().enumerate() {
+                    for j in 0..m {
+                        d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
+                    }
+                }
+                let d_design = a
+                    .tangents
+                    .iter()
+                    .map(|t| {
+                        (0..m).map(|j| t.basis[(dof, j)].eps * p[j]).sum::<f64>()
+                            + t.equilibrium[dof].eps
+                    })
+                    .collect();
+                Derivative::Partial { d_state, d_design }
+            });
+            (value, derivative)
+        }
+        Output::Frequency { kind, index } => {
+            let modes = &model.modes;
+            let slot = modes.kept.iter().position(|&i| {
+                let mode = &modes.all[i];
+                mode.kind == kind && mode.kind_index == index
+            })?;
+            let value = modes.all[modes.kept[slot]].frequency_per_rev;
+            let derivative = along.map(|a| Derivative::Partial {
+                d_state: DVector::zeros(n),
+                d_design: a.tangents.iter().map(|t| t.frequencies[slot]).collect(),
+            });
+            (value, derivative)
+        }
+        Output::MeanHubLoad(c) => {
+            let k = c.index();
+            let value = analysis.hub_loads.fixed_at(0)?.cos[k];
+            let derivative = along.map(|a| Derivative::Partial {
+                d_state: a.d_mean.row(k).transpose(),
+                d_design: a.design_mean.iter().map(|d| d[k]).collect(),
+            });
+            (value, derivative)
+        }
+        // Only the N_b/rev harmonic's derivatives are computed (`fixed[0]`).
+        Output::HubLoad {
+            component,
+            harmonic,
+            part,
+        } if harmonic == nb => {
+            let k = component.index();
+            let h = analysis.hub_loads.fixed_at(nb)?;
+            part_of(part, (h.cos[k], h.sin[k]), &|d| {
+                (d.fixed[0].0[k], d.fixed[0].1[k])
+            })
+        }
+        Output::HubLoad { .. } => return None,
+        // The signed mean at 0/rev, amplitudes above.
+        Output::RootLoad {
+            component,
+            harmonic,
+        } => {
+            let k = component.index();
+            let at = analysis
+                .hub_loads
+                .rotating
+                .iter()
+                .position(|h| h.n == harmonic)?;
+            let h = &analysis.hub_loads.rotating[at];
+            let part = if harmonic == 0 {
+                HarmonicPart::Cos
+            } else {
+                HarmonicPart::Amplitude
+            };
+            part_of(part, (h.cos[k], h.sin[k]), &|d| {
+                (d.rotating[at].0[k], d.rotating[at].1[k])
+            })
+        }
+        Output::RealPart { .. } | Output::DampingRatio { .. } => return None,
+    })
 }
 
 /// What the direct method needs along each design variable, in the problem's order.
@@ -245,229 +431,40 @@ pub fn analytic_from(
     if variables.is_empty() {
         return Err(SensitivityError::NoDesignVariables);
     }
-    let model = &analysis.model;
-    let solution = &analysis.solution;
-    let m = model.modes_kept();
-    let n_resp = model.mesh.nodes() * m;
-    let n = n_resp + TRIM_VARIABLES;
     let DirectSolves {
         lu,
         tangents,
         partials,
         states,
     } = direct_solves(analysis, variables)?;
-
-    let mut outputs: Vec<(String, Linearised)> = Vec::new();
-    let zero_design = vec![0.0; variables.len()];
-    let trim = solution.trim.to_array();
-    for (k, name) in TRIM_NAMES.iter().enumerate() {
-        let (key, value) = trim_output(name, trim[k]);
-        let scale = if *name == "inflow" {
-            1.0
-        } else {
-            1f64.to_degrees()
-        };
-        let mut d_state = DVector::zeros(n);
-        d_state[n_resp + k] = scale;
-        outputs.push((
-            key,
-            Linearised {
-                value,
-                d_state,
-                d_design: zero_design.clone(),
-            },
-        ));
-    }
-    // Tip response at ψ: Φ_tip p(ψ) + q₀,tip, both Φ and q₀ depending on the design.
-    for &azimuth in azimuths_deg {
-        let psi = azimuth.to_radians();
-        let (e, xi) = model.mesh.locate(psi);
-        let shape = model.mesh.shape(e, xi, 0.0);
-        let (p, _) = model.state_at(&solution.nodal, psi);
-        let tip = model.tip_response(&solution.nodal, psi);
-        for (k, (component, kind)) in TIP_OUTPUTS.into_iter().enumerate() {
-            let dof = model.modal_structure.tip_dof(kind);
-            let mut d_state = DVector::zeros(n);
-            for (a, &node) in shape.nodes.iter().enumerate() {
-                for j in 0..m {
-                    d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
-                }
-            }
-            let d_design = tangents
-                .iter()
-                .map(|t| {
-                    (0..m).map(|j| t.basis[(dof, j)].eps * p[j]).sum::<f64>()
-                        + t.equilibrium[dof].eps
-                })
-                .collect();
-            outputs.push((
-                tip_name(component, azimuth),
-                Linearised {
-                    value: tip[k],
-                    d_state,
-                    d_design,
+    let along = Along::new(analysis, &tangents, &states);
+    let outputs = outputs_of(analysis, azimuths_deg)
+        .into_iter()
+        .map(|output| {
+            let (value, derivative) = evaluate(&output, analysis, Some(&along))
+                .expect("outputs_of lists outputs the analysis has");
+            let gradient = match derivative.expect("derivatives asked for") {
+                Derivative::Total(gradient) => gradient,
+                Derivative::Partial { d_state, d_design } => match method {
+                    Method::Direct | Method::FiniteDifference(_) => (0..variables.len())
+                        .map(|j| d_design[j] + d_state.dot(&states[j]))
+                        .collect(),
+                    Method::Adjoint => {
+                        let adjoint = lu
+                            .solve_transpose(&d_state)
+                            .ok_or(SensitivityError::Singular)?;
+                        (0..variables.len())
+                            .map(|j| d_design[j] - adjoint.dot(&partials[j]))
+                            .collect()
+                    }
                 },
-            ));
-        }
-    }
-    for (slot, &i) in model.modes.kept.iter().enumerate() {
-        let mode = &model.modes.all[i];
-        outputs.push((
-            frequency_name(mode.kind, mode.kind_index),
-            Linearised {
-                value: mode.frequency_per_rev,
-                d_state: DVector::zeros(n),
-                d_design: tangents.iter().map(|t| t.frequencies[slot]).collect(),
-            },
-        ));
-    }
-    let (mean, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
-    let mean_linearisation =
-        model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
-    let design_mean: Vec<[f64; 6]> = tangents
-        .iter()
-        .map(|t| {
-            model.mean_loads_partial(
-                t,
-                &mean_linearisation,
-                &solution.nodal,
-                &solution.trim,
-                &analysis.blade_loads,
-            )
-        })
-        .collect();
-    for (k, c) in COMPONENTS.iter().enumerate() {
-        outputs.push((
-            format!("{c}_mean"),
-            Linearised {
-                value: mean[k],
-                d_state: d_mean.row(k).transpose(),
-                d_design: design_mean.iter().map(|d| d[k]).collect(),
-            },
-        ));
-    }
-
-    // The vibratory hub loads go through the accelerations of the equations of motion,
-    // whose state derivative needs third derivatives of the Lagrangian; they are
-    // differentiated along each design variable's total direction (design tangent and
-    // state derivative together) in one dual evaluation, which needs dz/dD: the direct
-    // solves serve both methods for these outputs.
-    let nb = model.flight.blades;
-    let vibratory_harmonic = analysis
-        .hub_loads
-        .fixed_at(nb)
-        .expect("the N_b/rev harmonic is computed");
-    let (cos, sin) = (vibratory_harmonic.cos, vibratory_harmonic.sin);
-    let linearisation = model.motion_linearisation(
-        &solution.nodal,
-        &solution.trim,
-        &analysis.accelerations,
-        &analysis.blade_loads,
-    );
-    let vibratory_derivatives = model.load_harmonics_kept(
-        &tangents,
-        &states,
-        &solution.nodal,
-        &solution.trim,
-        &analysis.accelerations,
-        &linearisation,
-    );
-    let mut vibratory: Vec<(String, Gradient)> = Vec::new();
-    for (k, c) in COMPONENTS.iter().enumerate() {
-        let amplitude = cos[k].hypot(sin[k]);
-        // Eq. 31: d|F| = (F_c dF_c + F_s dF_s)/|F|.
-        let gradient = vibratory_derivatives
-            .iter()
-            .map(|d| (cos[k] * d.fixed[0].0[k] + sin[k] * d.fixed[0].1[k]) / amplitude)
-            .collect();
-        vibratory.push((
-            format!("{c}_{nb}p"),
-            Gradient {
-                value: amplitude,
-                gradient,
-            },
-        ));
-        // The parts themselves: the objective is their weighted sum of squares, and its
-        // Gauss–Newton Hessian is built from their Jacobian.
-        for (part, value, index) in [("cos", cos[k], 0), ("sin", sin[k], 1)] {
-            let gradient = vibratory_derivatives
-                .iter()
-                .map(|d| {
-                    let (dc, ds) = &d.fixed[0];
-                    if index == 0 { dc[k] } else { ds[k] }
-                })
-                .collect();
-            vibratory.push((format!("{c}_{nb}p_{part}"), Gradient { value, gradient }));
-        }
-    }
-    // One blade's root-load harmonics in the rotating frame: the signed mean at 0/rev,
-    // amplitudes above.
-    for (n, h) in analysis.hub_loads.rotating.iter().enumerate() {
-        let (cos, sin) = (h.cos, h.sin);
-        for (k, c) in COMPONENTS.iter().enumerate() {
-            let (value, gradient) = if n == 0 {
-                (
-                    cos[k],
-                    vibratory_derivatives
-                        .iter()
-                        .map(|d| d.rotating[0].0[k])
-                        .collect(),
-                )
-            } else {
-                let amplitude = cos[k].hypot(sin[k]);
-                (
-                    amplitude,
-                    vibratory_derivatives
-                        .iter()
-                        .map(|d| {
-                            (cos[k] * d.rotating[n].0[k] + sin[k] * d.rotating[n].1[k]) / amplitude
-                        })
-                        .collect(),
-                )
             };
-            vibratory.push((format!("root_{c}_{n}p"), Gradient { value, gradient }));
-        }
-    }
-
-    let mut gradients: Vec<(String, Gradient)> = match method {
-        Method::Direct | Method::FiniteDifference(_) => outputs
-            .into_iter()
-            .map(|(name, o)| {
-                let gradient = (0..variables.len())
-                    .map(|j| o.d_design[j] + o.d_state.dot(&states[j]))
-                    .collect();
-                (
-                    name,
-                    Gradient {
-                        value: o.value,
-                        gradient,
-                    },
-                )
-            })
-            .collect(),
-        Method::Adjoint => outputs
-            .into_iter()
-            .map(|(name, o)| {
-                let adjoint = lu
-                    .solve_transpose(&o.d_state)
-                    .ok_or(SensitivityError::Singular)?;
-                let gradient = (0..variables.len())
-                    .map(|j| o.d_design[j] - adjoint.dot(&partials[j]))
-                    .collect();
-                Ok((
-                    name,
-                    Gradient {
-                        value: o.value,
-                        gradient,
-                    },
-                ))
-            })
-            .collect::<Result<_, SensitivityError>>()?,
-    };
-    gradients.extend(vibratory);
+            Ok((output, Gradient { value, gradient }))
+        })
+        .collect::<Result<_, SensitivityError>>()?;
     Ok(Sensitivities {
         design_variables: variables.iter().map(|v| v.name()).collect(),
-        outputs: gradients.into_iter().collect(),
+        outputs,
         // The caller judges the analysis it gave (the optimiser evaluates a design before
         // it asks for its gradients, and needs no second look at it).
         warnings: Vec::new(),
@@ -503,7 +500,7 @@ pub fn finite_difference_of(
     problem: &Problem,
     relative_step: f64,
     settings: &NewtonSettings,
-    outputs: &dyn Fn(&Analysis) -> BTreeMap<String, f64>,
+    outputs: &dyn Fn(&Analysis) -> BTreeMap<Output, f64>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Sensitivities, SensitivityError> {
     let variables = problem.design_variables();
@@ -518,7 +515,7 @@ pub fn finite_difference_of(
     for (done, v) in variables.iter().enumerate() {
         progress(done, variables.len());
         let h = relative_step * v.scale;
-        let at = |delta: f64| -> Result<BTreeMap<String, f64>, SensitivityError> {
+        let at = |delta: f64| -> Result<BTreeMap<Output, f64>, SensitivityError> {
             let mut p = problem.derived();
             *v.kind.value_mut(&mut p.blade.elements[v.element]) += delta;
             Ok(outputs(&Analysis::run(&p, settings)?))
@@ -533,9 +530,9 @@ pub fn finite_difference_of(
     let outputs = base
         .iter()
         .enumerate()
-        .map(|(i, (name, &value))| {
+        .map(|(i, (&output, &value))| {
             (
-                name.clone(),
+                output,
                 Gradient {
                     value,
                     gradient: columns.iter().map(|c| c[i]).collect(),
@@ -594,11 +591,11 @@ pub fn disagreements(
     a: &Sensitivities,
     b: &Sensitivities,
     scales: &[f64],
-) -> BTreeMap<String, Disagreement> {
+) -> BTreeMap<Output, Disagreement> {
     a.outputs
         .iter()
-        .filter_map(|(name, ga)| {
-            let gb = b.outputs.get(name)?;
+        .filter_map(|(&output, ga)| {
+            let gb = b.outputs.get(&output)?;
             let scaled = |g: &Gradient| -> Vec<f64> {
                 g.gradient.iter().zip(scales).map(|(x, s)| x * s).collect()
             };
@@ -609,7 +606,7 @@ pub fn disagreements(
                 .zip(&sb)
                 .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
             Some((
-                name.clone(),
+                output,
                 Disagreement {
                     worst,
                     largest,
@@ -623,7 +620,7 @@ pub fn disagreements(
 /// The worst disagreement of each output's gradient between two reports, relative to
 /// the largest component of the first, with each component scaled by its variable's
 /// scale ([`disagreements`], [`Disagreement::relative`]).
-pub fn disagreement(a: &Sensitivities, b: &Sensitivities, scales: &[f64]) -> BTreeMap<String, f64> {
+pub fn disagreement(a: &Sensitivities, b: &Sensitivities, scales: &[f64]) -> BTreeMap<Output, f64> {
     disagreements(a, b, scales)
         .into_iter()
         .map(|(name, d)| (name, d.relative()))
@@ -647,8 +644,8 @@ pub enum Verdict {
 /// One output of a [`GradientCheck`].
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckedOutput {
-    /// The output's name.
-    pub output: String,
+    /// The output (its name in JSON).
+    pub output: Output,
     /// How far the two gradients are apart.
     pub worst: f64,
     /// The largest scaled component of the analytic gradient.

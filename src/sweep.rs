@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Analysis;
+use crate::output::Output;
 use crate::plots::{self, LineChart, MarkerShape, Markers, PlotError, Series};
 use crate::problem::{DesignKind, Problem, ProblemError};
 use crate::response::NewtonSettings;
@@ -349,7 +350,7 @@ pub struct CaseResult {
     /// Every output of the analysis by name (as `rotoropt sensitivity` names them:
     /// `fz_4p`, `root_my_3p`, `frequency_lag_2`, …, with the stability's
     /// `damping_ratio_torsion_1`, `real_part_lag_1`, …); empty when the case did not trim.
-    pub outputs: BTreeMap<String, f64>,
+    pub outputs: BTreeMap<Output, f64>,
     /// The largest real part of the Floquet exponents, /rev (positive: unstable).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_real_part: Option<f64>,
@@ -366,7 +367,7 @@ pub struct CaseResult {
 
 impl CaseResult {
     /// The value of an output if the case is a valid (trimmed and stable) result.
-    pub fn valid(&self, output: &str) -> Option<f64> {
+    pub fn valid(&self, output: &Output) -> Option<f64> {
         (self.status == CaseStatus::Ok)
             .then(|| self.outputs.get(output).copied())
             .flatten()
@@ -452,11 +453,11 @@ pub fn run(
         .collect()
 }
 
-/// Output names present in any case, sorted.
-fn output_names(series: &[(&str, &Sweep)]) -> BTreeSet<String> {
+/// Outputs present in any case, in their names' order.
+fn output_names(series: &[(&str, &Sweep)]) -> BTreeSet<Output> {
     series
         .iter()
-        .flat_map(|(_, s)| s.cases.iter().flat_map(|c| c.outputs.keys().cloned()))
+        .flat_map(|(_, s)| s.cases.iter().flat_map(|c| c.outputs.keys().copied()))
         .collect()
 }
 
@@ -499,7 +500,7 @@ pub fn to_csv(series: &[(&str, &Sweep)]) -> String {
 
 /// A text table of the cases: label, status, the given outputs and the largest Floquet
 /// real part.
-pub fn table(sweep: &Sweep, outputs: &[String]) -> String {
+pub fn table(sweep: &Sweep, outputs: &[Output]) -> String {
     let mut out = format!("{:<32} {:<12}", "case", "status");
     for o in outputs {
         out += &format!(" {o:>14}");
@@ -529,17 +530,20 @@ pub fn table(sweep: &Sweep, outputs: &[String]) -> String {
     out
 }
 
-/// Whether `output` is an output name of the sweeps' cases; the error lists those that
-/// are.
-pub fn check_output(series: &[(&str, &Sweep)], output: &str) -> Result<(), String> {
+/// The output named `output` if it is one of the sweeps' cases' (or no case trimmed);
+/// the error lists those that are.
+pub fn check_output(series: &[(&str, &Sweep)], output: &str) -> Result<Output, String> {
     let names = output_names(series);
-    if names.is_empty() || names.contains(output) {
-        Ok(())
-    } else {
-        Err(format!(
+    match output.parse::<Output>() {
+        Ok(o) if names.is_empty() || names.contains(&o) => Ok(o),
+        _ => Err(format!(
             "`{output}` is not an output; one of: {}",
-            names.into_iter().collect::<Vec<_>>().join(", ")
-        ))
+            names
+                .iter()
+                .map(Output::name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
     }
 }
 
@@ -551,7 +555,7 @@ pub fn plot(
     path: &Path,
     title: &str,
     y_label: &str,
-    output: &str,
+    output: &Output,
     series: &[(&str, &Sweep)],
     reference: Option<(&str, f64)>,
 ) -> Result<(), PlotError> {

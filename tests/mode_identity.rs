@@ -6,6 +6,7 @@
 use rotoropt::analysis::Analysis;
 use rotoropt::modes::{self, ModeSet};
 use rotoropt::optimization::RotorProblem;
+use rotoropt::output::Output;
 use rotoropt::plots;
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
@@ -133,7 +134,10 @@ fn assert_torsion_flutter(what: &str, s: &Stability) {
             mode_name(m.kind, m.index)
         );
     }
-    let seen = stability::sensitivity::output_values(s)["damping_ratio_torsion_1"];
+    let seen = stability::sensitivity::output_values(s)[&Output::DampingRatio {
+        kind: DofKind::Torsion,
+        index: 1,
+    }];
     assert!(
         seen < 0.0,
         "{what}: torsion 1 damping seen as {seen}: {s:?}"

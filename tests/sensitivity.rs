@@ -1,9 +1,11 @@
 //! Exact design sensitivities of the trimmed solution against central differences, and
 //! the direct method against the adjoint.
 
+use rotoropt::output::Output;
 use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{self, Method};
+use rotoropt::structure::DofKind;
 
 /// The baseline with non-structural mass and a c.g. offset at midspan (so that every
 /// kind of variable has a non-trivial derivative) and the six kinds at the midspan
@@ -113,7 +115,7 @@ fn assert_central_differences(p: &Problem) {
         };
         let (sa, sf) = (scaled(&a.gradient), scaled(&f.gradient));
         let largest = sa.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
-        let tolerance = if name.starts_with("frequency") {
+        let tolerance = if matches!(name, Output::Frequency { .. }) {
             1e-5
         } else {
             1e-6
@@ -162,7 +164,7 @@ fn all_thirty_baseline_design_variables_match_central_differences() {
     let worst = sensitivity::disagreement(&analytic, &fd, &scales);
     assert_eq!(worst.len(), analytic.outputs.len());
     for (output, w) in worst {
-        let tolerance = if output.starts_with("root_") {
+        let tolerance = if matches!(output, Output::RootLoad { .. }) {
             1e-5
         } else {
             1e-6
@@ -184,17 +186,21 @@ fn tip_response_at_any_azimuth_matches_central_differences() {
         sensitivity::finite_difference_at(&p, 1e-4, &tight(), &mut |_, _| {}, &azimuths).unwrap();
     let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();
     let worst = sensitivity::disagreement(&analytic, &fd, &scales);
-    for azimuth in ["90", "217.5"] {
-        for component in ["flap", "lag", "torsion"] {
-            let name = format!("tip_{component}_{azimuth}deg");
+    let tip = |kind, azimuth_deg| Output::Tip { kind, azimuth_deg };
+    for azimuth in azimuths {
+        for kind in [DofKind::Flap, DofKind::Lag, DofKind::Torsion] {
+            let name = tip(kind, azimuth);
             let w = worst[&name];
             assert!(w <= 1e-6, "{name}: {w:e}");
             // Not the ψ = 0 value under another name.
-            let at_zero = analytic.outputs.get(&format!("tip_{component}_0deg"));
-            assert!(at_zero.is_none());
+            assert!(!analytic.outputs.contains_key(&tip(kind, 0.0)));
         }
     }
+    assert_eq!(
+        [tip(DofKind::Flap, 90.0), tip(DofKind::Torsion, 217.5)].map(|o| o.to_string()),
+        ["tip_flap_90deg", "tip_torsion_217.5deg"]
+    );
     // The response does move around the azimuth.
-    let flap = |a: &str| analytic.outputs[&format!("tip_flap_{a}deg")].value;
-    assert!((flap("90") - flap("217.5")).abs() > 1e-4 * flap("90").abs());
+    let flap = |a: f64| analytic.outputs[&tip(DofKind::Flap, a)].value;
+    assert!((flap(90.0) - flap(217.5)).abs() > 1e-4 * flap(90.0).abs());
 }

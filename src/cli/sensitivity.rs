@@ -218,9 +218,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
         let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();
         let checked = sensitivity::check(&report, reference, &scales, step, check_tolerance);
         emit(&check_table(&checked));
-        let failed: Vec<&str> = checked
+        let failed: Vec<String> = checked
             .with(Verdict::Fails)
-            .map(|o| o.output.as_str())
+            .map(|o| o.output.to_string())
             .collect();
         if !failed.is_empty() {
             return Err(CliError::CheckFailed(format!(

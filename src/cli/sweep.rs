@@ -155,25 +155,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
         write_file(&dir.join("sweep.csv"), &sweep::to_csv(&series))?;
     }
     // The output names are known once a case has run; the data is written by then.
-    for output in plot {
-        sweep::check_output(&series, output)
-            .map_err(|m| CliError::Usage(format!("--plot: {m}")))?;
-    }
+    let plot = plot
+        .iter()
+        .map(|output| {
+            sweep::check_output(&series, output)
+                .map_err(|m| CliError::Usage(format!("--plot: {m}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     if json {
         emit(&serde_json::to_string_pretty(&result).expect("sweeps serialise"));
     } else {
         emit(&format!(
             "{name}: sweep of {}\n{}",
             variation.name(),
-            sweep::table(&result, plot)
+            sweep::table(&result, &plot)
         ));
     }
     if let Some(dir) = out {
-        for output in plot {
+        for output in &plot {
             sweep::plot(
                 &dir.join(format!("{output}.svg")),
                 &format!("{output} against {}", variation.name()),
-                output,
+                &output.name(),
                 output,
                 &series,
                 None,

@@ -16,12 +16,14 @@ use std::collections::BTreeMap;
 
 use crate::analysis::Analysis;
 use crate::modes::Mode;
+use crate::output::{Output, kind_name};
 use crate::problem::{
     DampingConstraint, DesignKind, DesignVariable, Flight, ModeKind, Optimization, Problem,
     StabilityFlight,
 };
 use crate::sensitivity::{Gradient, Sensitivities};
 use crate::sqp::EvaluationError;
+use crate::structure::DofKind;
 
 use super::{autorotational_inertia, blade_mass, nsm_station};
 
@@ -160,24 +162,18 @@ pub fn applies_in(d: &DampingConstraint, flights: &[Flight]) -> Vec<usize> {
 }
 
 fn mode_name(mode: ModeKind, index: usize) -> String {
-    format!("{mode:?} {index}").to_lowercase()
-}
-
-/// Name of the sensitivity output holding a mode's `quantity` (`frequency`,
-/// `damping_ratio`), e.g. `frequency_lag_2`.
-fn mode_output(quantity: &str, mode: ModeKind, index: usize) -> String {
-    format!("{quantity}_{}_{index}", format!("{mode:?}").to_lowercase())
+    format!("{} {index}", kind_name(mode.into()))
 }
 
 /// The kept mode of `analysis` named `kind` `index`.
 fn kept_mode(analysis: &Analysis, kind: ModeKind, index: usize) -> Option<&Mode> {
-    let wanted = format!("{kind:?}").to_lowercase();
+    let kind = DofKind::from(kind);
     let modes = &analysis.model.modes;
     modes
         .kept
         .iter()
         .map(|&i| &modes.all[i])
-        .find(|m| format!("{:?}", m.kind).to_lowercase() == wanted && m.kind_index == index)
+        .find(|m| m.kind == kind && m.kind_index == index)
 }
 
 /// A kept mode's rotating frequency, /rev.
@@ -234,7 +230,7 @@ impl StabilityCase {
 
 /// The damping ratios (`damping_ratio_lag_1`, …) of each stability case a design's
 /// constraints need, with their gradients when the gradients are asked for.
-pub type Damping = BTreeMap<StabilityCase, BTreeMap<String, Gradient>>;
+pub type Damping = BTreeMap<StabilityCase, BTreeMap<Output, Gradient>>;
 
 /// The stability cases the constraints need, each once.
 pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
@@ -281,11 +277,14 @@ impl Constraint {
         else {
             unreachable!("only damping constraints read damping ratios")
         };
-        let name = mode_output("damping_ratio", mode, index);
+        let output = Output::DampingRatio {
+            kind: mode.into(),
+            index,
+        };
         let flight = case.flight;
         damping
             .get(&case)
-            .and_then(|outputs| outputs.get(&name))
+            .and_then(|outputs| outputs.get(&output))
             .ok_or_else(|| {
                 EvaluationError::new(format!(
                     "no exponent of the {flight:?} stability analysis could be labelled {} (fewer exponents than kept modes: the eigenanalysis failed): the design is taken as failed",
@@ -374,13 +373,13 @@ impl Constraint {
         };
         Ok(match *self {
             Constraint::FrequencyMin { mode, index, .. } => sensitivities.outputs
-                [&mode_output("frequency", mode, index)]
+                [&Output::frequency(mode.into(), index)]
                 .gradient
                 .iter()
                 .map(|g| -g)
                 .collect(),
             Constraint::FrequencyMax { mode, index, .. } => sensitivities.outputs
-                [&mode_output("frequency", mode, index)]
+                [&Output::frequency(mode.into(), index)]
                 .gradient
                 .clone(),
             Constraint::DampingMin { .. } => {

@@ -31,6 +31,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Analysis;
+use crate::output::{HarmonicPart, LoadComponent, Output};
 use crate::problem::{DesignVariable, Flight, Optimization, Problem, StabilityFlight};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, Gradient, Method, Sensitivities};
@@ -763,12 +764,17 @@ impl NlpProblem for RotorProblem {
             let analysis = evaluated.as_ref().map(|e| &e.conditions[i]);
             let s = self.sensitivities(&problem, analysis)?;
             let c = &self.conditions[i];
-            for (k, name) in crate::analysis::COMPONENTS.iter().enumerate() {
+            for component in LoadComponent::ALL {
+                let k = component.index();
                 // The objective's term W_c w_k (F_c² + F_s²)/N² as two squared residuals
                 // √(W_c w_k)/N × (F_c, F_s); its gradient is 2Σ r ∇r.
                 let factor = (weight * w[k]).sqrt() / c.normalisers[k];
-                for part in ["cos", "sin"] {
-                    let output = &s.outputs[&format!("{name}_{nb}p_{part}")];
+                for part in [HarmonicPart::Cos, HarmonicPart::Sin] {
+                    let output = &s.outputs[&Output::HubLoad {
+                        component,
+                        harmonic: nb,
+                        part,
+                    }];
                     let r = factor * output.value;
                     let row: Vec<f64> = output.gradient.iter().map(|g| factor * g).collect();
                     for (o, g) in objective.iter_mut().zip(&row) {

@@ -12,6 +12,7 @@ use super::{FLOQUET_STEPS, ReproduceError, bar};
 use crate::analysis::{Analysis, AnalysisReport};
 use crate::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
 use crate::optimization::RotorProblem;
+use crate::output::{LoadComponent, Output};
 use crate::problem::{DesignKind, DesignVariable, InflowModel, Problem};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, Method, Sensitivities, output_values};
@@ -70,11 +71,11 @@ pub struct Midspan {
     /// The central-difference step of each variable.
     pub steps: Vec<f64>,
     /// Output → analytic gradient.
-    pub analytic: BTreeMap<String, Vec<f64>>,
+    pub analytic: BTreeMap<Output, Vec<f64>>,
     /// Output → central-difference gradient.
-    pub central: BTreeMap<String, Vec<f64>>,
+    pub central: BTreeMap<Output, Vec<f64>>,
     /// Output → its value at the baseline.
-    pub values: BTreeMap<String, f64>,
+    pub values: BTreeMap<Output, f64>,
 }
 
 /// Fig. 4: time for the derivatives against the number of design variables.
@@ -101,7 +102,7 @@ pub struct Robustness {
     /// The model variant.
     pub label: String,
     /// Output → (d ln O/d ln EI_flap, d ln O/d ln EI_lag).
-    pub slopes: BTreeMap<String, (f64, f64)>,
+    pub slopes: BTreeMap<Output, (f64, f64)>,
 }
 
 /// The central differences of the trend breakdowns: uniform factors e^(±TREND_STEP) on a
@@ -521,7 +522,7 @@ pub struct PaperLikeTrends {
     pub configuration: String,
     /// Output → (d ln O/d ln EI_flap, d ln O/d ln EI_lag) for uniform factors, from the
     /// exact derivatives, as [`Robustness::slopes`].
-    pub slopes: BTreeMap<String, (f64, f64)>,
+    pub slopes: BTreeMap<Output, (f64, f64)>,
     /// F_z 4P at the design.
     pub fz_4p: f64,
     /// F_z 4P at each of [`TREND_FACTORS`] (the baseline only; empty otherwise).
@@ -585,8 +586,23 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
         .collect()
 }
 
+/// The outputs the paper's figures and statements read (its rotor has four blades, so
+/// N_b/rev is 4P).
+pub const FZ_4P: Output = Output::hub_load(LoadComponent::Fz, 4);
+/// The 4P rolling hub moment.
+pub const MX_4P: Output = Output::hub_load(LoadComponent::Mx, 4);
+/// The 3P flap moment at the root, rotating frame.
+pub const ROOT_MY_3P: Output = Output::root_load(LoadComponent::My, 3);
+/// The second lag frequency.
+pub const LAG_2_FREQUENCY: Output = Output::frequency(DofKind::Lag, 2);
+/// The tip flap response at ψ = 0.
+pub const TIP_FLAP_0DEG: Output = Output::Tip {
+    kind: DofKind::Flap,
+    azimuth_deg: 0.0,
+};
+
 /// The outputs of Figs. 2 and 3.
-pub const MIDSPAN_OUTPUTS: [&str; 2] = ["tip_flap_0deg", "fz_4p"];
+pub const MIDSPAN_OUTPUTS: [Output; 2] = [TIP_FLAP_0DEG, FZ_4P];
 
 fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
     let element = problem.blade.elements.len() / 2;
@@ -610,7 +626,7 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
     let runs: Vec<(usize, f64)> = (0..variables.len())
         .flat_map(|j| [(j, steps[j]), (j, -steps[j])])
         .collect();
-    let values: Vec<BTreeMap<String, f64>> = runs
+    let values: Vec<BTreeMap<Output, f64>> = runs
         .par_iter()
         .map(|&(j, h)| {
             let v = &variables[j];
@@ -631,13 +647,13 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
         values: BTreeMap::new(),
     };
     for name in MIDSPAN_OUTPUTS {
-        let g = &analytic.outputs[name];
-        out.values.insert(name.to_string(), g.value);
-        out.analytic.insert(name.to_string(), g.gradient.clone());
+        let g = &analytic.outputs[&name];
+        out.values.insert(name, g.value);
+        out.analytic.insert(name, g.gradient.clone());
         out.central.insert(
-            name.to_string(),
+            name,
             (0..variables.len())
-                .map(|j| (values[2 * j][name] - values[2 * j + 1][name]) / (2.0 * steps[j]))
+                .map(|j| (values[2 * j][&name] - values[2 * j + 1][&name]) / (2.0 * steps[j]))
                 .collect(),
         );
     }
@@ -668,7 +684,7 @@ fn figs_8_9(problem: &Problem) -> Result<[Sensitivities; 2], ReproduceError> {
 }
 
 /// The outputs whose stiffness trends are checked under modelling variants.
-pub const ROBUSTNESS_OUTPUTS: [&str; 3] = ["fz_4p", "mx_4p", "root_my_3p"];
+pub const ROBUSTNESS_OUTPUTS: [Output; 3] = [FZ_4P, MX_4P, ROOT_MY_3P];
 
 fn robustness(problem: &Problem) -> Result<Vec<Robustness>, ReproduceError> {
     type Change = fn(&mut Problem);
@@ -711,7 +727,7 @@ fn robustness(problem: &Problem) -> Result<Vec<Robustness>, ReproduceError> {
 }
 
 /// Output → (d ln O/d ln EI_flap, d ln O/d ln EI_lag), as [`Robustness::slopes`].
-type Slopes = BTreeMap<String, (f64, f64)>;
+type Slopes = BTreeMap<Output, (f64, f64)>;
 
 /// The uniform-stiffness trends d ln O/d ln EI_flap and d ln O/d ln EI_lag of the
 /// [`ROBUSTNESS_OUTPUTS`] of a design, from the exact derivatives with respect to its EI
@@ -719,7 +735,7 @@ type Slopes = BTreeMap<String, (f64, f64)>;
 fn stiffness_slopes(
     problem: &Problem,
     what: &str,
-) -> Result<(Slopes, BTreeMap<String, f64>), ReproduceError> {
+) -> Result<(Slopes, BTreeMap<Output, f64>), ReproduceError> {
     let variables: Vec<DesignVariable> = problem
         .design_variables()
         .into_iter()
@@ -730,7 +746,7 @@ fn stiffness_slopes(
     let slopes = ROBUSTNESS_OUTPUTS
         .iter()
         .map(|&name| {
-            let g = &s.outputs[name];
+            let g = &s.outputs[&name];
             let slope = |kind: DesignKind| {
                 variables
                     .iter()
@@ -740,17 +756,10 @@ fn stiffness_slopes(
                     .sum::<f64>()
                     / g.value
             };
-            (
-                name.to_string(),
-                (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)),
-            )
+            (name, (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)))
         })
         .collect();
-    let values = s
-        .outputs
-        .iter()
-        .map(|(k, o)| (k.clone(), o.value))
-        .collect();
+    let values = s.outputs.iter().map(|(&k, o)| (k, o.value)).collect();
     Ok((slopes, values))
 }
 
@@ -780,7 +789,7 @@ fn paper_like_trends(problem: &Problem) -> Result<Vec<PaperLikeTrends>, Reproduc
                                 *kind.value_mut(e) *= factor;
                             }
                             let a = Analysis::run(&q, &newton()).map_err(|e| failed(&what, e))?;
-                            Ok((kind, factor, output_values(&a)["fz_4p"]))
+                            Ok((kind, factor, output_values(&a)[&FZ_4P]))
                         })
                         .collect()
                 },
@@ -788,7 +797,7 @@ fn paper_like_trends(problem: &Problem) -> Result<Vec<PaperLikeTrends>, Reproduc
             let (slopes, values) = slopes?;
             Ok(PaperLikeTrends {
                 configuration: configuration.to_string(),
-                fz_4p: values["fz_4p"],
+                fz_4p: values[&FZ_4P],
                 slopes,
                 fz_4p_at: at?,
             })

@@ -5,8 +5,11 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::ReproduceError;
-use super::compute::{MIDSPAN_OUTPUTS, ROBUSTNESS_OUTPUTS, Results};
+use super::compute::{
+    FZ_4P, LAG_2_FREQUENCY, MIDSPAN_OUTPUTS, MX_4P, ROBUSTNESS_OUTPUTS, ROOT_MY_3P, Results,
+};
 use crate::analysis::COMPONENTS;
+use crate::output::Output;
 use crate::plots::{self, BarChart, LineChart, Series};
 use crate::sweep::{self, Sweep};
 
@@ -126,7 +129,7 @@ fn figs_2_3(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
             "Fig. 3: 4P vertical hub shear",
         ),
     ]) {
-        let (a, c) = (&m.analytic[*output], &m.central[*output]);
+        let (a, c) = (&m.analytic[output], &m.central[output]);
         let mut csv = String::from("variable,step,analytic,central_difference,design_range\n");
         for j in 0..m.variables.len() {
             // + 0.0 writes an exactly zero derivative as 0 rather than -0.
@@ -206,7 +209,7 @@ struct SweepFigure<'a> {
     file: &'a str,
     title: &'a str,
     y_label: &'a str,
-    output: &'a str,
+    output: Output,
     reference: Option<(&'a str, f64)>,
 }
 
@@ -232,7 +235,7 @@ fn sweep_set(
             &w.path(f.file),
             f.title,
             f.y_label,
-            f.output,
+            &f.output,
             series,
             f.reference,
         )?;
@@ -241,7 +244,7 @@ fn sweep_set(
 }
 
 fn sweeps(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
-    let base = |o: &str| r.baseline_case.outputs[o];
+    let base = |o: Output| r.baseline_case.outputs[&o];
     let axis = r.problem.blade.elastic_axis_chord;
     let labels: Vec<String> = r.nsm.iter().map(|(at, _)| chord_label(*at, axis)).collect();
     let nsm: Vec<(&str, &Sweep)> = labels
@@ -261,15 +264,15 @@ fn sweeps(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
                 file: "fig5a_vertical_shear.svg",
                 title: &format!("Fig. 5a: 5% blade mass added at one element; {dashed}"),
                 y_label: shear,
-                output: "fz_4p",
-                reference: Some(("baseline", base("fz_4p"))),
+                output: FZ_4P,
+                reference: Some(("baseline", base(FZ_4P))),
             },
             SweepFigure {
                 file: "fig5b_hub_moment.svg",
                 title: &format!("Fig. 5b: 5% blade mass added at one element; {dashed}"),
                 y_label: moment,
-                output: "root_my_3p",
-                reference: Some(("baseline", base("root_my_3p"))),
+                output: ROOT_MY_3P,
+                reference: Some(("baseline", base(ROOT_MY_3P))),
             },
         ],
     )?;
@@ -282,15 +285,15 @@ fn sweeps(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
                 file: "fig6a_vertical_shear.svg",
                 title: &format!("Fig. 6a: uniform c.g. offset; {dashed}"),
                 y_label: shear,
-                output: "fz_4p",
-                reference: Some(("baseline", base("fz_4p"))),
+                output: FZ_4P,
+                reference: Some(("baseline", base(FZ_4P))),
             },
             SweepFigure {
                 file: "fig6b_hub_moment.svg",
                 title: &format!("Fig. 6b: uniform c.g. offset; {dashed}"),
                 y_label: moment,
-                output: "root_my_3p",
-                reference: Some(("baseline", base("root_my_3p"))),
+                output: ROOT_MY_3P,
+                reference: Some(("baseline", base(ROOT_MY_3P))),
             },
         ],
     )?;
@@ -304,22 +307,22 @@ fn sweeps(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
                 file: "fig7a_second_lag.svg",
                 title: "Fig. 7a: second lag frequency; dashed: 4/rev",
                 y_label: "second lag frequency (/rev)",
-                output: "frequency_lag_2",
+                output: LAG_2_FREQUENCY,
                 reference: Some(("4/rev", 4.0)),
             },
             SweepFigure {
                 file: "fig7b_vertical_shear.svg",
                 title: &format!("Fig. 7b: uniform stiffness changes; {dashed}"),
                 y_label: shear,
-                output: "fz_4p",
-                reference: Some(("baseline", base("fz_4p"))),
+                output: FZ_4P,
+                reference: Some(("baseline", base(FZ_4P))),
             },
             SweepFigure {
                 file: "fig7c_hub_moment.svg",
                 title: &format!("Fig. 7c: uniform stiffness changes; {dashed}"),
                 y_label: moment,
-                output: "root_my_3p",
-                reference: Some(("baseline", base("root_my_3p"))),
+                output: ROOT_MY_3P,
+                reference: Some(("baseline", base(ROOT_MY_3P))),
             },
         ],
     )
@@ -337,10 +340,10 @@ fn figs_8_9(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
             v.name(),
             v.scale,
             // + 0.0: an exactly zero derivative as 0, not -0.
-            base.outputs["fz_4p"].gradient[j] + 0.0,
-            mass.outputs["fz_4p"].gradient[j] + 0.0,
-            base.outputs["mx_4p"].gradient[j] + 0.0,
-            mass.outputs["mx_4p"].gradient[j] + 0.0
+            base.outputs[&FZ_4P].gradient[j] + 0.0,
+            mass.outputs[&FZ_4P].gradient[j] + 0.0,
+            base.outputs[&MX_4P].gradient[j] + 0.0,
+            mass.outputs[&MX_4P].gradient[j] + 0.0
         );
     }
     w.text("fig8_9_derivatives.csv", &csv)?;
@@ -351,17 +354,17 @@ fn figs_8_9(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
     for (file, output, title) in [
         (
             "fig8_vertical_shear.svg",
-            "fz_4p",
+            FZ_4P,
             "Fig. 8: derivatives of the 4P vertical hub shear (× design range)",
         ),
         (
             "fig9_rolling_moment.svg",
-            "mx_4p",
+            MX_4P,
             "Fig. 9: derivatives of the 4P rolling hub moment (× design range)",
         ),
     ] {
         let scaled = |s: &crate::sensitivity::Sensitivities| -> Vec<f64> {
-            s.outputs[output]
+            s.outputs[&output]
                 .gradient
                 .iter()
                 .zip(&variables)
@@ -401,7 +404,7 @@ fn tables(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
     for v in &r.robustness {
         csv += &format!("\"{}\"", v.label);
         for o in ROBUSTNESS_OUTPUTS {
-            let (flap, lag) = v.slopes[o];
+            let (flap, lag) = v.slopes[&o];
             csv += &format!(",{flap},{lag}");
         }
         csv += "\n";

@@ -146,7 +146,7 @@ fn robustness_table(r: &Results) -> String {
     for (label, slopes) in rows {
         t += &format!("| {} |", cell(label));
         for o in ROBUSTNESS_OUTPUTS {
-            let (flap, lag) = slopes[o];
+            let (flap, lag) = slopes[&o];
             t += &format!(" {flap:+.3} | {lag:+.3} |");
         }
         t += "\n";

@@ -5,10 +5,11 @@
 use serde::Serialize;
 
 use super::compute::{
-    BELOW_RESONANCE, FIG89_NSM_ELEMENT, PAPER_LIKE, PaperLikeTrends, Results, TREND_STEP,
-    TrendBreakdown,
+    BELOW_RESONANCE, FIG89_NSM_ELEMENT, FZ_4P, LAG_2_FREQUENCY, MX_4P, PAPER_LIKE, PaperLikeTrends,
+    ROOT_MY_3P, Results, TIP_FLAP_0DEG, TREND_STEP, TrendBreakdown,
 };
 use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
+use crate::output::Output;
 use crate::problem::DesignKind;
 use crate::sweep::{CaseResult, CaseStatus, Sweep};
 
@@ -400,20 +401,17 @@ fn figs_2_3(r: &Results, out: &mut Vec<Statement>) {
     let scales = r.midspan_scales();
     for (output, what) in [
         (
-            "tip_flap_0deg",
+            TIP_FLAP_0DEG,
             "Fig. 2: derivatives of the steady flap tip response at ψ = 0",
         ),
-        (
-            "fz_4p",
-            "Fig. 3: derivatives of the 4/rev vertical hub shear",
-        ),
+        (FZ_4P, "Fig. 3: derivatives of the 4/rev vertical hub shear"),
     ] {
-        let a: Vec<f64> = m.analytic[output]
+        let a: Vec<f64> = m.analytic[&output]
             .iter()
             .zip(&scales)
             .map(|(g, s)| g * s)
             .collect();
-        let c: Vec<f64> = m.central[output]
+        let c: Vec<f64> = m.central[&output]
             .iter()
             .zip(&scales)
             .map(|(g, s)| g * s)
@@ -470,8 +468,9 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
     let base = &r.baseline_case.outputs;
     let n = r.problem.blade.elements.len();
     let label = |at: f64| format!("{:.0}% chord", 100.0 * at);
-    let at_element = |sweep: &Sweep, e: usize, o: &str| -> f64 {
-        case_at(sweep, e as f64).map_or(f64::NAN, |c| c.outputs.get(o).copied().unwrap_or(f64::NAN))
+    let at_element = |sweep: &Sweep, e: usize, o: Output| -> f64 {
+        case_at(sweep, e as f64)
+            .map_or(f64::NAN, |c| c.outputs.get(&o).copied().unwrap_or(f64::NAN))
     };
     let unstable: usize = r
         .nsm
@@ -482,20 +481,20 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
     // The best spanwise station for each output, over every chordwise position.
     let mut best_stations = Vec::new();
     let mut texts = Vec::new();
-    for (o, what) in [("fz_4p", "F_z 4P"), ("root_my_3p", "M_yR 3P")] {
+    for (o, what) in [(FZ_4P, "F_z 4P"), (ROOT_MY_3P, "M_yR 3P")] {
         let best = r
             .nsm
             .iter()
             .flat_map(|(at, s)| s.cases.iter().map(move |c| (*at, c)))
             .filter(|(_, c)| c.status == CaseStatus::Ok)
-            .min_by(|a, b| a.1.outputs[o].total_cmp(&b.1.outputs[o]));
+            .min_by(|a, b| a.1.outputs[&o].total_cmp(&b.1.outputs[&o]));
         if let Some((at, c)) = best {
             best_stations.push(c.abscissa);
             texts.push(format!(
                 "{what} lowest with the mass at x = {:.1}R, {} ({})",
                 c.abscissa,
                 label(at),
-                pct(base[o], c.outputs[o])
+                pct(base[&o], c.outputs[&o])
             ));
         }
     }
@@ -531,13 +530,13 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
     });
     if let Some(e) = element_07 {
         for (o, what, paper) in [
-            ("fz_4p", "vertical hub shear", -15.0),
-            ("root_my_3p", "hub moment", -17.0),
+            (FZ_4P, "vertical hub shear", -15.0),
+            (ROOT_MY_3P, "hub moment", -17.0),
         ] {
             let changes: Vec<(f64, f64)> = r
                 .nsm
                 .iter()
-                .map(|(at, s)| (*at, change(base[o], at_element(s, e, o))))
+                .map(|(at, s)| (*at, change(base[&o], at_element(s, e, o))))
                 .collect();
             let closest = changes
                 .iter()
@@ -575,7 +574,7 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
         let fwd = r.nsm.iter().find(|(at, _)| *at < 0.25).map(|(_, s)| s);
         let aft = r.nsm.iter().find(|(at, _)| *at > 0.25).map(|(_, s)| s);
         if let (Some(fwd), Some(aft)) = (fwd, aft) {
-            let c = change(at_element(fwd, e, "fz_4p"), at_element(aft, e, "fz_4p"));
+            let c = change(at_element(fwd, e, FZ_4P), at_element(aft, e, FZ_4P));
             push(
                 out,
                 section,
@@ -598,7 +597,7 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
             );
             let better: Vec<(f64, bool, f64)> = (0..n)
                 .map(|e| {
-                    let (f, a) = (at_element(fwd, e, "fz_4p"), at_element(aft, e, "fz_4p"));
+                    let (f, a) = (at_element(fwd, e, FZ_4P), at_element(aft, e, FZ_4P));
                     (
                         case_at(fwd, e as f64).map_or(f64::NAN, |c| c.abscissa),
                         f < a,
@@ -658,9 +657,9 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
                 false,
             ),
         ] {
-            let c: Vec<f64> = ["fz_4p", "root_my_3p"]
+            let c: Vec<f64> = [FZ_4P, ROOT_MY_3P]
                 .iter()
-                .map(|o| change(base[*o], at_element(s, e, o)))
+                .map(|&o| change(base[&o], at_element(s, e, o)))
                 .collect();
             let matches = c.iter().filter(|&&x| (x > 0.0) == higher).count();
             push(
@@ -738,10 +737,10 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
         if let Some(ls) = last_stable {
             let min = by_position
                 .iter()
-                .min_by(|a, b| a.outputs["fz_4p"].total_cmp(&b.outputs["fz_4p"]))
+                .min_by(|a, b| a.outputs[&FZ_4P].total_cmp(&b.outputs[&FZ_4P]))
                 .expect("cases exist");
-            let fz_jump = aftmost.outputs["fz_4p"] / ls.outputs["fz_4p"];
-            let m_jump = aftmost.outputs["root_my_3p"] / ls.outputs["root_my_3p"];
+            let fz_jump = aftmost.outputs[&FZ_4P] / ls.outputs[&FZ_4P];
+            let m_jump = aftmost.outputs[&ROOT_MY_3P] / ls.outputs[&ROOT_MY_3P];
             push(
                 out,
                 section,
@@ -752,7 +751,7 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
                     "F_z 4P falls to its lowest at {:.1}% chord ({}), then at {:.1}% chord is \
                      {fz_jump:.1}× its value at {:.1}%; M_yR 3P is {m_jump:.1}× there",
                     min.abscissa,
-                    pct(base["fz_4p"], min.outputs["fz_4p"]),
+                    pct(base[&FZ_4P], min.outputs[&FZ_4P]),
                     aftmost.abscissa,
                     ls.abscissa
                 ),
@@ -792,11 +791,11 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
         .filter(|c| c.status == CaseStatus::Ok)
         .collect();
     if let (Some(front), Some(aft)) = (stable.first(), at(30.0)) {
-        let f0 = base["fz_4p"];
+        let f0 = base[&FZ_4P];
         let near_fwd = at(20.0);
         let (df, da) = (
-            change(f0, front.outputs["fz_4p"]),
-            change(f0, aft.outputs["fz_4p"]),
+            change(f0, front.outputs[&FZ_4P]),
+            change(f0, aft.outputs[&FZ_4P]),
         );
         push(
             out,
@@ -809,7 +808,7 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
                 front.abscissa,
                 near_fwd.map_or(String::new(), |c| format!(
                     " ({:+.1}% at 20%)",
-                    change(f0, c.outputs["fz_4p"])
+                    change(f0, c.outputs[&FZ_4P])
                 ))
             ),
             match (df > 0.0, da < 0.0) {
@@ -821,16 +820,16 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
              axis our shear is flat to a fraction of a percent forward"
                 .to_string(),
         );
-        let spread = |o: &str| {
-            let v: Vec<f64> = stable.iter().map(|c| c.outputs[o]).collect();
+        let spread = |o: Output| {
+            let v: Vec<f64> = stable.iter().map(|c| c.outputs[&o]).collect();
             let (lo, hi) = v
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
                     (l.min(*x), h.max(*x))
                 });
-            100.0 * (hi - lo) / base[o]
+            100.0 * (hi - lo) / base[&o]
         };
-        let (sf, sm) = (spread("fz_4p"), spread("root_my_3p"));
+        let (sf, sm) = (spread(FZ_4P), spread(ROOT_MY_3P));
         push(
             out,
             section,
@@ -849,7 +848,7 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
                 "agrees if the moment's span is the smaller".to_string()
             } else {
                 let ahead = stable.iter().filter(|c| c.abscissa <= 25.0);
-                let forward = ahead.clone().map(|c| c.outputs["root_my_3p"]);
+                let forward = ahead.clone().map(|c| c.outputs[&ROOT_MY_3P]);
                 let (lo, hi) = forward.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
                     (l.min(x), h.max(x))
                 });
@@ -859,8 +858,8 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
                      moment spans only {:.0}%, but it climbs {} from the axis to {:.1}% chord, \
                      on the approach to the instability: the rise the paper sees near 35% \
                      begins earlier in ours",
-                    100.0 * (hi - lo) / base["root_my_3p"],
-                    pct(base["root_my_3p"], last.outputs["root_my_3p"]),
+                    100.0 * (hi - lo) / base[&ROOT_MY_3P],
+                    pct(base[&ROOT_MY_3P], last.outputs[&ROOT_MY_3P]),
                     last.abscissa
                 )
             },
@@ -869,11 +868,11 @@ fn fig6(r: &Results, out: &mut Vec<Statement>) {
 }
 
 /// The spread (max − min) of an output over a sweep's stable cases, % of the baseline.
-fn spread(sweep: &Sweep, output: &str, base: f64) -> f64 {
+fn spread(sweep: &Sweep, output: Output, base: f64) -> f64 {
     let (lo, hi) = sweep
         .cases
         .iter()
-        .filter_map(|c| c.valid(output))
+        .filter_map(|c| c.valid(&output))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
             (l.min(x), h.max(x))
         });
@@ -881,12 +880,12 @@ fn spread(sweep: &Sweep, output: &str, base: f64) -> f64 {
 }
 
 /// Whether every modelling variant's trend d ln O/d ln(EI) has the sign of ours.
-fn robust(r: &Results, output: &str, lag: bool) -> (bool, String) {
+fn robust(r: &Results, output: Output, lag: bool) -> (bool, String) {
     let slopes: Vec<f64> = r
         .robustness
         .iter()
         .map(|v| {
-            let (flap, l) = v.slopes[output];
+            let (flap, l) = v.slopes[&output];
             if lag { l } else { flap }
         })
         .collect();
@@ -1091,16 +1090,16 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         sweep(DesignKind::EiLag),
         sweep(DesignKind::Gj),
     );
-    let value = |s: &Sweep, f: f64, o: &str| {
-        case_at(s, f).map_or(f64::NAN, |c| c.outputs.get(o).copied().unwrap_or(f64::NAN))
+    let value = |s: &Sweep, f: f64, o: Output| {
+        case_at(s, f).map_or(f64::NAN, |c| c.outputs.get(&o).copied().unwrap_or(f64::NAN))
     };
     // Where the second lag frequency crosses 4/rev, by linear interpolation.
     let mut lag_cases: Vec<&CaseResult> = lag.cases.iter().collect();
     lag_cases.sort_by(|a, b| a.value.total_cmp(&b.value));
     let crossing = lag_cases.windows(2).find_map(|w| {
         let (a, b) = (
-            w[0].outputs["frequency_lag_2"],
-            w[1].outputs["frequency_lag_2"],
+            w[0].outputs[&LAG_2_FREQUENCY],
+            w[1].outputs[&LAG_2_FREQUENCY],
         );
         ((a - 4.0) * (b - 4.0) <= 0.0 && a != b)
             .then(|| w[0].value + (4.0 - a) / (b - a) * (w[1].value - w[0].value))
@@ -1114,8 +1113,8 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         "4.3 /rev at the baseline",
         format!(
             "{:.3} /rev at the baseline, {:.3} at EI_z × {}; {}",
-            base["frequency_lag_2"],
-            lowest.outputs["frequency_lag_2"],
+            base[&LAG_2_FREQUENCY],
+            lowest.outputs[&LAG_2_FREQUENCY],
             lowest.value,
             crossing.map_or("does not reach 4/rev".to_string(), |f| format!(
                 "4/rev at EI_z × {f:.3}"
@@ -1128,10 +1127,10 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         },
         "agrees if it crosses 4/rev within the sweep".to_string(),
     );
-    let f0 = base["fz_4p"];
+    let f0 = base[&FZ_4P];
     let spreads: Vec<(&str, f64)> = [("EI flap", flap), ("EI lag", lag), ("GJ", gj)]
         .into_iter()
-        .map(|(n, s)| (n, spread(s, "fz_4p", f0)))
+        .map(|(n, s)| (n, spread(s, FZ_4P, f0)))
         .collect();
     let text = |s: &[(&str, f64)]| {
         s.iter()
@@ -1162,9 +1161,9 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         },
         "spans over the stable cases, % of the baseline".to_string(),
     );
-    let (robust_lag, lag_range) = robust(r, "fz_4p", true);
-    let slope_lag = r.robustness[0].slopes["fz_4p"].1;
-    let slight = change(f0, value(lag, 0.95, "fz_4p"));
+    let (robust_lag, lag_range) = robust(r, FZ_4P, true);
+    let slope_lag = r.robustness[0].slopes[&FZ_4P].1;
+    let slight = change(f0, value(lag, 0.95, FZ_4P));
     let slight_text = "A slight reduction of the lag bending stiffness from the baseline value \
                        reduces the vertical hub shear";
     let lag_verdict = trend_verdict(slight < 0.0, robust_lag);
@@ -1196,7 +1195,7 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
     );
     if let Some(t) = paper_like(r, "baseline") {
         let like_slight = paper_like_change(t, DesignKind::EiLag, 0.95);
-        let like_slope = t.slopes["fz_4p"].1;
+        let like_slope = t.slopes[&FZ_4P].1;
         let like = trend_verdict(
             like_slight < 0.0,
             robust_lag && like_slope.signum() == slope_lag.signum(),
@@ -1218,15 +1217,15 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         .cases
         .iter()
         .filter(|c| c.status == CaseStatus::Ok)
-        .max_by(|a, b| a.outputs["fz_4p"].total_cmp(&b.outputs["fz_4p"]))
+        .max_by(|a, b| a.outputs[&FZ_4P].total_cmp(&b.outputs[&FZ_4P]))
         .expect("stable cases exist");
     let trough = lag
         .cases
         .iter()
         .filter(|c| c.status == CaseStatus::Ok)
-        .min_by(|a, b| a.outputs["fz_4p"].total_cmp(&b.outputs["fz_4p"]))
+        .min_by(|a, b| a.outputs[&FZ_4P].total_cmp(&b.outputs[&FZ_4P]))
         .expect("stable cases exist");
-    let below_90 = change(f0, value(lag, 0.85, "fz_4p"));
+    let below_90 = change(f0, value(lag, 0.85, FZ_4P));
     push(
         out,
         section,
@@ -1237,10 +1236,10 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
             "EI_z × 0.85: {below_90:+.0}%; peak at × {} ({}, second lag {:.3} /rev); lowest at \
              × {} ({})",
             peak.value,
-            pct(f0, peak.outputs["fz_4p"]),
-            peak.outputs["frequency_lag_2"],
+            pct(f0, peak.outputs[&FZ_4P]),
+            peak.outputs[&LAG_2_FREQUENCY],
             trough.value,
-            pct(f0, trough.outputs["fz_4p"])
+            pct(f0, trough.outputs[&FZ_4P])
         ),
         if below_90 > 0.0 && peak.value < 0.9 {
             Verdict::Agrees
@@ -1251,10 +1250,10 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
          resonance is where the second lag crosses 4/rev"
             .to_string(),
     );
-    let (robust_flap, flap_range) = robust(r, "fz_4p", false);
+    let (robust_flap, flap_range) = robust(r, FZ_4P, false);
     let (soft, stiff) = (
-        change(f0, value(flap, 0.9, "fz_4p")),
-        change(f0, value(flap, 1.1, "fz_4p")),
+        change(f0, value(flap, 0.9, FZ_4P)),
+        change(f0, value(flap, 1.1, FZ_4P)),
     );
     let flap_text = "The softening of the flap bending stiffness somewhat reduces the vertical \
                      hub shear, whereas the stiffening increases it";
@@ -1268,7 +1267,7 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
     let agrees = soft < 0.0 && stiff > 0.0;
     let partly = (soft < 0.0) != (stiff > 0.0);
     let full_flap = flap_verdict(soft, stiff, robust_flap);
-    let slope_flap = r.robustness[0].slopes["fz_4p"].0;
+    let slope_flap = r.robustness[0].slopes[&FZ_4P].0;
     push(
         out,
         section,
@@ -1296,7 +1295,7 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
             paper_like_change(t, DesignKind::EiFlap, 0.9),
             paper_like_change(t, DesignKind::EiFlap, 1.1),
         );
-        let like_slope = t.slopes["fz_4p"].0;
+        let like_slope = t.slopes[&FZ_4P].0;
         let robust = robust_flap && like_slope.signum() == slope_flap.signum();
         let like = flap_verdict(like_soft, like_stiff, robust);
         push(
@@ -1326,10 +1325,10 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         },
         "agrees if GJ's span is the smallest".to_string(),
     );
-    let m0 = base["root_my_3p"];
+    let m0 = base[&ROOT_MY_3P];
     let m_spreads: Vec<(&str, f64)> = [("EI flap", flap), ("EI lag", lag), ("GJ", gj)]
         .into_iter()
-        .map(|(n, s)| (n, spread(s, "root_my_3p", m0)))
+        .map(|(n, s)| (n, spread(s, ROOT_MY_3P, m0)))
         .collect();
     let m_largest = m_spreads
         .iter()
@@ -1349,8 +1348,8 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         "spans over the stable cases, % of the baseline".to_string(),
     );
     let (soft, stiff) = (
-        change(m0, value(flap, 0.9, "root_my_3p")),
-        change(m0, value(flap, 1.1, "root_my_3p")),
+        change(m0, value(flap, 0.9, ROOT_MY_3P)),
+        change(m0, value(flap, 1.1, ROOT_MY_3P)),
     );
     push(
         out,
@@ -1382,8 +1381,8 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         },
         "agrees if both spans are at most half the flap stiffness's".to_string(),
     );
-    let m_peak = change(m0, peak.outputs["root_my_3p"]);
-    let f_peak = change(f0, peak.outputs["fz_4p"]);
+    let m_peak = change(m0, peak.outputs[&ROOT_MY_3P]);
+    let f_peak = change(f0, peak.outputs[&FZ_4P]);
     push(
         out,
         section,
@@ -1405,9 +1404,9 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
 
 /// The design-variable kinds ranked by their largest |derivative × design range| over
 /// the elements.
-fn ranking(r: &Results, which: usize, output: &str) -> Vec<(DesignKind, f64)> {
+fn ranking(r: &Results, which: usize, output: Output) -> Vec<(DesignKind, f64)> {
     let variables = r.problem.design_variables();
-    let g = &r.derivatives[which].outputs[output].gradient;
+    let g = &r.derivatives[which].outputs[&output].gradient;
     let mut kinds: Vec<(DesignKind, f64)> = Vec::new();
     for (v, d) in variables.iter().zip(g) {
         let size = (d * v.scale).abs();
@@ -1427,13 +1426,13 @@ fn figs_8_9(r: &Results, out: &mut Vec<Statement>) {
     ];
     for (output, paper, wanted) in [
         (
-            "fz_4p",
+            FZ_4P,
             "The 4/rev vertical hub shear is quite sensitive to nonstructural mass, blade c.g. \
              offset, and lag bending stiffness",
             vec![DesignKind::Nsm, DesignKind::CgOffset, DesignKind::EiLag],
         ),
         (
-            "mx_4p",
+            MX_4P,
             "For the 4/rev inplane hub moment (rolling), the largest influence is due to the \
              nonstructural mass and blade c.g. offset",
             vec![DesignKind::Nsm, DesignKind::CgOffset],
@@ -1483,19 +1482,19 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
     let variables = r.problem.design_variables();
     let n = r.problem.blade.elements.len();
     let outboard = [n - 2, n - 1];
-    let derivative = |which: usize, output: &str, kind: DesignKind, element: usize| {
+    let derivative = |which: usize, output: Output, kind: DesignKind, element: usize| {
         variables
             .iter()
             .position(|v| v.kind == kind && v.element == element)
             .map_or(f64::NAN, |j| {
-                r.derivatives[which].outputs[output].gradient[j]
+                r.derivatives[which].outputs[&output].gradient[j]
             })
     };
-    let (robust_lag, lag_range) = robust(r, "fz_4p", true);
+    let (robust_lag, lag_range) = robust(r, FZ_4P, true);
     for (which, configuration) in ["baseline", "with the added mass"].iter().enumerate() {
         for (output, load, kind, wanted_sign, paper, kind_text) in [
             (
-                "fz_4p",
+                FZ_4P,
                 "vertical shear",
                 DesignKind::Nsm,
                 -1.0,
@@ -1503,7 +1502,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
                 "d F_z/d m_ns",
             ),
             (
-                "fz_4p",
+                FZ_4P,
                 "vertical shear",
                 DesignKind::CgOffset,
                 1.0,
@@ -1512,7 +1511,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
                 "d F_z/d e_g (e_g positive forward)",
             ),
             (
-                "mx_4p",
+                MX_4P,
                 "rolling moment",
                 DesignKind::Nsm,
                 -1.0,
@@ -1520,7 +1519,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
                 "d M_x/d m_ns",
             ),
             (
-                "mx_4p",
+                MX_4P,
                 "rolling moment",
                 DesignKind::CgOffset,
                 -1.0,
@@ -1556,11 +1555,10 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
         }
         let lag: f64 = (0..n)
             .map(|e| {
-                derivative(which, "fz_4p", DesignKind::EiLag, e)
-                    * r.problem.blade.elements[e].ei_lag
+                derivative(which, FZ_4P, DesignKind::EiLag, e) * r.problem.blade.elements[e].ei_lag
             })
             .sum::<f64>()
-            / r.derivatives[which].outputs["fz_4p"].value;
+            / r.derivatives[which].outputs[&FZ_4P].value;
         let statement = format!(
             "Softening of lag bending stiffness reduces the 4/rev vertical shear considerably \
              ({configuration})"
@@ -1584,7 +1582,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             ),
         );
         if let Some(t) = paper_like(r, configuration) {
-            let like_lag = t.slopes["fz_4p"].1;
+            let like_lag = t.slopes[&FZ_4P].1;
             let like = trend_verdict(
                 like_lag > 0.0,
                 robust_lag && like_lag.signum() == lag.signum(),

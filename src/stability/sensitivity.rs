@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Exponent, Samples, eigen, exponents, propagate, step_length};
 use crate::analysis::Analysis;
+use crate::output::Output;
 use crate::problem::{DesignVariable, Problem};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, DirectSolves, Gradient, SensitivityError};
@@ -243,16 +244,11 @@ pub fn damping_sensitivities_from(
     stability_sensitivities(analysis, &solves, &names, steps, false)
 }
 
-/// The name of a mode's output, e.g. `damping_ratio_lag_1`.
-pub fn output_name(quantity: &str, kind: DofKind, index: usize) -> String {
-    format!("{quantity}_{}_{index}", format!("{kind:?}").to_lowercase())
-}
-
 impl StabilitySensitivities {
     /// The real parts and damping ratios as named outputs (`real_part_lag_1`,
     /// `damping_ratio_lag_1`, …): each label's from the exponent a damping constraint on
     /// it sees ([`super::governing`]: for a locked or coalesced mode, the least damped).
-    pub fn outputs(&self) -> BTreeMap<String, Gradient> {
+    pub fn outputs(&self) -> BTreeMap<Output, Gradient> {
         let governing = super::governing(
             &self.modes,
             |m| (m.kind, m.index),
@@ -262,9 +258,9 @@ impl StabilitySensitivities {
         let mut out = BTreeMap::new();
         for (&(kind, index), &k) in &governing {
             let m = &self.modes[k];
-            out.insert(output_name("real_part", kind, index), m.real_part.clone());
+            out.insert(Output::RealPart { kind, index }, m.real_part.clone());
             out.insert(
-                output_name("damping_ratio", kind, index),
+                Output::DampingRatio { kind, index },
                 m.damping_ratio.clone(),
             );
         }
@@ -273,7 +269,7 @@ impl StabilitySensitivities {
 }
 
 /// The same outputs' values from a stability report (for central differences).
-pub fn output_values(stability: &super::Stability) -> BTreeMap<String, f64> {
+pub fn output_values(stability: &super::Stability) -> BTreeMap<Output, f64> {
     let governing = super::governing(
         &stability.modes,
         |m| (m.kind, m.index),
@@ -283,8 +279,8 @@ pub fn output_values(stability: &super::Stability) -> BTreeMap<String, f64> {
     let mut out = BTreeMap::new();
     for (&(kind, index), &k) in &governing {
         let m = &stability.modes[k];
-        out.insert(output_name("real_part", kind, index), m.real_part);
-        out.insert(output_name("damping_ratio", kind, index), m.damping_ratio);
+        out.insert(Output::RealPart { kind, index }, m.real_part);
+        out.insert(Output::DampingRatio { kind, index }, m.damping_ratio);
     }
     out
 }
