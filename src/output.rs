@@ -262,8 +262,8 @@ impl Output {
         }
     }
 
-    /// Reads a name, perhaps not in the canonical spelling (`[`FromStr`] insists on
-    /// it).
+    /// Reads a name, perhaps not in its canonical spelling (which [`FromStr`] insists
+    /// on).
     fn read(s: &str) -> Option<Output> {
         let component = |c: &str| LoadComponent::ALL.into_iter().find(|k| k.name() == c);
         let harmonic = |n: &str| n.strip_suffix('p')?.parse::<usize>().ok();

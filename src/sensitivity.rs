@@ -15,7 +15,7 @@
 //! and their cosine and sine parts (`fz_4p_cos`, `fz_4p_sin`, …: the optimiser's
 //! Gauss–Newton Hessian needs their Jacobian), and one blade's rotating-frame root-load
 //! harmonics (signed mean, then amplitudes at 1 to 6/rev). Each output's value and its
-//! derivative are written once, side by side, in [`evaluate`]: the finite differences
+//! derivative are written once, side by side, in `evaluate`: the finite differences
 //! and the exact derivatives read the same values.
 
 use std::collections::BTreeMap;

@@ -9,7 +9,7 @@ use super::compute::{
     FZ_4P, LAG_2_FREQUENCY, MIDSPAN_OUTPUTS, MX_4P, ROBUSTNESS_OUTPUTS, ROOT_MY_3P, Results,
 };
 use crate::analysis::COMPONENTS;
-use crate::output::Output;
+use crate::output::{LoadComponent, Output};
 use crate::plots::{self, BarChart, LineChart, Series};
 use crate::sweep::{self, Sweep};
 
@@ -417,9 +417,11 @@ fn tables(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
 fn optimisation(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
     let o = &r.optimisation;
     let mut csv = String::from("load,baseline,optimum,change_percent\n");
-    for (k, c) in COMPONENTS.iter().enumerate() {
+    for c in LoadComponent::ALL {
+        let k = c.index();
         csv += &format!(
-            "{c}_4p,{},{},{}\n",
+            "{},{},{},{}\n",
+            Output::hub_load(c, 4),
             o.start[k],
             o.end[k],
             100.0 * (o.end[k] / o.start[k] - 1.0)
