@@ -299,7 +299,13 @@ fn design(
     })?;
     let report = analysis.report();
     let mut damping = BTreeMap::new();
-    for m in crate::stability::stability(&analysis, FLOQUET_STEPS, false).modes {
+    for m in crate::stability::stability(
+        &analysis,
+        FLOQUET_STEPS,
+        crate::stability::InHover::Eigenanalysis,
+    )
+    .modes
+    {
         if m.kind != DofKind::Axial {
             damping
                 .entry(format!("{:?} {}", m.kind, m.index).to_lowercase())

@@ -411,7 +411,11 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
     result.iterations = Some(analysis.solution.history.len() - 1);
     result.outputs = output_values(&analysis);
     result.warnings = crate::analysis::validity(&analysis);
-    let s = stability::stability(&analysis, settings.floquet_steps, false);
+    let s = stability::stability(
+        &analysis,
+        settings.floquet_steps,
+        stability::InHover::Eigenanalysis,
+    );
     // The damping of each mode is an output like the others, so that `--plot
     // damping_ratio_torsion_1` draws damping against the parameter.
     result

@@ -33,7 +33,7 @@ use std::f64::consts::PI;
 use rotoropt::analysis::Analysis;
 use rotoropt::problem::{Hinge, HubType, ModeCounts, Problem};
 use rotoropt::response::NewtonSettings;
-use rotoropt::stability::{self, ModeStability, Stability};
+use rotoropt::stability::{self, InHover, ModeStability, Stability};
 use rotoropt::structure::DofKind;
 
 const CHORD: f64 = 0.001;
@@ -82,9 +82,9 @@ fn free_flap_hinge() -> Hinge {
     }
 }
 
-fn stability_of(p: &Problem, steps: usize, force_floquet: bool) -> Stability {
+fn stability_of(p: &Problem, steps: usize, in_hover: InHover) -> Stability {
     let a = Analysis::run(p, &NewtonSettings::default()).unwrap();
-    stability::stability(&a, steps, force_floquet)
+    stability::stability(&a, steps, in_hover)
 }
 
 fn only(s: &Stability, kind: DofKind) -> &ModeStability {
@@ -111,7 +111,7 @@ fn gamma_and_epsilon(p: &Problem) -> (f64, f64) {
 fn rigid_flapping_blade_in_hover_has_the_closed_form_exponents() {
     let p = rigid_articulated(free_flap_hinge(), flap_only(), 0.0, 0.0);
     let (gamma, eps) = gamma_and_epsilon(&p);
-    let s = stability_of(&p, 360, false);
+    let s = stability_of(&p, 360, InHover::Eigenanalysis);
     assert_eq!(s.method, "hover eigenanalysis");
     let flap = only(&s, DofKind::Flap);
     let (sigma, omega) = (flap.real_part, flap.frequency_per_rev);
@@ -134,7 +134,7 @@ fn rigid_flapping_blade_in_hover_has_the_closed_form_exponents() {
     assert!((sigma / sigma_c - 1.0).abs() < 2e-5, "{sigma} vs {sigma_c}");
     assert!((omega / omega_c - 1.0).abs() < 2e-5, "{omega} vs {omega_c}");
     // The Floquet route over a revolution of constant coefficients gives the same.
-    let f = stability_of(&p, 360, true);
+    let f = stability_of(&p, 360, InHover::Floquet);
     let ff = only(&f, DofKind::Flap);
     assert!((ff.real_part - sigma).abs() < 1e-7, "{ff:?} vs {flap:?}");
 }
@@ -152,7 +152,7 @@ fn rigid_flapping_blade_floquet_multipliers_multiply_to_the_closed_form() {
     for mu in [0.1, 0.2, 0.3, 0.4] {
         let p = rigid_articulated(free_flap_hinge(), flap_only(), 0.0, mu);
         let (gamma, eps) = gamma_and_epsilon(&p);
-        let s = stability_of(&p, 360, false);
+        let s = stability_of(&p, 360, InHover::Eigenanalysis);
         assert_eq!(s.method, "Floquet");
         // One conjugate pair (reported once) or two real multipliers.
         let exponent_sum: f64 = s
@@ -203,7 +203,7 @@ fn rigid_flap_lag_in_hover_has_the_profile_drag_lag_damping() {
         0.01,
         0.0,
     );
-    let s = stability_of(&p, 360, false);
+    let s = stability_of(&p, 360, InHover::Eigenanalysis);
     let lag = only(&s, DofKind::Lag);
     let a = p.airfoil.lift_slope;
     let closed = -p.rotor.lock_number * p.airfoil.drag / (8.0 * a);

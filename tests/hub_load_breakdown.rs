@@ -16,10 +16,7 @@ fn baseline() -> Analysis {
         "problems/lim-chopra-baseline.json",
     )
     .unwrap();
-    let settings = NewtonSettings {
-        max_iterations: 40,
-        tolerance: 1e-12,
-    };
+    let settings = NewtonSettings::for_derivatives();
     Analysis::run(&p, &settings).unwrap()
 }
 

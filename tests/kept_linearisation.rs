@@ -52,10 +52,7 @@ fn kept_linearisations_equal_the_dual_passes_without_bending_rotary_inertia() {
 fn assert_kept_equal_dual(p: &Problem) {
     let variables = p.design_variables();
     assert_eq!(variables.len(), 30);
-    let settings = NewtonSettings {
-        max_iterations: 40,
-        tolerance: 1e-12,
-    };
+    let settings = NewtonSettings::for_derivatives();
     let a = Analysis::run(p, &settings).unwrap();
     let (model, s) = (&a.model, &a.solution);
     let solves = sensitivity::direct_solves(&a, &variables).unwrap();

@@ -10,7 +10,7 @@ use rotoropt::plots;
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
 use rotoropt::sqp::NlpProblem;
-use rotoropt::stability::{self, Stability, mode_name};
+use rotoropt::stability::{self, InHover, Stability, mode_name};
 use rotoropt::structure::{BladeStructure, DofKind};
 
 /// Floquet steps a revolution: above the 168 the baseline's kept modes need.
@@ -53,7 +53,7 @@ fn cg_at(chord_fraction: f64, mu: f64) -> Problem {
 /// The trimmed analysis and its stability report.
 fn stability_of(p: &Problem) -> (Analysis, Stability) {
     let a = Analysis::run(p, &NewtonSettings::default()).unwrap();
-    let s = stability::stability(&a, STEPS, false);
+    let s = stability::stability(&a, STEPS, InHover::Eigenanalysis);
     (a, s)
 }
 

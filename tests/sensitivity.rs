@@ -147,10 +147,7 @@ fn all_thirty_baseline_design_variables_match_central_differences() {
         "problems/lim-chopra-baseline.json",
     )
     .unwrap();
-    let settings = NewtonSettings {
-        max_iterations: 40,
-        tolerance: 1e-12,
-    };
+    let settings = NewtonSettings::for_derivatives();
     let analytic = sensitivity::analytic(&p, Method::Direct, &settings).unwrap();
     let fd = sensitivity::finite_difference(&p, 1e-4, &settings, &mut |_, _| {}).unwrap();
     let scales: Vec<f64> = p.design_variables().iter().map(|v| v.scale).collect();

@@ -3,7 +3,7 @@
 use rotoropt::analysis::Analysis;
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
-use rotoropt::stability::{self, Stability};
+use rotoropt::stability::{self, InHover, Stability};
 use rotoropt::structure::DofKind;
 
 fn baseline() -> Problem {
@@ -33,8 +33,8 @@ fn hover_floquet_agrees_with_the_eigenanalysis() {
     let mut p = baseline();
     p.flight.advance_ratio = 0.0;
     let a = analyse(&p);
-    let eigen = stability::stability(&a, 360, false);
-    let floquet = stability::stability(&a, 360, true);
+    let eigen = stability::stability(&a, 360, InHover::Eigenanalysis);
+    let floquet = stability::stability(&a, 360, InHover::Floquet);
     assert_eq!(eigen.method, "hover eigenanalysis");
     assert_eq!(floquet.method, "Floquet");
     for (kind, index) in [
@@ -69,7 +69,7 @@ fn an_aft_centre_of_gravity_destabilises_torsion() {
             e.cg_offset = offset;
         }
         p.validate("c.g. sweep").unwrap();
-        stability::stability(&analyse(&p), 180, false)
+        stability::stability(&analyse(&p), 180, InHover::Eigenanalysis)
     };
     let base = damping_at(0.25);
     assert!(base.stable, "{base:?}");

@@ -5,7 +5,7 @@ use rotoropt::analysis::Analysis;
 use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity;
-use rotoropt::stability::{self, Stability, sensitivity::stability_sensitivities};
+use rotoropt::stability::{self, InHover, Stability, sensitivity::stability_sensitivities};
 use rotoropt::structure::DofKind;
 
 fn tight() -> NewtonSettings {
@@ -45,7 +45,11 @@ fn problem(advance_ratio: f64) -> Problem {
 }
 
 fn stability_of(p: &Problem, steps: usize) -> Stability {
-    stability::stability(&Analysis::run(p, &tight()).unwrap(), steps, false)
+    stability::stability(
+        &Analysis::run(p, &tight()).unwrap(),
+        steps,
+        InHover::Eigenanalysis,
+    )
 }
 
 /// The exponent of `perturbed` nearest to the base one: the same mode, tracked by its
@@ -71,10 +75,11 @@ fn check(advance_ratio: f64, steps: usize, variables: usize) {
     let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
     let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
     let started = std::time::Instant::now();
-    let base = stability::stability(&analysis, steps, false);
+    let base = stability::stability(&analysis, steps, InHover::Eigenanalysis);
     let t_stability = started.elapsed();
     let started = std::time::Instant::now();
-    let exact = stability_sensitivities(&analysis, &solves, &names, steps, false).unwrap();
+    let exact =
+        stability_sensitivities(&analysis, &solves, &names, steps, InHover::Eigenanalysis).unwrap();
     let t_derivatives = started.elapsed();
     eprintln!(
         "μ = {advance_ratio}: stability {:.3} s, derivatives of {} variables {:.3} s",

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
 use rotoropt::response::{NewtonSettings, format_history};
+use rotoropt::stability::InHover;
 
 use super::{
     CliError, check_resolved_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
@@ -87,8 +88,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let mut report = analysis.report();
     warn(&name, &report.warnings);
-    report.stability =
-        stability_steps.map(|steps| rotoropt::stability::stability(&analysis, steps, false));
+    report.stability = stability_steps
+        .map(|steps| rotoropt::stability::stability(&analysis, steps, InHover::Eigenanalysis));
     let breakdown = rotoropt::hub_load_breakdown::hub_load_breakdown(&analysis);
     report.hub_load_breakdown = Some(breakdown.clone());
     if verbose {

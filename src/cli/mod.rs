@@ -118,7 +118,7 @@ pub fn check_resolved_steps(
     option: &str,
     steps: usize,
 ) -> Result<(), CliError> {
-    rotoropt::stability::check_steps(model, steps, false)
+    rotoropt::stability::check_steps(model, steps, rotoropt::stability::InHover::Eigenanalysis)
         .map_err(|message| CliError::Usage(format!("{name}: {option} {steps}: {message}")))
 }
 

@@ -9,6 +9,7 @@ use rotoropt::limits;
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{GradientCheck, Verdict};
+use rotoropt::stability::InHover;
 
 use super::{
     CliError, check_floquet_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
@@ -126,7 +127,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
         let mut values = sensitivity::output_values_at(analysis, azimuths);
         if let Some(steps) = stability_steps {
             values.extend(damping::output_values(&rotoropt::stability::stability(
-                analysis, steps, false,
+                analysis,
+                steps,
+                InHover::Eigenanalysis,
             )));
         }
         values
@@ -135,10 +138,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         file: name.clone(),
         source,
     };
-    let settings = NewtonSettings {
-        tolerance: 1e-12,
-        ..NewtonSettings::default()
-    };
+    let settings = NewtonSettings::for_derivatives();
     let variables = problem.design_variables();
     let fd = |problem: &Problem| {
         let bar = indicatif::ProgressBar::new(variables.len() as u64);

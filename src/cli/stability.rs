@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
 use rotoropt::response::NewtonSettings;
+use rotoropt::stability::InHover;
 
 use super::{
     CliError, check_resolved_steps, check_steps, emit, forward_flight_problem, warn, within_limits,
@@ -43,7 +44,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     })?;
     check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
     warn(&name, &rotoropt::analysis::validity(&analysis));
-    let report = rotoropt::stability::stability(&analysis, steps, false);
+    let report = rotoropt::stability::stability(&analysis, steps, InHover::Eigenanalysis);
     if json {
         emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
         return Ok(());

@@ -317,10 +317,7 @@ impl RotorProblem {
                 "the problem has no design variables".to_string(),
             ));
         }
-        let newton = NewtonSettings {
-            tolerance: 1e-12,
-            ..NewtonSettings::default()
-        };
+        let newton = NewtonSettings::for_derivatives();
         let start_x: Vec<f64> = variables
             .iter()
             .map(|v| v.kind.value(&problem.blade.elements[v.element]))
@@ -342,14 +339,17 @@ impl RotorProblem {
             for (i, d) in optimization.damping.iter().enumerate() {
                 let floquet = d.flight == StabilityFlight::ForwardFlight;
                 if floquet && applies_in(d, &flights).contains(&conditions.len()) {
-                    stability::check_steps(&analysis.model, d.floquet_steps, false).map_err(
-                        |message| {
-                            SetupError::Input(format!(
-                                "optimization.damping[{i}].floquet_steps = {}: {message}",
-                                d.floquet_steps
-                            ))
-                        },
-                    )?;
+                    stability::check_steps(
+                        &analysis.model,
+                        d.floquet_steps,
+                        stability::InHover::Eigenanalysis,
+                    )
+                    .map_err(|message| {
+                        SetupError::Input(format!(
+                            "optimization.damping[{i}].floquet_steps = {}: {message}",
+                            d.floquet_steps
+                        ))
+                    })?;
                 }
             }
             newton_iterations += analysis.solution.history.len() - 1;
@@ -645,7 +645,9 @@ impl RotorProblem {
                         self.analyses += 2 * self.variables.len() + 1;
                         let values = |a: &Analysis| {
                             stability::sensitivity::output_values(&stability::stability(
-                                a, steps, false,
+                                a,
+                                steps,
+                                stability::InHover::Eigenanalysis,
                             ))
                         };
                         sensitivity::finite_difference_of(
@@ -668,18 +670,22 @@ impl RotorProblem {
                         kept.entry(case).insert_entry(computed).into_mut()
                     }
                 };
-                stability::sensitivity::output_values(&stability::stability(own, steps, false))
-                    .into_iter()
-                    .map(|(k, value)| {
-                        (
-                            k,
-                            Gradient {
-                                value,
-                                gradient: Vec::new(),
-                            },
-                        )
-                    })
-                    .collect()
+                stability::sensitivity::output_values(&stability::stability(
+                    own,
+                    steps,
+                    stability::InHover::Eigenanalysis,
+                ))
+                .into_iter()
+                .map(|(k, value)| {
+                    (
+                        k,
+                        Gradient {
+                            value,
+                            gradient: Vec::new(),
+                        },
+                    )
+                })
+                .collect()
             };
             damping.insert(case, outputs);
         }

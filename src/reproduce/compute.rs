@@ -210,13 +210,9 @@ fn failed(what: &str, e: impl std::fmt::Display) -> ReproduceError {
     }
 }
 
-/// The Newton settings of the study: as `rotoropt sensitivity`, tight enough that central
-/// differences see derivatives rather than convergence noise.
+/// The Newton settings of the study: as `rotoropt sensitivity`'s.
 fn newton() -> NewtonSettings {
-    NewtonSettings {
-        tolerance: 1e-12,
-        ..NewtonSettings::default()
-    }
+    NewtonSettings::for_derivatives()
 }
 
 /// `problem` with exactly `variables` as its design variables.
@@ -903,7 +899,11 @@ fn optimise(problem: &Problem, bar: &ProgressBar) -> Result<Optimisation, Reprod
         kkt: state.kkt(),
         start,
         end,
-        stability: stability::stability(&end_analysis, FLOQUET_STEPS, false),
+        stability: stability::stability(
+            &end_analysis,
+            FLOQUET_STEPS,
+            stability::InHover::Eigenanalysis,
+        ),
         optimum,
         history,
     })

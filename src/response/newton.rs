@@ -28,6 +28,21 @@ impl Default for NewtonSettings {
     }
 }
 
+impl NewtonSettings {
+    /// The settings of a trim that is to be differentiated: the residuals converged to
+    /// 1e-12 instead of the default 1e-10, so that central differences of the trim
+    /// (steps of 1e-4 of a variable's scale) see the derivative rather than the
+    /// convergence noise, and the exact derivatives, taken at the converged point, are
+    /// compared at a point that is converged. Used by the optimiser, `rotoropt
+    /// sensitivity` and the paper's derivative studies.
+    pub fn for_derivatives() -> Self {
+        NewtonSettings {
+            tolerance: 1e-12,
+            ..NewtonSettings::default()
+        }
+    }
+}
+
 /// One Newton iteration, for the residual history.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct NewtonStep {

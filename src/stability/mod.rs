@@ -26,6 +26,27 @@ use crate::structure::DofKind;
 /// Runge–Kutta steps a revolution for the transition matrix.
 pub const FLOQUET_STEPS: usize = 720;
 
+/// Which theory gives the stability at zero advance ratio, where the equations have
+/// constant coefficients and both apply (forward flight is always Floquet theory).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InHover {
+    /// One eigenanalysis of the constant-coefficient state matrix A: exact, and needs
+    /// no Runge–Kutta steps; what every command uses.
+    #[default]
+    Eigenanalysis,
+    /// Floquet theory all the same, the transition matrix over the revolution's steps:
+    /// the check that the two agree.
+    Floquet,
+}
+
+impl InHover {
+    /// Whether the flight of `model` is analysed by its constant-coefficient
+    /// eigenanalysis (hover, unless Floquet theory is asked for).
+    pub fn eigenanalysis(self, model: &ForwardFlight) -> bool {
+        model.flight.advance_ratio == 0.0 && self == InHover::Eigenanalysis
+    }
+}
+
 /// The linearised equations sampled where the method needs them: at ψ = 0 in hover, at
 /// every half Runge–Kutta step of the revolution (ψ = jh/2, j = 0…2N) in forward flight.
 pub(crate) struct Samples {
@@ -35,10 +56,10 @@ pub(crate) struct Samples {
 }
 
 impl Samples {
-    pub fn new(analysis: &Analysis, steps: usize, force_floquet: bool) -> Self {
+    pub fn new(analysis: &Analysis, steps: usize, in_hover: InHover) -> Self {
         let model = &analysis.model;
         let s = &analysis.solution;
-        let hover = model.flight.advance_ratio == 0.0 && !force_floquet;
+        let hover = in_hover.eigenanalysis(model);
         let azimuths: Vec<f64> = if hover {
             vec![0.0]
         } else {
@@ -90,8 +111,8 @@ pub fn minimum_steps(model: &ForwardFlight) -> usize {
 
 /// Refuses a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
 /// kept modes (hover, an eigenanalysis, needs no steps).
-pub fn check_steps(model: &ForwardFlight, steps: usize, force_floquet: bool) -> Result<(), String> {
-    if model.flight.advance_ratio == 0.0 && !force_floquet {
+pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Result<(), String> {
+    if in_hover.eigenanalysis(model) {
         return Ok(());
     }
     let needed = minimum_steps(model);
@@ -385,10 +406,10 @@ fn coalesced_pairs(
     partner
 }
 
-/// Stability of a trimmed analysis; Floquet unless the advance ratio is zero (or
-/// `force_floquet`).
-pub fn stability(analysis: &Analysis, steps: usize, force_floquet: bool) -> Stability {
-    let samples = Samples::new(analysis, steps, force_floquet);
+/// Stability of a trimmed analysis; Floquet theory unless the advance ratio is zero
+/// (there as `in_hover` says).
+pub fn stability(analysis: &Analysis, steps: usize, in_hover: InHover) -> Stability {
+    let samples = Samples::new(analysis, steps, in_hover);
     let modes = match eigen(&samples.matrix()) {
         Some((values, vectors)) => exponents(&analysis.model, &values, &vectors, samples.hover)
             .into_iter()

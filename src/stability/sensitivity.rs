@@ -20,7 +20,7 @@ use faer::{Mat, c64};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use super::{Exponent, Samples, eigen, exponents, propagate, step_length};
+use super::{Exponent, InHover, Samples, eigen, exponents, propagate, step_length};
 use crate::analysis::Analysis;
 use crate::problem::{DesignVariable, Problem};
 use crate::response::NewtonSettings;
@@ -87,17 +87,17 @@ pub enum StabilitySensitivityError {
 
 /// Damping derivatives of a trimmed analysis along the design variables whose direct
 /// solves are given (`names` labels them), with `steps` Runge–Kutta steps a revolution;
-/// hover eigenanalysis at zero advance ratio unless `force_floquet`.
+/// at zero advance ratio as `in_hover` says.
 pub fn stability_sensitivities(
     analysis: &Analysis,
     solves: &DirectSolves,
     names: &[String],
     steps: usize,
-    force_floquet: bool,
+    in_hover: InHover,
 ) -> Result<StabilitySensitivities, StabilitySensitivityError> {
     let model = &analysis.model;
     let solution = &analysis.solution;
-    let samples = Samples::new(analysis, steps, force_floquet);
+    let samples = Samples::new(analysis, steps, in_hover);
     let what = if samples.hover { "state" } else { "transition" };
     let matrix = samples.matrix();
     let (values, right) = eigen(&matrix).ok_or(StabilitySensitivityError::Eigen(what))?;
@@ -240,7 +240,7 @@ pub fn damping_sensitivities_from(
     }
     let solves = sensitivity::direct_solves(analysis, variables)?;
     let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
-    stability_sensitivities(analysis, &solves, &names, steps, false)
+    stability_sensitivities(analysis, &solves, &names, steps, InHover::Eigenanalysis)
 }
 
 /// The name of a mode's output, e.g. `damping_ratio_lag_1`.

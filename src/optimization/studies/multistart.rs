@@ -413,7 +413,8 @@ fn measure(design: &Problem, baseline: &Problem, label: &str) -> Result<Measures
     hover.flight.advance_ratio = 0.0;
     let hover = Analysis::run(&hover, &newton).map_err(fail)?;
     let mut hover_damping = BTreeMap::new();
-    for m in crate::stability::stability(&hover, 1, false).modes {
+    for m in crate::stability::stability(&hover, 1, crate::stability::InHover::Eigenanalysis).modes
+    {
         if m.kind != DofKind::Axial {
             hover_damping
                 .entry(format!("{:?} {}", m.kind, m.index).to_lowercase())
