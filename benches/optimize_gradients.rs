@@ -100,7 +100,7 @@ fn optimise(problem: &Problem, gradients: GradientMethod, tag: &str) -> Optimiza
 fn to_optimum(path: &str) {
     let problem = load(path);
     let variables = problem.design_variables();
-    let exact = optimise(&problem, GradientMethod::Analytic, "exact");
+    let exact = optimise(&problem, GradientMethod::Direct, "exact");
     let fd = optimise(
         &problem,
         GradientMethod::FiniteDifference {

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
-use rotoropt::sensitivity::{self, Method};
+use rotoropt::sensitivity::{self, GradientMethod};
 
 fn median(mut samples: Vec<Duration>) -> Duration {
     samples.sort();
@@ -62,13 +62,14 @@ fn main() {
                 rotoropt::analysis::Analysis::run(&p, &settings).unwrap();
             }));
             samples.1.push(time(&|| {
-                sensitivity::analytic(&p, Method::Direct, &settings).unwrap();
+                sensitivity::analytic(&p, GradientMethod::Direct, &settings).unwrap();
             }));
             samples.2.push(time(&|| {
-                sensitivity::analytic(&p, Method::Adjoint, &settings).unwrap();
+                sensitivity::analytic(&p, GradientMethod::Adjoint, &settings).unwrap();
             }));
             samples.3.push(time(&|| {
-                sensitivity::analytic_from(&analysed, &variables, Method::Direct, &[0.0]).unwrap();
+                sensitivity::analytic_from(&analysed, &variables, GradientMethod::Direct, &[0.0])
+                    .unwrap();
             }));
         }
         let [analysis, direct, adjoint, alone] =
@@ -166,7 +167,8 @@ fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Optio
     time(
         "all the derivatives from the analysis (analytic_from)",
         &mut || {
-            sensitivity::analytic_from(&analysis, &variables, Method::Direct, &[0.0]).unwrap();
+            sensitivity::analytic_from(&analysis, &variables, GradientMethod::Direct, &[0.0])
+                .unwrap();
         },
     );
     time("one analysis", &mut || {

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use rotoropt::analysis::Analysis;
 use rotoropt::problem::{ModeCounts, Problem};
 use rotoropt::response::NewtonSettings;
-use rotoropt::sensitivity::{self, Method};
+use rotoropt::sensitivity::{self, GradientMethod};
 use rotoropt::structure::refine;
 
 fn median(mut samples: Vec<Duration>) -> Duration {
@@ -73,7 +73,8 @@ fn main() {
                 Analysis::run(&p, &settings).unwrap();
             }));
             directs.push(time(&|| {
-                sensitivity::analytic_from(&analysed, &all, Method::Direct, &[0.0]).unwrap();
+                sensitivity::analytic_from(&analysed, &all, GradientMethod::Direct, &[0.0])
+                    .unwrap();
             }));
         }
         let (analysis, derivatives) = (median(analyses), median(directs));

@@ -29,15 +29,25 @@ use crate::response::hub_loads;
 use crate::response::{DesignTangent, Factorised, NewtonSettings, ResponseError};
 use crate::structure::DofKind;
 
-/// How the derivatives are computed.
+/// How design derivatives are computed: the one type of every command, each of which
+/// offers the subset it supports (`rotoropt sensitivity` all three, `rotoropt optimize`
+/// the direct method and central differences).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Method {
-    /// One solve with the converged Jacobian per design variable.
+#[serde(rename_all = "snake_case")]
+pub enum GradientMethod {
+    /// Exact, one solve with the converged Jacobian per design variable. Serialised as
+    /// `analytic`, the name under which the optimiser's checkpoints (and the digests
+    /// that guard their resumption) have always recorded it.
+    #[serde(rename = "analytic")]
     Direct,
-    /// One transposed solve per output.
+    /// Exact, one transposed solve per output.
     Adjoint,
-    /// Central differences with this step relative to each variable's scale.
-    FiniteDifference(f64),
+    /// Central differences of the trimmed analysis, each variable moved by ±
+    /// `relative_step` times its scale: 2n + 1 analyses per gradient.
+    FiniteDifference {
+        /// Step relative to each variable's scale.
+        relative_step: f64,
+    },
 }
 
 /// One output's value and gradient over the design variables.
@@ -82,6 +92,11 @@ pub enum SensitivityError {
         "the converged Jacobian is singular: derivatives of the trimmed response are not defined"
     )]
     Singular,
+    /// An exact method was asked for with central differences.
+    #[error(
+        "central differences are not an exact method: they come from sensitivity::finite_difference"
+    )]
+    NotExact,
 }
 
 /// The tip-response outputs and where they are: flap w, lag v and torsion φ.
@@ -210,7 +225,7 @@ pub fn direct_solves(
 /// Exact sensitivities by the direct or adjoint method, with the tip response at ψ = 0.
 pub fn analytic(
     problem: &Problem,
-    method: Method,
+    method: GradientMethod,
     settings: &NewtonSettings,
 ) -> Result<Sensitivities, SensitivityError> {
     analytic_at(problem, method, settings, &[0.0])
@@ -219,7 +234,7 @@ pub fn analytic(
 /// [`analytic`] with the tip response at each of `azimuths_deg` (degrees).
 pub fn analytic_at(
     problem: &Problem,
-    method: Method,
+    method: GradientMethod,
     settings: &NewtonSettings,
     azimuths_deg: &[f64],
 ) -> Result<Sensitivities, SensitivityError> {
@@ -239,7 +254,7 @@ pub fn analytic_at(
 pub fn analytic_from(
     analysis: &Analysis,
     variables: &[DesignVariable],
-    method: Method,
+    method: GradientMethod,
     azimuths_deg: &[f64],
 ) -> Result<Sensitivities, SensitivityError> {
     if variables.is_empty() {
@@ -430,7 +445,8 @@ pub fn analytic_from(
     }
 
     let mut gradients: Vec<(String, Gradient)> = match method {
-        Method::Direct | Method::FiniteDifference(_) => outputs
+        GradientMethod::FiniteDifference { .. } => return Err(SensitivityError::NotExact),
+        GradientMethod::Direct => outputs
             .into_iter()
             .map(|(name, o)| {
                 let gradient = (0..variables.len())
@@ -445,7 +461,7 @@ pub fn analytic_from(
                 )
             })
             .collect(),
-        Method::Adjoint => outputs
+        GradientMethod::Adjoint => outputs
             .into_iter()
             .map(|(name, o)| {
                 let adjoint = lu

@@ -435,7 +435,7 @@ fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
         out: dir.to_path_buf(),
         resume,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     };
     let whole_dir = scratch("whole");
     let whole = run(&p, "small", &options(&whole_dir, false), &mut |_| {}).unwrap();

@@ -43,7 +43,7 @@ fn options(dir: &std::path::Path, resume: bool) -> RunOptions {
         out: dir.to_path_buf(),
         resume,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     }
 }
 
@@ -153,7 +153,7 @@ fn a_finished_study_resumes_to_the_same_comparison() {
         out: dir.clone(),
         resume,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     };
     let comparison = multistart::run_starts(&p, "small", &study(false), 2, &Silent).unwrap();
     assert_eq!(comparison.runs.len(), 2);
@@ -222,7 +222,7 @@ fn each_mass_cap_starts_from_the_previous_optimum() {
         out: dir.clone(),
         resume: false,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     };
     let trade_off = mass_caps::run_mass_caps(&p, "small", &study, &[1.0, 1.03], &Silent).unwrap();
     let [tight, loose] = &trade_off.points[..] else {

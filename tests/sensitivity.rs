@@ -3,7 +3,7 @@
 
 use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
 use rotoropt::response::NewtonSettings;
-use rotoropt::sensitivity::{self, Method};
+use rotoropt::sensitivity::{self, GradientMethod};
 
 /// The baseline with non-structural mass and a c.g. offset at midspan (so that every
 /// kind of variable has a non-trivial derivative) and the six kinds at the midspan
@@ -52,8 +52,8 @@ fn direct_and_adjoint_agree() {
 
 /// [`direct_and_adjoint_agree`] for the problem `p`.
 fn assert_direct_matches_adjoint(p: &Problem) {
-    let direct = sensitivity::analytic(p, Method::Direct, &tight()).unwrap();
-    let adjoint = sensitivity::analytic(p, Method::Adjoint, &tight()).unwrap();
+    let direct = sensitivity::analytic(p, GradientMethod::Direct, &tight()).unwrap();
+    let adjoint = sensitivity::analytic(p, GradientMethod::Adjoint, &tight()).unwrap();
     for (name, d) in &direct.outputs {
         let a = &adjoint.outputs[name];
         let scale = d.gradient.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
@@ -97,7 +97,7 @@ fn without_bending_rotary_inertia_derivatives_match_central_differences() {
 /// [`analytic_derivatives_match_central_differences`]).
 fn assert_central_differences(p: &Problem) {
     let variables = p.design_variables();
-    let analytic = sensitivity::analytic(p, Method::Direct, &tight()).unwrap();
+    let analytic = sensitivity::analytic(p, GradientMethod::Direct, &tight()).unwrap();
     let fd = sensitivity::finite_difference(p, 1e-4, &tight(), &mut |_, _| {}).unwrap();
     for (name, a) in &analytic.outputs {
         let f = fd
@@ -148,11 +148,11 @@ fn all_thirty_baseline_design_variables_match_central_differences() {
     )
     .unwrap();
     let settings = NewtonSettings::for_derivatives();
-    let analytic = sensitivity::analytic(&p, Method::Direct, &settings).unwrap();
+    let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &settings).unwrap();
     let fd = sensitivity::finite_difference(&p, 1e-4, &settings, &mut |_, _| {}).unwrap();
     let scales: Vec<f64> = p.design_variables().iter().map(|v| v.scale).collect();
     assert_eq!(scales.len(), 30);
-    let adjoint = sensitivity::analytic(&p, Method::Adjoint, &settings).unwrap();
+    let adjoint = sensitivity::analytic(&p, GradientMethod::Adjoint, &settings).unwrap();
     for (output, w) in sensitivity::disagreement(&analytic, &adjoint, &scales) {
         assert!(w <= 1e-10, "{output}: direct against adjoint {w:e}");
     }
@@ -176,7 +176,8 @@ fn tip_response_at_any_azimuth_matches_central_differences() {
     let p = midspan_problem();
     let variables = p.design_variables();
     let azimuths = [90.0, 217.5];
-    let analytic = sensitivity::analytic_at(&p, Method::Direct, &tight(), &azimuths).unwrap();
+    let analytic =
+        sensitivity::analytic_at(&p, GradientMethod::Direct, &tight(), &azimuths).unwrap();
     let fd =
         sensitivity::finite_difference_at(&p, 1e-4, &tight(), &mut |_, _| {}, &azimuths).unwrap();
     let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();

@@ -47,7 +47,7 @@ fn gradient_method(
 ) -> Result<rotoropt::optimization::GradientMethod, CliError> {
     use rotoropt::optimization::GradientMethod;
     match arg {
-        GradientsArg::Analytic => Ok(GradientMethod::Analytic),
+        GradientsArg::Analytic => Ok(GradientMethod::Direct),
         GradientsArg::Fd if step > 0.0 && step < 1.0 => Ok(GradientMethod::FiniteDifference {
             relative_step: step,
         }),

@@ -8,7 +8,7 @@ use rotoropt::analysis::Analysis;
 use rotoropt::limits;
 use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
-use rotoropt::sensitivity::{GradientCheck, Verdict};
+use rotoropt::sensitivity::{GradientCheck, GradientMethod, Verdict};
 use rotoropt::stability::InHover;
 
 use super::{
@@ -27,6 +27,23 @@ enum MethodArg {
     Adjoint,
     /// Central finite differences (the check and the timing baseline).
     Fd,
+}
+
+impl MethodArg {
+    /// The method asked for, for `variables` design variables, central differences
+    /// with relative step `step`.
+    fn method(self, variables: usize, step: f64) -> GradientMethod {
+        match self {
+            MethodArg::Direct => GradientMethod::Direct,
+            MethodArg::Adjoint => GradientMethod::Adjoint,
+            // Both share the partials; the solves are the difference.
+            MethodArg::Auto if variables > 40 => GradientMethod::Adjoint,
+            MethodArg::Auto => GradientMethod::Direct,
+            MethodArg::Fd => GradientMethod::FiniteDifference {
+                relative_step: step,
+            },
+        }
+    }
 }
 
 /// The arguments of `rotoropt sensitivity`.
@@ -85,7 +102,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     );
     let (check, check_tolerance, plots) = (args.check, args.check_tolerance, args.plots.as_deref());
     let stability_steps = args.stability.then_some(args.steps);
-    use rotoropt::sensitivity::{self, Method};
+    use rotoropt::sensitivity;
     use rotoropt::stability::sensitivity as damping;
     let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
@@ -140,7 +157,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     let settings = NewtonSettings::for_derivatives();
     let variables = problem.design_variables();
-    let fd = |problem: &Problem| {
+    let fd = |problem: &Problem, step: f64| {
         let bar = indicatif::ProgressBar::new(variables.len() as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -159,18 +176,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
         result
     };
     let started = std::time::Instant::now();
-    let report = match method {
-        MethodArg::Fd => fd(&problem).map_err(wrap)?,
-        other => {
-            let chosen = match other {
-                MethodArg::Direct => Method::Direct,
-                MethodArg::Adjoint => Method::Adjoint,
-                // Both share the partials; the solves are the difference.
-                _ if variables.len() > 40 => Method::Adjoint,
-                _ => Method::Direct,
-            };
+    let report = match method.method(variables.len(), step) {
+        GradientMethod::FiniteDifference { relative_step } => {
+            fd(&problem, relative_step).map_err(wrap)?
+        }
+        exact => {
             let mut report =
-                sensitivity::analytic_at(&problem, chosen, &settings, azimuths).map_err(wrap)?;
+                sensitivity::analytic_at(&problem, exact, &settings, azimuths).map_err(wrap)?;
             if let Some(steps) = stability_steps {
                 let modes = damping::damping_sensitivities(&problem, &settings, steps).map_err(
                     |source| CliError::Damping {
@@ -203,7 +215,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         emit(&out);
     }
     let reference = if check || plots.is_some() {
-        Some(fd(&problem).map_err(wrap)?)
+        Some(fd(&problem, step).map_err(wrap)?)
     } else {
         None
     };

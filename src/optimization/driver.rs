@@ -145,7 +145,7 @@ pub struct OptimizationOutcome {
 ///     out: "results/lim-chopra-optimization".into(),
 ///     resume: false,
 ///     force: false,
-///     gradients: GradientMethod::Analytic,
+///     gradients: GradientMethod::Direct,
 /// };
 /// let outcome = run(&problem, file, &options, &mut |record| {
 ///     eprintln!("{} {:.4}", record.iteration, record.objective);
@@ -362,30 +362,61 @@ mod tests {
             file,
         )
         .unwrap();
-        let digest = problem_digest(&p, GradientMethod::Analytic);
+        let digest = problem_digest(&p, GradientMethod::Direct);
         let mut described = p.clone();
         described.description = "another description".to_string();
         described.schema = None;
-        assert_eq!(problem_digest(&described, GradientMethod::Analytic), digest);
+        assert_eq!(problem_digest(&described, GradientMethod::Direct), digest);
         let fd = GradientMethod::FiniteDifference {
             relative_step: 1e-4,
         };
         assert_ne!(problem_digest(&p, fd), digest);
         let mut moved = p.clone();
         moved.design_variables[0].upper *= 1.01;
-        assert_ne!(problem_digest(&moved, GradientMethod::Analytic), digest);
+        assert_ne!(problem_digest(&moved, GradientMethod::Direct), digest);
         // A start is part of the digest, to its last bit; no start is the file's design.
         assert_eq!(
-            problem_digest_from(&p, GradientMethod::Analytic, None),
+            problem_digest_from(&p, GradientMethod::Direct, None),
             digest
         );
         let n = p.design_variables().len();
         let x0 = vec![0.01_f64; n];
         let mut nudged = x0.clone();
         nudged[n - 1] = f64::from_bits(nudged[n - 1].to_bits() + 1);
-        let from = |x: &[f64]| problem_digest_from(&p, GradientMethod::Analytic, Some(x));
+        let from = |x: &[f64]| problem_digest_from(&p, GradientMethod::Direct, Some(x));
         assert_ne!(from(&x0), digest);
         assert_ne!(from(&x0), from(&nudged));
         assert_eq!(from(&x0), from(&x0.clone()));
+    }
+
+    /// The gradient methods keep the names the checkpoints (and their digests) were
+    /// written with: the shipped checkpoint reads, its method is the direct one, and its
+    /// digest is the one this code computes for the shipped problem.
+    #[test]
+    fn the_shipped_checkpoint_reads_with_its_gradient_method() {
+        let checkpoint: Checkpoint = serde_json::from_str(include_str!(
+            "../../results/lim-chopra-optimization/checkpoint.json"
+        ))
+        .unwrap();
+        assert_eq!(checkpoint.gradients, Some(GradientMethod::Direct));
+        let p = Problem::from_json(
+            include_str!("../../problems/lim-chopra-optimization.json"),
+            "problems/lim-chopra-optimization.json",
+        )
+        .unwrap();
+        assert_eq!(
+            checkpoint.problem_digest,
+            Some(problem_digest(&p, GradientMethod::Direct))
+        );
+        let fd = GradientMethod::FiniteDifference {
+            relative_step: 1e-4,
+        };
+        let text = serde_json::to_string(&fd).unwrap();
+        assert_eq!(text, r#"{"finite_difference":{"relative_step":0.0001}}"#);
+        assert_eq!(serde_json::from_str::<GradientMethod>(&text).unwrap(), fd);
+        assert_eq!(
+            serde_json::to_string(&GradientMethod::Adjoint).unwrap(),
+            r#""adjoint""#
+        );
     }
 }

@@ -33,7 +33,12 @@ use serde::{Deserialize, Serialize};
 use crate::analysis::Analysis;
 use crate::problem::{DesignVariable, Flight, Optimization, Problem, StabilityFlight};
 use crate::response::NewtonSettings;
-use crate::sensitivity::{self, Gradient, Method, Sensitivities};
+/// How the optimiser's gradients are computed: exact (the damping constraints' always
+/// by the direct method, which their transition-matrix derivatives need) or central
+/// differences of the trimmed analysis (the mass and inertia constraint rows stay
+/// closed-form whatever the method: they need no analysis).
+pub use crate::sensitivity::GradientMethod;
+use crate::sensitivity::{self, Gradient, Sensitivities};
 use crate::sqp::{EvaluationError, Jacobians, LeastSquares, NlpProblem, SqpSettings, Values};
 use crate::stability;
 
@@ -129,22 +134,6 @@ pub struct OptimumDesign {
     pub active_bounds: Vec<ActiveBound>,
     /// The variables without effect.
     pub inactive: Vec<InactiveVariable>,
-}
-
-/// How the optimiser's gradients are computed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum GradientMethod {
-    /// Exact sensitivities, direct method (one solve per design variable with the
-    /// converged Jacobian).
-    Analytic,
-    /// Central differences of the trimmed analysis, each variable moved by ±
-    /// `relative_step` times its scale: 2n + 1 analyses per gradient. (The mass and
-    /// inertia constraint rows stay closed-form: they need no analysis.)
-    FiniteDifference {
-        /// Step relative to each variable's scale.
-        relative_step: f64,
-    },
 }
 
 /// One flight condition of the objective, with its weight and its starting loads.
@@ -376,7 +365,7 @@ impl RotorProblem {
                 inertia: autorotational_inertia(problem),
             },
             newton,
-            gradients: GradientMethod::Analytic,
+            gradients: GradientMethod::Direct,
             evaluated: None,
             least_squares: None,
             warm_starts,
@@ -619,7 +608,7 @@ impl RotorProblem {
             let steps = case.steps.max(1);
             let outputs = if gradients {
                 match self.gradients {
-                    GradientMethod::Analytic => {
+                    GradientMethod::Direct | GradientMethod::Adjoint => {
                         let own = match (case.flight, analysis) {
                             (StabilityFlight::ForwardFlight, Some(a)) => Some(a),
                             _ => kept.get(&case),
@@ -701,11 +690,11 @@ impl RotorProblem {
     ) -> Result<Sensitivities, EvaluationError> {
         let fail = |e: sensitivity::SensitivityError| EvaluationError::new(e.to_string());
         match self.gradients {
-            GradientMethod::Analytic => match analysis {
-                Some(a) => sensitivity::analytic_from(a, &self.variables, Method::Direct, &[0.0]),
+            method @ (GradientMethod::Direct | GradientMethod::Adjoint) => match analysis {
+                Some(a) => sensitivity::analytic_from(a, &self.variables, method, &[0.0]),
                 None => {
                     self.analyses += 1;
-                    sensitivity::analytic(problem, Method::Direct, &self.newton)
+                    sensitivity::analytic(problem, method, &self.newton)
                 }
             }
             .map_err(fail),

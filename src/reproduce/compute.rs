@@ -14,7 +14,7 @@ use crate::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
 use crate::optimization::RotorProblem;
 use crate::problem::{DesignKind, DesignVariable, InflowModel, Problem};
 use crate::response::NewtonSettings;
-use crate::sensitivity::{self, Method, Sensitivities, output_values};
+use crate::sensitivity::{self, GradientMethod, Sensitivities, output_values};
 use crate::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
 use crate::stability::{self, Stability};
 use crate::structure::DofKind;
@@ -592,7 +592,7 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
         .filter(|v| v.element == element)
         .collect();
     let p = with_variables(problem, &variables);
-    let analytic = sensitivity::analytic(&p, Method::Direct, &newton())
+    let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &newton())
         .map_err(|e| failed("Figs. 2 and 3: analytic derivatives", e))?;
     // ±3% of the baseline value, as the paper; a variable that is zero at the baseline
     // (the non-structural mass and the offsets) moves by 3% of its design range instead.
@@ -654,7 +654,7 @@ fn figs_8_9(problem: &Problem) -> Result<[Sensitivities; 2], ReproduceError> {
         .map(|p| {
             let mut p = p.clone();
             p.optimization = None;
-            sensitivity::analytic(&p, Method::Direct, &newton())
+            sensitivity::analytic(&p, GradientMethod::Direct, &newton())
                 .map_err(|e| failed("Figs. 8 and 9: derivatives", e))
         })
         .collect::<Result<_, _>>()?;
@@ -722,7 +722,8 @@ fn stiffness_slopes(
         .filter(|v| matches!(v.kind, DesignKind::EiFlap | DesignKind::EiLag))
         .collect();
     let p = with_variables(problem, &variables);
-    let s = sensitivity::analytic(&p, Method::Direct, &newton()).map_err(|e| failed(what, e))?;
+    let s = sensitivity::analytic(&p, GradientMethod::Direct, &newton())
+        .map_err(|e| failed(what, e))?;
     let slopes = ROBUSTNESS_OUTPUTS
         .iter()
         .map(|&name| {
@@ -849,7 +850,7 @@ fn time_derivatives(problem: &Problem, bar: &ProgressBar) -> Result<Timing, Repr
         bar.set_message(format!("{n} variables"));
         let p = with_variables(problem, &all[..n]);
         let analytic = median_time(|| {
-            sensitivity::analytic(&p, Method::Direct, &newton())
+            sensitivity::analytic(&p, GradientMethod::Direct, &newton())
                 .map(|_| ())
                 .map_err(|e| failed("Fig. 4: analytic derivatives", e))
         })?;
