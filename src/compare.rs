@@ -316,11 +316,7 @@ fn design(
     if let Some((rotor, names)) = rotor {
         let n = problem.blade.elements.len();
         if rotor.variables().iter().all(|v| v.element < n) {
-            let x: Vec<f64> = rotor
-                .variables()
-                .iter()
-                .map(|v| v.kind.value(&problem.blade.elements[v.element]))
-                .collect();
+            let x: Vec<f64> = rotor.variables().iter().map(|v| v.get(problem)).collect();
             let values = rotor.evaluate(&x).map_err(|e| CompareError::Evaluation {
                 file: file.to_string(),
                 message: e.to_string(),
@@ -529,7 +525,7 @@ impl Comparison {
             )?;
         }
         // Spanwise distributions of the design properties, one chart each.
-        for name in ["nsm", "nsm_offset", "cg_offset", "ei_flap", "ei_lag", "gj"] {
+        for name in Property::DESIGN_VARIABLES.map(Property::name) {
             let n = first.properties[name].len();
             plots::bar_chart(
                 &dir.join(format!("{name}.svg")),

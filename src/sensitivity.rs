@@ -536,7 +536,8 @@ pub fn finite_difference_of(
         let h = relative_step * v.scale;
         let at = |delta: f64| -> Result<BTreeMap<String, f64>, SensitivityError> {
             let mut p = problem.derived();
-            *v.kind.value_mut(&mut p.blade.elements[v.element]) += delta;
+            let moved = v.get(&p) + delta;
+            v.set(&mut p, moved);
             Ok(outputs(&Analysis::run(&p, settings)?))
         };
         let (plus, minus) = (at(h)?, at(-h)?);

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::Analysis;
 use crate::plots::{self, LineChart, MarkerShape, Markers, PlotError, Series};
-use crate::problem::{DesignKind, Problem, ProblemError};
+use crate::problem::{Problem, ProblemError, Property};
 use crate::response::NewtonSettings;
 use crate::sensitivity::output_values;
 use crate::stability::{self, Stability};
@@ -36,9 +36,8 @@ pub enum Variation {
     /// The c.g. offset e_g/R (positive forward of the elastic axis) set to each value on
     /// every element.
     CgOffset,
-    /// A stiffness (`ei_flap`, `ei_lag` or `gj`) of every element multiplied by each
-    /// value.
-    Scale(DesignKind),
+    /// A stiffness of every element ([`Variation::SCALED`]) multiplied by each value.
+    Scale(Property),
     /// The weight coefficient over solidity C_W/σ set to each value: the trimmed
     /// collective follows (each case's `theta_75_deg` output), so this is the sweep over
     /// collective pitch of a trimmed rotor.
@@ -46,6 +45,15 @@ pub enum Variation {
 }
 
 impl Variation {
+    /// The properties a sweep scales, each with the symbol its help names it by: the
+    /// bending and torsional stiffnesses the paper varies. The one list: `rotoropt
+    /// sweep --vary` offers these.
+    pub const SCALED: [(Property, &'static str); 3] = [
+        (Property::EiFlap, "EI flap"),
+        (Property::EiLag, "EI lag"),
+        (Property::Gj, "GJ"),
+    ];
+
     /// A short name, e.g. `nsm_element` or `ei_lag`.
     pub fn name(&self) -> &'static str {
         match self {
@@ -247,15 +255,15 @@ pub fn cases(
                 (format!("cg_offset {value} ({percent:.1}% chord)"), percent)
             }
             Variation::Scale(kind) => {
-                if !matches!(
-                    kind,
-                    DesignKind::EiFlap | DesignKind::EiLag | DesignKind::Gj
-                ) {
+                if !Variation::SCALED.iter().any(|&(scaled, _)| scaled == kind) {
+                    let names: Vec<&str> = Variation::SCALED.iter().map(|s| s.0.name()).collect();
+                    let (last, others) = names.split_last().expect("a sweep scales something");
                     return Err(bad(
                         value,
                         format!(
-                            "{} cannot be scaled; scale ei_flap, ei_lag or gj",
-                            kind.name()
+                            "{} cannot be scaled; scale {} or {last}",
+                            kind.name(),
+                            others.join(", ")
                         ),
                     ));
                 }
@@ -691,12 +699,12 @@ mod tests {
             err.contains("cg_offset") && err.contains("within the chord"),
             "{err}"
         );
-        let err = cases(&base, "b.json", Variation::Scale(DesignKind::Gj), &[0.0])
+        let err = cases(&base, "b.json", Variation::Scale(Property::Gj), &[0.0])
             .unwrap_err()
             .to_string();
         assert!(err.contains("must be positive"), "{err}");
         // Scaling past the optimiser's bounds is allowed.
-        let c = cases(&base, "b.json", Variation::Scale(DesignKind::EiLag), &[0.5]).unwrap();
+        let c = cases(&base, "b.json", Variation::Scale(Property::EiLag), &[0.5]).unwrap();
         assert_eq!(c[0].problem.blade.elements[4].ei_lag, 0.5 * 0.0268);
         let c = cases(&base, "b.json", Variation::Weight, &[0.09]).unwrap();
         assert_eq!(c[0].problem.flight.weight_coefficient_over_solidity, 0.09);

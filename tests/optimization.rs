@@ -3,7 +3,7 @@
 
 use rotoropt::optimization::{Bound, RotorProblem};
 use rotoropt::problem::{
-    DampingConstraint, DesignKind, DesignVariableSpec, FlightCondition, ModeKind, Problem,
+    DampingConstraint, DesignVariableSpec, FlightCondition, ModeKind, Problem, Property,
     StabilityFlight,
 };
 use rotoropt::sqp::{NlpProblem, Sqp};
@@ -15,9 +15,9 @@ mod common;
 /// have derivatives.
 fn small_problem() -> Problem {
     let mut p = common::shipped_problem_at_element_3(&[
-        (DesignKind::Nsm, 0.0, 0.05),
-        (DesignKind::CgOffset, -0.011, 0.011),
-        (DesignKind::EiLag, 0.01876, 0.03484),
+        (Property::Nsm, 0.0, 0.05),
+        (Property::CgOffset, -0.011, 0.011),
+        (Property::EiLag, 0.01876, 0.03484),
     ]);
     p.optimization.as_mut().unwrap().max_iterations = 3;
     p.validate("small").unwrap();
@@ -486,7 +486,7 @@ fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
 fn the_optimum_is_reported_at_its_bounds_and_without_idle_offsets() {
     let mut p = small_problem();
     p.design_variables.push(DesignVariableSpec {
-        kind: DesignKind::NsmOffset,
+        kind: Property::NsmOffset,
         elements: Some(vec![3]),
         lower: -0.011,
         upper: 0.011,

@@ -7,7 +7,7 @@ use rotoropt::optimization::studies::{Silent, StudyOptions, mass_caps, multistar
 use rotoropt::optimization::{
     GradientMethod, OptimizationError, RotorProblem, RunOptions, blade_mass, run, run_from,
 };
-use rotoropt::problem::{DesignKind, Problem};
+use rotoropt::problem::{Problem, Property};
 use rotoropt::sqp::NlpProblem;
 
 mod common;
@@ -17,8 +17,8 @@ mod common;
 /// and time elements, `max_iterations` iterations.
 fn small_problem(max_iterations: usize) -> Problem {
     let mut p = common::shipped_problem_at_element_3(&[
-        (DesignKind::Nsm, 0.0, 0.05),
-        (DesignKind::EiLag, 0.01876, 0.03484),
+        (Property::Nsm, 0.0, 0.05),
+        (Property::EiLag, 0.01876, 0.03484),
     ]);
     let o = p.optimization.as_mut().unwrap();
     o.damping.clear();
@@ -241,7 +241,7 @@ fn each_mass_cap_starts_from_the_previous_optimum() {
         let x: Vec<f64> = p
             .design_variables()
             .iter()
-            .map(|v| v.kind.value(&optimum.blade.elements[v.element]))
+            .map(|v| v.get(&optimum))
             .collect();
         let x0: Vec<f64> = first[0]["x"]
             .as_array()

@@ -1280,3 +1280,23 @@ fn damping_constraints_name_a_kept_mode_a_ratio_and_enough_steps() {
         "{error}"
     );
 }
+
+/// A design variable's kind is a section property that can be one: another property
+/// (`mass`, which derivatives can be taken of but no design variable names) is refused
+/// as an unknown name is, at its path, with the kinds that are allowed.
+#[test]
+fn a_design_variable_kind_must_be_a_design_property() {
+    for kind in ["mass", "ei_lagg"] {
+        let mut problem = baseline();
+        set(&mut problem, "/design_variables/0/kind", kind.into());
+        let text = serde_json::to_string_pretty(&problem).unwrap();
+        expect_json(
+            &text,
+            "design_variables[0].kind",
+            &[
+                &format!("unknown variant `{kind}`"),
+                "expected one of `nsm`, `nsm_offset`, `cg_offset`, `ei_flap`, `ei_lag`, `gj`",
+            ],
+        );
+    }
+}

@@ -1,7 +1,7 @@
 //! Exact design sensitivities of the trimmed solution against central differences, and
 //! the direct method against the adjoint.
 
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignVariableSpec, Problem, Property};
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{self, GradientMethod};
 
@@ -25,12 +25,12 @@ fn midspan_problem() -> Problem {
         scale: None,
     };
     p.design_variables = vec![
-        spec(DesignKind::Nsm, 0.0, 0.05),
-        spec(DesignKind::NsmOffset, -0.011, 0.011),
-        spec(DesignKind::CgOffset, -0.011, 0.011),
-        spec(DesignKind::EiFlap, 0.00756, 0.01404),
-        spec(DesignKind::EiLag, 0.01876, 0.03484),
-        spec(DesignKind::Gj, 0.004305, 0.007995),
+        spec(Property::Nsm, 0.0, 0.05),
+        spec(Property::NsmOffset, -0.011, 0.011),
+        spec(Property::CgOffset, -0.011, 0.011),
+        spec(Property::EiFlap, 0.00756, 0.01404),
+        spec(Property::EiLag, 0.01876, 0.03484),
+        spec(Property::Gj, 0.004305, 0.007995),
     ];
     p.validate("midspan").unwrap();
     p

@@ -2,7 +2,7 @@
 //! stability analysis.
 
 use rotoropt::analysis::Analysis;
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignVariableSpec, Problem, Property};
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity;
 use rotoropt::stability::{self, InHover, Stability, sensitivity::stability_sensitivities};
@@ -34,11 +34,11 @@ fn problem(advance_ratio: f64) -> Problem {
         scale: None,
     };
     p.design_variables = vec![
-        spec(DesignKind::CgOffset, 4, -0.011, 0.011),
-        spec(DesignKind::EiLag, 2, 0.01876, 0.03484),
-        spec(DesignKind::Gj, 3, 0.004305, 0.007995),
-        spec(DesignKind::Nsm, 4, 0.0, 0.05),
-        spec(DesignKind::EiFlap, 1, 0.00756, 0.01404),
+        spec(Property::CgOffset, 4, -0.011, 0.011),
+        spec(Property::EiLag, 2, 0.01876, 0.03484),
+        spec(Property::Gj, 3, 0.004305, 0.007995),
+        spec(Property::Nsm, 4, 0.0, 0.05),
+        spec(Property::EiFlap, 1, 0.00756, 0.01404),
     ];
     p.validate("damping derivatives").unwrap();
     p
@@ -97,7 +97,8 @@ fn check(advance_ratio: f64, steps: usize, variables: usize) {
         let h = 2e-4 * v.scale;
         let at = |delta: f64| {
             let mut q = p.clone();
-            *v.kind.value_mut(&mut q.blade.elements[v.element]) += delta;
+            let moved = v.get(&q) + delta;
+            v.set(&mut q, moved);
             stability_of(&q, steps)
         };
         let (plus, minus) = (at(h), at(-h));

@@ -2,34 +2,72 @@
 //! with its loads, frequencies and stability, as a table or JSON, with plots.
 
 use std::path::PathBuf;
+use std::sync::LazyLock;
 
 use rotoropt::limits;
+use rotoropt::problem::Property;
 use rotoropt::response::NewtonSettings;
-use rotoropt::sweep::SweepSettings;
+use rotoropt::sweep::{SweepSettings, Variation};
 
 use super::{
     CliError, check_floquet_steps, create_dir, emit, forward_flight_problem, warn, within_limits,
     write_file,
 };
 
-/// What `rotoropt sweep` varies.
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-#[value(rename_all = "snake_case")]
+/// What `rotoropt sweep` varies: the scaled stiffnesses are those of
+/// [`Variation::SCALED`], so the list of `--vary` follows the library's.
+#[derive(Clone, Copy, PartialEq, Eq)]
 enum VaryArg {
-    /// Non-structural mass added at each element in turn (values: element numbers,
-    /// 0 = root).
+    /// Non-structural mass added at each element in turn.
     NsmElement,
-    /// Uniform c.g. offset e_g/R, positive forward of the elastic axis (values: offsets).
+    /// Uniform c.g. offset.
     CgOffset,
-    /// Uniform scaling of EI flap (values: factors on the baseline).
-    EiFlap,
-    /// Uniform scaling of EI lag (values: factors on the baseline).
-    EiLag,
-    /// Uniform scaling of GJ (values: factors on the baseline).
-    Gj,
-    /// The weight coefficient over solidity C_W/σ (values: C_W/σ), and with it the
-    /// trimmed collective.
+    /// Uniform scaling of a stiffness.
+    Scale(Property),
+    /// The weight coefficient over solidity.
     WeightCoefficient,
+}
+
+/// Every value of `--vary`, in the order its help lists them.
+static VARY_VALUES: LazyLock<Vec<VaryArg>> = LazyLock::new(|| {
+    let scaled = Variation::SCALED.iter().map(|&(p, _)| VaryArg::Scale(p));
+    [VaryArg::NsmElement, VaryArg::CgOffset]
+        .into_iter()
+        .chain(scaled)
+        .chain([VaryArg::WeightCoefficient])
+        .collect()
+});
+
+impl clap::ValueEnum for VaryArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &VARY_VALUES
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        use clap::builder::PossibleValue;
+        Some(match *self {
+            VaryArg::NsmElement => PossibleValue::new("nsm_element").help(
+                "Non-structural mass added at each element in turn (values: element numbers, \
+                 0 = root)",
+            ),
+            VaryArg::CgOffset => PossibleValue::new("cg_offset").help(
+                "Uniform c.g. offset e_g/R, positive forward of the elastic axis (values: offsets)",
+            ),
+            VaryArg::Scale(property) => {
+                let symbol = Variation::SCALED
+                    .iter()
+                    .find(|s| s.0 == property)
+                    .map_or(property.name(), |s| s.1);
+                PossibleValue::new(property.name()).help(format!(
+                    "Uniform scaling of {symbol} (values: factors on the baseline)"
+                ))
+            }
+            VaryArg::WeightCoefficient => PossibleValue::new("weight_coefficient").help(
+                "The weight coefficient over solidity C_W/σ (values: C_W/σ), and with it the \
+                 trimmed collective",
+            ),
+        })
+    }
 }
 
 /// The arguments of `rotoropt sweep`.
@@ -88,8 +126,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         },
         floquet_steps: args.floquet_steps,
     };
-    use rotoropt::problem::DesignKind;
-    use rotoropt::sweep::{self, Variation};
+    use rotoropt::sweep;
     let problem = forward_flight_problem(file)?;
     let name = file.display().to_string();
     let variation = match vary {
@@ -103,9 +140,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             ));
         }
         VaryArg::CgOffset => Variation::CgOffset,
-        VaryArg::EiFlap => Variation::Scale(DesignKind::EiFlap),
-        VaryArg::EiLag => Variation::Scale(DesignKind::EiLag),
-        VaryArg::Gj => Variation::Scale(DesignKind::Gj),
+        VaryArg::Scale(property) => Variation::Scale(property),
         VaryArg::WeightCoefficient => Variation::Weight,
     };
     if settings.floquet_steps < 16 {

@@ -17,13 +17,12 @@ use std::collections::BTreeMap;
 use crate::analysis::Analysis;
 use crate::modes::Mode;
 use crate::problem::{
-    DampingConstraint, DesignKind, DesignVariable, Flight, ModeKind, Optimization, Problem,
-    StabilityFlight,
+    DampingConstraint, DesignVariable, Flight, ModeKind, Optimization, Problem, StabilityFlight,
 };
 use crate::sensitivity::{Gradient, Sensitivities};
 use crate::sqp::EvaluationError;
 
-use super::{autorotational_inertia, blade_mass, nsm_station};
+use super::{autorotational_inertia, blade_mass, mass_and_inertia_derivatives};
 
 /// One inequality constraint `g(x) <= 0`.
 #[derive(Debug, Clone, PartialEq)]
@@ -361,16 +360,9 @@ impl Constraint {
         damping: &Damping,
         reference: &Reference,
     ) -> Result<Vec<f64>, EvaluationError> {
-        // Mass and inertia change only with the non-structural mass (a c.g. shift keeps
-        // the mass), exactly: d(mass)/d(m_ns) = 1, d(inertia)/d(m_ns) = x_ns².
-        let nsm = |scale: &dyn Fn(usize) -> f64| -> Vec<f64> {
-            variables
-                .iter()
-                .map(|v| match v.kind {
-                    DesignKind::Nsm => scale(v.element),
-                    _ => 0.0,
-                })
-                .collect()
+        // Mass and inertia in closed form, for whichever property each variable is.
+        let closed_form = |derivative: &dyn Fn(&DesignVariable) -> f64| -> Vec<f64> {
+            variables.iter().map(derivative).collect()
         };
         Ok(match *self {
             Constraint::FrequencyMin { mode, index, .. } => sensitivities.outputs
@@ -386,10 +378,15 @@ impl Constraint {
             Constraint::DampingMin { .. } => {
                 self.damping(damping)?.gradient.iter().map(|g| -g).collect()
             }
-            Constraint::MassMax { .. } => nsm(&|_| 1.0 / reference.mass),
-            Constraint::InertiaMin { .. } => nsm(&|e| {
-                let r = nsm_station(problem, e);
-                -r * r / reference.inertia
+            Constraint::MassMax { .. } => closed_form(&|v| {
+                mass_and_inertia_derivatives(problem, v.kind, v.element).0 / reference.mass
+            }),
+            Constraint::InertiaMin { .. } => closed_form(&|v| {
+                // A plain 0 where the property moves no inertia (not −0).
+                match mass_and_inertia_derivatives(problem, v.kind, v.element).1 {
+                    0.0 => 0.0,
+                    d => -d / reference.inertia,
+                }
             }),
         })
     }

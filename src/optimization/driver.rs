@@ -201,7 +201,7 @@ pub fn run_from(
         }
     };
     let written = report::file_names(problem.design_variables.iter().map(|v| v.kind));
-    let every_output = report::file_names(crate::problem::DesignKind::ALL);
+    let every_output = report::file_names(crate::problem::Property::DESIGN_VARIABLES);
     let out = OutDir::prepare(&options.out, start, &written, &every_output)?;
     let digest = problem_digest_from(problem, options.gradients, x0);
     let setup = |error: super::SetupError| match error {

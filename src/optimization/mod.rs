@@ -31,7 +31,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Analysis;
-use crate::problem::{DesignVariable, Flight, Optimization, Problem, StabilityFlight};
+use crate::problem::{DesignVariable, Flight, Optimization, Problem, Property, StabilityFlight};
 use crate::response::NewtonSettings;
 /// How the optimiser's gradients are computed: exact (the damping constraints' always
 /// by the direct method, which their transition-matrix derivatives need) or central
@@ -59,6 +59,44 @@ pub fn autorotational_inertia(problem: &Problem) -> f64 {
         x = b;
     }
     total
+}
+
+/// The derivatives of [`blade_mass`] and of [`autorotational_inertia`] with respect to
+/// `property` of `element`, exactly. Written out for every property, not for the design
+/// variables alone, so that a property made a design variable has its constraint rows
+/// already: the flap inertia about the hub sees the masses and their radial stations
+/// only, and a stiffness, a radius of gyration or an offset moves no mass (a c.g. shift
+/// moves the mass, it does not add any).
+pub fn mass_and_inertia_derivatives(
+    problem: &Problem,
+    property: Property,
+    element: usize,
+) -> (f64, f64) {
+    match property {
+        Property::Mass => {
+            let a: f64 = problem.blade.elements[..element]
+                .iter()
+                .map(|e| e.length)
+                .sum();
+            let length = problem.blade.elements[element].length;
+            let b = a + length;
+            (length, (b * b * b - a * a * a) / 3.0)
+        }
+        Property::Nsm => {
+            let r = nsm_station(problem, element);
+            (1.0, r * r)
+        }
+        Property::EiFlap
+        | Property::EiLag
+        | Property::Gj
+        | Property::Ea
+        | Property::KA
+        | Property::KM1
+        | Property::KM2
+        | Property::CgOffset
+        | Property::TensionOffset
+        | Property::NsmOffset => (0.0, 0.0),
+    }
 }
 
 /// Radial position of an element's non-structural mass.
@@ -307,10 +345,7 @@ impl RotorProblem {
             ));
         }
         let newton = NewtonSettings::for_derivatives();
-        let start_x: Vec<f64> = variables
-            .iter()
-            .map(|v| v.kind.value(&problem.blade.elements[v.element]))
-            .collect();
+        let start_x: Vec<f64> = variables.iter().map(|v| v.get(problem)).collect();
         let mut warm_starts = WarmStarts::default();
         let mut newton_iterations = 0;
         let mut conditions = Vec::new();
@@ -447,17 +482,14 @@ impl RotorProblem {
 
     /// The starting design's variable values.
     pub fn start_values(&self) -> Vec<f64> {
-        self.variables
-            .iter()
-            .map(|v| v.kind.value(&self.start.blade.elements[v.element]))
-            .collect()
+        self.variables.iter().map(|v| v.get(&self.start)).collect()
     }
 
     /// The problem file at design `x` (in the problem's own flight).
     pub fn problem_at(&self, x: &[f64]) -> Problem {
         let mut p = self.start.derived();
         for (v, &value) in self.variables.iter().zip(x) {
-            *v.kind.value_mut(&mut p.blade.elements[v.element]) = value;
+            v.set(&mut p, value);
         }
         p
     }
@@ -492,7 +524,7 @@ impl RotorProblem {
         let start = self.start_values();
         let mut inactive = Vec::new();
         for (i, v) in self.variables.iter().enumerate() {
-            if v.kind == crate::problem::DesignKind::NsmOffset
+            if v.kind == crate::problem::Property::NsmOffset
                 && design.blade.elements[v.element].nsm == 0.0
             {
                 x[i] = start[i];
@@ -846,5 +878,60 @@ impl RotorProblem {
             equality: Vec::new(),
             inequality,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`mass_and_inertia_derivatives`] against central differences of
+    /// [`blade_mass`] and [`autorotational_inertia`], for every property (design
+    /// variable or not) at the root, mid-span and tip elements. Both are linear in each
+    /// property, so the differences are exact but for rounding: with steps of 1e-3 of
+    /// the property's size the rounding is about 1e-16/1e-3 of the totals (≈ 1), hence
+    /// 1e-10 absolute; a missing term (an element's l, ∫x² dx or x_ns², at least
+    /// 2.6e-3 in the baseline's elements) fails it.
+    #[test]
+    fn mass_and_inertia_derivatives_match_central_differences_for_every_property() {
+        let p = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        let n = p.blade.elements.len();
+        for property in Property::ALL {
+            for element in [0, n / 2, n - 1] {
+                let value = property.value(&p.blade.elements[element]);
+                let h = 1e-3 * value.abs().max(1e-3);
+                let at = |delta: f64| {
+                    let mut q = p.clone();
+                    *property.value_mut(&mut q.blade.elements[element]) = value + delta;
+                    q
+                };
+                let (plus, minus) = (at(h), at(-h));
+                let (d_mass, d_inertia) = mass_and_inertia_derivatives(&p, property, element);
+                let cases = [
+                    (
+                        "mass",
+                        (blade_mass(&plus) - blade_mass(&minus)) / (2.0 * h),
+                        d_mass,
+                    ),
+                    (
+                        "inertia",
+                        (autorotational_inertia(&plus) - autorotational_inertia(&minus))
+                            / (2.0 * h),
+                        d_inertia,
+                    ),
+                ];
+                for (what, fd, exact) in cases {
+                    assert!(
+                        (fd - exact).abs() < 1e-10,
+                        "d {what}/d {}[{element}]: {exact} exact, {fd} by differences",
+                        property.name()
+                    );
+                }
+            }
+        }
     }
 }

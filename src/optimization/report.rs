@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Analysis, COMPONENTS};
 use crate::plots::{self, BarChart, LineChart, Series};
-use crate::problem::{DesignKind, Problem};
+use crate::problem::{Problem, Property};
 use crate::response::NewtonSettings;
 use crate::sqp::{IterationRecord, KktResidual, SqpState, SqpStatus};
 
@@ -25,12 +25,12 @@ const CONSTRAINT_PLOT: &str = "constraint_history.svg";
 const HUB_LOADS_PLOT: &str = "hub_loads_4p.svg";
 
 /// The plot of one kind of design variable along the span.
-fn design_plot(kind: DesignKind) -> String {
+fn design_plot(kind: Property) -> String {
     format!("design_{}.svg", kind.name())
 }
 
 /// Every file a run over design variables of `kinds` writes, the checkpoint included.
-pub(super) fn file_names(kinds: impl IntoIterator<Item = DesignKind>) -> Vec<String> {
+pub(super) fn file_names(kinds: impl IntoIterator<Item = Property>) -> Vec<String> {
     let mut names: Vec<String> = [
         CHECKPOINT,
         OPTIMUM,
@@ -368,7 +368,7 @@ fn draw_designs(
     optimum: &Problem,
     out: &Path,
 ) -> Result<(), OptimizationError> {
-    let mut kinds: Vec<DesignKind> = Vec::new();
+    let mut kinds: Vec<Property> = Vec::new();
     for v in rotor.variables() {
         if !kinds.contains(&v.kind) {
             kinds.push(v.kind);
@@ -411,7 +411,7 @@ fn draw_designs(
 
 /// One kind of design property of `p` along the span as a step curve (constant over
 /// each element, as the model has it): (r/R, value) at each element's two ends.
-pub(super) fn spanwise(p: &Problem, kind: DesignKind) -> Vec<(f64, f64)> {
+pub(super) fn spanwise(p: &Problem, kind: Property) -> Vec<(f64, f64)> {
     let mut x = 0.0;
     let mut points = Vec::new();
     for e in &p.blade.elements {

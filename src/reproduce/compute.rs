@@ -12,7 +12,7 @@ use super::{FLOQUET_STEPS, ReproduceError, bar};
 use crate::analysis::{Analysis, AnalysisReport};
 use crate::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
 use crate::optimization::RotorProblem;
-use crate::problem::{DesignKind, DesignVariable, InflowModel, Problem};
+use crate::problem::{DesignVariable, InflowModel, Problem, Property};
 use crate::response::NewtonSettings;
 use crate::sensitivity::{self, GradientMethod, Sensitivities, output_values};
 use crate::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
@@ -175,7 +175,7 @@ pub struct Results {
     /// Fig. 6.
     pub cg: Sweep,
     /// Fig. 7, one sweep per stiffness.
-    pub stiffness: Vec<(DesignKind, Sweep)>,
+    pub stiffness: Vec<(Property, Sweep)>,
     /// Figs. 8 and 9: all 30 variables at the baseline and with the added mass.
     pub derivatives: [Sensitivities; 2],
     /// Trends of Fig. 7 under modelling variants.
@@ -236,7 +236,7 @@ impl Plan {
         let chord = problem.rotor.chord;
         let axis = problem.blade.elastic_axis_chord;
         let offset = |at: f64| sweep::round_significant((axis - at) * chord);
-        let mut parts = vec![(Variation::Scale(DesignKind::EiFlap), vec![1.0])];
+        let mut parts = vec![(Variation::Scale(Property::EiFlap), vec![1.0])];
         let elements: Vec<f64> = (0..problem.blade.elements.len())
             .map(|e| e as f64)
             .collect();
@@ -253,7 +253,7 @@ impl Plan {
             .collect();
         parts.push((Variation::CgOffset, cg));
         let factors = sweep::parse_values(STIFFNESS_FACTORS)?;
-        for kind in [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj] {
+        for kind in [Property::EiFlap, Property::EiLag, Property::Gj] {
             parts.push((Variation::Scale(kind), factors.clone()));
         }
         let mut cases = Vec::new();
@@ -365,7 +365,7 @@ pub fn run(
         .map(|&at| (at, sweeps.next().expect("one sweep per chord position")))
         .collect();
     let cg = sweeps.next().expect("the c.g. sweep");
-    let stiffness = [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj]
+    let stiffness = [Property::EiFlap, Property::EiLag, Property::Gj]
         .into_iter()
         .map(|k| {
             let mut s = sweeps.next().expect("one sweep per stiffness");
@@ -448,7 +448,7 @@ fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivative
 /// trimmed analyses each (the design, EI flap and EI lag at e^(±TREND_STEP), EI lag below
 /// the resonance), a few seconds in all.
 fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceError> {
-    let scaled = |p: &Problem, kind: DesignKind, factor: f64| {
+    let scaled = |p: &Problem, kind: Property, factor: f64| {
         let mut p = p.clone();
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
@@ -464,12 +464,12 @@ fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceE
         .map(|(configuration, design)| {
             let (down, up) = ((-TREND_STEP).exp(), TREND_STEP.exp());
             let cases = [
-                scaled(design, DesignKind::EiFlap, 1.0),
-                scaled(design, DesignKind::EiFlap, down),
-                scaled(design, DesignKind::EiFlap, up),
-                scaled(design, DesignKind::EiLag, down),
-                scaled(design, DesignKind::EiLag, up),
-                scaled(design, DesignKind::EiLag, BELOW_RESONANCE),
+                scaled(design, Property::EiFlap, 1.0),
+                scaled(design, Property::EiFlap, down),
+                scaled(design, Property::EiFlap, up),
+                scaled(design, Property::EiLag, down),
+                scaled(design, Property::EiLag, up),
+                scaled(design, Property::EiLag, BELOW_RESONANCE),
             ];
             let b: Vec<HubLoadBreakdown> = cases
                 .par_iter()
@@ -503,10 +503,10 @@ pub fn paper_like(problem: &Problem) -> Problem {
 
 /// The uniform-stiffness factors at which the Fig. 7 rows read the 4P vertical shear: EI
 /// lag × 0.95 (the slight reduction), EI flap × 0.9 and × 1.1.
-pub const TREND_FACTORS: [(DesignKind, f64); 3] = [
-    (DesignKind::EiLag, 0.95),
-    (DesignKind::EiFlap, 0.9),
-    (DesignKind::EiFlap, 1.1),
+pub const TREND_FACTORS: [(Property, f64); 3] = [
+    (Property::EiLag, 0.95),
+    (Property::EiFlap, 0.9),
+    (Property::EiFlap, 1.1),
 ];
 
 /// The stiffness trends of the 4P vertical shear with the paper-like model ([`paper_like`]),
@@ -521,7 +521,7 @@ pub struct PaperLikeTrends {
     /// F_z 4P at the design.
     pub fz_4p: f64,
     /// F_z 4P at each of [`TREND_FACTORS`] (the baseline only; empty otherwise).
-    pub fz_4p_at: Vec<(DesignKind, f64, f64)>,
+    pub fz_4p_at: Vec<(Property, f64, f64)>,
 }
 
 /// The suffix of a [`FrequencyRow`]'s label computed with the paper-like model: the
@@ -531,7 +531,7 @@ pub struct PaperLikeTrends {
 pub const PAPER_LIKE: &str = ", paper-like model";
 
 fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
-    let scaled = |kind: DesignKind, factor: f64, paper_like: bool| {
+    let scaled = |kind: Property, factor: f64, paper_like: bool| {
         let mut p = problem.derived();
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
@@ -542,10 +542,10 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
     for paper_like in [false, true] {
         let suffix = if paper_like { PAPER_LIKE } else { "" };
         for (label, kind, factor) in [
-            ("baseline", DesignKind::EiFlap, 1.0),
-            ("ei_flap × 1.2", DesignKind::EiFlap, 1.2),
-            ("ei_lag × 1.2", DesignKind::EiLag, 1.2),
-            ("gj × 1.2", DesignKind::Gj, 1.2),
+            ("baseline", Property::EiFlap, 1.0),
+            ("ei_flap × 1.2", Property::EiFlap, 1.2),
+            ("ei_lag × 1.2", Property::EiLag, 1.2),
+            ("gj × 1.2", Property::Gj, 1.2),
         ] {
             designs.push((format!("{label}{suffix}"), scaled(kind, factor, paper_like)));
         }
@@ -599,7 +599,7 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
     let steps: Vec<f64> = variables
         .iter()
         .map(|v| {
-            let value = v.kind.value(&problem.blade.elements[v.element]);
+            let value = v.get(problem);
             PAPER_STEP * if value != 0.0 { value.abs() } else { v.scale }
         })
         .collect();
@@ -612,7 +612,8 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
             let v = &variables[j];
             let mut q = problem.derived();
             // Through zero for the non-structural mass: the model is smooth there.
-            *v.kind.value_mut(&mut q.blade.elements[v.element]) += h;
+            let moved = v.get(&q) + h;
+            v.set(&mut q, moved);
             Analysis::run(&q, &newton())
                 .map(|a| output_values(&a))
                 .map_err(|e| failed(&format!("Figs. 2 and 3: {} {h:+}", v.name()), e))
@@ -719,7 +720,7 @@ fn stiffness_slopes(
     let variables: Vec<DesignVariable> = problem
         .design_variables()
         .into_iter()
-        .filter(|v| matches!(v.kind, DesignKind::EiFlap | DesignKind::EiLag))
+        .filter(|v| matches!(v.kind, Property::EiFlap | Property::EiLag))
         .collect();
     let p = with_variables(problem, &variables);
     let s = sensitivity::analytic(&p, GradientMethod::Direct, &newton())
@@ -728,18 +729,18 @@ fn stiffness_slopes(
         .iter()
         .map(|&name| {
             let g = &s.outputs[name];
-            let slope = |kind: DesignKind| {
+            let slope = |kind: Property| {
                 variables
                     .iter()
                     .zip(&g.gradient)
                     .filter(|(v, _)| v.kind == kind)
-                    .map(|(v, d)| d * v.kind.value(&p.blade.elements[v.element]))
+                    .map(|(v, d)| d * v.get(&p))
                     .sum::<f64>()
                     / g.value
             };
             (
                 name.to_string(),
-                (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)),
+                (slope(Property::EiFlap), slope(Property::EiLag)),
             )
         })
         .collect();
@@ -765,7 +766,7 @@ fn paper_like_trends(problem: &Problem) -> Result<Vec<PaperLikeTrends>, Reproduc
             let what = format!("the paper-like model's stiffness trends ({configuration})");
             let (slopes, at) = rayon::join(
                 || stiffness_slopes(p, &what),
-                || -> Result<Vec<(DesignKind, f64, f64)>, ReproduceError> {
+                || -> Result<Vec<(Property, f64, f64)>, ReproduceError> {
                     if *configuration != "baseline" {
                         return Ok(Vec::new());
                     }

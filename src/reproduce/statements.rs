@@ -9,7 +9,7 @@ use super::compute::{
     TrendBreakdown,
 };
 use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
-use crate::problem::DesignKind;
+use crate::problem::Property;
 use crate::sweep::{CaseResult, CaseStatus, Sweep};
 
 /// How our number compares with the paper's statement.
@@ -1050,7 +1050,7 @@ fn paper_like<'a>(r: &'a Results, configuration: &str) -> Option<&'a PaperLikeTr
 }
 
 /// The paper-like model's F_z 4P at a uniform factor on a stiffness, % from its design's.
-fn paper_like_change(t: &PaperLikeTrends, kind: DesignKind, factor: f64) -> f64 {
+fn paper_like_change(t: &PaperLikeTrends, kind: Property, factor: f64) -> f64 {
     t.fz_4p_at
         .iter()
         .find(|(k, f, _)| *k == kind && *f == factor)
@@ -1079,7 +1079,7 @@ fn paper_like_why(full: Verdict, like: Verdict) -> String {
 fn fig7(r: &Results, out: &mut Vec<Statement>) {
     let section = "Fig. 7";
     let base = &r.baseline_case.outputs;
-    let sweep = |k: DesignKind| {
+    let sweep = |k: Property| {
         &r.stiffness
             .iter()
             .find(|(kind, _)| *kind == k)
@@ -1087,9 +1087,9 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
             .1
     };
     let (flap, lag, gj) = (
-        sweep(DesignKind::EiFlap),
-        sweep(DesignKind::EiLag),
-        sweep(DesignKind::Gj),
+        sweep(Property::EiFlap),
+        sweep(Property::EiLag),
+        sweep(Property::Gj),
     );
     let value = |s: &Sweep, f: f64, o: &str| {
         case_at(s, f).map_or(f64::NAN, |c| c.outputs.get(o).copied().unwrap_or(f64::NAN))
@@ -1195,7 +1195,7 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         }) + &explained(r, "baseline", true),
     );
     if let Some(t) = paper_like(r, "baseline") {
-        let like_slight = paper_like_change(t, DesignKind::EiLag, 0.95);
+        let like_slight = paper_like_change(t, Property::EiLag, 0.95);
         let like_slope = t.slopes["fz_4p"].1;
         let like = trend_verdict(
             like_slight < 0.0,
@@ -1293,8 +1293,8 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
     );
     if let Some(t) = paper_like(r, "baseline") {
         let (like_soft, like_stiff) = (
-            paper_like_change(t, DesignKind::EiFlap, 0.9),
-            paper_like_change(t, DesignKind::EiFlap, 1.1),
+            paper_like_change(t, Property::EiFlap, 0.9),
+            paper_like_change(t, Property::EiFlap, 1.1),
         );
         let like_slope = t.slopes["fz_4p"].0;
         let robust = robust_flap && like_slope.signum() == slope_flap.signum();
@@ -1405,10 +1405,10 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
 
 /// The design-variable kinds ranked by their largest |derivative × design range| over
 /// the elements.
-fn ranking(r: &Results, which: usize, output: &str) -> Vec<(DesignKind, f64)> {
+fn ranking(r: &Results, which: usize, output: &str) -> Vec<(Property, f64)> {
     let variables = r.problem.design_variables();
     let g = &r.derivatives[which].outputs[output].gradient;
-    let mut kinds: Vec<(DesignKind, f64)> = Vec::new();
+    let mut kinds: Vec<(Property, f64)> = Vec::new();
     for (v, d) in variables.iter().zip(g) {
         let size = (d * v.scale).abs();
         match kinds.iter_mut().find(|(k, _)| *k == v.kind) {
@@ -1430,18 +1430,18 @@ fn figs_8_9(r: &Results, out: &mut Vec<Statement>) {
             "fz_4p",
             "The 4/rev vertical hub shear is quite sensitive to nonstructural mass, blade c.g. \
              offset, and lag bending stiffness",
-            vec![DesignKind::Nsm, DesignKind::CgOffset, DesignKind::EiLag],
+            vec![Property::Nsm, Property::CgOffset, Property::EiLag],
         ),
         (
             "mx_4p",
             "For the 4/rev inplane hub moment (rolling), the largest influence is due to the \
              nonstructural mass and blade c.g. offset",
-            vec![DesignKind::Nsm, DesignKind::CgOffset],
+            vec![Property::Nsm, Property::CgOffset],
         ),
     ] {
         for (which, configuration) in configurations.iter().enumerate() {
             let ranked = ranking(r, which, output);
-            let top: Vec<DesignKind> = ranked.iter().take(wanted.len()).map(|k| k.0).collect();
+            let top: Vec<Property> = ranked.iter().take(wanted.len()).map(|k| k.0).collect();
             let hits = wanted.iter().filter(|k| top.contains(k)).count();
             push(
                 out,
@@ -1483,7 +1483,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
     let variables = r.problem.design_variables();
     let n = r.problem.blade.elements.len();
     let outboard = [n - 2, n - 1];
-    let derivative = |which: usize, output: &str, kind: DesignKind, element: usize| {
+    let derivative = |which: usize, output: &str, kind: Property, element: usize| {
         variables
             .iter()
             .position(|v| v.kind == kind && v.element == element)
@@ -1497,7 +1497,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 "fz_4p",
                 "vertical shear",
-                DesignKind::Nsm,
+                Property::Nsm,
                 -1.0,
                 "Adding nonstructural mass (outboard) reduces the 4/rev vertical shear",
                 "d F_z/d m_ns",
@@ -1505,7 +1505,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 "fz_4p",
                 "vertical shear",
-                DesignKind::CgOffset,
+                Property::CgOffset,
                 1.0,
                 "An aft shift of blade c.g. for outboard elements reduces the 4/rev vertical \
                  shear",
@@ -1514,7 +1514,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 "mx_4p",
                 "rolling moment",
-                DesignKind::Nsm,
+                Property::Nsm,
                 -1.0,
                 "Adding nonstructural mass at outboard elements reduces the 4/rev hub moment",
                 "d M_x/d m_ns",
@@ -1522,7 +1522,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 "mx_4p",
                 "rolling moment",
-                DesignKind::CgOffset,
+                Property::CgOffset,
                 -1.0,
                 "A forward shift of blade c.g. for outboard elements reduces the 4/rev hub \
                  moment",
@@ -1556,8 +1556,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
         }
         let lag: f64 = (0..n)
             .map(|e| {
-                derivative(which, "fz_4p", DesignKind::EiLag, e)
-                    * r.problem.blade.elements[e].ei_lag
+                derivative(which, "fz_4p", Property::EiLag, e) * r.problem.blade.elements[e].ei_lag
             })
             .sum::<f64>()
             / r.derivatives[which].outputs["fz_4p"].value;

@@ -12,7 +12,6 @@ use super::{
 use crate::modes::{self, ModesError};
 use crate::problem::DesignVariable;
 use crate::quadrature::gauss_legendre;
-use crate::structure::Property;
 use crate::structure::element::{self, DISPLACEMENT_ROWS, ElementModel, MassMoments, field};
 
 /// What the derivative parts of the design tangents' points need from the plain model,
@@ -58,7 +57,7 @@ impl ForwardFlight {
         projections: &Projections,
         variable: &DesignVariable,
     ) -> Result<DesignTangent, ModesError> {
-        let property = Property::from(variable.kind);
+        let property = variable.kind;
         let d = plain.derivatives(variable.element, property);
         let shapes = modes::mode_derivatives(&self.modes, &d)?;
         let d_basis = DMatrix::from_fn(self.basis.nrows(), self.basis.ncols(), |i, j| {
@@ -207,7 +206,6 @@ mod tests {
     use super::super::{Body, SpatialPoint, build_points, point_key};
     use crate::problem::Problem;
     use crate::response::ForwardFlight;
-    use crate::structure::Property;
     use crate::structure::element::MassMoments;
 
     /// The largest difference between two lists of dual numbers, in value and in
@@ -249,7 +247,7 @@ mod tests {
         let tangents = model.design_tangents(&variables).unwrap();
         let geometry = model.geometry();
         for (v, tangent) in variables.iter().zip(&tangents) {
-            let seeded = geometry.seeded(v.element, Property::from(v.kind));
+            let seeded = geometry.seeded(v.element, v.kind);
             let reference = build_points(
                 &problem,
                 &seeded.elements,

@@ -15,7 +15,8 @@ use num_dual::{Dual64, DualNum};
 use serde::{Deserialize, Serialize};
 
 pub use crate::linalg::solve_dense;
-use crate::problem::{ElementProperties, Hinge, Problem};
+pub use crate::problem::Property;
+use crate::problem::{Hinge, Problem};
 use element::{ELEMENT_DOFS, ElementMatrices, ElementModel, PointMass, Section};
 
 /// Degrees of freedom per element in the global numbering (interior plus outboard node).
@@ -43,127 +44,6 @@ pub const ELEMENT_DOF_KINDS: [DofKind; ELEMENT_DOFS] = {
         Torsion,
     ]
 };
-
-/// A structural property of one element that derivatives can be taken with respect to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Property {
-    /// Structural mass per length.
-    Mass,
-    /// Flap bending stiffness.
-    EiFlap,
-    /// Lag bending stiffness.
-    EiLag,
-    /// Torsional stiffness.
-    Gj,
-    /// Axial stiffness.
-    Ea,
-    /// Tension-torsion radius k_A.
-    KA,
-    /// Flapwise mass radius k_m1.
-    KM1,
-    /// Chordwise mass radius k_m2.
-    KM2,
-    /// Centre of gravity offset.
-    CgOffset,
-    /// Tension axis offset.
-    TensionOffset,
-    /// Non-structural mass.
-    Nsm,
-    /// Chordwise offset of the non-structural mass.
-    NsmOffset,
-}
-
-impl Property {
-    /// Every property, in a fixed order.
-    pub const ALL: [Property; 12] = [
-        Property::Mass,
-        Property::EiFlap,
-        Property::EiLag,
-        Property::Gj,
-        Property::Ea,
-        Property::KA,
-        Property::KM1,
-        Property::KM2,
-        Property::CgOffset,
-        Property::TensionOffset,
-        Property::Nsm,
-        Property::NsmOffset,
-    ];
-
-    /// The problem-file name of the property.
-    pub fn name(self) -> &'static str {
-        match self {
-            Property::Mass => "mass",
-            Property::EiFlap => "ei_flap",
-            Property::EiLag => "ei_lag",
-            Property::Gj => "gj",
-            Property::Ea => "ea",
-            Property::KA => "k_a",
-            Property::KM1 => "k_m1",
-            Property::KM2 => "k_m2",
-            Property::CgOffset => "cg_offset",
-            Property::TensionOffset => "tension_offset",
-            Property::Nsm => "nsm",
-            Property::NsmOffset => "nsm_offset",
-        }
-    }
-
-    /// The property with this problem-file name.
-    pub fn from_name(name: &str) -> Option<Property> {
-        Property::ALL.into_iter().find(|p| p.name() == name)
-    }
-
-    /// The property's value in an element of the problem file.
-    pub fn value(self, e: &ElementProperties) -> f64 {
-        match self {
-            Property::Mass => e.mass,
-            Property::EiFlap => e.ei_flap,
-            Property::EiLag => e.ei_lag,
-            Property::Gj => e.gj,
-            Property::Ea => e.ea,
-            Property::KA => e.k_a,
-            Property::KM1 => e.k_m1,
-            Property::KM2 => e.k_m2,
-            Property::CgOffset => e.cg_offset,
-            Property::TensionOffset => e.tension_offset,
-            Property::Nsm => e.nsm,
-            Property::NsmOffset => e.nsm_offset,
-        }
-    }
-
-    /// A mutable reference to the property in an element of the problem file.
-    pub fn value_mut(self, e: &mut ElementProperties) -> &mut f64 {
-        match self {
-            Property::Mass => &mut e.mass,
-            Property::EiFlap => &mut e.ei_flap,
-            Property::EiLag => &mut e.ei_lag,
-            Property::Gj => &mut e.gj,
-            Property::Ea => &mut e.ea,
-            Property::KA => &mut e.k_a,
-            Property::KM1 => &mut e.k_m1,
-            Property::KM2 => &mut e.k_m2,
-            Property::CgOffset => &mut e.cg_offset,
-            Property::TensionOffset => &mut e.tension_offset,
-            Property::Nsm => &mut e.nsm,
-            Property::NsmOffset => &mut e.nsm_offset,
-        }
-    }
-}
-
-impl From<crate::problem::DesignKind> for Property {
-    fn from(kind: crate::problem::DesignKind) -> Self {
-        use crate::problem::DesignKind::*;
-        match kind {
-            Nsm => Property::Nsm,
-            NsmOffset => Property::NsmOffset,
-            CgOffset => Property::CgOffset,
-            EiFlap => Property::EiFlap,
-            EiLag => Property::EiLag,
-            Gj => Property::Gj,
-        }
-    }
-}
 
 /// The blade as beam elements, ready to assemble.
 #[derive(Debug, Clone)]

@@ -1,12 +1,12 @@
 //! Fixtures shared by test files (each test file that uses them says `mod common;`).
 
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignVariableSpec, Problem, Property};
 
 /// The shipped optimisation problem with its design variables replaced by `variables`
 /// (kind, lower, upper), all at the 70% span element, which is given 0.01 m0 of
 /// non-structural mass so that the mass and inertia constraints have derivatives there.
 /// Not validated: the caller cuts it down further first.
-pub fn shipped_problem_at_element_3(variables: &[(DesignKind, f64, f64)]) -> Problem {
+pub fn shipped_problem_at_element_3(variables: &[(Property, f64, f64)]) -> Problem {
     let mut p = Problem::from_json(
         include_str!("../../problems/lim-chopra-optimization.json"),
         "problems/lim-chopra-optimization.json",

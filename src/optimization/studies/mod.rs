@@ -136,7 +136,7 @@ pub fn values_of(problem: &Problem, design: &Problem) -> Vec<f64> {
     problem
         .design_variables()
         .iter()
-        .map(|v| v.kind.value(&design.blade.elements[v.element]))
+        .map(|v| v.get(design))
         .collect()
 }
 
@@ -145,7 +145,7 @@ pub fn values_of(problem: &Problem, design: &Problem) -> Vec<f64> {
 pub fn design_of(problem: &Problem, x: &[f64]) -> Problem {
     let mut p = problem.derived();
     for (v, &value) in problem.design_variables().iter().zip(x) {
-        *v.kind.value_mut(&mut p.blade.elements[v.element]) = value;
+        v.set(&mut p, value);
     }
     p
 }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Analysis, COMPONENTS};
 use crate::plots::{self, LineChart, Series};
-use crate::problem::{DesignKind, Problem};
+use crate::problem::{Problem, Property};
 use crate::response::NewtonSettings;
 use crate::sqp::SqpStatus;
 use crate::structure::DofKind;
@@ -43,7 +43,7 @@ const STARTS: &str = "starts.json";
 const STARTS_CSV: &str = "starts.csv";
 
 /// The plot of one kind of design variable along the span, one line per optimum.
-fn optima_plot(kind: DesignKind) -> String {
+fn optima_plot(kind: Property) -> String {
     format!("optima_{}.svg", kind.name())
 }
 
@@ -58,7 +58,7 @@ fn study_files(problem: &Problem) -> Vec<String> {
     ]
     .map(String::from)
     .to_vec();
-    for kind in DesignKind::ALL {
+    for kind in Property::DESIGN_VARIABLES {
         if problem.design_variables.iter().any(|v| v.kind == kind) {
             files.push(optima_plot(kind));
         }
@@ -757,7 +757,7 @@ fn draw_optima(
             .collect()
     };
     let span: f64 = problem.blade.elements.iter().map(|e| e.length).sum();
-    for kind in DesignKind::ALL {
+    for kind in Property::DESIGN_VARIABLES {
         if !problem.design_variables.iter().any(|v| v.kind == kind) {
             continue;
         }
