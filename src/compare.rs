@@ -299,7 +299,13 @@ fn design(
     })?;
     let report = analysis.report();
     let mut damping = BTreeMap::new();
-    for m in crate::stability::stability(&analysis, FLOQUET_STEPS, false).modes {
+    for m in crate::stability::stability(
+        &analysis,
+        FLOQUET_STEPS,
+        crate::stability::InHover::Eigenanalysis,
+    )
+    .modes
+    {
         if m.kind != DofKind::Axial {
             damping
                 .entry(format!("{:?} {}", m.kind, m.index).to_lowercase())
@@ -310,11 +316,7 @@ fn design(
     if let Some((rotor, names)) = rotor {
         let n = problem.blade.elements.len();
         if rotor.variables().iter().all(|v| v.element < n) {
-            let x: Vec<f64> = rotor
-                .variables()
-                .iter()
-                .map(|v| v.kind.value(&problem.blade.elements[v.element]))
-                .collect();
+            let x: Vec<f64> = rotor.variables().iter().map(|v| v.get(problem)).collect();
             let values = rotor.evaluate(&x).map_err(|e| CompareError::Evaluation {
                 file: file.to_string(),
                 message: e.to_string(),
@@ -523,7 +525,7 @@ impl Comparison {
             )?;
         }
         // Spanwise distributions of the design properties, one chart each.
-        for name in ["nsm", "nsm_offset", "cg_offset", "ei_flap", "ei_lag", "gj"] {
+        for name in Property::DESIGN_VARIABLES.map(Property::name) {
             let n = first.properties[name].len();
             plots::bar_chart(
                 &dir.join(format!("{name}.svg")),

@@ -31,15 +31,25 @@ use crate::problem::{DesignVariable, Problem};
 use crate::response::hub_loads;
 use crate::response::{DesignTangent, Factorised, LoadHarmonics, NewtonSettings, ResponseError};
 
-/// How the derivatives are computed.
+/// How design derivatives are computed: the one type of every command, each of which
+/// offers the subset it supports (`rotoropt sensitivity` all three, `rotoropt optimize`
+/// the direct method and central differences).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Method {
-    /// One solve with the converged Jacobian per design variable.
+#[serde(rename_all = "snake_case")]
+pub enum GradientMethod {
+    /// Exact, one solve with the converged Jacobian per design variable. Serialised as
+    /// `analytic`, the name under which the optimiser's checkpoints (and the digests
+    /// that guard their resumption) have always recorded it.
+    #[serde(rename = "analytic")]
     Direct,
-    /// One transposed solve per output.
+    /// Exact, one transposed solve per output.
     Adjoint,
-    /// Central differences with this step relative to each variable's scale.
-    FiniteDifference(f64),
+    /// Central differences of the trimmed analysis, each variable moved by ±
+    /// `relative_step` times its scale: 2n + 1 analyses per gradient.
+    FiniteDifference {
+        /// Step relative to each variable's scale.
+        relative_step: f64,
+    },
 }
 
 /// One output's value and gradient over the design variables.
@@ -84,6 +94,11 @@ pub enum SensitivityError {
         "the converged Jacobian is singular: derivatives of the trimmed response are not defined"
     )]
     Singular,
+    /// An exact method was asked for with central differences.
+    #[error(
+        "central differences are not an exact method: they come from sensitivity::finite_difference"
+    )]
+    NotExact,
 }
 
 /// The outputs of an analysis, with the tip response at each of `azimuths_deg`
@@ -396,7 +411,7 @@ pub fn direct_solves(
 /// Exact sensitivities by the direct or adjoint method, with the tip response at ψ = 0.
 pub fn analytic(
     problem: &Problem,
-    method: Method,
+    method: GradientMethod,
     settings: &NewtonSettings,
 ) -> Result<Sensitivities, SensitivityError> {
     analytic_at(problem, method, settings, &[0.0])
@@ -405,7 +420,7 @@ pub fn analytic(
 /// [`analytic`] with the tip response at each of `azimuths_deg` (degrees).
 pub fn analytic_at(
     problem: &Problem,
-    method: Method,
+    method: GradientMethod,
     settings: &NewtonSettings,
     azimuths_deg: &[f64],
 ) -> Result<Sensitivities, SensitivityError> {
@@ -425,11 +440,14 @@ pub fn analytic_at(
 pub fn analytic_from(
     analysis: &Analysis,
     variables: &[DesignVariable],
-    method: Method,
+    method: GradientMethod,
     azimuths_deg: &[f64],
 ) -> Result<Sensitivities, SensitivityError> {
     if variables.is_empty() {
         return Err(SensitivityError::NoDesignVariables);
+    }
+    if let GradientMethod::FiniteDifference { .. } = method {
+        return Err(SensitivityError::NotExact);
     }
     let DirectSolves {
         lu,
@@ -446,10 +464,11 @@ pub fn analytic_from(
             let gradient = match derivative.expect("derivatives asked for") {
                 Derivative::Total(gradient) => gradient,
                 Derivative::Partial { d_state, d_design } => match method {
-                    Method::Direct | Method::FiniteDifference(_) => (0..variables.len())
+                    GradientMethod::Direct | GradientMethod::FiniteDifference { .. } => (0
+                        ..variables.len())
                         .map(|j| d_design[j] + d_state.dot(&states[j]))
                         .collect(),
-                    Method::Adjoint => {
+                    GradientMethod::Adjoint => {
                         let adjoint = lu
                             .solve_transpose(&d_state)
                             .ok_or(SensitivityError::Singular)?;
@@ -517,7 +536,8 @@ pub fn finite_difference_of(
         let h = relative_step * v.scale;
         let at = |delta: f64| -> Result<BTreeMap<Output, f64>, SensitivityError> {
             let mut p = problem.derived();
-            *v.kind.value_mut(&mut p.blade.elements[v.element]) += delta;
+            let moved = v.get(&p) + delta;
+            v.set(&mut p, moved);
             Ok(outputs(&Analysis::run(&p, settings)?))
         };
         let (plus, minus) = (at(h)?, at(-h)?);

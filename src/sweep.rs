@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::analysis::Analysis;
 use crate::output::Output;
 use crate::plots::{self, LineChart, MarkerShape, Markers, PlotError, Series};
-use crate::problem::{DesignKind, Problem, ProblemError};
+use crate::problem::{Problem, ProblemError, Property};
 use crate::response::NewtonSettings;
 use crate::sensitivity::output_values;
 use crate::stability::{self, Stability};
@@ -37,9 +37,8 @@ pub enum Variation {
     /// The c.g. offset e_g/R (positive forward of the elastic axis) set to each value on
     /// every element.
     CgOffset,
-    /// A stiffness (`ei_flap`, `ei_lag` or `gj`) of every element multiplied by each
-    /// value.
-    Scale(DesignKind),
+    /// A stiffness of every element ([`Variation::SCALED`]) multiplied by each value.
+    Scale(Property),
     /// The weight coefficient over solidity C_W/σ set to each value: the trimmed
     /// collective follows (each case's `theta_75_deg` output), so this is the sweep over
     /// collective pitch of a trimmed rotor.
@@ -47,6 +46,15 @@ pub enum Variation {
 }
 
 impl Variation {
+    /// The properties a sweep scales, each with the symbol its help names it by: the
+    /// bending and torsional stiffnesses the paper varies. The one list: `rotoropt
+    /// sweep --vary` offers these.
+    pub const SCALED: [(Property, &'static str); 3] = [
+        (Property::EiFlap, "EI flap"),
+        (Property::EiLag, "EI lag"),
+        (Property::Gj, "GJ"),
+    ];
+
     /// A short name, e.g. `nsm_element` or `ei_lag`.
     pub fn name(&self) -> &'static str {
         match self {
@@ -248,15 +256,15 @@ pub fn cases(
                 (format!("cg_offset {value} ({percent:.1}% chord)"), percent)
             }
             Variation::Scale(kind) => {
-                if !matches!(
-                    kind,
-                    DesignKind::EiFlap | DesignKind::EiLag | DesignKind::Gj
-                ) {
+                if !Variation::SCALED.iter().any(|&(scaled, _)| scaled == kind) {
+                    let names: Vec<&str> = Variation::SCALED.iter().map(|s| s.0.name()).collect();
+                    let (last, others) = names.split_last().expect("a sweep scales something");
                     return Err(bad(
                         value,
                         format!(
-                            "{} cannot be scaled; scale ei_flap, ei_lag or gj",
-                            kind.name()
+                            "{} cannot be scaled; scale {} or {last}",
+                            kind.name(),
+                            others.join(", ")
                         ),
                     ));
                 }
@@ -412,7 +420,11 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
     result.iterations = Some(analysis.solution.history.len() - 1);
     result.outputs = output_values(&analysis);
     result.warnings = crate::analysis::validity(&analysis);
-    let s = stability::stability(&analysis, settings.floquet_steps, false);
+    let s = stability::stability(
+        &analysis,
+        settings.floquet_steps,
+        stability::InHover::Eigenanalysis,
+    );
     // The damping of each mode is an output like the others, so that `--plot
     // damping_ratio_torsion_1` draws damping against the parameter.
     result
@@ -691,12 +703,12 @@ mod tests {
             err.contains("cg_offset") && err.contains("within the chord"),
             "{err}"
         );
-        let err = cases(&base, "b.json", Variation::Scale(DesignKind::Gj), &[0.0])
+        let err = cases(&base, "b.json", Variation::Scale(Property::Gj), &[0.0])
             .unwrap_err()
             .to_string();
         assert!(err.contains("must be positive"), "{err}");
         // Scaling past the optimiser's bounds is allowed.
-        let c = cases(&base, "b.json", Variation::Scale(DesignKind::EiLag), &[0.5]).unwrap();
+        let c = cases(&base, "b.json", Variation::Scale(Property::EiLag), &[0.5]).unwrap();
         assert_eq!(c[0].problem.blade.elements[4].ei_lag, 0.5 * 0.0268);
         let c = cases(&base, "b.json", Variation::Weight, &[0.09]).unwrap();
         assert_eq!(c[0].problem.flight.weight_coefficient_over_solidity, 0.09);

@@ -7,7 +7,7 @@ use rotoropt::optimization::studies::{Silent, StudyOptions, mass_caps, multistar
 use rotoropt::optimization::{
     GradientMethod, OptimizationError, RotorProblem, RunOptions, blade_mass, run, run_from,
 };
-use rotoropt::problem::{DesignKind, Problem};
+use rotoropt::problem::{Problem, Property};
 use rotoropt::sqp::NlpProblem;
 
 mod common;
@@ -17,8 +17,8 @@ mod common;
 /// and time elements, `max_iterations` iterations.
 fn small_problem(max_iterations: usize) -> Problem {
     let mut p = common::shipped_problem_at_element_3(&[
-        (DesignKind::Nsm, 0.0, 0.05),
-        (DesignKind::EiLag, 0.01876, 0.03484),
+        (Property::Nsm, 0.0, 0.05),
+        (Property::EiLag, 0.01876, 0.03484),
     ]);
     let o = p.optimization.as_mut().unwrap();
     o.damping.clear();
@@ -43,7 +43,7 @@ fn options(dir: &std::path::Path, resume: bool) -> RunOptions {
         out: dir.to_path_buf(),
         resume,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     }
 }
 
@@ -153,7 +153,7 @@ fn a_finished_study_resumes_to_the_same_comparison() {
         out: dir.clone(),
         resume,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     };
     let comparison = multistart::run_starts(&p, "small", &study(false), 2, &Silent).unwrap();
     assert_eq!(comparison.runs.len(), 2);
@@ -222,7 +222,7 @@ fn each_mass_cap_starts_from_the_previous_optimum() {
         out: dir.clone(),
         resume: false,
         force: false,
-        gradients: GradientMethod::Analytic,
+        gradients: GradientMethod::Direct,
     };
     let trade_off = mass_caps::run_mass_caps(&p, "small", &study, &[1.0, 1.03], &Silent).unwrap();
     let [tight, loose] = &trade_off.points[..] else {
@@ -241,7 +241,7 @@ fn each_mass_cap_starts_from_the_previous_optimum() {
         let x: Vec<f64> = p
             .design_variables()
             .iter()
-            .map(|v| v.kind.value(&optimum.blade.elements[v.element]))
+            .map(|v| v.get(&optimum))
             .collect();
         let x0: Vec<f64> = first[0]["x"]
             .as_array()

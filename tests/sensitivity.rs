@@ -2,9 +2,9 @@
 //! the direct method against the adjoint.
 
 use rotoropt::output::Output;
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignVariableSpec, Problem, Property};
 use rotoropt::response::NewtonSettings;
-use rotoropt::sensitivity::{self, Method};
+use rotoropt::sensitivity::{self, GradientMethod};
 use rotoropt::structure::DofKind;
 
 /// The baseline with non-structural mass and a c.g. offset at midspan (so that every
@@ -27,12 +27,12 @@ fn midspan_problem() -> Problem {
         scale: None,
     };
     p.design_variables = vec![
-        spec(DesignKind::Nsm, 0.0, 0.05),
-        spec(DesignKind::NsmOffset, -0.011, 0.011),
-        spec(DesignKind::CgOffset, -0.011, 0.011),
-        spec(DesignKind::EiFlap, 0.00756, 0.01404),
-        spec(DesignKind::EiLag, 0.01876, 0.03484),
-        spec(DesignKind::Gj, 0.004305, 0.007995),
+        spec(Property::Nsm, 0.0, 0.05),
+        spec(Property::NsmOffset, -0.011, 0.011),
+        spec(Property::CgOffset, -0.011, 0.011),
+        spec(Property::EiFlap, 0.00756, 0.01404),
+        spec(Property::EiLag, 0.01876, 0.03484),
+        spec(Property::Gj, 0.004305, 0.007995),
     ];
     p.validate("midspan").unwrap();
     p
@@ -54,8 +54,8 @@ fn direct_and_adjoint_agree() {
 
 /// [`direct_and_adjoint_agree`] for the problem `p`.
 fn assert_direct_matches_adjoint(p: &Problem) {
-    let direct = sensitivity::analytic(p, Method::Direct, &tight()).unwrap();
-    let adjoint = sensitivity::analytic(p, Method::Adjoint, &tight()).unwrap();
+    let direct = sensitivity::analytic(p, GradientMethod::Direct, &tight()).unwrap();
+    let adjoint = sensitivity::analytic(p, GradientMethod::Adjoint, &tight()).unwrap();
     for (name, d) in &direct.outputs {
         let a = &adjoint.outputs[name];
         let scale = d.gradient.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
@@ -99,7 +99,7 @@ fn without_bending_rotary_inertia_derivatives_match_central_differences() {
 /// [`analytic_derivatives_match_central_differences`]).
 fn assert_central_differences(p: &Problem) {
     let variables = p.design_variables();
-    let analytic = sensitivity::analytic(p, Method::Direct, &tight()).unwrap();
+    let analytic = sensitivity::analytic(p, GradientMethod::Direct, &tight()).unwrap();
     let fd = sensitivity::finite_difference(p, 1e-4, &tight(), &mut |_, _| {}).unwrap();
     for (name, a) in &analytic.outputs {
         let f = fd
@@ -149,15 +149,12 @@ fn all_thirty_baseline_design_variables_match_central_differences() {
         "problems/lim-chopra-baseline.json",
     )
     .unwrap();
-    let settings = NewtonSettings {
-        max_iterations: 40,
-        tolerance: 1e-12,
-    };
-    let analytic = sensitivity::analytic(&p, Method::Direct, &settings).unwrap();
+    let settings = NewtonSettings::for_derivatives();
+    let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &settings).unwrap();
     let fd = sensitivity::finite_difference(&p, 1e-4, &settings, &mut |_, _| {}).unwrap();
     let scales: Vec<f64> = p.design_variables().iter().map(|v| v.scale).collect();
     assert_eq!(scales.len(), 30);
-    let adjoint = sensitivity::analytic(&p, Method::Adjoint, &settings).unwrap();
+    let adjoint = sensitivity::analytic(&p, GradientMethod::Adjoint, &settings).unwrap();
     for (output, w) in sensitivity::disagreement(&analytic, &adjoint, &scales) {
         assert!(w <= 1e-10, "{output}: direct against adjoint {w:e}");
     }
@@ -181,7 +178,8 @@ fn tip_response_at_any_azimuth_matches_central_differences() {
     let p = midspan_problem();
     let variables = p.design_variables();
     let azimuths = [90.0, 217.5];
-    let analytic = sensitivity::analytic_at(&p, Method::Direct, &tight(), &azimuths).unwrap();
+    let analytic =
+        sensitivity::analytic_at(&p, GradientMethod::Direct, &tight(), &azimuths).unwrap();
     let fd =
         sensitivity::finite_difference_at(&p, 1e-4, &tight(), &mut |_, _| {}, &azimuths).unwrap();
     let scales: Vec<f64> = variables.iter().map(|v| v.scale).collect();

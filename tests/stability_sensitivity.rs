@@ -2,10 +2,10 @@
 //! stability analysis.
 
 use rotoropt::analysis::Analysis;
-use rotoropt::problem::{DesignKind, DesignVariableSpec, Problem};
+use rotoropt::problem::{DesignVariableSpec, Problem, Property};
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity;
-use rotoropt::stability::{self, Stability, sensitivity::stability_sensitivities};
+use rotoropt::stability::{self, InHover, Stability, sensitivity::stability_sensitivities};
 use rotoropt::structure::DofKind;
 
 fn tight() -> NewtonSettings {
@@ -34,18 +34,22 @@ fn problem(advance_ratio: f64) -> Problem {
         scale: None,
     };
     p.design_variables = vec![
-        spec(DesignKind::CgOffset, 4, -0.011, 0.011),
-        spec(DesignKind::EiLag, 2, 0.01876, 0.03484),
-        spec(DesignKind::Gj, 3, 0.004305, 0.007995),
-        spec(DesignKind::Nsm, 4, 0.0, 0.05),
-        spec(DesignKind::EiFlap, 1, 0.00756, 0.01404),
+        spec(Property::CgOffset, 4, -0.011, 0.011),
+        spec(Property::EiLag, 2, 0.01876, 0.03484),
+        spec(Property::Gj, 3, 0.004305, 0.007995),
+        spec(Property::Nsm, 4, 0.0, 0.05),
+        spec(Property::EiFlap, 1, 0.00756, 0.01404),
     ];
     p.validate("damping derivatives").unwrap();
     p
 }
 
 fn stability_of(p: &Problem, steps: usize) -> Stability {
-    stability::stability(&Analysis::run(p, &tight()).unwrap(), steps, false)
+    stability::stability(
+        &Analysis::run(p, &tight()).unwrap(),
+        steps,
+        InHover::Eigenanalysis,
+    )
 }
 
 /// The exponent of `perturbed` nearest to the base one: the same mode, tracked by its
@@ -71,10 +75,11 @@ fn check(advance_ratio: f64, steps: usize, variables: usize) {
     let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
     let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
     let started = std::time::Instant::now();
-    let base = stability::stability(&analysis, steps, false);
+    let base = stability::stability(&analysis, steps, InHover::Eigenanalysis);
     let t_stability = started.elapsed();
     let started = std::time::Instant::now();
-    let exact = stability_sensitivities(&analysis, &solves, &names, steps, false).unwrap();
+    let exact =
+        stability_sensitivities(&analysis, &solves, &names, steps, InHover::Eigenanalysis).unwrap();
     let t_derivatives = started.elapsed();
     eprintln!(
         "μ = {advance_ratio}: stability {:.3} s, derivatives of {} variables {:.3} s",
@@ -92,7 +97,8 @@ fn check(advance_ratio: f64, steps: usize, variables: usize) {
         let h = 2e-4 * v.scale;
         let at = |delta: f64| {
             let mut q = p.clone();
-            *v.kind.value_mut(&mut q.blade.elements[v.element]) += delta;
+            let moved = v.get(&q) + delta;
+            v.set(&mut q, moved);
             stability_of(&q, steps)
         };
         let (plus, minus) = (at(h), at(-h));

@@ -13,9 +13,9 @@ use crate::analysis::{Analysis, AnalysisReport};
 use crate::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
 use crate::optimization::RotorProblem;
 use crate::output::{LoadComponent, Output};
-use crate::problem::{DesignKind, DesignVariable, InflowModel, Problem};
+use crate::problem::{DesignVariable, InflowModel, Problem, Property};
 use crate::response::NewtonSettings;
-use crate::sensitivity::{self, Method, Sensitivities, output_values};
+use crate::sensitivity::{self, GradientMethod, Sensitivities, output_values};
 use crate::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
 use crate::stability::{self, Stability};
 use crate::structure::DofKind;
@@ -176,7 +176,7 @@ pub struct Results {
     /// Fig. 6.
     pub cg: Sweep,
     /// Fig. 7, one sweep per stiffness.
-    pub stiffness: Vec<(DesignKind, Sweep)>,
+    pub stiffness: Vec<(Property, Sweep)>,
     /// Figs. 8 and 9: all 30 variables at the baseline and with the added mass.
     pub derivatives: [Sensitivities; 2],
     /// Trends of Fig. 7 under modelling variants.
@@ -211,13 +211,9 @@ fn failed(what: &str, e: impl std::fmt::Display) -> ReproduceError {
     }
 }
 
-/// The Newton settings of the study: as `rotoropt sensitivity`, tight enough that central
-/// differences see derivatives rather than convergence noise.
+/// The Newton settings of the study: as `rotoropt sensitivity`'s.
 fn newton() -> NewtonSettings {
-    NewtonSettings {
-        tolerance: 1e-12,
-        ..NewtonSettings::default()
-    }
+    NewtonSettings::for_derivatives()
 }
 
 /// `problem` with exactly `variables` as its design variables.
@@ -241,7 +237,7 @@ impl Plan {
         let chord = problem.rotor.chord;
         let axis = problem.blade.elastic_axis_chord;
         let offset = |at: f64| sweep::round_significant((axis - at) * chord);
-        let mut parts = vec![(Variation::Scale(DesignKind::EiFlap), vec![1.0])];
+        let mut parts = vec![(Variation::Scale(Property::EiFlap), vec![1.0])];
         let elements: Vec<f64> = (0..problem.blade.elements.len())
             .map(|e| e as f64)
             .collect();
@@ -258,7 +254,7 @@ impl Plan {
             .collect();
         parts.push((Variation::CgOffset, cg));
         let factors = sweep::parse_values(STIFFNESS_FACTORS)?;
-        for kind in [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj] {
+        for kind in [Property::EiFlap, Property::EiLag, Property::Gj] {
             parts.push((Variation::Scale(kind), factors.clone()));
         }
         let mut cases = Vec::new();
@@ -370,7 +366,7 @@ pub fn run(
         .map(|&at| (at, sweeps.next().expect("one sweep per chord position")))
         .collect();
     let cg = sweeps.next().expect("the c.g. sweep");
-    let stiffness = [DesignKind::EiFlap, DesignKind::EiLag, DesignKind::Gj]
+    let stiffness = [Property::EiFlap, Property::EiLag, Property::Gj]
         .into_iter()
         .map(|k| {
             let mut s = sweeps.next().expect("one sweep per stiffness");
@@ -453,7 +449,7 @@ fn derivative_studies(problem: &Problem, bar: &ProgressBar) -> Result<Derivative
 /// trimmed analyses each (the design, EI flap and EI lag at e^(±TREND_STEP), EI lag below
 /// the resonance), a few seconds in all.
 fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceError> {
-    let scaled = |p: &Problem, kind: DesignKind, factor: f64| {
+    let scaled = |p: &Problem, kind: Property, factor: f64| {
         let mut p = p.clone();
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
@@ -469,12 +465,12 @@ fn trend_breakdowns(problem: &Problem) -> Result<Vec<TrendBreakdown>, ReproduceE
         .map(|(configuration, design)| {
             let (down, up) = ((-TREND_STEP).exp(), TREND_STEP.exp());
             let cases = [
-                scaled(design, DesignKind::EiFlap, 1.0),
-                scaled(design, DesignKind::EiFlap, down),
-                scaled(design, DesignKind::EiFlap, up),
-                scaled(design, DesignKind::EiLag, down),
-                scaled(design, DesignKind::EiLag, up),
-                scaled(design, DesignKind::EiLag, BELOW_RESONANCE),
+                scaled(design, Property::EiFlap, 1.0),
+                scaled(design, Property::EiFlap, down),
+                scaled(design, Property::EiFlap, up),
+                scaled(design, Property::EiLag, down),
+                scaled(design, Property::EiLag, up),
+                scaled(design, Property::EiLag, BELOW_RESONANCE),
             ];
             let b: Vec<HubLoadBreakdown> = cases
                 .par_iter()
@@ -508,10 +504,10 @@ pub fn paper_like(problem: &Problem) -> Problem {
 
 /// The uniform-stiffness factors at which the Fig. 7 rows read the 4P vertical shear: EI
 /// lag × 0.95 (the slight reduction), EI flap × 0.9 and × 1.1.
-pub const TREND_FACTORS: [(DesignKind, f64); 3] = [
-    (DesignKind::EiLag, 0.95),
-    (DesignKind::EiFlap, 0.9),
-    (DesignKind::EiFlap, 1.1),
+pub const TREND_FACTORS: [(Property, f64); 3] = [
+    (Property::EiLag, 0.95),
+    (Property::EiFlap, 0.9),
+    (Property::EiFlap, 1.1),
 ];
 
 /// The stiffness trends of the 4P vertical shear with the paper-like model ([`paper_like`]),
@@ -526,7 +522,7 @@ pub struct PaperLikeTrends {
     /// F_z 4P at the design.
     pub fz_4p: f64,
     /// F_z 4P at each of [`TREND_FACTORS`] (the baseline only; empty otherwise).
-    pub fz_4p_at: Vec<(DesignKind, f64, f64)>,
+    pub fz_4p_at: Vec<(Property, f64, f64)>,
 }
 
 /// The suffix of a [`FrequencyRow`]'s label computed with the paper-like model: the
@@ -536,7 +532,7 @@ pub struct PaperLikeTrends {
 pub const PAPER_LIKE: &str = ", paper-like model";
 
 fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
-    let scaled = |kind: DesignKind, factor: f64, paper_like: bool| {
+    let scaled = |kind: Property, factor: f64, paper_like: bool| {
         let mut p = problem.derived();
         for e in &mut p.blade.elements {
             *kind.value_mut(e) *= factor;
@@ -547,10 +543,10 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
     for paper_like in [false, true] {
         let suffix = if paper_like { PAPER_LIKE } else { "" };
         for (label, kind, factor) in [
-            ("baseline", DesignKind::EiFlap, 1.0),
-            ("ei_flap × 1.2", DesignKind::EiFlap, 1.2),
-            ("ei_lag × 1.2", DesignKind::EiLag, 1.2),
-            ("gj × 1.2", DesignKind::Gj, 1.2),
+            ("baseline", Property::EiFlap, 1.0),
+            ("ei_flap × 1.2", Property::EiFlap, 1.2),
+            ("ei_lag × 1.2", Property::EiLag, 1.2),
+            ("gj × 1.2", Property::Gj, 1.2),
         ] {
             designs.push((format!("{label}{suffix}"), scaled(kind, factor, paper_like)));
         }
@@ -612,14 +608,14 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
         .filter(|v| v.element == element)
         .collect();
     let p = with_variables(problem, &variables);
-    let analytic = sensitivity::analytic(&p, Method::Direct, &newton())
+    let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &newton())
         .map_err(|e| failed("Figs. 2 and 3: analytic derivatives", e))?;
     // ±3% of the baseline value, as the paper; a variable that is zero at the baseline
     // (the non-structural mass and the offsets) moves by 3% of its design range instead.
     let steps: Vec<f64> = variables
         .iter()
         .map(|v| {
-            let value = v.kind.value(&problem.blade.elements[v.element]);
+            let value = v.get(problem);
             PAPER_STEP * if value != 0.0 { value.abs() } else { v.scale }
         })
         .collect();
@@ -632,7 +628,8 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
             let v = &variables[j];
             let mut q = problem.derived();
             // Through zero for the non-structural mass: the model is smooth there.
-            *v.kind.value_mut(&mut q.blade.elements[v.element]) += h;
+            let moved = v.get(&q) + h;
+            v.set(&mut q, moved);
             Analysis::run(&q, &newton())
                 .map(|a| output_values(&a))
                 .map_err(|e| failed(&format!("Figs. 2 and 3: {} {h:+}", v.name()), e))
@@ -674,7 +671,7 @@ fn figs_8_9(problem: &Problem) -> Result<[Sensitivities; 2], ReproduceError> {
         .map(|p| {
             let mut p = p.clone();
             p.optimization = None;
-            sensitivity::analytic(&p, Method::Direct, &newton())
+            sensitivity::analytic(&p, GradientMethod::Direct, &newton())
                 .map_err(|e| failed("Figs. 8 and 9: derivatives", e))
         })
         .collect::<Result<_, _>>()?;
@@ -739,24 +736,25 @@ fn stiffness_slopes(
     let variables: Vec<DesignVariable> = problem
         .design_variables()
         .into_iter()
-        .filter(|v| matches!(v.kind, DesignKind::EiFlap | DesignKind::EiLag))
+        .filter(|v| matches!(v.kind, Property::EiFlap | Property::EiLag))
         .collect();
     let p = with_variables(problem, &variables);
-    let s = sensitivity::analytic(&p, Method::Direct, &newton()).map_err(|e| failed(what, e))?;
+    let s = sensitivity::analytic(&p, GradientMethod::Direct, &newton())
+        .map_err(|e| failed(what, e))?;
     let slopes = ROBUSTNESS_OUTPUTS
         .iter()
         .map(|&name| {
             let g = &s.outputs[&name];
-            let slope = |kind: DesignKind| {
+            let slope = |kind: Property| {
                 variables
                     .iter()
                     .zip(&g.gradient)
                     .filter(|(v, _)| v.kind == kind)
-                    .map(|(v, d)| d * v.kind.value(&p.blade.elements[v.element]))
+                    .map(|(v, d)| d * v.get(&p))
                     .sum::<f64>()
                     / g.value
             };
-            (name, (slope(DesignKind::EiFlap), slope(DesignKind::EiLag)))
+            (name, (slope(Property::EiFlap), slope(Property::EiLag)))
         })
         .collect();
     let values = s.outputs.iter().map(|(&k, o)| (k, o.value)).collect();
@@ -777,7 +775,7 @@ fn paper_like_trends(problem: &Problem) -> Result<Vec<PaperLikeTrends>, Reproduc
             let what = format!("the paper-like model's stiffness trends ({configuration})");
             let (slopes, at) = rayon::join(
                 || stiffness_slopes(p, &what),
-                || -> Result<Vec<(DesignKind, f64, f64)>, ReproduceError> {
+                || -> Result<Vec<(Property, f64, f64)>, ReproduceError> {
                     if *configuration != "baseline" {
                         return Ok(Vec::new());
                     }
@@ -862,7 +860,7 @@ fn time_derivatives(problem: &Problem, bar: &ProgressBar) -> Result<Timing, Repr
         bar.set_message(format!("{n} variables"));
         let p = with_variables(problem, &all[..n]);
         let analytic = median_time(|| {
-            sensitivity::analytic(&p, Method::Direct, &newton())
+            sensitivity::analytic(&p, GradientMethod::Direct, &newton())
                 .map(|_| ())
                 .map_err(|e| failed("Fig. 4: analytic derivatives", e))
         })?;
@@ -912,7 +910,11 @@ fn optimise(problem: &Problem, bar: &ProgressBar) -> Result<Optimisation, Reprod
         kkt: state.kkt(),
         start,
         end,
-        stability: stability::stability(&end_analysis, FLOQUET_STEPS, false),
+        stability: stability::stability(
+            &end_analysis,
+            FLOQUET_STEPS,
+            stability::InHover::Eigenanalysis,
+        ),
         optimum,
         history,
     })

@@ -10,7 +10,7 @@ use super::compute::{
 };
 use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
 use crate::output::Output;
-use crate::problem::DesignKind;
+use crate::problem::Property;
 use crate::sweep::{CaseResult, CaseStatus, Sweep};
 
 /// How our number compares with the paper's statement.
@@ -1049,7 +1049,7 @@ fn paper_like<'a>(r: &'a Results, configuration: &str) -> Option<&'a PaperLikeTr
 }
 
 /// The paper-like model's F_z 4P at a uniform factor on a stiffness, % from its design's.
-fn paper_like_change(t: &PaperLikeTrends, kind: DesignKind, factor: f64) -> f64 {
+fn paper_like_change(t: &PaperLikeTrends, kind: Property, factor: f64) -> f64 {
     t.fz_4p_at
         .iter()
         .find(|(k, f, _)| *k == kind && *f == factor)
@@ -1078,7 +1078,7 @@ fn paper_like_why(full: Verdict, like: Verdict) -> String {
 fn fig7(r: &Results, out: &mut Vec<Statement>) {
     let section = "Fig. 7";
     let base = &r.baseline_case.outputs;
-    let sweep = |k: DesignKind| {
+    let sweep = |k: Property| {
         &r.stiffness
             .iter()
             .find(|(kind, _)| *kind == k)
@@ -1086,9 +1086,9 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
             .1
     };
     let (flap, lag, gj) = (
-        sweep(DesignKind::EiFlap),
-        sweep(DesignKind::EiLag),
-        sweep(DesignKind::Gj),
+        sweep(Property::EiFlap),
+        sweep(Property::EiLag),
+        sweep(Property::Gj),
     );
     let value = |s: &Sweep, f: f64, o: Output| {
         case_at(s, f).map_or(f64::NAN, |c| c.outputs.get(&o).copied().unwrap_or(f64::NAN))
@@ -1194,7 +1194,7 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
         }) + &explained(r, "baseline", true),
     );
     if let Some(t) = paper_like(r, "baseline") {
-        let like_slight = paper_like_change(t, DesignKind::EiLag, 0.95);
+        let like_slight = paper_like_change(t, Property::EiLag, 0.95);
         let like_slope = t.slopes[&FZ_4P].1;
         let like = trend_verdict(
             like_slight < 0.0,
@@ -1292,8 +1292,8 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
     );
     if let Some(t) = paper_like(r, "baseline") {
         let (like_soft, like_stiff) = (
-            paper_like_change(t, DesignKind::EiFlap, 0.9),
-            paper_like_change(t, DesignKind::EiFlap, 1.1),
+            paper_like_change(t, Property::EiFlap, 0.9),
+            paper_like_change(t, Property::EiFlap, 1.1),
         );
         let like_slope = t.slopes[&FZ_4P].0;
         let robust = robust_flap && like_slope.signum() == slope_flap.signum();
@@ -1404,10 +1404,10 @@ fn fig7(r: &Results, out: &mut Vec<Statement>) {
 
 /// The design-variable kinds ranked by their largest |derivative × design range| over
 /// the elements.
-fn ranking(r: &Results, which: usize, output: Output) -> Vec<(DesignKind, f64)> {
+fn ranking(r: &Results, which: usize, output: Output) -> Vec<(Property, f64)> {
     let variables = r.problem.design_variables();
     let g = &r.derivatives[which].outputs[&output].gradient;
-    let mut kinds: Vec<(DesignKind, f64)> = Vec::new();
+    let mut kinds: Vec<(Property, f64)> = Vec::new();
     for (v, d) in variables.iter().zip(g) {
         let size = (d * v.scale).abs();
         match kinds.iter_mut().find(|(k, _)| *k == v.kind) {
@@ -1429,18 +1429,18 @@ fn figs_8_9(r: &Results, out: &mut Vec<Statement>) {
             FZ_4P,
             "The 4/rev vertical hub shear is quite sensitive to nonstructural mass, blade c.g. \
              offset, and lag bending stiffness",
-            vec![DesignKind::Nsm, DesignKind::CgOffset, DesignKind::EiLag],
+            vec![Property::Nsm, Property::CgOffset, Property::EiLag],
         ),
         (
             MX_4P,
             "For the 4/rev inplane hub moment (rolling), the largest influence is due to the \
              nonstructural mass and blade c.g. offset",
-            vec![DesignKind::Nsm, DesignKind::CgOffset],
+            vec![Property::Nsm, Property::CgOffset],
         ),
     ] {
         for (which, configuration) in configurations.iter().enumerate() {
             let ranked = ranking(r, which, output);
-            let top: Vec<DesignKind> = ranked.iter().take(wanted.len()).map(|k| k.0).collect();
+            let top: Vec<Property> = ranked.iter().take(wanted.len()).map(|k| k.0).collect();
             let hits = wanted.iter().filter(|k| top.contains(k)).count();
             push(
                 out,
@@ -1482,7 +1482,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
     let variables = r.problem.design_variables();
     let n = r.problem.blade.elements.len();
     let outboard = [n - 2, n - 1];
-    let derivative = |which: usize, output: Output, kind: DesignKind, element: usize| {
+    let derivative = |which: usize, output: Output, kind: Property, element: usize| {
         variables
             .iter()
             .position(|v| v.kind == kind && v.element == element)
@@ -1496,7 +1496,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 FZ_4P,
                 "vertical shear",
-                DesignKind::Nsm,
+                Property::Nsm,
                 -1.0,
                 "Adding nonstructural mass (outboard) reduces the 4/rev vertical shear",
                 "d F_z/d m_ns",
@@ -1504,7 +1504,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 FZ_4P,
                 "vertical shear",
-                DesignKind::CgOffset,
+                Property::CgOffset,
                 1.0,
                 "An aft shift of blade c.g. for outboard elements reduces the 4/rev vertical \
                  shear",
@@ -1513,7 +1513,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 MX_4P,
                 "rolling moment",
-                DesignKind::Nsm,
+                Property::Nsm,
                 -1.0,
                 "Adding nonstructural mass at outboard elements reduces the 4/rev hub moment",
                 "d M_x/d m_ns",
@@ -1521,7 +1521,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
             (
                 MX_4P,
                 "rolling moment",
-                DesignKind::CgOffset,
+                Property::CgOffset,
                 -1.0,
                 "A forward shift of blade c.g. for outboard elements reduces the 4/rev hub \
                  moment",
@@ -1555,7 +1555,7 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
         }
         let lag: f64 = (0..n)
             .map(|e| {
-                derivative(which, FZ_4P, DesignKind::EiLag, e) * r.problem.blade.elements[e].ei_lag
+                derivative(which, FZ_4P, Property::EiLag, e) * r.problem.blade.elements[e].ei_lag
             })
             .sum::<f64>()
             / r.derivatives[which].outputs[&FZ_4P].value;
