@@ -40,7 +40,7 @@ pub mod convergence;
 pub mod figures;
 pub mod files;
 pub mod flight;
-pub mod hub_load_breakdown;
+pub use analysis::hub_load_breakdown;
 pub use response::hub_loads;
 pub mod lanes;
 pub mod limits;

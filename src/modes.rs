@@ -56,11 +56,11 @@ impl Mode {
              {:.2} for its {}: the design has moved far from the file's, and a constraint \
              on this mode may follow another",
             self.frequency_per_rev,
-            crate::stability::mode_name(self.kind, self.kind_index),
-            crate::stability::mode_name(matched.kind, matched.kind_index),
+            mode_name(self.kind, self.kind_index),
+            mode_name(matched.kind, matched.kind_index),
             matched.mac,
             matched.runner_up_mac,
-            crate::stability::mode_name(matched.runner_up.0, matched.runner_up.1),
+            mode_name(matched.runner_up.0, matched.runner_up.1),
         ))
     }
 }
@@ -715,9 +715,7 @@ impl ModeSet {
                             .iter()
                             .map(|&j| &self.all[j])
                             .find(|o| o.matched.and_then(|s| s.partner) == Some(i))
-                            .map_or_else(String::new, |o| {
-                                crate::stability::mode_name(o.kind, o.kind_index)
-                            })
+                            .map_or_else(String::new, |o| mode_name(o.kind, o.kind_index))
                     }),
                 }
             })
@@ -856,4 +854,9 @@ fn step(
         chosen.iter().map(|&j| all[j].frequency_per_rev).collect(),
     ));
     Ok(())
+}
+
+/// `"torsion 1"`, as modes are named in reports and messages.
+pub fn mode_name(kind: DofKind, index: usize) -> String {
+    format!("{kind:?} {index}").to_lowercase()
 }

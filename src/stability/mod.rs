@@ -23,6 +23,9 @@ use crate::analysis::Analysis;
 use crate::response::{ForwardFlight, Linearisation};
 use crate::structure::DofKind;
 
+/// Re-exported from [`crate::modes`], where modes get their names.
+pub use crate::modes::mode_name;
+
 /// Runge–Kutta steps a revolution for the transition matrix.
 pub const FLOQUET_STEPS: usize = 720;
 
@@ -351,11 +354,6 @@ const COALESCED_SHARE: f64 = 0.1;
 /// apart, such as lag 2 and torsion 1 4% apart on the shipped optimisation's path, each
 /// keep their own damping.
 const COALESCED_GAP: f64 = 0.02;
-
-/// `"torsion 1"`, as modes are named in reports and messages.
-pub fn mode_name(kind: DofKind, index: usize) -> String {
-    format!("{kind:?} {index}").to_lowercase()
-}
 
 /// For each candidate exponent, the one it has coalesced with: two labelled exponents,
 /// neither locked, at one frequency (modulo 1/rev in forward flight, of either sign), each

@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::plots::{self, Arrow, PhasorChart, PlotError};
 
-use crate::analysis::{Analysis, COMPONENTS};
+use super::{Analysis, COMPONENTS};
 use crate::response::LoadHarmonics;
 
 /// One harmonic of one load as its cosine and sine parts, f = c cos nψ + s sin nψ.

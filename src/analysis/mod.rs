@@ -2,12 +2,14 @@
 //! hub loads and root-load harmonics, non-dimensional (forces in m0Ω²R², moments in
 //! m0Ω²R³).
 
+pub mod hub_load_breakdown;
+
+use hub_load_breakdown::HubLoadBreakdown;
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use crate::flight::Trim;
-use crate::hub_load_breakdown::HubLoadBreakdown;
 use crate::modes::ModeSummary;
 use crate::problem::Problem;
 use crate::response::hub_loads::{self, Harmonic, HubLoads};
