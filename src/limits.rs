@@ -323,7 +323,7 @@ pub fn sensitivity(
     let runs = if finite_differences {
         2.0 * variables + 1.0
     } else {
-        // The derivatives cost about 0.1 of an analysis plus 0.003 a variable (README's
+        // The derivatives cost about 0.1 of an analysis plus 0.003 a variable (results/VALIDATION.md's
         // cost-growth table).
         1.1 + 0.003 * variables
     };

@@ -42,7 +42,7 @@ fn scaled(
 /// Paper: "The first flap, lag, and torsional frequencies are 1.13, 0.70, and 4.47/rev";
 /// the second lag is 4.3/rev. The paper prints two digits, so flap and lag must agree to
 /// 0.01 and the second lag to 0.05 (its last digit). Torsion within 3%: our model keeps
-/// the full tension–torsion term T k_A² φ′², which raises it by 2.8% (see README).
+/// the full tension–torsion term T k_A² φ′², which raises it by 2.8% (see results/VALIDATION.md).
 #[test]
 fn baseline_frequencies_match_the_paper() {
     let m = all_modes(&baseline(), 1.0);

@@ -30,7 +30,7 @@ pub const BASELINE: &str = include_str!("../../problems/lim-chopra-baseline.json
 pub const OPTIMIZATION: &str = include_str!("../../problems/lim-chopra-optimization.json");
 
 /// Runge–Kutta steps a revolution for the Floquet analyses of the study. 180 resolve the
-/// flap, lag and torsion exponents to 1e-5 /rev of the 720-step values (README,
+/// flap, lag and torsion exponents to 1e-5 /rev of the 720-step values (results/VALIDATION.md,
 /// stability) at a quarter of the cost; only the second axial mode (66/rev), near the
 /// edge of RK4's stability at this step, is over-damped, and it is far from unstable.
 pub const FLOQUET_STEPS: usize = 180;

@@ -170,7 +170,7 @@ fn report(r: &Results, statements: &[Statement], files: &[String]) -> String {
          paper's four-bladed soft-inplane hingeless rotor at μ = 0.3 with its discretisation \
          (5 beam elements, 2 flap, 2 lag, 2 torsion and 2 axial modes, 6 quartic time \
          elements); the choices the paper leaves open (root, EA, chord, reference pitch) are \
-         in its description and in README.md. Trim and response converge to 1e-12; stability \
+         in its description and in results/VALIDATION.md. Trim and response converge to 1e-12; stability \
          by Floquet theory with {FLOQUET_STEPS} Runge–Kutta steps a revolution. Loads are \
          non-dimensional: forces in m0Ω²R², moments in m0Ω²R³. \"Hub moment in the rotating \
          frame\" is one blade's 3P flap moment at the root, M_yR 3P (`root_my_3p`). Elements \

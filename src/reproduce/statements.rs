@@ -567,7 +567,7 @@ fn fig5(r: &Results, out: &mut Vec<Statement>) {
                     } else {
                         ". Our load responds less to the mass here; the paper's unstated EA \
                          and root, and the 2-flap-mode truncation (which puts our 4P shear 12% \
-                         low, README), all move it"
+                         low, results/VALIDATION.md), all move it"
                     }
                 ),
             );
