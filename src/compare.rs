@@ -524,8 +524,16 @@ impl Comparison {
                 },
             )?;
         }
-        // Spanwise distributions of the design properties, one chart each.
+        // Spanwise distributions of the design properties, one chart each where a design
+        // differs from the first (a chart of equal bars says nothing).
         for name in Property::DESIGN_VARIABLES.map(Property::name) {
+            if self
+                .designs
+                .iter()
+                .all(|d| d.properties[name] == first.properties[name])
+            {
+                continue;
+            }
             let n = first.properties[name].len();
             plots::bar_chart(
                 &dir.join(format!("{name}.svg")),

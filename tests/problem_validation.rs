@@ -1059,6 +1059,18 @@ fn non_physical_design_variable_bounds_are_rejected() {
     );
 }
 
+/// k_m2, the one design-variable kind added through README's checklist, is held to the
+/// radius of gyration's range like the property itself.
+#[test]
+fn a_chordwise_mass_radius_design_variable_beyond_its_range_is_rejected() {
+    let mut problem = baseline();
+    problem["design_variables"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"kind": "k_m2", "lower": 0.0, "upper": 0.6}));
+    expect_invalid(&problem, "design_variables[6].upper", "0.6", &["[0, 0.5]"]);
+}
+
 #[test]
 fn a_design_variable_named_twice_is_rejected() {
     let mut problem = baseline();

@@ -8,8 +8,9 @@ use rotoropt::sensitivity::{self, GradientMethod};
 use rotoropt::structure::DofKind;
 
 /// The baseline with non-structural mass and a c.g. offset at midspan (so that every
-/// kind of variable has a non-trivial derivative) and the six kinds at the midspan
-/// element as design variables: the paper's Figs. 2 and 3.
+/// kind of variable has a non-trivial derivative) and the seven kinds at the midspan
+/// element as design variables: the paper's six of Figs. 2 and 3, and the chordwise mass
+/// radius of gyration k_m2 (within 25% of the baseline's 0.0247).
 fn midspan_problem() -> Problem {
     let mut p = Problem::from_json(
         include_str!("../problems/lim-chopra-baseline.json"),
@@ -33,6 +34,7 @@ fn midspan_problem() -> Problem {
         spec(Property::EiFlap, 0.00756, 0.01404),
         spec(Property::EiLag, 0.01876, 0.03484),
         spec(Property::Gj, 0.004305, 0.007995),
+        spec(Property::KM2, 0.0185, 0.0309),
     ];
     p.validate("midspan").unwrap();
     p

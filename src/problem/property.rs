@@ -59,17 +59,19 @@ impl Property {
     ];
 
     /// The properties that can be design variables (Lim & Chopra's generic-beam
-    /// variables), in the order the schema lists them. The one list: the problem file's
+    /// variables, and the chordwise mass radius of gyration k_m2, which moves the
+    /// torsional inertia without moving the c.g.), in the order the schema lists them. The one list: the problem file's
     /// `design_variables[].kind`, its schema, the optimiser's per-property plots and
     /// `compare`'s charts all follow it, and every computation that takes a design
     /// variable handles every [`Property`], so adding one here is all the code needs.
-    pub const DESIGN_VARIABLES: [Property; 6] = [
+    pub const DESIGN_VARIABLES: [Property; 7] = [
         Property::Nsm,
         Property::NsmOffset,
         Property::CgOffset,
         Property::EiFlap,
         Property::EiLag,
         Property::Gj,
+        Property::KM2,
     ];
 
     /// Whether the property can be a design variable ([`Property::DESIGN_VARIABLES`]).
