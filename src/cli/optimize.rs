@@ -208,8 +208,20 @@ fn run_optimize(
     }
     emit(&text);
     if outcome.status != SqpStatus::Converged {
+        // A run that stalls against refused trial designs (no trim, a constrained mode
+        // without a clear name, a change of modal basis) says why, not only that it stopped.
+        let refused = match s.refusals.last() {
+            Some(last) => format!(
+                "; {} trial designs were refused, the last (iteration {}): {} (all of them in \
+                 summary.json's refusals)",
+                s.refusals.len(),
+                last.iteration,
+                last.reason
+            ),
+            None => String::new(),
+        };
         return Err(CliError::CheckFailed(format!(
-            "{name}: the optimiser stopped without meeting the KKT conditions ({:?}); the last design is in {}",
+            "{name}: the optimiser stopped without meeting the KKT conditions ({:?}); the last design is in {}{refused}",
             outcome.status,
             out.join("optimum.json").display()
         )));
