@@ -494,7 +494,7 @@ fn table(designs: &[Design], constraints: &[String]) -> Vec<Row> {
 impl Comparison {
     /// Bar charts in `dir` (which must exist): the 4P hub loads of every design, the
     /// objective in each flight condition (with several), and the spanwise distribution
-    /// of each design-variable property.
+    /// of each design-variable property in which some design differs from the first.
     pub fn draw(&self, dir: &Path) -> Result<(), PlotError> {
         let series = |value: &dyn Fn(&Design) -> Vec<f64>| {
             self.designs

@@ -63,7 +63,7 @@ pub trait NlpProblem {
     fn num_inequality(&self) -> usize;
     /// Optional positive scale per variable, `x = lower + scale·u`; `None` means
     /// `upper - lower`, so that the box maps to [0, 1]. Given scales are also the units
-    /// of the stationarity test ([`KktResidual::stationarity`]); without them that test
+    /// of the stationarity test ([`super::KktResidual::stationarity`]); without them that test
     /// is in x itself.
     fn variable_scale(&self) -> Option<Vec<f64>> {
         None
@@ -75,7 +75,7 @@ pub trait NlpProblem {
     fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError>;
     /// Where the objective is a sum of squares Σ rᵢ², the residuals and their Jacobian
     /// at `x`; called right after [`NlpProblem::gradients`] at the same `x`, with
-    /// [`HessianApproximation::StructuredGaussNewton`]. `None` (the default) means no
+    /// [`super::HessianApproximation::StructuredGaussNewton`]. `None` (the default) means no
     /// such structure, and the Hessian is damped BFGS.
     fn least_squares(&mut self, _x: &[f64]) -> Option<LeastSquares> {
         None

@@ -9,21 +9,21 @@ use super::{HessianApproximation, SqpError, StepAcceptance};
 #[serde(default)]
 pub struct SqpSettings {
     /// Iterations (QP solves followed by a step attempt, accepted or not) before giving
-    /// up with [`SqpStatus::MaxIterations`].
+    /// up with [`super::SqpStatus::MaxIterations`].
     pub max_iterations: usize,
     /// Tolerance on the projected Lagrangian gradient relative to the size of its
-    /// terms, see [`KktResidual::stationarity`].
+    /// terms, see [`super::KktResidual::stationarity`].
     pub stationarity_tolerance: f64,
     /// Tolerance on the largest constraint violation, in the constraints' own units.
     pub feasibility_tolerance: f64,
     /// Tolerance on the largest |λ_j c_in_j| / max(1, λ_j), see
-    /// [`KktResidual::complementarity`].
+    /// [`super::KktResidual::complementarity`].
     pub complementarity_tolerance: f64,
     /// Initial trust radius (move limit), ∞-norm in scaled variables.
     pub initial_trust_radius: f64,
     /// Largest trust radius.
     pub max_trust_radius: f64,
-    /// The run stops with [`SqpStatus::TrustRegionCollapsed`] when the radius falls below
+    /// The run stops with [`super::SqpStatus::TrustRegionCollapsed`] when the radius falls below
     /// this.
     pub min_trust_radius: f64,
     /// Initial l1 penalty ν; it only grows, to stay above the multipliers.

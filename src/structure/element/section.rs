@@ -82,7 +82,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
     /// The section's mass moments split between the parts of its kinetic energy
     /// ([`KineticParts`]): all in the part that follows the whole section motion with the
     /// bending rotary inertia, or without it the radii of gyration's parts (m k_m2²
-    /// chordwise, m k_m1² flapwise) in the [`TorsionalKinetic`] part. The c.g. offset's
+    /// chordwise, m k_m1² flapwise) in the [`TorsionalKinetic`](super::TorsionalKinetic) part. The c.g. offset's
     /// part m e_g² of the chordwise moment is the c.g.'s own motion, not a rotary inertia,
     /// and keeps the whole motion either way.
     pub fn inertia(&self, bending_rotary_inertia: bool) -> KineticParts<MassMoments<T>> {
@@ -141,7 +141,7 @@ impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
         }
     }
 
-    /// Mass, first, chordwise and flapwise moment, in the order of [`kinetic_bases`].
+    /// Mass, first, chordwise and flapwise moment, in the order of [`kinetic_bases`](super::kinetic_bases).
     pub fn to_array(&self) -> [T; 4] {
         [self.mass, self.first, self.chordwise, self.flapwise]
     }
