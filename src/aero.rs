@@ -94,7 +94,7 @@ use crate::structure::element::{SectionMotion, Vec3, cross, dot, per_rate, vecto
 
 /// Aerodynamic constants of a section, non-dimensional.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct AeroSection {
+pub(crate) struct AeroSection {
     /// ½ρc = γ/(6a) in units of m0/R.
     pub half_rho_chord: f64,
     /// Lift-curve slope a.
@@ -113,7 +113,7 @@ pub struct AeroSection {
 
 impl AeroSection {
     /// The constants of element `element` of a problem.
-    pub fn from_problem(problem: &Problem, element: usize) -> Self {
+    pub(crate) fn from_problem(problem: &Problem, element: usize) -> Self {
         let a = problem.airfoil.lift_slope;
         let c = problem.rotor.chord;
         let gamma = problem.rotor.lock_number;
@@ -131,25 +131,26 @@ impl AeroSection {
     }
 
     /// Chordwise position (forward of the elastic axis) of the three-quarter chord.
-    pub fn three_quarter_chord(&self) -> f64 {
+    pub(crate) fn three_quarter_chord(&self) -> f64 {
         self.ac_offset - 0.5 * self.chord
     }
 
     /// Chordwise position (forward of the elastic axis) of the mid-chord.
-    pub fn mid_chord(&self) -> f64 {
+    pub(crate) fn mid_chord(&self) -> f64 {
         self.ac_offset - 0.25 * self.chord
     }
 
     /// Theodorsen's a: the elastic axis aft of mid-chord, in semichords (−½ for an
     /// elastic axis at the quarter chord, where the mid-chord is a quarter chord aft).
-    pub fn theodorsen_a(&self) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn theodorsen_a(&self) -> f64 {
         self.mid_chord() / (0.5 * self.chord)
     }
 }
 
 /// Aerodynamic loads per unit span on a section.
 #[derive(Debug, Clone, Copy)]
-pub struct SectionLoads<S> {
+pub(crate) struct SectionLoads<S> {
     /// Force in the rotating hub frame.
     pub force: Vec3<S>,
     /// Moment about the hub centre in the rotating hub frame.
@@ -162,7 +163,7 @@ pub struct SectionLoads<S> {
 /// relative wind [`section_loads`] uses; `None` where the section moves backwards
 /// through the air (reverse flow), where an angle measured from the leading edge has no
 /// meaning for the linear airfoil.
-pub fn angle_of_attack(
+pub(crate) fn angle_of_attack(
     aero: &AeroSection,
     motion: &SectionMotion<f64>,
     air: &Vec3<f64>,
@@ -178,7 +179,7 @@ pub fn angle_of_attack(
 
 /// Quasi-steady section loads. `air` is the air velocity at the section in the rotating
 /// hub frame (free stream plus inflow, positive where the air goes).
-pub fn section_loads<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     aero: &AeroSection,
     motion: &SectionMotion<S>,
     air: &Vec3<S>,
@@ -266,7 +267,7 @@ fn frame_spin_rate<S: DualNum<Primitive = f64> + Copy>(m: &SectionMotion<S>) -> 
 /// ½(πρc²/4)[(ṙ_mid·b)² + (c²/32)(ȧ·b)²], with rates relative to the rotating frame. Its
 /// Lagrange equations are the acceleration terms of Theodorsen's non-circulatory lift
 /// πρb²(ḧ − baα̈) and moment πρb²(abḧ − b²(1/8 + a²)α̈), for any elastic-axis position.
-pub fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
     aero: &AeroSection,
     motion: &SectionMotion<S>,
 ) -> S {
@@ -277,7 +278,7 @@ pub fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
 
 /// The apparent-mass energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed
 /// form, with the rates' directions of [`crate::structure::element::rate_directions`].
-pub fn apparent_mass_rate_gradient<S: crate::lanes::Kinematic>(
+pub(crate) fn apparent_mass_rate_gradient<S: crate::lanes::Kinematic>(
     aero: &AeroSection,
     motion: &SectionMotion<S>,
     directions: &[[Vec3<S>; 3]; 6],
@@ -307,7 +308,7 @@ fn apparent_mass_rates<S: crate::lanes::Kinematic>(
 /// Momentum and angular momentum about the hub (rotating axes) of the apparent mass:
 /// the air's share of the force summation, whose rate is taken in the rotating frame
 /// because the apparent-mass energy is.
-pub fn apparent_mass_momentum<S: crate::lanes::Kinematic>(
+pub(crate) fn apparent_mass_momentum<S: crate::lanes::Kinematic>(
     aero: &AeroSection,
     m: &SectionMotion<S>,
 ) -> (Vec3<S>, Vec3<S>) {
@@ -326,7 +327,7 @@ pub fn apparent_mass_momentum<S: crate::lanes::Kinematic>(
 ///
 /// `mu` is the in-plane advance ratio and `lambda` the total inflow ratio (positive
 /// down through the disk); the wake skew angle is χ = atan(μ/λ).
-pub fn inflow_gradients<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn inflow_gradients<S: DualNum<Primitive = f64> + Copy>(
     model: InflowModel,
     mu: S,
     lambda: S,

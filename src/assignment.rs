@@ -9,7 +9,7 @@
 /// or `None` when there are more rows than columns and row `i` is left out. `score` is
 /// rows × columns, each row of the same length; every column is used at most once, and
 /// when there are at least as many columns as rows, every row gets one.
-pub fn maximise(score: &[Vec<f64>]) -> Vec<Option<usize>> {
+pub(crate) fn maximise(score: &[Vec<f64>]) -> Vec<Option<usize>> {
     let rows = score.len();
     let columns = score.first().map_or(0, Vec::len);
     let n = rows.max(columns);

@@ -93,7 +93,7 @@ impl Notation {
     }
 
     /// A change of `difference`, signed, in this notation.
-    pub fn format_difference(self, difference: f64) -> String {
+    pub(crate) fn format_difference(self, difference: f64) -> String {
         match self {
             Notation::Fixed { decimals } => format!("{difference:+.decimals$}"),
             Notation::Scientific { decimals } => format!("{difference:+.decimals$e}"),
@@ -244,7 +244,7 @@ pub fn estimate(problems: &[Problem]) -> Option<limits::Estimate> {
 }
 
 /// A flight condition in a table or a plot, e.g. `μ 0.3, C_W/σ 0.07`.
-pub fn condition_label(c: &ConditionLoads) -> String {
+pub(crate) fn condition_label(c: &ConditionLoads) -> String {
     format!(
         "μ {}, C_W/σ {}",
         c.advance_ratio, c.weight_coefficient_over_solidity

@@ -10,7 +10,7 @@ const TEMPORARY: &str = ".tmp-";
 /// The temporary file [`write_atomic`] writes `path` through in this process: in the
 /// same directory, so that the rename is atomic, and named after the process, so that
 /// two processes never write the same temporary.
-pub fn temporary_path(path: &Path) -> PathBuf {
+pub(crate) fn temporary_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -19,7 +19,7 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 
 /// The file `temporary` (a file name) is a temporary of, if it is one of
 /// [`write_atomic`]'s (`.NAME.tmp-PID` gives `NAME`).
-pub fn temporary_of(temporary: &str) -> Option<&str> {
+pub(crate) fn temporary_of(temporary: &str) -> Option<&str> {
     let (target, pid) = temporary.strip_prefix('.')?.rsplit_once(TEMPORARY)?;
     (!target.is_empty() && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
         .then_some(target)
@@ -27,7 +27,7 @@ pub fn temporary_of(temporary: &str) -> Option<&str> {
 
 /// Writes `contents` to `path` whole: into [`temporary_path`], synced to the disk, then
 /// renamed over `path`. On failure the temporary is removed and `path` is as it was.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let temporary = temporary_path(path);
     let written = (|| {
         let mut file = std::fs::File::create(&temporary)?;

@@ -60,7 +60,7 @@ impl Trim {
 }
 
 /// Names of the trim variables, for reports.
-pub const TRIM_NAMES: [&str; TRIM_VARIABLES] = [
+pub(crate) const TRIM_NAMES: [&str; TRIM_VARIABLES] = [
     "theta_75", "theta_1c", "theta_1s", "alpha_s", "phi_s", "inflow",
 ];
 
@@ -115,7 +115,11 @@ impl FlightCondition {
 }
 
 /// A wind-frame vector in shaft axes: R_x(φ_s) R_y(α_s) v.
-pub fn wind_to_shaft<S: DualNum<Primitive = f64> + Copy>(alpha: S, phi: S, v: [S; 3]) -> [S; 3] {
+pub(crate) fn wind_to_shaft<S: DualNum<Primitive = f64> + Copy>(
+    alpha: S,
+    phi: S,
+    v: [S; 3],
+) -> [S; 3] {
     let (sa, ca) = (alpha.sin(), alpha.cos());
     let (sp, cp) = (phi.sin(), phi.cos());
     let x = v[0] * ca + v[2] * sa;

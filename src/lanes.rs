@@ -19,7 +19,7 @@ use num_dual::DualNum;
 /// The arithmetic of the section kinematics ([`crate::structure::element::section_motion`]
 /// and the momenta built on it): field operations, mixed operations with `f64`, and the
 /// few functions the kinematics call.
-pub trait Kinematic:
+pub(crate) trait Kinematic:
     Copy
     + Add<Output = Self>
     + Sub<Output = Self>
@@ -75,7 +75,7 @@ impl<S: DualNum<Primitive = f64> + Copy> Kinematic for S {
 
 /// A hyper-dual number with `N` first directions ε₁ᵢ and one second direction ε₂.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HyperDualLanes<const N: usize> {
+pub(crate) struct HyperDualLanes<const N: usize> {
     /// The value.
     pub re: f64,
     /// The derivatives along the first directions.
@@ -89,7 +89,7 @@ pub struct HyperDualLanes<const N: usize> {
 impl<const N: usize> HyperDualLanes<N> {
     /// A constant.
     #[inline(always)]
-    pub fn constant(re: f64) -> Self {
+    pub(crate) fn constant(re: f64) -> Self {
         HyperDualLanes {
             re,
             eps1: [0.0; N],
@@ -101,7 +101,7 @@ impl<const N: usize> HyperDualLanes<N> {
     /// x + ε₁ₗ + r ε₂: the variable of first direction `lane` (none if `lane` ≥ N), at
     /// value x and rate r along the second direction.
     #[inline(always)]
-    pub fn variable(x: f64, lane: usize, r: f64) -> Self {
+    pub(crate) fn variable(x: f64, lane: usize, r: f64) -> Self {
         let mut out = Self::constant(x);
         if let Some(e) = out.eps1.get_mut(lane) {
             *e = 1.0;

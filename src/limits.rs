@@ -95,7 +95,7 @@ pub struct Estimate {
 
 impl Estimate {
     /// The input most beyond its typical size.
-    pub fn main_driver(&self) -> Option<&Driver> {
+    pub(crate) fn main_driver(&self) -> Option<&Driver> {
         self.drivers
             .iter()
             .max_by(|a, b| a.ratio.total_cmp(&b.ratio))

@@ -36,7 +36,7 @@ impl Factorised {
 
     /// Solves J x = b for each b at once (one pass over the factors for all of them);
     /// `None` if a result is not finite.
-    pub fn solve_many(&self, bs: &[DVector<f64>]) -> Option<Vec<DVector<f64>>> {
+    pub(crate) fn solve_many(&self, bs: &[DVector<f64>]) -> Option<Vec<DVector<f64>>> {
         use faer::linalg::solvers::Solve;
         let rhs = faer::Mat::from_fn(self.n, bs.len(), |i, j| bs[j][i]);
         let x = self.lu.solve(&rhs);
@@ -49,7 +49,7 @@ impl Factorised {
     }
 
     /// Solves Jᵀ x = b (the adjoint); `None` if the result is not finite.
-    pub fn solve_transpose(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
+    pub(crate) fn solve_transpose(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
         use faer::linalg::solvers::SolveCore;
         let mut rhs = faer::Mat::from_fn(self.n, 1, |i, _| b[i]);
         self.lu
@@ -62,7 +62,7 @@ impl Factorised {
 /// Dense Gaussian elimination with partial pivoting, generic over the number type so
 /// that dual parts carry exact derivatives through the solve. For the small systems here
 /// (the axial dofs), this is cheaper than converting to and from a library type.
-pub fn solve_dense<T: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn solve_dense<T: DualNum<Primitive = f64> + Copy>(
     mut a: DMatrix<T>,
     mut b: DVector<T>,
 ) -> DVector<T> {

@@ -84,7 +84,7 @@ pub struct StartMatch {
     pub ambiguous: bool,
     /// The other member of the mixture: this design's mode (its position among all the
     /// modes, ascending) that now carries the runner-up's name. A kept ambiguous mode
-    /// keeps it in the basis too ([`select`]).
+    /// keeps it in the basis too (`select`).
     #[serde(skip)]
     pub partner: Option<usize>,
 }
@@ -109,10 +109,10 @@ pub struct ModeSet {
     /// Indices into `all` of the kept modes, in ascending frequency.
     pub kept: Vec<usize>,
     /// Those of `kept` beyond the problem's counts: each the other member of a kept
-    /// mode's mixture, kept with it ([`select`]). Empty where every name is clear.
+    /// mode's mixture, kept with it (`select`). Empty where every name is clear.
     pub partners: Vec<usize>,
     /// The matrices the modes were computed from.
-    pub matrices: GlobalMatrices<f64>,
+    pub(crate) matrices: GlobalMatrices<f64>,
 }
 
 /// Why the modes could not be computed.
@@ -152,7 +152,7 @@ pub enum ModesError {
 }
 
 /// The kinds in the order of [`Mode::energy_fractions`].
-pub const KINDS: [DofKind; 4] = [
+pub(crate) const KINDS: [DofKind; 4] = [
     DofKind::Axial,
     DofKind::Lag,
     DofKind::Flap,
@@ -293,7 +293,7 @@ fn number_within_kinds(modes: &mut [Mode]) {
 }
 
 /// Whether a mode's energy fractions leave its kind in doubt ([`ENERGY_MAJORITY`]).
-pub fn energy_ambiguous(fractions: &[f64; 4]) -> bool {
+pub(crate) fn energy_ambiguous(fractions: &[f64; 4]) -> bool {
     let mut sorted = *fractions;
     sorted.sort_by(|a, b| b.total_cmp(a));
     sorted[0] < ENERGY_MAJORITY * sorted[1]
@@ -307,14 +307,14 @@ fn label_window(counts: &ModeCounts) -> usize {
     2 * (counts.axial + counts.lag + counts.flap + counts.torsion) + 8
 }
 
-/// Names the modes whose energy is ambiguous ([`energy_ambiguous`]), among the lowest
+/// Names the modes whose energy is ambiguous (`energy_ambiguous`), among the lowest
 /// `window` of `modes` (all of this design's, ascending), after the modes of the start
 /// design `reference` (all of them, ascending, on the same dofs): those modes are
 /// assigned together to reference modes maximising the total modal assurance
 /// criterion in `mass` (this design's), each takes the kind of its match, and every
 /// mode's index within its kind is counted again in ascending frequency.
 ///
-/// The assignment is joint ([`crate::assignment`]) because two modes that share a
+/// The assignment is joint (`crate::assignment`) because two modes that share a
 /// veering each hold part of both namesakes: named one by one, both could take the
 /// larger part's kind and a label would go missing. Matching against the file's own
 /// design, never against the design evaluated before, keeps labels a function of the
@@ -393,7 +393,7 @@ pub fn label_against(modes: &mut [Mode], window: usize, reference: &[Mode], mass
 /// the hub loads and the objective would jump (4.8e-3 of the optimisation's objective,
 /// where the axial 1 and lag 4 modes veer near 20.4/rev). With both kept the basis spans
 /// the pair's plane on both sides, which moves continuously with the design.
-pub fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesError> {
+pub(crate) fn select(all: &[Mode], counts: &ModeCounts) -> Result<Vec<usize>, ModesError> {
     let wanted = |kind: DofKind| wanted(counts, kind);
     let named = |m: &Mode| within_counts(m, counts);
     for kind in KINDS {
@@ -458,7 +458,7 @@ pub fn matrix_derivatives(
 /// differentiating F_u(q₀) = 0 gives K_uu du₀ = ∂F_u/∂D at q₀: the force of the same
 /// element derivative. Every element's matrices then change by its axial tangent times
 /// du₀.
-pub struct PlainElements<'a> {
+pub(crate) struct PlainElements<'a> {
     structure: &'a BladeStructure<f64>,
     rotation: f64,
     /// The stretched equilibrium q₀.
@@ -474,7 +474,7 @@ pub struct PlainElements<'a> {
 impl<'a> PlainElements<'a> {
     /// The shared data of `structure` at rotor speed `rotation`, whose matrices about its
     /// stretched equilibrium are `matrices`.
-    pub fn new(
+    pub(crate) fn new(
         structure: &'a BladeStructure<f64>,
         rotation: f64,
         matrices: &GlobalMatrices<f64>,
@@ -519,7 +519,7 @@ impl<'a> PlainElements<'a> {
     }
 
     /// [`matrix_derivatives`] with the shared data reused.
-    pub fn derivatives(&self, element: usize, property: Property) -> MatrixDerivatives {
+    pub(crate) fn derivatives(&self, element: usize, property: Property) -> MatrixDerivatives {
         let s = self.structure;
         let moments = s.seeded(element, property).elements[element]
             .moments()
@@ -746,16 +746,16 @@ pub struct FanDiagram {
 }
 
 /// The fan diagram's speed step, a fraction of the design speed.
-pub const FAN_STEP: f64 = 0.02;
+pub(crate) const FAN_STEP: f64 = 0.02;
 
 /// A step is halved, down to [`FAN_STEP`]/64, while some curve's shape at its end
 /// resembles the one at its start by less than this modal assurance criterion: where
 /// modes veer, the shapes change fast and a long step could take one mode for another.
-pub const FAN_MAC: f64 = 0.9;
+pub(crate) const FAN_MAC: f64 = 0.9;
 
 /// The modal assurance criterion of two shapes in the metric of `mass`:
 /// (aᵀMb)²/((aᵀMa)(bᵀMb)), 1 for the same shape and 0 for M-orthogonal ones.
-pub fn modal_assurance(a: &DVector<f64>, b: &DVector<f64>, mass: &DMatrix<f64>) -> f64 {
+pub(crate) fn modal_assurance(a: &DVector<f64>, b: &DVector<f64>, mass: &DMatrix<f64>) -> f64 {
     let mb = mass * b;
     let ab = a.dot(&mb);
     ab * ab / (a.dot(&(mass * a)) * b.dot(&mb))
@@ -769,7 +769,7 @@ pub fn modal_assurance(a: &DVector<f64>, b: &DVector<f64>, mass: &DMatrix<f64>) 
 /// labelled as [`rotating_modes`] labels it there, and is followed down to rest and up to
 /// `top_speed` by shape: at each step the curves are assigned together to the modes at
 /// the new speed, maximising the total modal assurance with their shapes at the last one
-/// ([`crate::assignment`]), so a mode keeps its curve where frequencies cross or veer.
+/// (`crate::assignment`), so a mode keeps its curve where frequencies cross or veer.
 pub fn fan_diagram(
     structure: &BladeStructure<f64>,
     start: Option<&BladeStructure<f64>>,

@@ -170,10 +170,10 @@ pub enum Output {
 
 /// The tip-response components, in the order of
 /// [`crate::response::ForwardFlight::tip_response`].
-pub const TIP_KINDS: [DofKind; 3] = [DofKind::Flap, DofKind::Lag, DofKind::Torsion];
+pub(crate) const TIP_KINDS: [DofKind; 3] = [DofKind::Flap, DofKind::Lag, DofKind::Torsion];
 
 /// A kind of dof or mode as names spell it: `axial`, `lag`, `flap`, `torsion`.
-pub fn kind_name(kind: DofKind) -> &'static str {
+pub(crate) fn kind_name(kind: DofKind) -> &'static str {
     match kind {
         DofKind::Axial => "axial",
         DofKind::Lag => "lag",

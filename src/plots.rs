@@ -126,7 +126,7 @@ const PALETTE: [RGBColor; 10] = [
 
 /// How a set of markers is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MarkerShape {
+pub(crate) enum MarkerShape {
     /// A filled dot.
     Dot,
     /// An open ring (points that are not valid results, such as unstable cases).
@@ -136,7 +136,7 @@ pub enum MarkerShape {
 }
 
 /// Points drawn as markers, not joined.
-pub struct Markers {
+pub(crate) struct Markers {
     /// Legend label (`None`: no legend entry).
     pub label: Option<String>,
     /// Points (x, y).
@@ -149,7 +149,7 @@ pub struct Markers {
 
 /// The range of `values` (non-finite ones ignored) widened by 10% of its span on each
 /// side, so that no point sits on the frame; a flat or empty set gets a unit-sized span.
-pub fn padded_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn padded_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     let (low, high) = values
         .into_iter()
         .filter(|v| v.is_finite())
@@ -208,7 +208,7 @@ pub fn line_chart(path: &Path, chart: &LineChart) -> Result<(), PlotError> {
 }
 
 /// Writes `chart` to `path` as SVG with `markers` drawn over its curves.
-pub fn line_chart_with_markers(
+pub(crate) fn line_chart_with_markers(
     path: &Path,
     chart: &LineChart,
     markers: &[Markers],
@@ -412,7 +412,7 @@ pub fn root_load_harmonics(
 }
 
 /// One arrow of a phasor diagram, in the (cos, sin) plane of a harmonic.
-pub struct Arrow {
+pub(crate) struct Arrow {
     /// Legend label.
     pub label: String,
     /// Tail.
@@ -425,7 +425,7 @@ pub struct Arrow {
 
 /// A phasor diagram: arrows in the plane of a harmonic's cosine (x) and sine (y) parts,
 /// on equal scales so that angles and lengths read true.
-pub struct PhasorChart<'a> {
+pub(crate) struct PhasorChart<'a> {
     /// Title above the plot.
     pub title: &'a str,
     /// The unit of both axes.
@@ -435,7 +435,7 @@ pub struct PhasorChart<'a> {
 }
 
 /// Writes `chart` to `path` as SVG.
-pub fn phasor_chart(path: &Path, chart: &PhasorChart) -> Result<(), PlotError> {
+pub(crate) fn phasor_chart(path: &Path, chart: &PhasorChart) -> Result<(), PlotError> {
     let file = path.display().to_string();
     let fail = |e: &dyn std::fmt::Display| PlotError {
         file: file.clone(),

@@ -22,12 +22,12 @@ pub use property::Property;
 /// Tolerance on the blade length: the element lengths must add up to 1 (the radius R)
 /// to this many parts in one, which is far tighter than any physical effect but loose
 /// enough for lengths written with a few decimals (0.2 × 5).
-pub const LENGTH_TOLERANCE: f64 = 1e-9;
+pub(crate) const LENGTH_TOLERANCE: f64 = 1e-9;
 
 /// The most design variables a problem may have: far more than the six kinds on any
 /// blade a problem file can describe would need once each, few enough that their
 /// derivatives stay a matter of minutes.
-pub const MAX_DESIGN_VARIABLES: usize = 10_000;
+pub(crate) const MAX_DESIGN_VARIABLES: usize = 10_000;
 
 /// The range a physical property may take, and why: wide enough for every meaningful
 /// extreme (a blade made rigid for a check, an inextensible one, a tiny chord), narrow
@@ -49,7 +49,7 @@ pub mod ranges {
     use super::PropertyRange;
 
     /// Lock number γ.
-    pub const LOCK_NUMBER: PropertyRange = PropertyRange {
+    pub(crate) const LOCK_NUMBER: PropertyRange = PropertyRange {
         low: 1e-3,
         high: 30.0,
         why: "real rotors lie between about 3 and 15; 1e-3 is a blade in near vacuum",
@@ -61,36 +61,36 @@ pub mod ranges {
         why: "strip theory needs a slender blade; 0.001 is a check blade of vanishing chord",
     };
     /// Number of blades N_b.
-    pub const BLADES: (usize, usize) = (1, 16);
+    pub(crate) const BLADES: (usize, usize) = (1, 16);
     /// Element length l/R.
-    pub const LENGTH: PropertyRange = PropertyRange {
+    pub(crate) const LENGTH: PropertyRange = PropertyRange {
         low: 1e-4,
         high: 1.0,
         why: "a part of the blade of radius 1; shorter elements than 1e-4 R make the \
               stiffness matrix singular to round-off",
     };
     /// Mass per length m/m0.
-    pub const MASS: PropertyRange = PropertyRange {
+    pub(crate) const MASS: PropertyRange = PropertyRange {
         low: 1e-3,
         high: 1e3,
         why: "m0 is the reference mass per length, so sections lie near 1; beyond a factor \
               of 1000 either way the reference is wrong",
     };
     /// Bending and torsion stiffnesses EI/(m0Ω²R⁴), GJ/(m0Ω²R⁴).
-    pub const BENDING: PropertyRange = PropertyRange {
+    pub(crate) const BENDING: PropertyRange = PropertyRange {
         low: 1e-6,
         high: 1e3,
         why: "real blades lie near 0.001 to 0.1; 1000 admits a blade made rigid for a \
               check (the baseline's × 1000, or the unit classic beam)",
     };
     /// Axial stiffness EA/(m0Ω²R²).
-    pub const AXIAL: PropertyRange = PropertyRange {
+    pub(crate) const AXIAL: PropertyRange = PropertyRange {
         low: 1.0,
         high: 1e10,
         why: "real blades lie near 100 to 10⁵; 1e10 is the inextensible limit",
     };
     /// Radii of gyration k_A/R, k_m1/R, k_m2/R.
-    pub const GYRATION: PropertyRange = PropertyRange {
+    pub(crate) const GYRATION: PropertyRange = PropertyRange {
         low: 0.0,
         high: 0.5,
         why: "a radius of gyration of the section, a fraction of the chord",
@@ -102,38 +102,38 @@ pub mod ranges {
         why: "the blade's own mass is about 1 (m0·R); 10 is ten blades' worth at a point",
     };
     /// Hinge springs in m0Ω²R³ per radian.
-    pub const HINGE_SPRING: PropertyRange = PropertyRange {
+    pub(crate) const HINGE_SPRING: PropertyRange = PropertyRange {
         low: 0.0,
         high: 1e4,
         why: "a spring of 1e4 already holds the root as a clamp does (ν ≈ 170/rev)",
     };
     /// Lift-curve slope per radian.
-    pub const LIFT_SLOPE: PropertyRange = PropertyRange {
+    pub(crate) const LIFT_SLOPE: PropertyRange = PropertyRange {
         low: 0.1,
         high: 10.0,
         why: "thin-airfoil theory gives 2π; real sections 5.5 to 7",
     };
     /// Weight coefficient over solidity C_W/σ.
-    pub const WEIGHT_COEFFICIENT: PropertyRange = PropertyRange {
+    pub(crate) const WEIGHT_COEFFICIENT: PropertyRange = PropertyRange {
         low: 1e-5,
         high: 0.2,
         why: "real rotors fly at 0.05 to 0.12, stall near 0.15; 1e-4 is a check rotor \
               carrying almost no load",
     };
     /// Mass and inertia ratio constraints.
-    pub const RATIO: PropertyRange = PropertyRange {
+    pub(crate) const RATIO: PropertyRange = PropertyRange {
         low: 1e-3,
         high: 1e3,
         why: "a ratio to the starting design's value",
     };
     /// The optimiser's KKT tolerance.
-    pub const KKT_TOLERANCE: PropertyRange = PropertyRange {
+    pub(crate) const KKT_TOLERANCE: PropertyRange = PropertyRange {
         low: 1e-14,
         high: 1.0,
         why: "below 1e-14 round-off in the normalised objective hides the optimum",
     };
     /// A weight of the objective (a hub-load component or a flight condition).
-    pub const WEIGHT: PropertyRange = PropertyRange {
+    pub(crate) const WEIGHT: PropertyRange = PropertyRange {
         low: 0.0,
         high: 1e12,
         why: "weights are normalised by their sum: only their ratios matter, and a \
@@ -532,7 +532,7 @@ impl Blade {
     /// The chord's extent about the elastic axis, (trailing edge, leading edge), in R,
     /// for a chord of `chord`: offsets are measured from the axis, positive forward, so
     /// the leading edge is at +x_ea·c and the trailing edge at −(1 − x_ea)·c.
-    pub fn chord_extent(&self, chord: f64) -> (f64, f64) {
+    pub(crate) fn chord_extent(&self, chord: f64) -> (f64, f64) {
         (
             -(1.0 - self.elastic_axis_chord) * chord,
             self.elastic_axis_chord * chord,
@@ -723,21 +723,6 @@ pub struct Discretisation {
     /// command offers it off.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub stretched_tension: bool,
-}
-
-impl Discretisation {
-    /// The model options that are switched off, by their problem-file names.
-    pub fn options_off(&self) -> Vec<&'static str> {
-        [
-            ("rotary_inertia", self.rotary_inertia),
-            ("tension_torsion", self.tension_torsion),
-            ("stretched_tension", self.stretched_tension),
-        ]
-        .into_iter()
-        .filter(|(_, on)| !on)
-        .map(|(name, _)| name)
-        .collect()
-    }
 }
 
 fn yes() -> bool {
@@ -953,7 +938,7 @@ fn strip_position(message: &str) -> String {
 /// A number as an error message shows it: short (1e308, not 309 digits), exact
 /// (the shortest text that reads back as the same number).
 #[derive(Debug, Clone, Copy)]
-pub struct Short(pub f64);
+pub(crate) struct Short(pub f64);
 
 impl fmt::Display for Short {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -3,7 +3,7 @@
 /// The n-point Gauss–Legendre rule on [0, 1] as (point, weight) pairs, which integrates
 /// polynomials of degree 2n − 1 exactly. Points by Newton's method on the Legendre
 /// polynomial from the Chebyshev-like first guess; converges to round-off in a few steps.
-pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
     assert!(n >= 1, "a quadrature rule needs at least one point");
     let mut rule = Vec::with_capacity(n);
     for i in 0..n {

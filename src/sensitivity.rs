@@ -18,6 +18,9 @@
 //! derivative are written once, side by side, in `evaluate`: the finite differences
 //! and the exact derivatives read the same values.
 
+#[cfg(test)]
+mod kept_against_dual;
+
 use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, DVector};
@@ -104,7 +107,7 @@ pub enum SensitivityError {
 /// The outputs of an analysis, with the tip response at each of `azimuths_deg`
 /// (degrees): the trim, the tip response, the kept modes' frequencies, the mean hub
 /// loads, the N_b/rev hub loads and their parts, and the root-load harmonics.
-pub fn outputs_of(analysis: &Analysis, azimuths_deg: &[f64]) -> Vec<Output> {
+pub(crate) fn outputs_of(analysis: &Analysis, azimuths_deg: &[f64]) -> Vec<Output> {
     let mut out: Vec<Output> = TrimOutput::ALL.into_iter().map(Output::Trim).collect();
     for &azimuth_deg in azimuths_deg {
         out.extend(TIP_KINDS.map(|kind| Output::Tip { kind, azimuth_deg }));
@@ -138,7 +141,7 @@ pub fn outputs_of(analysis: &Analysis, azimuths_deg: &[f64]) -> Vec<Output> {
     out
 }
 
-/// The outputs of an analysis ([`outputs_of`]) and their values, with the tip response
+/// The outputs of an analysis (`outputs_of`) and their values, with the tip response
 /// at ψ = 0.
 pub fn output_values(analysis: &Analysis) -> BTreeMap<Output, f64> {
     output_values_at(analysis, &[0.0])
@@ -376,7 +379,7 @@ fn evaluate(
 /// What the direct method needs along each design variable, in the problem's order.
 pub struct DirectSolves {
     /// The converged Jacobian, factorised.
-    pub lu: Factorised,
+    pub(crate) lu: Factorised,
     /// The model's data with each variable's exact derivative.
     pub tangents: Vec<DesignTangent>,
     /// ∂R/∂D, the residual's partial derivative at fixed state.
@@ -601,7 +604,7 @@ pub const OUTPUT_ROUND_OFF: f64 = 1e-12;
 /// over the step, |value|·[`OUTPUT_ROUND_OFF`]/(2·step). A gradient smaller than this
 /// (the axial frequencies against a bending stiffness, exactly zero) cannot be checked
 /// by finite differences, only bounded.
-pub fn difference_noise(value: f64, relative_step: f64) -> f64 {
+pub(crate) fn difference_noise(value: f64, relative_step: f64) -> f64 {
     value.abs() * OUTPUT_ROUND_OFF / (2.0 * relative_step)
 }
 
@@ -654,7 +657,7 @@ pub enum Verdict {
     /// Within the tolerance, relative to the largest scaled component.
     Agrees,
     /// Beyond it, but the largest difference is within the tolerance plus what central
-    /// differences can resolve ([`difference_noise`]): the gradient is bounded, not
+    /// differences can resolve (`difference_noise`): the gradient is bounded, not
     /// checked.
     WithinRoundOff,
     /// Beyond both: the derivative is wrong (or the step too coarse).
@@ -699,7 +702,7 @@ impl GradientCheck {
 /// Checks `analytic` against `differences` (central, of relative step `step`), with each
 /// variable's component scaled by `scales`: an output agrees when its largest difference
 /// is within `tolerance` of its largest component, and is within round-off when beyond
-/// that but within `tolerance × largest` plus [`difference_noise`].
+/// that but within `tolerance × largest` plus `difference_noise`.
 pub fn check(
     analytic: &Sensitivities,
     differences: &Sensitivities,

@@ -127,7 +127,7 @@ pub fn round_significant(v: f64) -> f64 {
 
 /// The most cases one sweep may have (each is a trimmed analysis with its Floquet
 /// stability, about 2 s here: 10 000 is already half a day on two cores).
-pub const MAX_CASES: usize = 10_000;
+pub(crate) const MAX_CASES: usize = 10_000;
 
 /// Reads a list of values: `start:stop:count` (count evenly spaced values, ends
 /// included, rounded by [`round_significant`]) or a comma list `a,b,c`.

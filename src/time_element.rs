@@ -58,12 +58,13 @@ impl TimeMesh {
     }
 
     /// Azimuth of a global node.
-    pub fn node_azimuth(&self, node: usize) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn node_azimuth(&self, node: usize) -> f64 {
         self.element_length() * node as f64 / self.order as f64
     }
 
     /// Shape functions of element `element` at local coordinate ξ with weight `weight`.
-    pub fn shape(&self, element: usize, xi: f64, weight: f64) -> TimeShape {
+    pub(crate) fn shape(&self, element: usize, xi: f64, weight: f64) -> TimeShape {
         let k = self.order;
         let local: Vec<f64> = (0..=k).map(|i| i as f64 / k as f64).collect();
         let h = self.element_length();
@@ -83,12 +84,12 @@ impl TimeMesh {
     }
 
     /// The shape functions at every quadrature point of the weak form, element by element.
-    pub fn quadrature_points(&self) -> Vec<TimeShape> {
+    pub(crate) fn quadrature_points(&self) -> Vec<TimeShape> {
         self.points_with(&self.quadrature)
     }
 
     /// The shape functions at the points of another rule in every element.
-    pub fn points_with(&self, rule: &[(f64, f64)]) -> Vec<TimeShape> {
+    pub(crate) fn points_with(&self, rule: &[(f64, f64)]) -> Vec<TimeShape> {
         (0..self.elements)
             .flat_map(|e| rule.iter().map(move |&(xi, w)| (e, xi, w)))
             .map(|(e, xi, w)| self.shape(e, xi, w))
@@ -96,7 +97,7 @@ impl TimeMesh {
     }
 
     /// The element and local coordinate of azimuth ψ (taken modulo 2π).
-    pub fn locate(&self, psi: f64) -> (usize, f64) {
+    pub(crate) fn locate(&self, psi: f64) -> (usize, f64) {
         let t = psi.rem_euclid(2.0 * PI) / self.element_length();
         let element = (t.floor() as usize).min(self.elements - 1);
         (element, t - element as f64)

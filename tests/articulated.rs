@@ -36,14 +36,12 @@ use rotoropt::response::NewtonSettings;
 use rotoropt::stability::{self, InHover, ModeStability, Stability};
 use rotoropt::structure::DofKind;
 
+mod common;
+
 const CHORD: f64 = 0.001;
 
 fn rigid_articulated(hinge: Hinge, modes: ModeCounts, drag: f64, advance_ratio: f64) -> Problem {
-    let mut p = Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap();
+    let mut p = common::baseline();
     p.design_variables.clear();
     p.rotor.hub = HubType::Articulated;
     p.rotor.hinge = Some(hinge);

@@ -10,13 +10,7 @@ use rotoropt::hub_loads;
 use rotoropt::problem::{InflowModel, ModeCounts, Problem};
 use rotoropt::response::{ForwardFlight, NewtonSettings};
 
-fn baseline() -> Problem {
-    Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap()
-}
+mod common;
 
 fn analyse(problem: &Problem) -> Analysis {
     Analysis::run(problem, &NewtonSettings::default()).expect("the analysis converges")
@@ -43,7 +37,7 @@ fn stiff(mut p: Problem) -> Problem {
 /// (about three times the differences found), and θ_1c must stay within 0.1°.
 #[test]
 fn stiff_blade_trim_matches_the_rigid_blade_closed_forms() {
-    let mut p = stiff(baseline());
+    let mut p = stiff(common::baseline());
     p.flight.advance_ratio = 0.1;
     p.flight.inflow = InflowModel::Uniform;
     p.airfoil.drag = 0.0;
@@ -79,7 +73,7 @@ fn stiff_blade_trim_matches_the_rigid_blade_closed_forms() {
 /// oscillatory load reaches the hub. Both hold to round-off (1e-12 of the thrust).
 #[test]
 fn hover_has_no_oscillatory_hub_loads() {
-    let mut p = baseline();
+    let mut p = common::baseline();
     p.flight.advance_ratio = 0.0;
     let a = analyse(&p);
     let thrust = a.hub_loads.fixed_at(0).unwrap().cos[2];
@@ -104,7 +98,7 @@ fn hover_has_no_oscillatory_hub_loads() {
 /// agrees with the quadrature of the harmonics to 0.1%, the sampling's own error.
 #[test]
 fn only_multiples_of_the_blade_number_reach_the_hub() {
-    let a = analyse(&baseline());
+    let a = analyse(&common::baseline());
     let (model, s) = (&a.model, &a.solution);
     let samples = 192;
     let offset = 0.37 * 2.0 * PI / samples as f64;
@@ -144,7 +138,7 @@ fn only_multiples_of_the_blade_number_reach_the_hub() {
 /// the weight), and Newton on the exact Jacobian ends quadratically.
 #[test]
 fn baseline_trims_to_tight_residuals_with_quadratic_convergence() {
-    let a = analyse(&baseline());
+    let a = analyse(&common::baseline());
     let h = &a.solution.history;
     let last = h.last().unwrap();
     assert!(
@@ -168,7 +162,7 @@ fn baseline_trims_to_tight_residuals_with_quadratic_convergence() {
 /// 1e-6 of its largest entry.
 #[test]
 fn coupled_jacobian_matches_central_differences() {
-    let model = ForwardFlight::new(&baseline()).unwrap();
+    let model = ForwardFlight::new(&common::baseline()).unwrap();
     let m = model.modes_kept();
     let nodes = model.mesh.nodes();
     let nodal = DMatrix::from_fn(nodes, m, |i, j| 0.01 * ((3 * i + 7 * j) as f64).sin());
@@ -213,7 +207,7 @@ fn coupled_jacobian_matches_central_differences() {
 /// 1e-4 of its range at every sampled azimuth.
 #[test]
 fn periodic_solution_matches_time_marching() {
-    let mut p = baseline();
+    let mut p = common::baseline();
     p.discretisation.modes = ModeCounts {
         flap: 2,
         lag: 2,
@@ -275,7 +269,7 @@ fn periodic_solution_matches_time_marching() {
 fn trim_is_robust_over_advance_ratio_and_thrust() {
     for mu in [0.0, 0.1, 0.2, 0.3, 0.4] {
         for cw in [0.05, 0.075, 0.10] {
-            let mut p = baseline();
+            let mut p = common::baseline();
             p.flight.advance_ratio = mu;
             p.flight.weight_coefficient_over_solidity = cw;
             let model = ForwardFlight::new(&p).unwrap();

@@ -7,15 +7,12 @@
 use nalgebra::{DMatrix, DVector};
 use rotoropt::analysis::{Analysis, COMPONENTS};
 use rotoropt::hub_load_breakdown::{self, HubLoadBreakdown};
-use rotoropt::problem::Problem;
 use rotoropt::response::{LoadHarmonics, NewtonSettings};
 
+mod common;
+
 fn baseline() -> Analysis {
-    let p = Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap();
+    let p = common::baseline();
     let settings = NewtonSettings::for_derivatives();
     Analysis::run(&p, &settings).unwrap()
 }

@@ -14,20 +14,14 @@ use rotoropt::sqp::NlpProblem;
 use rotoropt::stability::{self, InHover, Stability, mode_name};
 use rotoropt::structure::{BladeStructure, DofKind};
 
+mod common;
+
 /// Floquet steps a revolution: above the 168 the baseline's kept modes need.
 const STEPS: usize = 180;
 
-fn baseline() -> Problem {
-    Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap()
-}
-
 /// The baseline with every element's GJ times `factor`, at advance ratio `mu`.
 fn torsion_softened(factor: f64, mu: f64) -> Problem {
-    let mut p = baseline();
+    let mut p = common::baseline();
     p.design_variables.clear();
     p.flight.advance_ratio = mu;
     for e in &mut p.blade.elements {
@@ -40,7 +34,7 @@ fn torsion_softened(factor: f64, mu: f64) -> Problem {
 /// The baseline with a uniform section c.g. at `chord_fraction` of the chord (the
 /// elastic axis is at 25%), at advance ratio `mu`.
 fn cg_at(chord_fraction: f64, mu: f64) -> Problem {
-    let mut p = baseline();
+    let mut p = common::baseline();
     p.design_variables.clear();
     p.flight.advance_ratio = mu;
     let offset = (0.25 - chord_fraction) * p.rotor.chord;
@@ -285,7 +279,7 @@ fn assert_fan_labelled(what: &str, p: &Problem) {
 
 #[test]
 fn fan_diagram_curves_carry_their_modes_labels() {
-    assert_fan_labelled("baseline", &baseline());
+    assert_fan_labelled("baseline", &common::baseline());
     // Torsion 1 below flap 2 and lag 2 at the design speed.
     assert_fan_labelled("GJ × 0.2", &torsion_softened(0.2, 0.3));
 }
@@ -352,7 +346,7 @@ fn hover_problem(
 /// neighbours (a label passed to another mode is one isolated jump).
 #[test]
 fn torsion_constraints_are_continuous_through_the_crossings() {
-    let gj = baseline().blade.elements[0].gj;
+    let gj = common::baseline().blade.elements[0].gj;
     let mut problem = torsion_constrained("gj", 0.1 * gj, 1.5 * gj);
     let start = problem.start_values();
     let factors: Vec<f64> = (0..=24).map(|k| 1.0 - 0.025 * k as f64).collect();
@@ -394,7 +388,7 @@ fn torsion_constraints_are_continuous_through_the_crossings() {
 /// evaluated, and violated, where it used to fail the evaluation.
 #[test]
 fn aft_cg_violates_the_torsion_damping_constraint() {
-    let chord = baseline().rotor.chord;
+    let chord = common::baseline().rotor.chord;
     let mut problem = torsion_constrained("cg_offset", -0.2 * chord, 0.2 * chord);
     let start = problem.start_values();
     let aft = vec![-0.10 * chord; start.len()];
@@ -412,7 +406,7 @@ fn aft_cg_violates_the_torsion_damping_constraint() {
 /// derived from the file as an optimiser's or a sweep's design is (so that its modes are
 /// named against the file's where their energy is ambiguous).
 fn lag_softened(factor: f64) -> Problem {
-    let mut file = baseline();
+    let mut file = common::baseline();
     file.design_variables.clear();
     let mut p = file.derived();
     for e in &mut p.blade.elements {
@@ -491,7 +485,10 @@ fn veering_modes_are_named_after_the_start_design() {
     );
     // The file's own design, and a design derived from it unchanged, are named by energy
     // alone, as before.
-    for set in [design_modes(&baseline()), design_modes(&lag_softened(1.0))] {
+    for set in [
+        design_modes(&common::baseline()),
+        design_modes(&lag_softened(1.0)),
+    ] {
         assert!(set.all.iter().all(|m| m.matched.is_none()));
     }
 }
@@ -586,7 +583,7 @@ fn mixed_modes_are_named_together() {
 /// The baseline with the c.g. at 30% chord and every element's GJ times `factor`,
 /// derived from the file (so that its modes are named against the file's).
 fn aft_cg_torsion_scaled(factor: f64) -> Problem {
-    let mut file = baseline();
+    let mut file = common::baseline();
     file.design_variables.clear();
     let mut p = file.derived();
     let offset = (0.25 - 0.30) * p.rotor.chord;
@@ -680,7 +677,7 @@ fn a_kept_mode_veering_with_a_left_out_one_keeps_both() {
 /// the constraint.
 #[test]
 fn a_constrained_mode_without_a_clear_name_refuses_the_design() {
-    let ei_lag = baseline().blade.elements[0].ei_lag;
+    let ei_lag = common::baseline().blade.elements[0].ei_lag;
     let mut problem = hover_problem(
         "ei_lag",
         0.1 * ei_lag,

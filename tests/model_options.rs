@@ -13,15 +13,13 @@ use rotoropt::modes::{self, Mode};
 use rotoropt::problem::{ModeCounts, Problem};
 use rotoropt::structure::{BladeStructure, DofKind};
 
-const BASELINE: &str = include_str!("../problems/lim-chopra-baseline.json");
+mod common;
 
-fn baseline() -> Problem {
-    Problem::from_json(BASELINE, "problems/lim-chopra-baseline.json").expect("baseline")
-}
+const BASELINE: &str = include_str!("../problems/lim-chopra-baseline.json");
 
 /// The baseline with the named options off and three modes of each bending kind.
 fn without(options: &[&str]) -> Problem {
-    let mut p = baseline();
+    let mut p = common::baseline();
     let d = &mut p.discretisation;
     for option in options {
         match *option {
@@ -51,7 +49,7 @@ fn frequency(modes: &[Mode], kind: DofKind, index: usize) -> f64 {
 
 /// How much higher, in percent, `kind index` is with the full model than without `option`.
 fn raised_by(option: &str, kind: DofKind, index: usize) -> f64 {
-    let full = frequency(&all_modes(&baseline()), kind, index);
+    let full = frequency(&all_modes(&common::baseline()), kind, index);
     let reduced = frequency(&all_modes(&without(&[option])), kind, index);
     100.0 * (full / reduced - 1.0)
 }
@@ -129,7 +127,7 @@ fn tension_torsion_raises_the_torsion_frequency() {
 /// move (to the coupling of torsion with bending, below 0.01%).
 #[test]
 fn rotary_inertia_lowers_the_higher_bending_frequencies() {
-    let mut full = baseline();
+    let mut full = common::baseline();
     let mut reduced = without(&["rotary_inertia"]);
     let three = ModeCounts {
         flap: 3,
@@ -175,7 +173,7 @@ fn stretched_tension_raises_the_first_lag_frequency() {
 fn the_defaults_are_the_full_model_of_today() {
     let committed: serde_json::Value =
         serde_json::from_str(include_str!("../results/baseline/modes.json")).unwrap();
-    let problem = baseline();
+    let problem = common::baseline();
     let structure =
         BladeStructure::from_problem(&problem, rotoropt::flight::reference_pitch(&problem));
     let set = modes::rotating_modes(&structure, None, 1.0, &problem.discretisation.modes).unwrap();

@@ -12,12 +12,10 @@ use rotoropt::modes::{self, ModeSet};
 use rotoropt::problem::Problem;
 use rotoropt::structure::{BladeStructure, Property};
 
+mod common;
+
 fn general_blade() -> Problem {
-    let mut p = Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap();
+    let mut p = common::baseline();
     p.rotor.precone_deg = 2.5;
     p.discretisation.reference_pitch_deg = Some(8.0);
     for (i, e) in p.blade.elements.iter_mut().enumerate() {

@@ -5,13 +5,7 @@ use rotoropt::modes::{self, Mode};
 use rotoropt::problem::{ModeCounts, Problem};
 use rotoropt::structure::{self, BladeStructure, DofKind};
 
-fn baseline() -> Problem {
-    Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .expect("the baseline problem is valid")
-}
+mod common;
 
 fn all_modes(problem: &Problem, rotation: f64) -> Vec<Mode> {
     let structure =
@@ -32,7 +26,7 @@ fn scaled(
     property: fn(&mut rotoropt::problem::ElementProperties) -> &mut f64,
     factor: f64,
 ) -> Problem {
-    let mut p = baseline();
+    let mut p = common::baseline();
     for e in &mut p.blade.elements {
         *property(e) *= factor;
     }
@@ -45,7 +39,7 @@ fn scaled(
 /// the full tension–torsion term T k_A² φ′², which raises it by 2.8% (see results/VALIDATION.md).
 #[test]
 fn baseline_frequencies_match_the_paper() {
-    let m = all_modes(&baseline(), 1.0);
+    let m = all_modes(&common::baseline(), 1.0);
     let flap = frequency(&m, DofKind::Flap, 1);
     let lag = frequency(&m, DofKind::Lag, 1);
     let lag2 = frequency(&m, DofKind::Lag, 2);
@@ -96,7 +90,7 @@ fn torsion_without_tension_torsion_term_is_the_papers() {
 /// inertia: rotor speed λ is then the non-dimensional rotation parameter
 /// λ = Ω√(mR⁴/EI) and the frequencies come out as ω√(mR⁴/EI).
 fn classic_beam(elements: usize) -> Problem {
-    let mut p = baseline();
+    let mut p = common::baseline();
     let template = p.blade.elements[0].clone();
     p.blade.elements = (0..elements)
         .map(|_| {
@@ -158,7 +152,7 @@ fn uniform_rotating_cantilever_matches_the_classic_table() {
 /// (k_m2² − k_m1²)/k_m² at zero pitch, the propeller moment adding the last term.
 #[test]
 fn uniform_torsion_matches_the_closed_form_with_propeller_moment() {
-    let mut p = structure::refine(&baseline(), 4);
+    let mut p = structure::refine(&common::baseline(), 4);
     p.discretisation.reference_pitch_deg = Some(0.0);
     for e in &mut p.blade.elements {
         e.k_a = 0.0;
@@ -194,7 +188,7 @@ fn frequencies_converge_with_the_mesh() {
     let results: Vec<Vec<f64>> = meshes
         .iter()
         .map(|&r| {
-            let m = all_modes(&structure::refine(&baseline(), r), 1.0);
+            let m = all_modes(&structure::refine(&common::baseline(), r), 1.0);
             kinds.iter().map(|&(k, i)| frequency(&m, k, i)).collect()
         })
         .collect();
@@ -248,7 +242,7 @@ fn cantilever_with_tip_mass_matches_the_frequency_equation() {
 /// uniform blade against a direct integration of the two shape functions.
 #[test]
 fn coriolis_coupling_has_the_sign_and_size_of_newtons_law() {
-    let p = baseline();
+    let p = common::baseline();
     let structure = BladeStructure::from_problem(&p, 0.0);
     let g = structure.rotating_matrices(1.0).gyroscopic;
     let (u_tip, v_tip) = (

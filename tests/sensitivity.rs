@@ -7,16 +7,14 @@ use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{self, GradientMethod};
 use rotoropt::structure::DofKind;
 
+mod common;
+
 /// The baseline with non-structural mass and a c.g. offset at midspan (so that every
 /// kind of variable has a non-trivial derivative) and the seven kinds at the midspan
 /// element as design variables: the paper's six of Figs. 2 and 3, and the chordwise mass
 /// radius of gyration k_m2 (within 25% of the baseline's 0.0247).
 fn midspan_problem() -> Problem {
-    let mut p = Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap();
+    let mut p = common::baseline();
     p.blade.elements[2].nsm = 0.02;
     p.blade.elements[2].nsm_offset = 0.003;
     p.blade.elements[2].cg_offset = -0.002;
@@ -146,11 +144,7 @@ fn assert_central_differences(p: &Problem) {
 /// own round-off reaches 2.4e-6.
 #[test]
 fn all_thirty_baseline_design_variables_match_central_differences() {
-    let p = Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap();
+    let p = common::baseline();
     let settings = NewtonSettings::for_derivatives();
     let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &settings).unwrap();
     let fd = sensitivity::finite_difference(&p, 1e-4, &settings, &mut |_, _| {}).unwrap();

@@ -6,13 +6,7 @@ use rotoropt::response::NewtonSettings;
 use rotoropt::stability::{self, InHover, Stability};
 use rotoropt::structure::DofKind;
 
-fn baseline() -> Problem {
-    Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap()
-}
+mod common;
 
 fn analyse(p: &Problem) -> Analysis {
     Analysis::run(p, &NewtonSettings::default()).unwrap()
@@ -30,7 +24,7 @@ fn find(s: &Stability, kind: DofKind, index: usize) -> &stability::ModeStability
 /// h|λ| reaches 0.47 for the second lag mode, and the exponents agree to 1e-5 /rev.
 #[test]
 fn hover_floquet_agrees_with_the_eigenanalysis() {
-    let mut p = baseline();
+    let mut p = common::baseline();
     p.flight.advance_ratio = 0.0;
     let a = analyse(&p);
     let eigen = stability::stability(&a, 360, InHover::Eigenanalysis);
@@ -63,7 +57,7 @@ fn hover_floquet_agrees_with_the_eigenanalysis() {
 #[test]
 fn an_aft_centre_of_gravity_destabilises_torsion() {
     let damping_at = |chord_fraction: f64| {
-        let mut p = baseline();
+        let mut p = common::baseline();
         let offset = (0.25 - chord_fraction) * p.rotor.chord;
         for e in &mut p.blade.elements {
             e.cg_offset = offset;

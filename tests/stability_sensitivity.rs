@@ -8,6 +8,8 @@ use rotoropt::sensitivity;
 use rotoropt::stability::{self, InHover, Stability, sensitivity::stability_sensitivities};
 use rotoropt::structure::DofKind;
 
+mod common;
+
 fn tight() -> NewtonSettings {
     NewtonSettings {
         max_iterations: 40,
@@ -19,11 +21,7 @@ fn tight() -> NewtonSettings {
 /// stiffness at midspan, torsion stiffness and non-structural mass, flap stiffness
 /// inboard.
 fn problem(advance_ratio: f64) -> Problem {
-    let mut p = Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
-        "problems/lim-chopra-baseline.json",
-    )
-    .unwrap();
+    let mut p = common::baseline();
     p.flight.advance_ratio = advance_ratio;
     p.blade.elements[4].nsm = 0.01;
     let spec = |kind, element, lower, upper| DesignVariableSpec {

@@ -52,7 +52,7 @@ impl Phasor {
     }
 
     /// Phase φ in degrees, f = A cos(nψ − φ).
-    pub fn phase_deg(self) -> f64 {
+    pub(crate) fn phase_deg(self) -> f64 {
         self.sin.atan2(self.cos).to_degrees()
     }
 
@@ -132,7 +132,7 @@ pub struct LoadBreakdown {
 
 impl LoadBreakdown {
     /// The modes by the size of their part, largest first.
-    pub fn largest_modes(&self) -> Vec<&ModalPart> {
+    pub(crate) fn largest_modes(&self) -> Vec<&ModalPart> {
         let mut modes: Vec<&ModalPart> = self.modes.iter().collect();
         modes.sort_by(|a, b| b.load.amplitude().total_cmp(&a.load.amplitude()));
         modes

@@ -264,7 +264,7 @@ impl Analysis {
 /// and the loads are summed with a finer rule: on a time mesh that resolves the loads,
 /// the two agree to about 1e-4 of the weight (the baseline: see the tests), so 0.5% is
 /// far above round-off and far below a load anyone would act on.
-pub const TRIM_BALANCE_TOLERANCE: f64 = 0.005;
+pub(crate) const TRIM_BALANCE_TOLERANCE: f64 = 0.005;
 
 /// The trim equations in the order [`crate::response::trim_equations_of`] returns them.
 const TRIM_EQUATIONS: [&str; 6] = [
@@ -340,15 +340,15 @@ pub const LINEAR_ANGLE_LIMIT_DEG: f64 = 12.0;
 /// The share of the disc (by area) that may lie beyond [`LINEAR_ANGLE_LIMIT_DEG`] before
 /// the solution is flagged: a few per cent near the root and the reverse-flow boundary is
 /// where every rotor sees large angles without stalling as a whole.
-pub const STALL_SHARE_LIMIT: f64 = 0.05;
+pub(crate) const STALL_SHARE_LIMIT: f64 = 0.05;
 
 /// The share of the disc (by area) that may be in reverse flow before the solution is
 /// flagged: a circle of diameter μ, μ²/4 of the disc, so 5% is μ ≈ 0.45.
-pub const REVERSE_FLOW_SHARE_LIMIT: f64 = 0.05;
+pub(crate) const REVERSE_FLOW_SHARE_LIMIT: f64 = 0.05;
 
 /// The largest advance ratio the trim and response were checked over
 /// (`tests/forward_flight.rs` trims 0 to 0.4 at three thrusts).
-pub const CHECKED_ADVANCE_RATIO: f64 = 0.4;
+pub(crate) const CHECKED_ADVANCE_RATIO: f64 = 0.4;
 
 /// Azimuths at which the disc is sampled for [`validity`] (every 5°).
 const VALIDITY_AZIMUTHS: usize = 72;

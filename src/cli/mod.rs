@@ -13,6 +13,7 @@ pub mod compare;
 pub mod convergence;
 pub mod modes;
 pub mod optimize;
+pub mod paper;
 pub mod reproduce;
 pub mod schema;
 pub mod sensitivity;
@@ -82,7 +83,7 @@ pub enum CliError {
     #[error(transparent)]
     Sweep(#[from] rotoropt::sweep::SweepError),
     #[error(transparent)]
-    Reproduce(#[from] rotoropt::reproduce::ReproduceError),
+    Reproduce(#[from] paper::ReproduceError),
     #[error("{path}: cannot write there: {source}")]
     Output {
         path: String,

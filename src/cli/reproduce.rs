@@ -18,7 +18,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let out = args.out.as_path();
     let started = std::time::Instant::now();
     let progress = indicatif::MultiProgress::new();
-    let outcome = rotoropt::reproduce::reproduce(out, &progress)?;
+    let outcome = super::paper::reproduce(out, &progress)?;
     progress.clear().ok();
     let mut counts = std::collections::BTreeMap::new();
     for s in &outcome.statements {

@@ -88,7 +88,7 @@ pub struct Reference {
 /// vector: frequency bands (min before max), then the damping constraints of the first
 /// condition, then mass, then inertia; then the damping constraints of each further
 /// condition, in the order of `o.damping`.
-pub fn list(o: &Optimization, flights: &[Flight]) -> Vec<Constraint> {
+pub(super) fn list(o: &Optimization, flights: &[Flight]) -> Vec<Constraint> {
     let mut list = Vec::new();
     for band in &o.frequency_bands {
         if let Some(bound) = band.min {
@@ -137,7 +137,7 @@ pub fn list(o: &Optimization, flights: &[Flight]) -> Vec<Constraint> {
 /// the first of each distinct hover weight (hover) or flight (forward flight), in
 /// increasing order. Two conditions that fly the stability analysis alike give one
 /// constraint, not the same one twice.
-pub fn applies_in(d: &DampingConstraint, flights: &[Flight]) -> Vec<usize> {
+pub(crate) fn applies_in(d: &DampingConstraint, flights: &[Flight]) -> Vec<usize> {
     let named: Vec<usize> = match (&d.conditions, d.flight) {
         (Some(listed), _) => listed.clone(),
         (None, StabilityFlight::Hover) => (0..flights.len()).collect(),
@@ -189,7 +189,7 @@ fn frequency(analysis: &Analysis, kind: ModeKind, index: usize) -> f64 {
 /// trim, and steps back towards designs whose modes name themselves: an optimum found
 /// by reading a torsion floor on a half-flap mode is no optimum (a start of the
 /// several-starts study reached a 28% lower objective that way).
-pub fn identity_refusal(constraints: &[Constraint], analysis: &Analysis) -> Option<String> {
+pub(super) fn identity_refusal(constraints: &[Constraint], analysis: &Analysis) -> Option<String> {
     constraints.iter().filter_map(Constraint::mode).find_map(|(kind, index)| {
         let warning = kept_mode(analysis, kind, index)?.identity_warning()?;
         Some(format!(
@@ -232,7 +232,7 @@ impl StabilityCase {
 pub type Damping = BTreeMap<StabilityCase, BTreeMap<Output, Gradient>>;
 
 /// The stability cases the constraints need, each once.
-pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
+pub(super) fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
     let mut cases: Vec<StabilityCase> = constraints.iter().filter_map(Constraint::case).collect();
     cases.sort();
     cases.dedup();
@@ -241,7 +241,7 @@ pub fn stability_cases(constraints: &[Constraint]) -> Vec<StabilityCase> {
 
 /// The design `problem`, flown in the case's condition, in the case's flight (hover at
 /// the condition's C_W/σ, or the condition's forward flight).
-pub fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
+pub(super) fn stability_problem(problem: &Problem, case: StabilityCase) -> Problem {
     let mut p = problem.derived();
     if case.flight == StabilityFlight::Hover {
         p.flight.advance_ratio = 0.0;

@@ -59,7 +59,7 @@ pub struct Checkpoint {
     /// Newton iterations of the trimmed analyses so far (over all resumed sessions).
     #[serde(default)]
     pub newton_iterations: usize,
-    /// Every converged solution the analyses start from ([`super::WarmStarts`]): what a
+    /// Every converged solution the analyses start from (`super::WarmStarts`): what a
     /// resumed run needs to start each analysis where the uninterrupted one would.
     #[serde(default)]
     pub warm_starts: super::WarmStarts,

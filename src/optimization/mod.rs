@@ -17,12 +17,14 @@ mod report;
 pub mod studies;
 mod warm_start;
 
-pub use warm_start::{WarmFlight, WarmStarts};
+pub(crate) use warm_start::{WarmFlight, WarmStarts};
 
-pub use constraints::{Constraint, Damping, Reference, StabilityCase, applies_in};
+pub use constraints::Damping;
+pub(crate) use constraints::applies_in;
+pub(crate) use constraints::{Constraint, Reference, StabilityCase};
+pub use driver::problem_digest_from;
 pub use driver::{
-    Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, problem_digest,
-    problem_digest_from, run, run_from,
+    Checkpoint, OptimizationError, OptimizationOutcome, RunOptions, problem_digest, run, run_from,
 };
 pub use report::{ConditionSummary, ConstraintValue, LoadChange, Summary};
 
@@ -49,7 +51,7 @@ pub fn blade_mass(problem: &Problem) -> f64 {
 }
 
 /// Autorotational (flap) inertia about the hub, Σ(∫m x² dx + m_ns x_ns²), in m0·R³.
-pub fn autorotational_inertia(problem: &Problem) -> f64 {
+pub(crate) fn autorotational_inertia(problem: &Problem) -> f64 {
     let mut x = 0.0;
     let mut total = 0.0;
     for e in &problem.blade.elements {
@@ -68,7 +70,7 @@ pub fn autorotational_inertia(problem: &Problem) -> f64 {
 /// already: the flap inertia about the hub sees the masses and their radial stations
 /// only, and a stiffness, a radius of gyration or an offset moves no mass (a c.g. shift
 /// moves the mass, it does not add any).
-pub fn mass_and_inertia_derivatives(
+pub(crate) fn mass_and_inertia_derivatives(
     problem: &Problem,
     property: Property,
     element: usize,
@@ -188,7 +190,7 @@ pub struct Condition {
 }
 
 /// One flight condition's N_b/rev hub loads at a design, and the design's objective in
-/// that condition alone ([`RotorProblem::evaluated_conditions`]).
+/// that condition alone (`RotorProblem::evaluated_conditions`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConditionLoads {
     /// μ.
@@ -239,8 +241,8 @@ pub struct RotorProblem {
 
 /// A trial design the optimiser could not use, and why: its trim or response did not
 /// converge, a constrained mode had no clear identity there
-/// ([`constraints::identity_refusal`]), or the merit function refused it where it keeps
-/// another modal basis than the iterate ([`RotorProblem::basis_change`]). A run that
+/// (`constraints::identity_refusal`), or the merit function refused it where it keeps
+/// another modal basis than the iterate (`RotorProblem::basis_change`). A run that
 /// ends at its iteration limit with its trust radius collapsed says by these what
 /// stopped it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -436,7 +438,7 @@ impl RotorProblem {
     /// what the two keep: the objective jumps where the kept basis changes, and a step
     /// across that is refused by the merit function whatever its length. Only a
     /// diagnosis for the record ([`Refusal`]); the iteration does not read it.
-    pub fn basis_change(&self) -> Option<String> {
+    pub(crate) fn basis_change(&self) -> Option<String> {
         let (trial, iterate) = (self.trial_basis.as_ref()?, self.iterate_basis.as_ref()?);
         (trial != iterate).then(|| {
             format!(
@@ -600,7 +602,7 @@ impl RotorProblem {
     /// The design evaluated last ([`NlpProblem::evaluate`]), condition by condition:
     /// its hub loads and its objective in each; none before an evaluation or after a
     /// failed one.
-    pub fn evaluated_conditions(&self) -> Option<Vec<ConditionLoads>> {
+    pub(crate) fn evaluated_conditions(&self) -> Option<Vec<ConditionLoads>> {
         let evaluated = self.evaluated.as_ref()?;
         let (w, _) = self.weights();
         let conditions = self.conditions.iter().zip(&evaluated.conditions);

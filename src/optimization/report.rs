@@ -110,7 +110,7 @@ pub struct Summary {
     /// gradient 2n + 1); the final analyses for this summary are not counted.
     pub analyses: usize,
     /// Newton iterations of those analyses (each started from the nearest evaluated
-    /// design's solution: [`super::WarmStarts`]).
+    /// design's solution: `super::WarmStarts`).
     #[serde(default)]
     pub newton_iterations: usize,
     /// Function evaluations of the SQP.

@@ -127,7 +127,7 @@ fn weights(frame: Frame, part: Part, psi: f64, blades: usize) -> DMatrix<f64> {
 }
 
 /// Weights of the mean fixed-frame hub loads at one time point.
-pub fn mean_weights(psi: f64, blades: usize) -> DMatrix<f64> {
+pub(crate) fn mean_weights(psi: f64, blades: usize) -> DMatrix<f64> {
     weights(Frame::Fixed, Part::Mean, psi, blades)
 }
 
@@ -167,7 +167,10 @@ pub fn harmonic_part(
 }
 
 /// Mean hub loads in the fixed frame (forces then moments) and their derivatives.
-pub fn mean_hub_loads(model: &ForwardFlight, loads: &[BladeLoadsAt]) -> ([f64; 6], DMatrix<f64>) {
+pub(crate) fn mean_hub_loads(
+    model: &ForwardFlight,
+    loads: &[BladeLoadsAt],
+) -> ([f64; 6], DMatrix<f64>) {
     let (v, j) = harmonic_part(model, loads, Frame::Fixed, Part::Mean);
     (std::array::from_fn(|i| v[i]), j)
 }
@@ -201,7 +204,7 @@ pub fn hub_loads(model: &ForwardFlight, nodal: &DMatrix<f64>, trim: &Trim) -> Hu
 
 /// [`hub_loads`] from the load harmonics and the blade loads at the force-summation
 /// points, computed already.
-pub fn hub_loads_from(
+pub(crate) fn hub_loads_from(
     model: &ForwardFlight,
     h: &LoadHarmonics<f64>,
     loads: &[BladeLoadsAt],
@@ -232,7 +235,7 @@ pub fn hub_loads_from(
 /// One blade's root loads in the rotating frame at azimuth ψ, as a time history point:
 /// F = f_aero − k×P − Ṗ − ṗ_am (and likewise the moment), with the momentum rates from
 /// the modal accelerations of the equations of motion (the paper's Eq. 34).
-pub fn root_loads_at(
+pub(crate) fn root_loads_at(
     model: &ForwardFlight,
     nodal: &DMatrix<f64>,
     trim: &Trim,

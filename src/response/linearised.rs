@@ -10,7 +10,7 @@ use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::linalg::Factorised;
 
 /// The linearised equations of motion at one azimuth ([`ForwardFlight::linearisation`]).
-pub struct Linearisation {
+pub(crate) struct Linearisation {
     /// Azimuth ψ.
     pub psi: f64,
     /// A(ψ), 2m × 2m, for the state (δp, δṗ).
@@ -33,7 +33,12 @@ impl ForwardFlight {
 
     /// [`Self::linearised`] with the accelerations and the factorised modal mass matrix
     /// that its design derivative needs.
-    pub fn linearisation(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> Linearisation {
+    pub(crate) fn linearisation(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        psi: f64,
+    ) -> Linearisation {
         let m = self.modes_kept();
         let (p, pdot) = self.state_at(nodal, psi);
         let t = trim.to_array();
@@ -81,7 +86,7 @@ impl ForwardFlight {
     /// ε₂ also carrying the design tangent) has a zero ε₁ part, and its ε₁ε₂ part is
     /// δ(∂E/∂y_k) + δM a, so δa = −M⁻¹ (ε₁ε₂ part): the change of M and of the
     /// accelerations (δp̈ = −M⁻¹δE, one dual evaluation) are in without any Hessian.
-    pub fn linearised_derivative(
+    pub(crate) fn linearised_derivative(
         &self,
         tangent: &DesignTangent,
         nodal: &DMatrix<f64>,

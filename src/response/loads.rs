@@ -88,7 +88,7 @@ pub(super) struct PointLoads {
 
 impl ForwardFlight {
     /// Force-summation quantities of the whole blade at a time point, with derivatives.
-    pub fn blade_loads_at(
+    pub(crate) fn blade_loads_at(
         &self,
         shape: &TimeShape,
         nodal: &DMatrix<f64>,
@@ -259,7 +259,7 @@ impl ForwardFlight {
     }
 
     /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments).
-    pub fn root_loads(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> [f64; 6] {
+    pub(crate) fn root_loads(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> [f64; 6] {
         self.root_load_parts_with(&self.points, nodal, &trim.to_array(), psi, None)
             .total
     }
@@ -288,12 +288,12 @@ impl ForwardFlight {
     }
 
     /// The harmonics of the root and hub loads of a state.
-    pub fn load_harmonics(&self, nodal: &DMatrix<f64>, trim: &Trim) -> LoadHarmonics<f64> {
+    pub(crate) fn load_harmonics(&self, nodal: &DMatrix<f64>, trim: &Trim) -> LoadHarmonics<f64> {
         self.load_harmonics_with(&self.points, nodal, &trim.to_array(), None)
     }
 
     /// [`Self::load_harmonics`] with the accelerations of [`Self::accelerations`].
-    pub fn load_harmonics_given(
+    pub(crate) fn load_harmonics_given(
         &self,
         nodal: &DMatrix<f64>,
         trim: &Trim,
@@ -332,7 +332,7 @@ impl ForwardFlight {
     /// The harmonics of the aerodynamic and the inertial parts of a state's root and hub
     /// loads, in that order, with the modal accelerations `pddot` at every force-summation
     /// point: with those of [`Self::accelerations`] they add up to
-    /// [`Self::load_harmonics_given`] (to round-off: the same terms summed apart).
+    /// `Self::load_harmonics_given` (to round-off: the same terms summed apart).
     pub fn load_harmonic_parts(
         &self,
         nodal: &DMatrix<f64>,
@@ -344,7 +344,7 @@ impl ForwardFlight {
 
     /// The load harmonics (aerodynamic and inertial parts) of the blade held at rest at
     /// the modal coordinates `reference` over the whole revolution, at the trim `trim`.
-    pub fn static_load_harmonic_parts(
+    pub(crate) fn static_load_harmonic_parts(
         &self,
         trim: &Trim,
         reference: &DVector<f64>,
@@ -363,7 +363,7 @@ impl ForwardFlight {
     /// linearisation is the force summation itself
     /// evaluated in dual numbers, as [`Self::load_harmonics_derivative`] does along a
     /// design variable, so it holds every term the loads hold.
-    pub fn modal_load_harmonic_parts(
+    pub(crate) fn modal_load_harmonic_parts(
         &self,
         nodal: &DMatrix<f64>,
         trim: &Trim,

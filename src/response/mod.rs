@@ -39,7 +39,7 @@
 //! - `trim.rs`: the vehicle's trim equations at the mean hub loads;
 //! - `weak_form.rs`: the weak form in time: the coupled residual and its exact Jacobian;
 //! - `newton.rs`: the Newton solve of the coupled trim and response, its settings and
-//!   errors (its linear algebra, [`Factorised`], is [`crate::linalg`]);
+//!   errors (its linear algebra, `Factorised`, is `crate::linalg`);
 //! - on top: `linearised.rs`, the equations of motion linearised about the periodic
 //!   solution (for stability) and its design derivative; `tangent.rs`, the design
 //!   tangents of the model data; and `derivative/`, the design derivatives of the
@@ -69,16 +69,14 @@ mod tangent;
 mod trim;
 mod weak_form;
 
-pub use crate::linalg::Factorised;
-pub use derivative::{MeanLinearisation, MotionLinearisation, WeakFormLinearisation};
+pub(crate) use crate::linalg::Factorised;
 pub use dual::Real;
-pub use linearised::Linearisation;
-pub use loads::{BladeLoadsAt, LoadHarmonics};
-pub use motion::AccelerationAt;
+pub(crate) use linearised::Linearisation;
+pub(crate) use loads::BladeLoadsAt;
+pub use loads::LoadHarmonics;
+pub(crate) use motion::AccelerationAt;
 pub use newton::{NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart, format_history};
-pub use section::{KineticWithAir, LOAD_OUTPUTS, LOCALS, SectionFlow, locals_of};
-pub use trim::{trim_equations, trim_equations_of};
-pub use weak_form::WeakForm;
+pub(crate) use trim::trim_equations_of;
 
 /// What is at a spatial integration point.
 #[derive(Debug, Clone)]

@@ -149,7 +149,7 @@ pub struct Solution {
     /// node, then the trim).
     pub jacobian: DMatrix<f64>,
     /// The weak form linearised where the Jacobian was taken.
-    pub weak_form: WeakForm,
+    pub(crate) weak_form: WeakForm,
 }
 
 impl ForwardFlight {

@@ -18,14 +18,14 @@ use crate::structure::element::{self, FIELDS, KineticParts, MassMoments, Station
 
 /// Local inputs of the airloads besides the fields: pitch change, pitch rate, and the
 /// air velocity at the section in the rotating hub frame.
-pub const LOCALS: usize = 5;
+pub(crate) const LOCALS: usize = 5;
 
 /// Variables the point loads are differentiated in: fields, then the locals.
 pub(super) const LOAD_VARS: usize = FIELDS + LOCALS;
 
 /// Outputs of the point loads used by force summation: aerodynamic force and moment
 /// about the hub, blade momentum and angular momentum, and the apparent mass's.
-pub const LOAD_OUTPUTS: usize = 18;
+pub(crate) const LOAD_OUTPUTS: usize = 18;
 
 /// The field slots the airloads' generalised forces act on: u, v, w, φ.
 pub(super) const AIRLOAD_SLOTS: [usize; 4] = [field::U, field::V, field::W, field::PHI];
@@ -33,7 +33,7 @@ pub(super) const AIRLOAD_SLOTS: [usize; 4] = [field::U, field::V, field::W, fiel
 /// The blade's kinetic energy and the air's apparent mass: they share the section
 /// motion, so they are differentiated together.
 #[derive(Debug, Clone, Copy)]
-pub struct KineticWithAir<T> {
+pub(crate) struct KineticWithAir<T> {
     /// Mass moments of the section or point mass, by the part of the kinetic energy they
     /// are in (the bending rotary inertia's option, [`element::KineticParts`]).
     pub inertia: KineticParts<MassMoments<T>>,
@@ -109,7 +109,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Elastic<T> {
 
 /// The flow at one aerodynamic section ([`ForwardFlight::section_flows`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SectionFlow {
+pub(crate) struct SectionFlow {
     /// Radius x/R.
     pub x: f64,
     /// Spanwise quadrature weight (a length, in R).
@@ -179,7 +179,7 @@ impl ForwardFlight {
 
     /// Pitch change, pitch rate and air velocity at radius x and azimuth ψ, and their
     /// derivatives with respect to the trim.
-    pub fn locals(
+    pub(crate) fn locals(
         &self,
         trim: &Trim,
         x: f64,
@@ -324,7 +324,12 @@ impl ForwardFlight {
     /// The angle of attack of every aerodynamic section at azimuth ψ, with its radius and
     /// spanwise quadrature weight (`None` in reverse flow): what the model's validity is
     /// judged by.
-    pub fn section_flows(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> Vec<SectionFlow> {
+    pub(crate) fn section_flows(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        psi: f64,
+    ) -> Vec<SectionFlow> {
         let (e, xi) = self.mesh.locate(psi);
         let shape = self.mesh.shape(e, xi, 0.0);
         let (p, pdot) = self.modal_state(nodal, &shape);
@@ -361,7 +366,7 @@ pub(super) fn seeded_vars(
 }
 
 /// Pitch change, pitch rate and air velocity (rotating hub frame) at (x, ψ) from the trim.
-pub fn locals_of<
+pub(crate) fn locals_of<
     S: DualNum<Primitive = f64> + Copy,
     P: Into<S> + Copy + DualNum<Primitive = f64>,
 >(

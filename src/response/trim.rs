@@ -10,7 +10,7 @@ use crate::structure::element;
 
 /// The trim equations at the mean hub loads (force then moment, shaft axes) and their
 /// derivatives with respect to (mean loads, trim): 6 × 12.
-pub fn trim_equations(
+pub(crate) fn trim_equations(
     flight: &FlightCondition,
     mean: &[f64; 6],
     trim: &Trim,
@@ -25,7 +25,7 @@ pub fn trim_equations(
 
 /// The trim equations: vehicle force balance over the weight, roll and pitch moment
 /// about the c.g. over the weight, and momentum inflow over C_W.
-pub fn trim_equations_of<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn trim_equations_of<S: DualNum<Primitive = f64> + Copy>(
     flight: &FlightCondition,
     x: &[S; 12],
 ) -> [S; TRIM_VARIABLES] {

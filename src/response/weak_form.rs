@@ -44,7 +44,7 @@ pub(super) struct WeakFormPoint {
 /// The weak form linearised at every spatial point of every time point, kept from the
 /// last Newton Jacobian for the design derivatives at fixed state.
 #[derive(Debug, Clone)]
-pub struct WeakForm {
+pub(crate) struct WeakForm {
     /// By time point, then spatial point of the model.
     pub(super) points: Vec<Vec<WeakFormPoint>>,
     /// The blade loads at the weak form's time points (the trim equations' mean).

@@ -20,7 +20,7 @@
 //!   from an infeasible start with a small radius), the *elastic* QP is solved instead:
 //!   the constraints are relaxed by nonnegative slacks priced at the l1 penalty, so a
 //!   step that reduces the linearised infeasibility always exists.
-//! * Steps of the plain QP are accepted by a filter ([`filter`], [`StepAcceptance`]):
+//! * Steps of the plain QP are accepted by a filter (`filter`, [`StepAcceptance`]):
 //!   a trial point is acceptable when no point the filter holds has both a lower
 //!   objective and a lower l1 violation (by a small margin); a step whose QP predicts an
 //!   objective reduction that dominates the violation (the switching condition) must

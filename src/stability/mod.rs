@@ -55,11 +55,11 @@ impl InHover {
 pub(crate) struct Samples {
     pub hover: bool,
     pub steps: usize,
-    pub at: Vec<Linearisation>,
+    pub(crate) at: Vec<Linearisation>,
 }
 
 impl Samples {
-    pub fn new(analysis: &Analysis, steps: usize, in_hover: InHover) -> Self {
+    pub(crate) fn new(analysis: &Analysis, steps: usize, in_hover: InHover) -> Self {
         let model = &analysis.model;
         let s = &analysis.solution;
         let hover = in_hover.eigenanalysis(model);
@@ -81,7 +81,7 @@ impl Samples {
 
     /// The matrix whose eigenvalues are the answer: A in hover, the transition matrix
     /// over one revolution in forward flight.
-    pub fn matrix(&self) -> DMatrix<f64> {
+    pub(crate) fn matrix(&self) -> DMatrix<f64> {
         if self.hover {
             self.at[0].a.clone()
         } else {
@@ -97,12 +97,12 @@ impl Samples {
 /// axial modes at 22 and 67 /rev) grows by the integrator alone and the report would call
 /// a stable blade unstable; 2.5 keeps a margin for the air's damping and the periodic
 /// coefficients' variation.
-pub const MAX_STEP_FREQUENCY: f64 = 2.5;
+pub(crate) const MAX_STEP_FREQUENCY: f64 = 2.5;
 
 /// The fewest Runge–Kutta steps a revolution that resolve every kept mode of `model`
 /// ([`MAX_STEP_FREQUENCY`]); 168 for the baseline, whose highest mode is axial 2 at
 /// 66.6 /rev.
-pub fn minimum_steps(model: &ForwardFlight) -> usize {
+pub(crate) fn minimum_steps(model: &ForwardFlight) -> usize {
     let highest = model
         .modes
         .kept
@@ -474,7 +474,7 @@ impl Stability {
 /// coalesced with another (its exponent and its partner's), the least damped of them.
 /// `label`, `partner` and `damping` read an entry's label, its coalesced partner's name
 /// and its damping ratio.
-pub fn governing<T>(
+pub(crate) fn governing<T>(
     modes: &[T],
     label: impl Fn(&T) -> (DofKind, usize),
     partner: impl Fn(&T) -> Option<String>,

@@ -3,7 +3,7 @@
 //! The design changes the modes, the stretched equilibrium and the section (the design
 //! tangent), and through them the periodic response and trim (their total derivatives
 //! dz/dD from the direct solve, [`crate::sensitivity::direct_solves`]), hence A(ψ)
-//! ([`crate::response::ForwardFlight::linearised_derivative`], exact, no Hessian). In forward flight the
+//! (`crate::response::ForwardFlight::linearised_derivative`, exact, no Hessian). In forward flight the
 //! Runge–Kutta recursion for the transition matrix Φ is differentiated stage by stage, so
 //! dΦ is the exact derivative of the discrete Φ; in hover A's own derivative is used.
 //! An eigenvalue z with right and left eigenvectors x and y (yᴴΦ = zyᴴ, from the
@@ -231,7 +231,7 @@ pub fn damping_sensitivities(
 
 /// [`damping_sensitivities`] from a trimmed analysis already run (of the problem whose
 /// design variables `variables` are).
-pub fn damping_sensitivities_from(
+pub(crate) fn damping_sensitivities_from(
     analysis: &Analysis,
     variables: &[DesignVariable],
     steps: usize,
@@ -247,7 +247,7 @@ pub fn damping_sensitivities_from(
 impl StabilitySensitivities {
     /// The real parts and damping ratios as named outputs (`real_part_lag_1`,
     /// `damping_ratio_lag_1`, …): each label's from the exponent a damping constraint on
-    /// it sees ([`super::governing`]: for a locked or coalesced mode, the least damped).
+    /// it sees (`super::governing`: for a locked or coalesced mode, the least damped).
     pub fn outputs(&self) -> BTreeMap<Output, Gradient> {
         let governing = super::governing(
             &self.modes,

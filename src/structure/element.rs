@@ -11,7 +11,7 @@
 //!
 //! u is cubic Lagrange on 4 nodes, v and w are Hermite cubics, φ is quadratic Lagrange
 //! on 3 nodes. The element matrices are not hand-derived: the Lagrangian density of the
-//! section (kinetic minus strain energy per unit length, [`lagrangian_density`]) is
+//! section (kinetic minus strain energy per unit length, [`kinetic_density`] − [`strain_density`]) is
 //! written once, generic over the number type, and its exact gradient and Hessian with
 //! respect to the sixteen section fields come from hyper-dual numbers. That keeps the
 //! mass, gyroscopic and stiffness matrices, the nonlinear forces of the response and
@@ -22,51 +22,52 @@ use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual2Vec, Dual64, DualNum, hessian};
 
 /// Number of degrees of freedom of one beam element.
-pub const ELEMENT_DOFS: usize = 15;
+pub(crate) const ELEMENT_DOFS: usize = 15;
 
 /// Number of section fields the Lagrangian density depends on.
-pub const FIELDS: usize = 16;
+pub(crate) const FIELDS: usize = 16;
 
 /// Number of variables the density is differentiated in: the fields, then the pitch and
 /// the pitch rate (through which the controls act on the structure).
-pub const VARS: usize = 18;
+pub(crate) const VARS: usize = 18;
 
 /// Index of the pitch among the [`VARS`] variables.
-pub const PITCH: usize = 16;
+pub(crate) const PITCH: usize = 16;
 
 /// Index of the pitch rate among the [`VARS`] variables.
-pub const PITCH_RATE: usize = 17;
+pub(crate) const PITCH_RATE: usize = 17;
 
 /// Section displacement fields, in the order of the density's arguments.
-pub mod field {
+pub(crate) mod field {
     /// Axial displacement u.
-    pub const U: usize = 0;
+    pub(crate) const U: usize = 0;
     /// Axial strain u′.
-    pub const U1: usize = 1;
+    pub(crate) const U1: usize = 1;
     /// Lag displacement v (positive towards the leading edge).
-    pub const V: usize = 2;
+    pub(crate) const V: usize = 2;
     /// Lag slope v′.
-    pub const V1: usize = 3;
+    pub(crate) const V1: usize = 3;
     /// Lag curvature v″.
-    pub const V2: usize = 4;
+    pub(crate) const V2: usize = 4;
     /// Flap displacement w (positive up).
-    pub const W: usize = 5;
+    pub(crate) const W: usize = 5;
     /// Flap slope w′.
-    pub const W1: usize = 6;
+    pub(crate) const W1: usize = 6;
     /// Flap curvature w″.
-    pub const W2: usize = 7;
+    pub(crate) const W2: usize = 7;
     /// Elastic twist φ (positive nose up).
-    pub const PHI: usize = 8;
+    pub(crate) const PHI: usize = 8;
     /// Twist rate φ′.
-    pub const PHI1: usize = 9;
+    pub(crate) const PHI1: usize = 9;
     /// First rate field: u̇, then v̇, v̇′, ẇ, ẇ′, φ̇.
-    pub const RATE0: usize = 10;
+    pub(crate) const RATE0: usize = 10;
     /// Displacement fields that have a rate field, in rate order.
-    pub const WITH_RATE: [usize; 6] = [U, V, V1, W, W1, PHI];
+    pub(crate) const WITH_RATE: [usize; 6] = [U, V, V1, W, W1, PHI];
 }
 
-pub use kinematics::*;
-pub use section::{MassMoments, Section, Station, StiffnessMoments};
+pub(crate) use kinematics::*;
+pub(crate) use section::Section;
+pub(crate) use section::{MassMoments, Station, StiffnessMoments};
 
 mod kinematics;
 mod section;
@@ -79,7 +80,7 @@ mod section;
 /// The centrifugal tension enters through ε₀ at the stretched equilibrium: EA ε₀ is the
 /// tension T, so T(v′² + w′²)/2 and the tension–torsion term T k_A² φ′²/2 come out of
 /// the same expression, and the tension is what the blade's own mass produces.
-pub fn strain_density<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn strain_density<S: DualNum<Primitive = f64> + Copy>(
     f: &[S; FIELDS],
     stiffness: &StiffnessMoments<S>,
     station: &Station<S>,
@@ -101,7 +102,7 @@ pub fn strain_density<S: DualNum<Primitive = f64> + Copy>(
 
 /// The strain energy's gradient in the fields, in closed form: through the axial strain
 /// ε, the two curvatures and the twist rate, whose derivatives are short.
-pub fn strain_gradient<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn strain_gradient<S: DualNum<Primitive = f64> + Copy>(
     f: &[S; FIELDS],
     section: &Section<S>,
     station: &Station<S>,
@@ -131,18 +132,8 @@ pub fn strain_gradient<S: DualNum<Primitive = f64> + Copy>(
     g
 }
 
-/// Lagrangian density L = T − U of a structural section.
-pub fn lagrangian_density<S: DualNum<Primitive = f64> + Copy>(
-    f: &[S; FIELDS],
-    section: &Section<S>,
-    station: &Station<S>,
-) -> S {
-    kinetic_density(f, &section.mass_moments(), station)
-        - strain_density(f, &section.stiffness_moments(), station)
-}
-
 /// Gradient and Hessian of a density with respect to the [`VARS`] variables.
-pub struct DensityDerivatives<T> {
+pub(crate) struct DensityDerivatives<T> {
     /// ∂L/∂(f, θ, θ̇).
     pub gradient: SVector<T, VARS>,
     /// ∂²L/∂(f, θ, θ̇)².
@@ -151,7 +142,7 @@ pub struct DensityDerivatives<T> {
 
 /// The variables the kinetic energy (and the air's apparent mass) depends on: the
 /// displacements, slopes and twist, their rates, the pitch and the pitch rate.
-pub const KINETIC_VARIABLES: [usize; 14] = {
+pub(crate) const KINETIC_VARIABLES: [usize; 14] = {
     use field::*;
     [
         U,
@@ -172,16 +163,16 @@ pub const KINETIC_VARIABLES: [usize; 14] = {
 };
 
 /// The variables the strain energy depends on.
-pub const STRAIN_VARIABLES: [usize; 8] = {
+pub(crate) const STRAIN_VARIABLES: [usize; 8] = {
     use field::*;
     [U1, V1, V2, W1, W2, PHI, PHI1, PITCH]
 };
 
 /// Hyper-dual numbers over N variables, with `T` inside.
-pub type HyperN<T, const N: usize> = Dual2Vec<T, nalgebra::Const<N>>;
+pub(crate) type HyperN<T, const N: usize> = Dual2Vec<T, nalgebra::Const<N>>;
 
 /// Dual numbers over N variables, with `T` inside.
-pub type DualN<T, const N: usize> = num_dual::DualVec<T, nalgebra::Const<N>>;
+pub(crate) type DualN<T, const N: usize> = num_dual::DualVec<T, nalgebra::Const<N>>;
 
 /// A part of the Lagrangian density of a section, written once and evaluated in any
 /// number type: plain values, dual numbers for gradients, hyper-dual numbers for
@@ -191,7 +182,7 @@ pub type DualN<T, const N: usize> = num_dual::DualVec<T, nalgebra::Const<N>>;
 /// Each part names the variables (indices among the [`VARS`]) it depends on, so that it
 /// is differentiated only in those: the hyper-dual numbers' size grows as the square of
 /// the variable count, and copying them is what dominates the cost.
-pub trait Density<T, const N: usize> {
+pub(crate) trait Density<T, const N: usize> {
     /// The variables the part depends on.
     const SLOTS: [usize; N];
     /// The part's value per unit span (or of a point mass).
@@ -204,7 +195,7 @@ pub trait Density<T, const N: usize> {
 }
 
 /// The blade's kinetic energy density.
-pub struct Kinetic<T>(pub MassMoments<T>);
+pub(crate) struct Kinetic<T>(pub MassMoments<T>);
 
 impl<T: DualNum<Primitive = f64> + Copy> Density<T, 14> for Kinetic<T> {
     const SLOTS: [usize; 14] = KINETIC_VARIABLES;
@@ -219,7 +210,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Density<T, 14> for Kinetic<T> {
 }
 
 /// The blade's strain energy density.
-pub struct Strain<T>(pub StiffnessMoments<T>);
+pub(crate) struct Strain<T>(pub StiffnessMoments<T>);
 
 impl<T: DualNum<Primitive = f64> + Copy> Density<T, 8> for Strain<T> {
     const SLOTS: [usize; 8] = STRAIN_VARIABLES;
@@ -236,7 +227,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Density<T, 8> for Strain<T> {
 /// The rotational springs of root hinges, ½(k_ζ v′² + k_β w′²) at the root node (taken
 /// like a strain energy).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HingeSpring {
+pub(crate) struct HingeSpring {
     /// Lag spring k_ζ.
     pub lag: f64,
     /// Flap spring k_β.
@@ -297,7 +288,7 @@ where
 }
 
 /// Adds `scale` times the exact gradient and Hessian of `density` to `out`.
-pub fn add_hessian<T, D, const N: usize>(
+pub(crate) fn add_hessian<T, D, const N: usize>(
     out: &mut DensityDerivatives<T>,
     f: &[T; FIELDS],
     station: &Station<T>,
@@ -327,7 +318,7 @@ pub fn add_hessian<T, D, const N: usize>(
 
 /// Adds `scale` times the exact gradient of `density` to `out` (first-order dual
 /// numbers: far cheaper than the Hessian, for residuals alone).
-pub fn add_gradient<T, D, const N: usize>(
+pub(crate) fn add_gradient<T, D, const N: usize>(
     out: &mut SVector<T, VARS>,
     f: &[T; FIELDS],
     station: &Station<T>,
@@ -355,7 +346,7 @@ pub fn add_gradient<T, D, const N: usize>(
 
 impl<T: DualNum<Primitive = f64> + Copy> DensityDerivatives<T> {
     /// All zero.
-    pub fn zeros() -> Self {
+    pub(crate) fn zeros() -> Self {
         DensityDerivatives {
             gradient: SVector::from_element(T::zero()),
             hessian: SMatrix::from_element(T::zero()),
@@ -367,7 +358,7 @@ impl<T: DualNum<Primitive = f64> + Copy> DensityDerivatives<T> {
 /// left out of its orientation (so turned by the pitch and the twist alone): the
 /// torsional inertia and the propeller moment without the bending rotary inertia. Its
 /// moments are the radii of gyration's parts alone (chordwise m k_m2², flapwise m k_m1²).
-pub struct TorsionalKinetic<T>(pub MassMoments<T>);
+pub(crate) struct TorsionalKinetic<T>(pub MassMoments<T>);
 
 impl<T: DualNum<Primitive = f64> + Copy> Density<T, 14> for TorsionalKinetic<T> {
     const SLOTS: [usize; 14] = KINETIC_VARIABLES;
@@ -429,7 +420,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Part<T> {
 /// moments ([`ElementMoments::derivative`], [`ElementModel::matrices_with`]): exact, and
 /// in plain numbers.
 #[derive(Debug, Clone, Copy)]
-pub struct ElementMoments<T> {
+pub(crate) struct ElementMoments<T> {
     /// Mass moments of the section.
     pub section: Option<MassMoments<T>>,
     /// Stiffness moments of the section.
@@ -443,7 +434,7 @@ pub struct ElementMoments<T> {
 
 impl ElementMoments<f64> {
     /// The same moments with each part that is all zero left out, so that it costs nothing.
-    pub fn without_zeros(self) -> Self {
+    pub(crate) fn without_zeros(self) -> Self {
         ElementMoments {
             section: self.section.filter(|m| *m != m.map(|_| 0.0)),
             stiffness: self.stiffness.filter(|k| *k != k.map(|_| 0.0)),
@@ -455,7 +446,7 @@ impl ElementMoments<f64> {
 
 impl ElementMoments<Dual64> {
     /// The moments' derivative parts (the parts that do not change left out).
-    pub fn derivative(&self) -> ElementMoments<f64> {
+    pub(crate) fn derivative(&self) -> ElementMoments<f64> {
         let eps = |x: Dual64| x.eps;
         ElementMoments {
             section: self.section.map(|m| m.map(eps)),
@@ -468,14 +459,14 @@ impl ElementMoments<Dual64> {
 }
 
 /// The fields the axial dofs enter: u and u′.
-pub const AXIAL_FIELDS: [usize; 2] = [field::U, field::U1];
+pub(crate) const AXIAL_FIELDS: [usize; 2] = [field::U, field::U1];
 
 /// How an element's matrices about a state change with its axial dofs: at each
 /// quadrature point, the derivatives of the density's gradient and Hessian with respect
 /// to the fields the axial dofs enter ([`AXIAL_FIELDS`]). Computed once, they give the
 /// change along any move of the axial dofs (what the stretched equilibrium does when a
 /// design variable changes the centrifugal load) by products.
-pub struct AxialTangent {
+pub(crate) struct AxialTangent {
     /// Per point: shape matrix, weight, and the derivatives along each axial field.
     points: Vec<(
         SMatrix<f64, 10, ELEMENT_DOFS>,
@@ -487,7 +478,7 @@ pub struct AxialTangent {
 impl AxialTangent {
     /// The derivative of the element matrices along the change `dq` of the element's dofs,
     /// which must move its axial dofs alone.
-    pub fn along(&self, dq: &[f64; ELEMENT_DOFS]) -> ElementMatrices<f64> {
+    pub(crate) fn along(&self, dq: &[f64; ELEMENT_DOFS]) -> ElementMatrices<f64> {
         let mut out = ElementMatrices::zeros();
         for (b, weight, along) in &self.points {
             let df = fields_at(b, dq, &[0.0; ELEMENT_DOFS]);
@@ -509,7 +500,7 @@ impl AxialTangent {
 /// Shape-function matrix of the element at local coordinate ξ ∈ [0, 1]: rows are the
 /// ten displacement fields (u, u′, v, v′, v″, w, w′, w″, φ, φ′), columns the fifteen
 /// element dofs. Rates use the same rows for u, v, v′, w, w′, φ.
-pub fn shape_matrix(xi: f64, length: f64) -> SMatrix<f64, 10, ELEMENT_DOFS> {
+pub(crate) fn shape_matrix(xi: f64, length: f64) -> SMatrix<f64, 10, ELEMENT_DOFS> {
     use field::*;
     let l = length;
     let mut b = SMatrix::<f64, 10, ELEMENT_DOFS>::zeros();
@@ -558,7 +549,7 @@ pub fn shape_matrix(xi: f64, length: f64) -> SMatrix<f64, 10, ELEMENT_DOFS> {
 }
 
 /// Value and derivative at ξ of the k-th Lagrange polynomial on `nodes`.
-pub fn lagrange(nodes: &[f64], k: usize, xi: f64) -> (f64, f64) {
+pub(crate) fn lagrange(nodes: &[f64], k: usize, xi: f64) -> (f64, f64) {
     let mut value = 1.0;
     let mut slope = 0.0;
     for (j, &xj) in nodes.iter().enumerate() {
@@ -573,7 +564,7 @@ pub fn lagrange(nodes: &[f64], k: usize, xi: f64) -> (f64, f64) {
 }
 
 /// Full field vector (displacements and rates) at ξ from element dofs and their rates.
-pub fn fields_at<T: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn fields_at<T: DualNum<Primitive = f64> + Copy>(
     b: &SMatrix<f64, 10, ELEMENT_DOFS>,
     q: &[T; ELEMENT_DOFS],
     qdot: &[T; ELEMENT_DOFS],
@@ -606,13 +597,13 @@ pub fn fields_at<T: DualNum<Primitive = f64> + Copy>(
 /// degree 7 exactly, which covers the degree-6 products of the element's shape functions
 /// with each other and with the quadratic tension of a uniform element; only built-in
 /// twist (through the sine and cosine of the pitch) is integrated approximately.
-pub fn gauss_points() -> &'static [(f64, f64)] {
+pub(crate) fn gauss_points() -> &'static [(f64, f64)] {
     static RULE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
     RULE.get_or_init(|| crate::quadrature::gauss_legendre(4))
 }
 
 /// The shape-matrix rows of the ten displacement fields.
-pub const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+pub(crate) const DISPLACEMENT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 
 /// The nonzero entries of one column of a shape matrix among some of its rows, as
 /// (position among those rows, entry), in ascending order.
@@ -647,7 +638,7 @@ impl Entries {
 ///
 /// With L the Lagrangian, Lagrange's equations give M q̈ + (S − Sᵀ) q̇ + K q = ∂L/∂q
 /// about the expansion state, where M = ∂²L/∂q̇², S = ∂²L/∂q̇∂q, K = −∂²L/∂q².
-pub fn accumulate<T: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn accumulate<T: DualNum<Primitive = f64> + Copy>(
     matrices: &mut ElementMatrices<T>,
     b: &SMatrix<f64, 10, ELEMENT_DOFS>,
     d: &DensityDerivatives<T>,
@@ -706,7 +697,7 @@ pub fn accumulate<T: DualNum<Primitive = f64> + Copy>(
 
 /// Element matrices about an expansion state.
 #[derive(Debug, Clone)]
-pub struct ElementMatrices<T> {
+pub(crate) struct ElementMatrices<T> {
     /// Mass matrix ∂²L/∂q̇².
     pub mass: SMatrix<T, ELEMENT_DOFS, ELEMENT_DOFS>,
     /// Velocity–displacement coupling S = ∂²L/∂q̇∂q; the gyroscopic (Coriolis) matrix is
@@ -720,7 +711,7 @@ pub struct ElementMatrices<T> {
 
 impl<T: DualNum<Primitive = f64> + Copy> ElementMatrices<T> {
     /// All zero.
-    pub fn zeros() -> Self {
+    pub(crate) fn zeros() -> Self {
         ElementMatrices {
             mass: SMatrix::from_element(T::zero()),
             coupling: SMatrix::from_element(T::zero()),
@@ -732,7 +723,7 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementMatrices<T> {
 
 /// A concentrated mass inside an element.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PointMass<T> {
+pub(crate) struct PointMass<T> {
     /// Its mass.
     pub mass: T,
     /// Its chordwise offset from the elastic axis.
@@ -744,7 +735,7 @@ pub struct PointMass<T> {
 /// Geometry and loading of one element: where it is, how it is pitched, what it is made
 /// of.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ElementModel<T> {
+pub(crate) struct ElementModel<T> {
     /// Spanwise position of its inboard end.
     pub x_start: f64,
     /// Its length.
@@ -765,7 +756,7 @@ pub struct ElementModel<T> {
 impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
     /// The station at ξ with the pitch changed by `pitch` from the built-in one (collective
     /// and twist) and turning at `pitch_rate`.
-    pub fn station(
+    pub(crate) fn station(
         &self,
         xi: f64,
         precone: f64,
@@ -784,7 +775,7 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
     }
 
     /// What the element's Lagrangian is linear in, every part present.
-    pub fn moments(&self) -> ElementMoments<T> {
+    pub(crate) fn moments(&self) -> ElementMoments<T> {
         let pm = self.point_mass;
         let inertia = self.section.inertia(self.bending_rotary_inertia);
         ElementMoments {
@@ -819,7 +810,7 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
 
     /// Mass, coupling and stiffness matrices and the force vector of the element,
     /// expanded about element dofs `q` (at rest).
-    pub fn matrices(
+    pub(crate) fn matrices(
         &self,
         q: &[T; ELEMENT_DOFS],
         precone: f64,
@@ -830,7 +821,7 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
 
     /// [`Self::matrices`] with the Lagrangian's moments `moments` in place of the
     /// element's own.
-    pub fn matrices_with(
+    pub(crate) fn matrices_with(
         &self,
         q: &[T; ELEMENT_DOFS],
         precone: f64,
@@ -856,7 +847,7 @@ impl<T: DualNum<Primitive = f64> + Copy> ElementModel<T> {
 
 impl ElementModel<f64> {
     /// The [`AxialTangent`] of the element about element dofs `q` (at rest).
-    pub fn axial_tangent(
+    pub(crate) fn axial_tangent(
         &self,
         q: &[f64; ELEMENT_DOFS],
         precone: f64,

@@ -8,19 +8,19 @@
 //! an articulated hub's hinges free the root's lag slope v′ and/or flap slope w′, which
 //! follow as the last dofs (lag first), each with its rotational spring.
 
-pub mod element;
+pub(crate) mod element;
 
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use serde::{Deserialize, Serialize};
 
-pub use crate::linalg::solve_dense;
+pub(crate) use crate::linalg::solve_dense;
 pub use crate::problem::Property;
 use crate::problem::{Hinge, Problem};
 use element::{ELEMENT_DOFS, ElementMatrices, ElementModel, PointMass, Section};
 
 /// Degrees of freedom per element in the global numbering (interior plus outboard node).
-pub const DOFS_PER_ELEMENT: usize = 9;
+pub(crate) const DOFS_PER_ELEMENT: usize = 9;
 
 /// Kinds of degree of freedom, used to label modes by where their energy is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -37,7 +37,7 @@ pub enum DofKind {
 }
 
 /// Kind of each element dof in element order.
-pub const ELEMENT_DOF_KINDS: [DofKind; ELEMENT_DOFS] = {
+pub(crate) const ELEMENT_DOF_KINDS: [DofKind; ELEMENT_DOFS] = {
     use DofKind::*;
     [
         Axial, Lag, Lag, Flap, Flap, Torsion, Axial, Axial, Torsion, Axial, Lag, Lag, Flap, Flap,
@@ -49,13 +49,13 @@ pub const ELEMENT_DOF_KINDS: [DofKind; ELEMENT_DOFS] = {
 #[derive(Debug, Clone)]
 pub struct BladeStructure<T> {
     /// The elements, root first.
-    pub elements: Vec<ElementModel<T>>,
+    pub(crate) elements: Vec<ElementModel<T>>,
     /// Precone, radians.
     pub precone: f64,
     /// The root hinges (none: a cantilever).
     pub hinge: Hinge,
     /// Whether the tension is that of the stretched equilibrium (the problem's
-    /// `discretisation.stretched_tension`; see [`Self::rotating_matrices_with`]).
+    /// `discretisation.stretched_tension`; see `Self::rotating_matrices_with`).
     pub stretched_tension: bool,
 }
 
@@ -157,7 +157,7 @@ impl BladeStructure<f64> {
 
     /// The same structure in another number type, each design property of each element
     /// as `seed(element, property, value)`, the geometry as plain values.
-    pub fn seeded_with<T: DualNum<Primitive = f64> + Copy>(
+    pub(crate) fn seeded_with<T: DualNum<Primitive = f64> + Copy>(
         &self,
         seed: impl Fn(usize, Property, f64) -> T,
     ) -> BladeStructure<T> {
@@ -217,7 +217,7 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 
 impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     /// Number of global degrees of freedom (9 per element, and one per root hinge).
-    pub fn dofs(&self) -> usize {
+    pub(crate) fn dofs(&self) -> usize {
         DOFS_PER_ELEMENT * self.elements.len() + self.hinge_dofs().len()
     }
 
@@ -234,7 +234,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     }
 
     /// Global index of each element dof; `None` where the root is held.
-    pub fn dof_map(&self, element: usize) -> [Option<usize>; ELEMENT_DOFS] {
+    pub(crate) fn dof_map(&self, element: usize) -> [Option<usize>; ELEMENT_DOFS] {
         let base = DOFS_PER_ELEMENT * element;
         let hinges = self.hinge_dofs();
         let inboard = |k: usize| {
@@ -265,7 +265,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     }
 
     /// Kind of each global dof.
-    pub fn dof_kinds(&self) -> Vec<DofKind> {
+    pub(crate) fn dof_kinds(&self) -> Vec<DofKind> {
         let mut kinds = vec![DofKind::Axial; self.dofs()];
         for e in 0..self.elements.len() {
             for (local, global) in self.dof_map(e).iter().enumerate() {
@@ -289,7 +289,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     }
 
     /// Element dofs gathered from a global vector (zero at the clamped root).
-    pub fn gather(&self, element: usize, global: &DVector<T>) -> [T; ELEMENT_DOFS] {
+    pub(crate) fn gather(&self, element: usize, global: &DVector<T>) -> [T; ELEMENT_DOFS] {
         let map = self.dof_map(element);
         std::array::from_fn(|k| map[k].map_or(T::zero(), |g| global[g]))
     }
@@ -314,7 +314,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     }
 
     /// The axial dofs (u), in global order.
-    pub fn axial_dofs(&self) -> Vec<usize> {
+    pub(crate) fn axial_dofs(&self) -> Vec<usize> {
         self.dof_kinds()
             .iter()
             .enumerate()
@@ -345,7 +345,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
     /// centrifugal load of the unstretched blade, so EA u₀′ is its rigid-blade tension
     /// ∫ m Ω² x dx (to the axial shape functions' accuracy), as BModes-style codes take
     /// it. The matrices are then taken about that u₀.
-    pub fn rotating_matrices_with(
+    pub(crate) fn rotating_matrices_with(
         &self,
         element_matrices: &dyn Fn(usize, &[T; ELEMENT_DOFS]) -> ElementMatrices<T>,
     ) -> GlobalMatrices<T> {
@@ -376,7 +376,7 @@ impl<T: DualNum<Primitive = f64> + Copy> BladeStructure<T> {
 }
 
 /// Element matrices summed into global ones: M, S, K and the force.
-pub struct Assembly<T: nalgebra::Scalar> {
+pub(crate) struct Assembly<T: nalgebra::Scalar> {
     /// M.
     pub mass: DMatrix<T>,
     /// S (the gyroscopic matrix is S − Sᵀ).
@@ -389,7 +389,7 @@ pub struct Assembly<T: nalgebra::Scalar> {
 
 impl<T: DualNum<Primitive = f64> + Copy> Assembly<T> {
     /// All zero, over `n` dofs.
-    pub fn zeros(n: usize) -> Self {
+    pub(crate) fn zeros(n: usize) -> Self {
         Assembly {
             mass: DMatrix::from_element(n, n, T::zero()),
             coupling: DMatrix::from_element(n, n, T::zero()),
@@ -399,7 +399,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Assembly<T> {
     }
 
     /// Adds one element's matrices, its dofs at `map` (a held dof dropped).
-    pub fn add(&mut self, map: &[Option<usize>; ELEMENT_DOFS], m: &ElementMatrices<T>) {
+    pub(crate) fn add(&mut self, map: &[Option<usize>; ELEMENT_DOFS], m: &ElementMatrices<T>) {
         for (i, gi) in map.iter().enumerate() {
             let Some(gi) = *gi else { continue };
             self.force[gi] += m.force[i];
@@ -413,7 +413,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Assembly<T> {
     }
 
     /// The global matrices, taken about `equilibrium`.
-    pub fn into_matrices(self, equilibrium: DVector<T>) -> GlobalMatrices<T> {
+    pub(crate) fn into_matrices(self, equilibrium: DVector<T>) -> GlobalMatrices<T> {
         GlobalMatrices {
             gyroscopic: &self.coupling - self.coupling.transpose(),
             mass: self.mass,

@@ -1,6 +1,17 @@
 //! Fixtures shared by test files (each test file that uses them says `mod common;`).
+//! Each test file compiles this module on its own and uses only some of it.
+#![allow(dead_code)]
 
 use rotoropt::problem::{DesignVariableSpec, Problem, Property};
+
+/// The paper's baseline rotor, problems/lim-chopra-baseline.json, as shipped.
+pub fn baseline() -> Problem {
+    Problem::from_json(
+        include_str!("../../problems/lim-chopra-baseline.json"),
+        "problems/lim-chopra-baseline.json",
+    )
+    .expect("the shipped baseline problem is valid")
+}
 
 /// The shipped optimisation problem with its design variables replaced by `variables`
 /// (kind, lower, upper), all at the 70% span element, which is given 0.01 m0 of

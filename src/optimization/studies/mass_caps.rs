@@ -22,7 +22,7 @@ const TRADE_OFF_CSV: &str = "trade_off.csv";
 const TRADE_OFF_PLOT: &str = "trade_off.svg";
 
 /// The subdirectory of a cap: `mass-cap-1.05` (Rust's shortest form of the number).
-pub fn cap_dir(cap: f64) -> String {
+pub(crate) fn cap_dir(cap: f64) -> String {
     format!("mass-cap-{cap}")
 }
 
@@ -143,7 +143,7 @@ pub fn check_caps(caps: &[f64]) -> Result<(), StudyError> {
 
 /// `problem` with its mass cap replaced by `cap`, validated (the cap must be within
 /// what `optimization.max_mass_ratio` allows).
-pub fn capped(problem: &Problem, file: &str, cap: f64) -> Result<Problem, StudyError> {
+pub(crate) fn capped(problem: &Problem, file: &str, cap: f64) -> Result<Problem, StudyError> {
     let mut p = problem.clone();
     if let Some(o) = p.optimization.as_mut() {
         o.max_mass_ratio = Some(cap);

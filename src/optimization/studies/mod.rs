@@ -111,7 +111,7 @@ impl From<OptimizationError> for StudyError {
 
 /// How one run of a study ended.
 #[derive(Debug, Clone)]
-pub enum Ended {
+pub(crate) enum Ended {
     /// The SQP stopped (converged or not) and its outputs are written.
     Finished {
         /// Its `summary.json`.
@@ -126,13 +126,13 @@ pub enum Ended {
 
 impl Ended {
     /// Whether the SQP converged.
-    pub fn converged(&self) -> bool {
+    pub(crate) fn converged(&self) -> bool {
         matches!(self, Ended::Finished { summary, .. } if summary.status.is_converged())
     }
 }
 
 /// The design variables' values of `design`.
-pub fn values_of(problem: &Problem, design: &Problem) -> Vec<f64> {
+pub(crate) fn values_of(problem: &Problem, design: &Problem) -> Vec<f64> {
     problem
         .design_variables()
         .iter()
@@ -142,7 +142,7 @@ pub fn values_of(problem: &Problem, design: &Problem) -> Vec<f64> {
 
 /// The file's problem at the design `x`, derived from it as the optimiser's designs are
 /// (so that its modes are labelled against the file's design).
-pub fn design_of(problem: &Problem, x: &[f64]) -> Problem {
+pub(crate) fn design_of(problem: &Problem, x: &[f64]) -> Problem {
     let mut p = problem.derived();
     for (v, &value) in problem.design_variables().iter().zip(x) {
         v.set(&mut p, value);

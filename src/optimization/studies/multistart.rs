@@ -2,7 +2,7 @@
 //!
 //! Start 0 is the file's design; starts 1 to N − 1 are a maximin Latin hypercube in the
 //! variables scaled to their ranges ([`super::space_filling`], seed
-//! [`super::space_filling::SEED`]). Each start is a whole run in `DIR/start-K`, all with
+//! `super::space_filling::SEED`). Each start is a whole run in `DIR/start-K`, all with
 //! the file's design as their baseline. The converged optima are grouped into distinct
 //! designs (every scaled variable within [`SAME_DESIGN`] of the group's best), and the
 //! distinct optima are ordered by objective, then by start; runs that ended without
@@ -67,13 +67,13 @@ fn study_files(problem: &Problem) -> Vec<String> {
 }
 
 /// The subdirectory of start `k`.
-pub fn start_dir(k: usize) -> String {
+pub(crate) fn start_dir(k: usize) -> String {
     format!("start-{k}")
 }
 
 /// The start points of `starts` runs: the file's design (`None`), then `starts − 1`
 /// points of a maximin Latin hypercube in the scaled variables, as design values.
-pub fn start_points(problem: &Problem, starts: usize) -> Vec<Option<Vec<f64>>> {
+pub(crate) fn start_points(problem: &Problem, starts: usize) -> Vec<Option<Vec<f64>>> {
     let variables = problem.design_variables();
     let file_x = super::values_of(problem, problem);
     let fixed = scaled(problem, &file_x);
@@ -104,7 +104,7 @@ pub struct EndPoint {
 }
 
 /// The largest difference of two scaled designs in any variable.
-pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(p, q)| (p - q).abs())
@@ -138,7 +138,7 @@ pub fn group(points: &[EndPoint], tolerance: f64) -> Vec<Vec<usize>> {
 
 /// One start's record in `starts.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StartPoint {
+pub(crate) struct StartPoint {
     /// Its number.
     pub start: usize,
     /// Its subdirectory.
@@ -149,7 +149,7 @@ pub struct StartPoint {
 
 /// `starts.json`: how the starts were chosen, and where they are.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Starts {
+pub(crate) struct Starts {
     /// The rule, in words.
     pub method: String,
     /// The generator's seed.

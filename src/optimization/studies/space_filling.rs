@@ -5,32 +5,32 @@
 //! exactly one point in each, so every variable is sampled across its whole range
 //! however many variables there are (a Halton or Sobol sequence of 8 points in 30
 //! dimensions is not: its high dimensions, bases above 8, are then nearly collinear).
-//! Of [`CANDIDATES`] hypercubes drawn with the seeded generator, the one whose closest
+//! Of `CANDIDATES` hypercubes drawn with the seeded generator, the one whose closest
 //! pair of points (the file's design among them) is farthest apart is kept, so that no
 //! start repeats another or the file's design.
 
 /// The seed of the starts' generator (issue 16): fixed, so that a study is the same
 /// wherever it is run, and a resumed one starts where the first did.
-pub const SEED: u64 = 16;
+pub(crate) const SEED: u64 = 16;
 
 /// Latin hypercubes drawn, of which the maximin one is kept.
-pub const CANDIDATES: usize = 64;
+pub(crate) const CANDIDATES: usize = 64;
 
 /// SplitMix64 (Steele, Lea and Flood 2014; Vigna's reference code): a 64-bit generator
 /// with a one-word state, enough for sampling starts and exactly reproducible.
 #[derive(Debug, Clone)]
-pub struct SplitMix64 {
+pub(crate) struct SplitMix64 {
     state: u64,
 }
 
 impl SplitMix64 {
     /// The generator seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
+    pub(crate) fn new(seed: u64) -> Self {
         SplitMix64 { state: seed }
     }
 
     /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -39,7 +39,7 @@ impl SplitMix64 {
     }
 
     /// Uniform on [0, 1): the top 53 bits as a double's mantissa.
-    pub fn uniform(&mut self) -> f64 {
+    pub(crate) fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -53,7 +53,11 @@ impl SplitMix64 {
 /// A Latin hypercube of `points` points in [0, 1)^`dimension`: in each dimension the
 /// strata [k/points, (k+1)/points) are dealt to the points in a random order
 /// (Fisher–Yates) and each point placed uniformly within its stratum.
-pub fn latin_hypercube(points: usize, dimension: usize, rng: &mut SplitMix64) -> Vec<Vec<f64>> {
+pub(crate) fn latin_hypercube(
+    points: usize,
+    dimension: usize,
+    rng: &mut SplitMix64,
+) -> Vec<Vec<f64>> {
     let mut design = vec![vec![0.0; dimension]; points];
     for j in 0..dimension {
         let mut strata: Vec<usize> = (0..points).collect();
@@ -70,7 +74,7 @@ pub fn latin_hypercube(points: usize, dimension: usize, rng: &mut SplitMix64) ->
 
 /// The smallest Euclidean distance between two of `points` and between any of them and
 /// `fixed` (infinite for a single point and no fixed one).
-pub fn closest_pair(points: &[Vec<f64>], fixed: &[f64]) -> f64 {
+pub(crate) fn closest_pair(points: &[Vec<f64>], fixed: &[f64]) -> f64 {
     let distance = |a: &[f64], b: &[f64]| -> f64 {
         a.iter()
             .zip(b)
@@ -91,7 +95,7 @@ pub fn closest_pair(points: &[Vec<f64>], fixed: &[f64]) -> f64 {
 /// `points` start points in [0, 1)^dimension besides `fixed` (the file's design,
 /// scaled): of [`CANDIDATES`] Latin hypercubes drawn from `seed`, the first of those
 /// whose [`closest_pair`] with `fixed` is largest.
-pub fn maximin_latin_hypercube(points: usize, fixed: &[f64], seed: u64) -> Vec<Vec<f64>> {
+pub(crate) fn maximin_latin_hypercube(points: usize, fixed: &[f64], seed: u64) -> Vec<Vec<f64>> {
     let mut rng = SplitMix64::new(seed);
     let mut best: Option<(f64, Vec<Vec<f64>>)> = None;
     for _ in 0..CANDIDATES {

@@ -66,7 +66,7 @@ pub(super) fn rounded(v: f64) -> String {
 impl Table {
     /// The table as CSV: numbers in Rust's shortest round-trip form, words quoted where
     /// they hold a comma, a quote or a line break.
-    pub fn csv(&self) -> String {
+    pub(super) fn csv(&self) -> String {
         let quote = |t: &str| {
             if t.contains([',', '"', '\n']) {
                 format!("\"{}\"", t.replace('"', "\"\""))
@@ -91,7 +91,7 @@ impl Table {
     }
 
     /// The table as Markdown, numbers [`rounded`].
-    pub fn markdown(&self) -> String {
+    pub(super) fn markdown(&self) -> String {
         let escape = |t: &str| t.replace('|', "\\|");
         let line = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
         let mut text = line(self.header.iter().map(|h| escape(h)).collect());

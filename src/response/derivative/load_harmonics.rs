@@ -189,7 +189,7 @@ impl ForwardFlight {
     /// The rates of the momenta along the motion (the kinetic energy's gradient in the
     /// rates for the equations of motion, the section momenta for the root loads) are
     /// differentiated in the fields and locals by one evaluation of their closed forms
-    /// in many-direction hyper-dual numbers ([`crate::lanes`]: an ε₁ per kinetic
+    /// in many-direction hyper-dual numbers (`crate::lanes`: an ε₁ per kinetic
     /// variable, ε₂ along the motion); the field
     /// forces' Jacobian comes from the kinetic Hessian kept by the accelerations, the
     /// closed-form elastic gradient in dual numbers and the airloads' Jacobian kept by

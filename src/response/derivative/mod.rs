@@ -23,10 +23,6 @@ mod load_harmonics;
 mod mean_loads;
 mod residual;
 
-pub use load_harmonics::MotionLinearisation;
-pub use mean_loads::MeanLinearisation;
-pub use residual::WeakFormLinearisation;
-
 use nalgebra::{DMatrix, SMatrix};
 use num_dual::Dual64;
 

@@ -30,7 +30,7 @@ pub struct WeakFormLinearisation {
 }
 
 impl ForwardFlight {
-    /// The weak form's [`WeakFormLinearisation`] at a solution.
+    /// The weak form's `WeakFormLinearisation` at a solution.
     pub fn weak_form_linearisation(&self, solution: &Solution) -> WeakFormLinearisation {
         let t = solution.trim.to_array();
         let m = solution.nodal.ncols();

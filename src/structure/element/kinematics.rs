@@ -5,24 +5,24 @@
 use super::*;
 
 /// A 3-vector.
-pub type Vec3<S> = [S; 3];
+pub(crate) type Vec3<S> = [S; 3];
 
 /// The 3-vector of components `f(0)`, `f(1)`, `f(2)`. Written out, where
 /// `std::array::from_fn` moves each component through memory: the kinematics run in
 /// number types of hundreds of bytes ([`crate::lanes`]).
 #[inline(always)]
-pub fn vector<S>(f: impl Fn(usize) -> S) -> Vec3<S> {
+pub(crate) fn vector<S>(f: impl Fn(usize) -> S) -> Vec3<S> {
     [f(0), f(1), f(2)]
 }
 
 /// The six rates' entries `f(0)`, …, `f(5)`, written out as [`vector`].
 #[inline(always)]
-pub fn per_rate<S>(f: impl Fn(usize) -> S) -> [S; 6] {
+pub(crate) fn per_rate<S>(f: impl Fn(usize) -> S) -> [S; 6] {
     [f(0), f(1), f(2), f(3), f(4), f(5)]
 }
 
 /// Dot product.
-pub fn dot<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> S {
+pub(crate) fn dot<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
@@ -43,7 +43,7 @@ fn hub_velocity<S: Kinematic>(x: &Vec3<S>, xdot: &Vec3<S>, station: &Station<S>)
 /// first order, the Hodges–Dowell ordering) and by the total pitch θ + φ (exactly), then
 /// tilted by the precone. Velocities are inertial (they include Ω × r), in rotating axes.
 #[derive(Debug, Clone, Copy)]
-pub struct SectionMotion<S> {
+pub(crate) struct SectionMotion<S> {
     /// Elastic-axis position.
     pub r0: Vec3<S>,
     /// Chordwise unit vector (towards the leading edge).
@@ -70,7 +70,10 @@ pub struct SectionMotion<S> {
 }
 
 /// The section's motion from the fields and the station.
-pub fn section_motion<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> SectionMotion<S> {
+pub(crate) fn section_motion<S: Kinematic>(
+    f: &[S; FIELDS],
+    station: &Station<S>,
+) -> SectionMotion<S> {
     use field::*;
     let theta = station.pitch + f[PHI];
     let (s1, c1) = (theta.sin(), theta.cos());
@@ -121,7 +124,7 @@ fn precone<S: Kinematic>(x: &Vec3<S>, station: &Station<S>) -> Vec3<S> {
 
 /// Kinetic energy per unit length (or of a point mass) of a section with the given mass
 /// moments: ½∫ρ|V|² over the section needs only the four mass moments.
-pub fn kinetic_density<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn kinetic_density<S: DualNum<Primitive = f64> + Copy>(
     f: &[S; FIELDS],
     moments: &MassMoments<S>,
     station: &Station<S>,
@@ -130,7 +133,7 @@ pub fn kinetic_density<S: DualNum<Primitive = f64> + Copy>(
 }
 
 /// Kinetic energy per unit length of a section in a known motion.
-pub fn kinetic_energy<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn kinetic_energy<S: DualNum<Primitive = f64> + Copy>(
     m: &SectionMotion<S>,
     moments: &MassMoments<S>,
 ) -> S {
@@ -143,7 +146,7 @@ pub fn kinetic_energy<S: DualNum<Primitive = f64> + Copy>(
 
 /// The kinetic energy per unit of each mass moment (mass, first, chordwise and flapwise
 /// second moment): the energy is linear in the moments, T = Σ moment × basis.
-pub fn kinetic_bases<S: Kinematic>(m: &SectionMotion<S>) -> [S; 4] {
+pub(crate) fn kinetic_bases<S: Kinematic>(m: &SectionMotion<S>) -> [S; 4] {
     [
         dot(&m.v0, &m.v0) * 0.5,
         dot(&m.v0, &m.va),
@@ -155,7 +158,7 @@ pub fn kinetic_bases<S: Kinematic>(m: &SectionMotion<S>) -> [S; 4] {
 /// The gradients of the four [`kinetic_bases`] in the [`VARS`] variables at a state, by
 /// one evaluation in first-order dual numbers: with them, the kinetic energy's gradient
 /// at any mass moments is a sum of four vectors.
-pub fn kinetic_basis_gradients(
+pub(crate) fn kinetic_basis_gradients(
     f: &[f64; FIELDS],
     station: &Station<f64>,
 ) -> [SVector<f64, VARS>; 4] {
@@ -186,13 +189,14 @@ pub fn kinetic_basis_gradients(
 }
 
 /// The fields that tilt the section with the bending: the slopes v′, w′ and their rates.
-pub const TILT_FIELDS: [usize; 4] = [field::V1, field::W1, field::RATE0 + 2, field::RATE0 + 4];
+pub(crate) const TILT_FIELDS: [usize; 4] =
+    [field::V1, field::W1, field::RATE0 + 2, field::RATE0 + 4];
 
 /// The fields with the bending slopes and their rates ([`TILT_FIELDS`]) at zero: the
 /// section turned by the pitch and the elastic twist alone, as the kinetic energy without
 /// the bending rotary inertia sees it ([`TorsionalKinetic`]). Set to constants, so that
 /// in dual numbers their derivatives vanish as well: that energy does not depend on them.
-pub fn untilted<S: Kinematic>(f: &[S; FIELDS]) -> [S; FIELDS] {
+pub(crate) fn untilted<S: Kinematic>(f: &[S; FIELDS]) -> [S; FIELDS] {
     let mut out = *f;
     for slope in TILT_FIELDS {
         out[slope] = S::zero();
@@ -208,7 +212,7 @@ pub fn untilted<S: Kinematic>(f: &[S; FIELDS]) -> [S; FIELDS] {
 /// follows, or its energy's bases or momenta per unit moment. The structure's modes
 /// ([`ElementModel::moments`]) and the forward-flight response take the same parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KineticParts<X> {
+pub(crate) struct KineticParts<X> {
     /// The part that follows the whole section motion.
     pub whole: X,
     /// The part that follows the untilted section ([`untilted`]), if any.
@@ -218,7 +222,7 @@ pub struct KineticParts<X> {
 impl<X> KineticParts<X> {
     /// One part alone, following the whole motion (a point mass, or a section with its
     /// bending rotary inertia).
-    pub fn whole(whole: X) -> Self {
+    pub(crate) fn whole(whole: X) -> Self {
         KineticParts {
             whole,
             torsional: None,
@@ -226,7 +230,7 @@ impl<X> KineticParts<X> {
     }
 
     /// Each part through `f`.
-    pub fn map<Y>(&self, f: impl Fn(&X) -> Y) -> KineticParts<Y> {
+    pub(crate) fn map<Y>(&self, f: impl Fn(&X) -> Y) -> KineticParts<Y> {
         KineticParts {
             whole: f(&self.whole),
             torsional: self.torsional.as_ref().map(f),
@@ -234,7 +238,7 @@ impl<X> KineticParts<X> {
     }
 
     /// The same parts with `whole`, and `torsional()` where this has that part.
-    pub fn like<Y>(&self, whole: Y, torsional: impl FnOnce() -> Y) -> KineticParts<Y> {
+    pub(crate) fn like<Y>(&self, whole: Y, torsional: impl FnOnce() -> Y) -> KineticParts<Y> {
         KineticParts {
             whole,
             torsional: self.torsional.as_ref().map(|_| torsional()),
@@ -242,12 +246,12 @@ impl<X> KineticParts<X> {
     }
 
     /// The parts, the whole first.
-    pub fn iter(&self) -> impl Iterator<Item = &X> {
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &X> {
         std::iter::once(&self.whole).chain(&self.torsional)
     }
 
     /// The parts side by side with another's of the same kind, the whole first.
-    pub fn zip<'a, Y>(
+    pub(crate) fn zip<'a, Y>(
         &'a self,
         other: &'a KineticParts<Y>,
     ) -> impl Iterator<Item = (&'a X, &'a Y)> {
@@ -257,14 +261,14 @@ impl<X> KineticParts<X> {
 
 impl<T: DualNum<Primitive = f64> + Copy> KineticParts<MassMoments<T>> {
     /// The moments in another number type.
-    pub fn moments_map<S>(&self, f: impl Fn(T) -> S + Copy) -> KineticParts<MassMoments<S>> {
+    pub(crate) fn moments_map<S>(&self, f: impl Fn(T) -> S + Copy) -> KineticParts<MassMoments<S>> {
         self.map(|m| m.map(f))
     }
 }
 
 impl KineticParts<MassMoments<f64>> {
     /// Whether every moment is zero.
-    pub fn is_zero(&self) -> bool {
+    pub(crate) fn is_zero(&self) -> bool {
         self.iter().all(|m| *m == m.map(|_| 0.0))
     }
 }
@@ -272,7 +276,7 @@ impl KineticParts<MassMoments<f64>> {
 impl<S: Kinematic> KineticParts<SectionMotion<S>> {
     /// The motions the parts of `inertia` follow, for the fields `f` at `station`, the
     /// section's whole motion being `whole`.
-    pub fn of<X>(
+    pub(crate) fn of<X>(
         inertia: &KineticParts<X>,
         f: &[S; FIELDS],
         station: &Station<S>,
@@ -284,7 +288,7 @@ impl<S: Kinematic> KineticParts<SectionMotion<S>> {
 
 /// The kinetic energy per unit length of a section with its inertia in parts, the parts
 /// following `motions` ([`KineticParts::of`]).
-pub fn kinetic_energy_of_parts<S: DualNum<Primitive = f64> + Copy>(
+pub(crate) fn kinetic_energy_of_parts<S: DualNum<Primitive = f64> + Copy>(
     motions: &KineticParts<SectionMotion<S>>,
     inertia: &KineticParts<MassMoments<S>>,
 ) -> S {
@@ -300,7 +304,7 @@ pub fn kinetic_energy_of_parts<S: DualNum<Primitive = f64> + Copy>(
 /// inertia the radii of gyration's part, whose axes the model holds to the undeformed
 /// blade axis, carries its angular momentum in that motion: the force summation then
 /// balances the momentum of the same bodies whose kinetic energy the response has.
-pub fn momentum_of_parts<S: Kinematic>(
+pub(crate) fn momentum_of_parts<S: Kinematic>(
     motions: &KineticParts<SectionMotion<S>>,
     inertia: &KineticParts<MassMoments<S>>,
 ) -> (Vec3<S>, Vec3<S>) {
@@ -313,7 +317,7 @@ pub fn momentum_of_parts<S: Kinematic>(
 
 /// The rates' directions ([`rate_directions`]) each part of `inertia` sees: the untilted
 /// section's, with none along the slopes' rates, which it does not depend on.
-pub fn rate_directions_of_parts<S: Kinematic, X>(
+pub(crate) fn rate_directions_of_parts<S: Kinematic, X>(
     inertia: &KineticParts<X>,
     f: &[S; FIELDS],
     station: &Station<S>,
@@ -331,7 +335,7 @@ pub fn rate_directions_of_parts<S: Kinematic, X>(
 
 /// The kinetic energy's gradient in the six rates ([`kinetic_rate_gradient`]) of a section
 /// with its inertia in parts.
-pub fn kinetic_rate_gradient_of_parts<S: Kinematic>(
+pub(crate) fn kinetic_rate_gradient_of_parts<S: Kinematic>(
     motions: &KineticParts<SectionMotion<S>>,
     directions: &KineticParts<[[Vec3<S>; 3]; 6]>,
     inertia: &KineticParts<MassMoments<S>>,
@@ -347,7 +351,7 @@ pub fn kinetic_rate_gradient_of_parts<S: Kinematic>(
 /// The gradients of the [`kinetic_bases`] of each part of `inertia` in the [`VARS`]
 /// variables ([`kinetic_basis_gradients`]); the torsional part's are zero along the
 /// slopes it does not see.
-pub fn kinetic_basis_gradients_of_parts<X>(
+pub(crate) fn kinetic_basis_gradients_of_parts<X>(
     inertia: &KineticParts<X>,
     f: &[f64; FIELDS],
     station: &Station<f64>,
@@ -368,7 +372,10 @@ pub fn kinetic_basis_gradients_of_parts<X>(
 /// of a and b, in hub axes. The velocities are linear in the rates, so these depend on the
 /// displacements only; they are what turns the kinetic energy's quadratic form into its
 /// gradient in the rates in closed form.
-pub fn rate_directions<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> [[Vec3<S>; 3]; 6] {
+pub(crate) fn rate_directions<S: Kinematic>(
+    f: &[S; FIELDS],
+    station: &Station<S>,
+) -> [[Vec3<S>; 3]; 6] {
     use field::*;
     let theta = station.pitch + f[PHI];
     let (s1, c1) = (theta.sin(), theta.cos());
@@ -395,7 +402,7 @@ pub fn rate_directions<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> [
 /// The kinetic energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed form
 /// from the section motion: ∂T/∂ḟ_r = Σ (∂V/∂ḟ_r)·(∂T/∂V) over the velocities v₀, v_a, v_b
 /// of [`kinetic_energy`]. Linear in the mass moments, like the energy.
-pub fn kinetic_rate_gradient<S: Kinematic>(
+pub(crate) fn kinetic_rate_gradient<S: Kinematic>(
     m: &SectionMotion<S>,
     directions: &[[Vec3<S>; 3]; 6],
     moments: &MassMoments<S>,
@@ -413,7 +420,7 @@ pub fn kinetic_rate_gradient<S: Kinematic>(
 
 /// Linear momentum ∫ρV dA and angular momentum about the hub centre ∫ρ r × V dA per unit
 /// length (or of a point mass), inertial, in rotating axes: what force summation needs.
-pub fn momentum<S: Kinematic>(
+pub(crate) fn momentum<S: Kinematic>(
     m: &SectionMotion<S>,
     moments: &MassMoments<S>,
 ) -> (Vec3<S>, Vec3<S>) {
@@ -430,7 +437,7 @@ pub fn momentum<S: Kinematic>(
 }
 
 /// Cross product.
-pub fn cross<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> Vec3<S> {
+pub(crate) fn cross<S: Kinematic>(a: &Vec3<S>, b: &Vec3<S>) -> Vec3<S> {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],

@@ -10,7 +10,7 @@ use super::KineticParts;
 ///
 /// Chordwise offsets are from the elastic axis, positive towards the leading edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Section<T> {
+pub(crate) struct Section<T> {
     /// Mass per length m.
     pub mass: T,
     /// Flap bending stiffness EI_y.
@@ -36,7 +36,7 @@ pub struct Section<T> {
 /// Mass moments of a section (or a point mass) about the elastic axis: what the kinetic
 /// energy needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MassMoments<T> {
+pub(crate) struct MassMoments<T> {
     /// ∫ρ dA (a point mass: its mass).
     pub mass: T,
     /// ∫ρη dA: the chordwise first moment m·e_g.
@@ -49,7 +49,7 @@ pub struct MassMoments<T> {
 
 impl<T: Copy> Section<T> {
     /// The section in another number type.
-    pub fn map<S>(&self, f: impl Fn(T) -> S) -> Section<S> {
+    pub(crate) fn map<S>(&self, f: impl Fn(T) -> S) -> Section<S> {
         Section {
             mass: f(self.mass),
             ei_flap: f(self.ei_flap),
@@ -69,7 +69,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
     /// The section's mass moments about the elastic axis. The radii of gyration are taken
     /// about the c.g., so moving the c.g. moves the inertia about the elastic axis too
     /// (parallel axes).
-    pub fn mass_moments(&self) -> MassMoments<T> {
+    pub(crate) fn mass_moments(&self) -> MassMoments<T> {
         let m = self.mass;
         MassMoments {
             mass: m,
@@ -85,7 +85,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
     /// chordwise, m k_m1² flapwise) in the [`TorsionalKinetic`](super::TorsionalKinetic) part. The c.g. offset's
     /// part m e_g² of the chordwise moment is the c.g.'s own motion, not a rotary inertia,
     /// and keeps the whole motion either way.
-    pub fn inertia(&self, bending_rotary_inertia: bool) -> KineticParts<MassMoments<T>> {
+    pub(crate) fn inertia(&self, bending_rotary_inertia: bool) -> KineticParts<MassMoments<T>> {
         let full = self.mass_moments();
         if bending_rotary_inertia {
             return KineticParts::whole(full);
@@ -108,7 +108,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
     }
 
     /// The section's stiffness moments.
-    pub fn stiffness_moments(&self) -> StiffnessMoments<T> {
+    pub(crate) fn stiffness_moments(&self) -> StiffnessMoments<T> {
         StiffnessMoments {
             axial: self.ea,
             axial_offset: self.ea * self.tension_offset,
@@ -122,7 +122,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Section<T> {
 
 impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
     /// A point mass at chordwise offset `offset` from the elastic axis.
-    pub fn point(mass: T, offset: T) -> Self {
+    pub(crate) fn point(mass: T, offset: T) -> Self {
         MassMoments {
             mass,
             first: mass * offset,
@@ -132,7 +132,7 @@ impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
     }
 
     /// The moments in another number type.
-    pub fn map<S>(&self, f: impl Fn(T) -> S) -> MassMoments<S> {
+    pub(crate) fn map<S>(&self, f: impl Fn(T) -> S) -> MassMoments<S> {
         MassMoments {
             mass: f(self.mass),
             first: f(self.first),
@@ -142,12 +142,12 @@ impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
     }
 
     /// Mass, first, chordwise and flapwise moment, in the order of [`kinetic_bases`](super::kinetic_bases).
-    pub fn to_array(&self) -> [T; 4] {
+    pub(crate) fn to_array(self) -> [T; 4] {
         [self.mass, self.first, self.chordwise, self.flapwise]
     }
 
     /// The moments from [`Self::to_array`]'s order.
-    pub fn from_array([mass, first, chordwise, flapwise]: [T; 4]) -> Self {
+    pub(crate) fn from_array([mass, first, chordwise, flapwise]: [T; 4]) -> Self {
         MassMoments {
             mass,
             first,
@@ -160,7 +160,7 @@ impl<T: DualNum<Primitive = f64> + Copy> MassMoments<T> {
 /// Modulus-weighted moments of a section: what the strain energy needs. The strain
 /// energy is linear in them, as the kinetic energy is in the [`MassMoments`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StiffnessMoments<T> {
+pub(crate) struct StiffnessMoments<T> {
     /// EA.
     pub axial: T,
     /// EA e_A: the tension axis's chordwise moment.
@@ -177,7 +177,7 @@ pub struct StiffnessMoments<T> {
 
 impl<T: Copy> StiffnessMoments<T> {
     /// The moments in another number type.
-    pub fn map<S>(&self, f: impl Fn(T) -> S) -> StiffnessMoments<S> {
+    pub(crate) fn map<S>(&self, f: impl Fn(T) -> S) -> StiffnessMoments<S> {
         StiffnessMoments {
             axial: f(self.axial),
             axial_offset: f(self.axial_offset),
@@ -191,7 +191,7 @@ impl<T: Copy> StiffnessMoments<T> {
 
 /// Where a section is and how it is pitched: what the density needs besides the fields.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Station<T> {
+pub(crate) struct Station<T> {
     /// Spanwise position x of the elastic axis, undeformed.
     pub x: f64,
     /// Geometric pitch θ = collective + cyclic + built-in twist, radians.

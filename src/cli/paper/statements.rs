@@ -11,10 +11,10 @@ use super::compute::{
     BELOW_RESONANCE, FIG89_NSM_ELEMENT, FZ_4P, LAG_2_FREQUENCY, MX_4P, PAPER_LIKE, PaperLikeTrends,
     ROOT_MY_3P, Results, TIP_FLAP_0DEG, TREND_STEP, TrendBreakdown,
 };
-use crate::hub_load_breakdown::{LoadBreakdown, Phasor};
-use crate::output::Output;
-use crate::problem::Property;
-use crate::sweep::{CaseResult, CaseStatus, Sweep};
+use rotoropt::hub_load_breakdown::{LoadBreakdown, Phasor};
+use rotoropt::output::Output;
+use rotoropt::problem::Property;
+use rotoropt::sweep::{CaseResult, CaseStatus, Sweep};
 
 /// How our number compares with the paper's statement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -1074,13 +1074,13 @@ fn conclusions(r: &Results, out: &mut Vec<Statement>) {
 fn optimisation(r: &Results, out: &mut Vec<Statement>) {
     let section = "Optimisation";
     let o = &r.optimisation;
-    let problem = crate::problem::Problem::from_json(
+    let problem = rotoropt::problem::Problem::from_json(
         super::OPTIMIZATION,
         "problems/lim-chopra-optimization.json",
     )
     .expect("the shipped optimisation problem is valid");
-    let constraints = crate::optimization::constraint_names(&problem).join(", ");
-    for (k, c) in crate::analysis::COMPONENTS.iter().enumerate() {
+    let constraints = rotoropt::optimization::constraint_names(&problem).join(", ");
+    for (k, c) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
         let reduction = -change(o.start[k], o.end[k]);
         push(
             out,

@@ -4,10 +4,10 @@
 //! harmonics' total derivative. Both are exact, so they agree to round-off; 1e-11 of the
 //! largest component leaves room for the different order of the sums.
 
-use rotoropt::analysis::Analysis;
-use rotoropt::problem::Problem;
-use rotoropt::response::{LoadHarmonics, NewtonSettings};
-use rotoropt::sensitivity;
+use crate::analysis::Analysis;
+use crate::problem::Problem;
+use crate::response::{LoadHarmonics, NewtonSettings};
+use crate::sensitivity;
 
 fn worst(fast: &[f64], reference: &[f64]) -> f64 {
     let scale = reference.iter().fold(0f64, |m, v| m.max(v.abs()));
@@ -28,7 +28,7 @@ fn flat(h: &LoadHarmonics<f64>) -> Vec<f64> {
 
 fn baseline() -> Problem {
     Problem::from_json(
-        include_str!("../problems/lim-chopra-baseline.json"),
+        include_str!("../../problems/lim-chopra-baseline.json"),
         "problems/lim-chopra-baseline.json",
     )
     .unwrap()

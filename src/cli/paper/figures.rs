@@ -8,10 +8,10 @@ use super::ReproduceError;
 use super::compute::{
     FZ_4P, LAG_2_FREQUENCY, MIDSPAN_OUTPUTS, MX_4P, ROBUSTNESS_OUTPUTS, ROOT_MY_3P, Results,
 };
-use crate::analysis::COMPONENTS;
-use crate::output::{LoadComponent, Output};
-use crate::plots::{self, BarChart, LineChart, Series};
-use crate::sweep::{self, Sweep};
+use rotoropt::analysis::COMPONENTS;
+use rotoropt::output::{LoadComponent, Output};
+use rotoropt::plots::{self, BarChart, LineChart, Series};
+use rotoropt::sweep::{self, Sweep};
 
 /// Writes files into a directory and remembers their names.
 pub(super) struct Writer<'a> {
@@ -93,8 +93,8 @@ fn fig1(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
     w.text("fig1_root_load_harmonics.csv", &csv)?;
     #[derive(Serialize)]
     struct Baseline<'a> {
-        analysis: &'a crate::analysis::AnalysisReport,
-        stability: &'a Option<crate::stability::Stability>,
+        analysis: &'a rotoropt::analysis::AnalysisReport,
+        stability: &'a Option<rotoropt::stability::Stability>,
     }
     w.json(
         "baseline.json",
@@ -363,7 +363,7 @@ fn figs_8_9(w: &mut Writer, r: &Results) -> Result<(), ReproduceError> {
             "Fig. 9: derivatives of the 4P rolling hub moment (× design range)",
         ),
     ] {
-        let scaled = |s: &crate::sensitivity::Sensitivities| -> Vec<f64> {
+        let scaled = |s: &rotoropt::sensitivity::Sensitivities| -> Vec<f64> {
             s.outputs[&output]
                 .gradient
                 .iter()

@@ -9,17 +9,17 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{FLOQUET_STEPS, ReproduceError, bar};
-use crate::analysis::{Analysis, AnalysisReport};
-use crate::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
-use crate::optimization::RotorProblem;
-use crate::output::{LoadComponent, Output};
-use crate::problem::{DesignVariable, InflowModel, Problem, Property};
-use crate::response::NewtonSettings;
-use crate::sensitivity::{self, GradientMethod, Sensitivities, output_values};
-use crate::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
-use crate::stability::{self, Stability};
-use crate::structure::DofKind;
-use crate::sweep::{self, Case, CaseResult, Sweep, SweepSettings, Variation};
+use rotoropt::analysis::{Analysis, AnalysisReport};
+use rotoropt::hub_load_breakdown::{HubLoadBreakdown, hub_load_breakdown};
+use rotoropt::optimization::RotorProblem;
+use rotoropt::output::{LoadComponent, Output};
+use rotoropt::problem::{DesignVariable, InflowModel, Problem, Property};
+use rotoropt::response::NewtonSettings;
+use rotoropt::sensitivity::{self, GradientMethod, Sensitivities, output_values};
+use rotoropt::sqp::{IterationRecord, KktResidual, Sqp, SqpStatus};
+use rotoropt::stability::{self, Stability};
+use rotoropt::structure::DofKind;
+use rotoropt::sweep::{self, Case, CaseResult, Sweep, SweepSettings, Variation};
 
 /// The paper's central differences: ±3% of each design variable.
 pub const PAPER_STEP: f64 = 0.03;
@@ -115,7 +115,7 @@ pub const TREND_STEP: f64 = 0.01;
 pub const BELOW_RESONANCE: f64 = 0.75;
 
 /// What drives the 4P hub loads of one design and how the parts move with a uniform
-/// factor on the flap and on the lag bending stiffness ([`crate::hub_load_breakdown`]).
+/// factor on the flap and on the lag bending stiffness ([`rotoropt::hub_load_breakdown`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct TrendBreakdown {
     /// Which design ("baseline", "with the added mass").
@@ -554,10 +554,10 @@ fn frequencies(problem: &Problem) -> Result<Vec<FrequencyRow>, ReproduceError> {
     designs
         .into_iter()
         .map(|(label, p)| {
-            let pitch = crate::flight::reference_pitch(&p);
-            let structure = crate::structure::BladeStructure::from_problem(&p, pitch);
-            let start = crate::structure::BladeStructure::start_of(&p, pitch);
-            let modes = crate::modes::rotating_modes(
+            let pitch = rotoropt::flight::reference_pitch(&p);
+            let structure = rotoropt::structure::BladeStructure::from_problem(&p, pitch);
+            let start = rotoropt::structure::BladeStructure::start_of(&p, pitch);
+            let modes = rotoropt::modes::rotating_modes(
                 &structure,
                 start.as_ref(),
                 1.0,
@@ -660,7 +660,8 @@ fn midspan(problem: &Problem) -> Result<Midspan, ReproduceError> {
 /// The baseline with the added mass of Figs. 8 and 9.
 pub fn with_added_mass(problem: &Problem) -> Problem {
     let mut p = problem.derived();
-    p.blade.elements[FIG89_NSM_ELEMENT].nsm += NSM_FRACTION * crate::structure::blade_mass(problem);
+    p.blade.elements[FIG89_NSM_ELEMENT].nsm +=
+        NSM_FRACTION * rotoropt::structure::blade_mass(problem);
     p
 }
 

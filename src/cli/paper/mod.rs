@@ -17,17 +17,16 @@ use std::path::Path;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use crate::problem::{Problem, ProblemError};
+use rotoropt::problem::{Problem, ProblemError};
 
-pub use compute::{Results, Timing};
-pub use statements::{Statement, Verdict};
+use statements::Statement;
 
 /// The paper's baseline rotor (problems/lim-chopra-baseline.json), built in so that the
 /// command reproduces the same study wherever it runs.
-pub const BASELINE: &str = include_str!("../../problems/lim-chopra-baseline.json");
+pub const BASELINE: &str = include_str!("../../../problems/lim-chopra-baseline.json");
 
 /// The JAHS 1989 style optimisation problem (problems/lim-chopra-optimization.json).
-pub const OPTIMIZATION: &str = include_str!("../../problems/lim-chopra-optimization.json");
+pub const OPTIMIZATION: &str = include_str!("../../../problems/lim-chopra-optimization.json");
 
 /// Runge–Kutta steps a revolution for the Floquet analyses of the study. 180 resolve the
 /// flap, lag and torsion exponents to 1e-5 /rev of the 720-step values (results/VALIDATION.md,
@@ -47,7 +46,7 @@ pub enum ReproduceError {
     Problem(#[from] ProblemError),
     /// A sweep could not be set up.
     #[error(transparent)]
-    Sweep(#[from] crate::sweep::SweepError),
+    Sweep(#[from] rotoropt::sweep::SweepError),
     /// A computation the study needs failed.
     #[error("{what}: {message}")]
     Failed {
@@ -58,7 +57,7 @@ pub enum ReproduceError {
     },
     /// A plot could not be written.
     #[error(transparent)]
-    Plot(#[from] crate::plots::PlotError),
+    Plot(#[from] rotoropt::plots::PlotError),
     /// A file could not be written.
     #[error("{path}: cannot write: {source}")]
     Io {
