@@ -90,7 +90,10 @@ use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 
 use crate::problem::{InflowModel, Problem};
-use crate::structure::element::{SectionMotion, Vec3, cross, dot, per_rate, vector};
+use crate::structure::element::{
+    FIELDS, QuadraticDensity, SectionMotion, Station, TURNING_AND_TRANSLATION, Vec3, cross, dot,
+    per_rate, section_motion, vector,
+};
 
 /// Aerodynamic constants of a section, non-dimensional.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -274,6 +277,28 @@ pub(crate) fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
     let (normal, rotation) = apparent_mass_rates(aero, motion);
     (normal * normal + rotation * rotation * (aero.chord * aero.chord / 32.0))
         * (0.5 * aero.apparent_mass)
+}
+
+/// The apparent-mass energy is ½ m_a (n² + (c²/32) r²) in the mid-chord's normal
+/// velocity n and the chord's turning rate r ([`apparent_mass_density`]), for the exact
+/// Hessian from its structure. n carries the elastic axis's velocity times the turning
+/// section's normal, so the elastic-axis velocities are among its inner variables.
+impl<T: DualNum<Primitive = f64> + Copy> QuadraticDensity<T, 2, 9> for AeroSection {
+    const INNER: [usize; 9] = TURNING_AND_TRANSLATION;
+    fn quantities<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        f: &[S; FIELDS],
+        station: &Station<S>,
+    ) -> [S; 2] {
+        let (normal, rotation) = apparent_mass_rates(self, &section_motion(f, station));
+        [normal, rotation]
+    }
+    fn apply_form(&self, q: &[T; 2]) -> [T; 2] {
+        [
+            q[0] * self.apparent_mass,
+            q[1] * (self.apparent_mass * self.chord * self.chord / 32.0),
+        ]
+    }
 }
 
 /// The apparent-mass energy's gradient in the six rates (u̇, v̇, v̇′, ẇ, ẇ′, φ̇), in closed

@@ -72,7 +72,7 @@ impl ForwardFlight {
             let station = self.station(point, locals[0], locals[1]);
             let mut d = element::DensityDerivatives::zeros();
             let (kinetic, strain) = self.densities(point);
-            element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
+            kinetic.add_hessian(&mut d, &f, &station);
             let mut g: [T; FIELDS] = std::array::from_fn(|i| d.gradient[i]);
             if let Some(strain) = &strain {
                 let mut gs = nalgebra::SVector::<T, { element::VARS }>::zeros();

@@ -63,6 +63,23 @@ impl<T: DualNum<Primitive = f64> + Copy> element::Density<T, 14> for KineticWith
     }
 }
 
+impl<T: DualNum<Primitive = f64> + Copy> KineticWithAir<T> {
+    /// Adds the exact gradient and Hessian of the kinetic energy and the apparent mass to
+    /// `out`, from their structure as quadratic forms ([`element::add_quadratic_hessian`];
+    /// equal to the hyper-dual pass of [`element::add_hessian`] to round-off, far cheaper).
+    pub(super) fn add_hessian(
+        &self,
+        out: &mut element::DensityDerivatives<T>,
+        f: &[T; FIELDS],
+        station: &Station<T>,
+    ) {
+        element::add_quadratic_hessian(out, f, station, &self.inertia, 1.0);
+        if let Some(airfoil) = &self.airfoil {
+            element::add_quadratic_hessian(out, f, station, airfoil, 1.0);
+        }
+    }
+}
+
 /// The fields at a point and their Jacobians in p and ṗ (16 × m each).
 pub(super) struct FieldMap<T: nalgebra::Scalar> {
     pub(super) f: [T; FIELDS],
@@ -398,4 +415,51 @@ pub(crate) fn locals_of<
         -air[0] * s + air[1] * c,
         air[2] - induced,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Problem;
+
+    /// The structured Hessian of the kinetic energy with the apparent mass equals the
+    /// hyper-dual pass through the whole density at every spatial point of the baseline,
+    /// at a deformed, moving state away from the rigid trim. Both are exact, so they agree
+    /// to round-off; 1e-12 of the largest entry leaves room for the order of the sums.
+    #[test]
+    fn kinetic_hessians_from_structure_equal_the_hyper_dual_pass() {
+        let problem = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        let model = ForwardFlight::new(&problem).unwrap();
+        let m = model.modes_kept();
+        let p = DVector::from_fn(m, |i, _| 0.02 * (1.0 + i as f64).sin());
+        let pdot = DVector::from_fn(m, |i, _| 0.03 * (2.0 + i as f64).cos());
+        let mut trim = flight::rigid_trim(&model.flight);
+        trim.theta_1c = 0.02;
+        let mut with_air = 0;
+        for point in &model.points {
+            let f = model.field_map(point, &p, &pdot).f;
+            let (locals, _) = model.locals(&trim, point.x, 0.7);
+            let station = model.station(point, locals[0], locals[1]);
+            let (kinetic, _) = model.densities(point);
+            with_air += usize::from(kinetic.airfoil.is_some());
+            let mut fast = element::DensityDerivatives::zeros();
+            kinetic.add_hessian(&mut fast, &f, &station);
+            let mut reference = element::DensityDerivatives::zeros();
+            element::add_hessian(&mut reference, &f, &station, &kinetic, 1.0);
+            let scale = reference.hessian.amax().max(reference.gradient.amax());
+            let worst = (fast.hessian - reference.hessian)
+                .amax()
+                .max((fast.gradient - reference.gradient).amax());
+            assert!(
+                worst <= 1e-12 * scale,
+                "x = {}: {worst:e} of {scale:e}",
+                point.x
+            );
+        }
+        assert!(with_air > 0, "no point with an airfoil was checked");
+    }
 }

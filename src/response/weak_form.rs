@@ -80,7 +80,7 @@ impl ForwardFlight {
             let station = self.station(point, locals[0], locals[1]);
             let mut d = element::DensityDerivatives::zeros();
             let (kinetic, strain) = self.densities(point);
-            element::add_hessian(&mut d, &f, &station, &kinetic, 1.0);
+            kinetic.add_hessian(&mut d, &f, &station);
             if let Some(strain) = &strain {
                 strain.add_hessian(&mut d, &f, &station, -1.0);
             }

@@ -66,10 +66,12 @@ pub(crate) mod field {
 }
 
 pub(crate) use kinematics::*;
+pub(crate) use quadratic::{QuadraticDensity, TURNING_AND_TRANSLATION, add_quadratic_hessian};
 pub(crate) use section::Section;
 pub(crate) use section::{MassMoments, Station, StiffnessMoments};
 
 mod kinematics;
+mod quadratic;
 mod section;
 
 /// Strain energy per unit length of a section (moderate deflection, Hodges–Dowell).

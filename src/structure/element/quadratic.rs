@@ -1,0 +1,293 @@
+//! The exact gradient and Hessian of the kinetic-type densities from their structure,
+//! instead of one hyper-dual pass in all fourteen kinetic variables.
+//!
+//! The blade's kinetic energy and the air's apparent mass are each half a quadratic
+//! form with constant coefficients in a few section quantities q(x): the inertial
+//! velocities of the elastic axis and of the section's two unit vectors
+//! (T = ½ m v₀·v₀ + m e v₀·vₐ + ½ m k_m2² vₐ·vₐ + ½ m k_m1² v_b·v_b), or the normal
+//! velocity of the mid-chord and the chord's turning rate. For L = ½ qᵀ C q,
+//!
+//!   ∇L = Jᵀ C q,   ∇²L = Jᵀ C J + Σᵢ (C q)ᵢ ∇²qᵢ,   J = ∂q/∂x,
+//!
+//! exactly. J comes from one pass in first-order dual numbers over the fourteen
+//! variables (cheap to copy), and the ∇²qᵢ from a hyper-dual pass in the few variables
+//! the quantities are nonlinear in ([`INNER_SLOTS`]): the total pitch θ + φ, the bending
+//! slopes and their rates, the total pitch rate and, for the apparent mass, the
+//! elastic-axis velocities. The hyper-dual numbers' size grows as the square of the
+//! variable count, so the pass costs a fraction of the fourteen-variable one, which
+//! [`super::add_hessian`] keeps as the reference (a test holds the two together).
+
+use super::*;
+
+/// The variables the kinetic-type quantities can be nonlinear in, by the [`VARS`] slots
+/// each moves: the pitch and the elastic twist enter only as the total pitch θ_p + φ and
+/// their rates only as θ̇_p + φ̇, so each of those pairs is one inner variable.
+pub(crate) const INNER_SLOTS: [&[usize]; 9] = {
+    use field::*;
+    [
+        &[PHI, PITCH],
+        &[V1],
+        &[W1],
+        &[RATE0 + 2],
+        &[RATE0 + 4],
+        &[RATE0 + 5, PITCH_RATE],
+        &[RATE0],
+        &[RATE0 + 1],
+        &[RATE0 + 3],
+    ]
+};
+
+/// The inner variables of the bending and torsion of the section: θ, v′, w′, v̇′, ẇ′,
+/// θ̇ (indices into [`INNER_SLOTS`]).
+pub(crate) const TURNING: [usize; 6] = [0, 1, 2, 3, 4, 5];
+
+/// [`TURNING`] and the elastic-axis velocities u̇, v̇, ẇ.
+pub(crate) const TURNING_AND_TRANSLATION: [usize; 9] = [0, 1, 2, 3, 4, 5, 6, 7, 8];
+
+/// A density that is half a quadratic form, L = ½ qᵀ C q, in K section quantities q with
+/// a constant symmetric C.
+///
+/// What the exact Hessian assumes of q, and the test against the hyper-dual reference
+/// checks: q depends on the pitch and the twist only through their sum, and on their
+/// rates only through theirs; and the second derivatives of q in the variables vanish
+/// outside the inner variables `INNER` (indices into [`INNER_SLOTS`]): q is affine in
+/// every other kinetic variable, with no products between them and the inner ones.
+pub(crate) trait QuadraticDensity<T, const K: usize, const M: usize> {
+    /// The inner variables q is nonlinear in.
+    const INNER: [usize; M];
+    /// The quantities q at the fields and station, in any number type.
+    fn quantities<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        f: &[S; FIELDS],
+        station: &Station<S>,
+    ) -> [S; K];
+    /// C q, for a vector q of the quantities' size.
+    fn apply_form(&self, q: &[T; K]) -> [T; K];
+}
+
+/// The value of inner variable `k` (the sums for the merged pairs).
+fn inner_value<T: DualNum<Primitive = f64> + Copy>(
+    f: &[T; FIELDS],
+    station: &Station<T>,
+    k: usize,
+) -> T {
+    INNER_SLOTS[k]
+        .iter()
+        .map(|&slot| variable_value(f, station, slot))
+        .fold(T::zero(), |a, b| a + b)
+}
+
+/// Adds `scale` times the exact gradient and Hessian of the quadratic density `density`
+/// to `out` (see the module's documentation).
+pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize>(
+    out: &mut DensityDerivatives<T>,
+    f: &[T; FIELDS],
+    station: &Station<T>,
+    density: &D,
+    scale: f64,
+) where
+    T: DualNum<Primitive = f64> + Copy,
+    D: QuadraticDensity<T, K, M>,
+{
+    const N: usize = KINETIC_VARIABLES.len();
+    // J: the quantities in first-order dual numbers over the kinetic variables.
+    let seed = |k: usize| {
+        let mut d = DualN::<T, N>::from_re(variable_value(f, station, KINETIC_VARIABLES[k]));
+        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, k);
+        d
+    };
+    let (fields, st) = density_inputs(f, station, &KINETIC_VARIABLES, seed, DualN::from_re);
+    let q = density.quantities(&fields, &st);
+    let value: [T; K] = std::array::from_fn(|i| q[i].re);
+    let jacobian: [[T; N]; K] = std::array::from_fn(|i| match q[i].eps.0.as_ref() {
+        Some(eps) => std::array::from_fn(|a| eps[a]),
+        None => [T::zero(); N],
+    });
+    let cq = density.apply_form(&value);
+
+    // ∇L = Jᵀ C q and the Gauss–Newton part Jᵀ C J (C J a column at a time).
+    let mut cj = [[T::zero(); N]; K];
+    for a in 0..N {
+        let column = density.apply_form(&std::array::from_fn(|i| jacobian[i][a]));
+        for i in 0..K {
+            cj[i][a] = column[i];
+        }
+    }
+    for a in 0..N {
+        let sa = KINETIC_VARIABLES[a];
+        let mut g = T::zero();
+        for i in 0..K {
+            g += jacobian[i][a] * cq[i];
+        }
+        out.gradient[sa] += g * scale;
+        for b in a..N {
+            let mut h = T::zero();
+            for i in 0..K {
+                h += jacobian[i][a] * cj[i][b];
+            }
+            let sb = KINETIC_VARIABLES[b];
+            out.hessian[(sa, sb)] += h * scale;
+            if b != a {
+                out.hessian[(sb, sa)] += h * scale;
+            }
+        }
+    }
+
+    // Σ (C q)ᵢ ∇²qᵢ from a hyper-dual pass in the inner variables alone.
+    let inner = D::INNER;
+    let seeded = |k: usize| -> Option<HyperN<T, M>> {
+        inner.iter().position(|&i| i == k).map(|position| {
+            let mut d = HyperN::<T, M>::from_re(inner_value(f, station, k));
+            d.v1 = num_dual::Derivative::derivative_generic(
+                nalgebra::U1,
+                nalgebra::Const::<M>,
+                position,
+            );
+            d
+        })
+    };
+    let lift = HyperN::<T, M>::from_re;
+    let mut fields: [HyperN<T, M>; FIELDS] = std::array::from_fn(|i| lift(f[i]));
+    // The merged pairs ride on the station's pitch and pitch rate, the twist and its
+    // rate left at zero.
+    fields[field::PHI] = lift(T::zero());
+    fields[field::RATE0 + 5] = lift(T::zero());
+    let pitch = seeded(0).unwrap_or_else(|| lift(inner_value(f, station, 0)));
+    let pitch_rate = seeded(5).unwrap_or_else(|| lift(inner_value(f, station, 5)));
+    for (k, slots) in INNER_SLOTS.iter().enumerate() {
+        if let (Some(d), [slot]) = (seeded(k), slots) {
+            fields[*slot] = d;
+        }
+    }
+    let st = Station {
+        x: station.x,
+        pitch,
+        pitch_rate,
+        twist_rate: lift(station.twist_rate),
+        precone: station.precone,
+        rotation: station.rotation,
+    };
+    let q = density.quantities(&fields, &st);
+    let mut curvature = [[T::zero(); M]; M];
+    for (qi, &weight) in q.iter().zip(&cq) {
+        if let Some(h) = qi.v2.0.as_ref() {
+            for a in 0..M {
+                for b in 0..M {
+                    curvature[a][b] += h[(a, b)] * weight;
+                }
+            }
+        }
+    }
+    for a in 0..M {
+        for b in 0..M {
+            let h = curvature[a][b] * scale;
+            for &sa in INNER_SLOTS[inner[a]] {
+                for &sb in INNER_SLOTS[inner[b]] {
+                    out.hessian[(sa, sb)] += h;
+                }
+            }
+        }
+    }
+}
+
+/// The kinetic energy's quantities (v₀, vₐ, v_b) for mass moments `m`, and C q for them.
+fn kinetic_form<T: DualNum<Primitive = f64> + Copy>(m: &MassMoments<T>, q: &[T]) -> [T; 9] {
+    std::array::from_fn(|i| match i / 3 {
+        0 => q[i] * m.mass + q[i + 3] * m.first,
+        1 => q[i - 3] * m.first + q[i] * m.chordwise,
+        _ => q[i] * m.flapwise,
+    })
+}
+
+/// The inertial velocities (v₀, vₐ, v_b) of a section motion, one after the other.
+pub(crate) fn velocities<S: Copy>(motion: &SectionMotion<S>) -> [S; 9] {
+    std::array::from_fn(|i| match i / 3 {
+        0 => motion.v0[i],
+        1 => motion.va[i - 3],
+        _ => motion.vb[i - 6],
+    })
+}
+
+/// The section's kinetic energy in its parts (the whole motion, and the untilted
+/// torsional part where the bending rotary inertia is left out): 18 quantities, the
+/// torsional part's zero where there is none.
+impl<T: DualNum<Primitive = f64> + Copy> QuadraticDensity<T, 18, 6>
+    for KineticParts<MassMoments<T>>
+{
+    const INNER: [usize; 6] = TURNING;
+    fn quantities<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        f: &[S; FIELDS],
+        station: &Station<S>,
+    ) -> [S; 18] {
+        let whole = velocities(&section_motion(f, station));
+        let torsional = match self.torsional {
+            Some(_) => velocities(&section_motion(&untilted(f), station)),
+            None => [S::zero(); 9],
+        };
+        std::array::from_fn(|i| if i < 9 { whole[i] } else { torsional[i - 9] })
+    }
+    fn apply_form(&self, q: &[T; 18]) -> [T; 18] {
+        let whole = kinetic_form(&self.whole, &q[..9]);
+        let torsional = match &self.torsional {
+            Some(m) => kinetic_form(m, &q[9..]),
+            None => [T::zero(); 9],
+        };
+        std::array::from_fn(|i| if i < 9 { whole[i] } else { torsional[i - 9] })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A state with every kinetic variable away from zero, and a preconed station.
+    fn state() -> ([f64; FIELDS], Station<f64>) {
+        let f: [f64; FIELDS] =
+            std::array::from_fn(|i| 0.01 * (1.0 + i as f64).sin() + 0.003 * i as f64);
+        let station = Station {
+            x: 0.63,
+            pitch: 0.21,
+            pitch_rate: -0.04,
+            twist_rate: 0.1,
+            precone: 0.03,
+            rotation: 1.0,
+        };
+        (f, station)
+    }
+
+    fn moments(scale: f64) -> MassMoments<f64> {
+        MassMoments::from_array([1.1 * scale, 0.02 * scale, 9e-4 * scale, 4e-5 * scale])
+    }
+
+    /// The largest difference over the largest entry, gradient and Hessian.
+    fn worst(a: &DensityDerivatives<f64>, b: &DensityDerivatives<f64>) -> f64 {
+        let scale = b.hessian.amax().max(b.gradient.amax());
+        (a.hessian - b.hessian)
+            .amax()
+            .max((a.gradient - b.gradient).amax())
+            / scale
+    }
+
+    /// Both are exact, so they agree to round-off; 1e-12 of the largest entry leaves
+    /// room for the different order of the sums.
+    #[test]
+    fn the_kinetic_energy_in_parts_equals_the_hyper_dual_reference() {
+        let (f, station) = state();
+        for torsional in [None, Some(moments(0.3))] {
+            let parts = KineticParts {
+                whole: moments(1.0),
+                torsional,
+            };
+            let mut fast = DensityDerivatives::zeros();
+            add_quadratic_hessian(&mut fast, &f, &station, &parts, 1.0);
+            let mut reference = DensityDerivatives::zeros();
+            add_hessian(&mut reference, &f, &station, &Kinetic(parts.whole), 1.0);
+            if let Some(m) = parts.torsional {
+                add_hessian(&mut reference, &f, &station, &TorsionalKinetic(m), 1.0);
+            }
+            let w = worst(&fast, &reference);
+            assert!(w < 1e-12, "{w:e} with torsional part {torsional:?}");
+        }
+    }
+}
