@@ -92,7 +92,7 @@ use serde::{Deserialize, Serialize};
 use crate::problem::{InflowModel, Problem};
 use crate::structure::element::{
     FIELDS, QuadraticDensity, SectionMotion, Station, TURNING_AND_TRANSLATION, Vec3, cross, dot,
-    per_rate, section_motion, vector,
+    per_rate, section_axes, vector,
 };
 
 /// Aerodynamic constants of a section, non-dimensional.
@@ -283,14 +283,18 @@ pub(crate) fn apparent_mass_density<S: DualNum<Primitive = f64> + Copy>(
 /// velocity n and the chord's turning rate r ([`apparent_mass_density`]), for the exact
 /// Hessian from its structure. n carries the elastic axis's velocity times the turning
 /// section's normal, so the elastic-axis velocities are among its inner variables.
-impl<T: DualNum<Primitive = f64> + Copy> QuadraticDensity<T, 2, 9> for AeroSection {
+impl<T: DualNum<Primitive = f64> + Copy> QuadraticDensity<T, 2, 9, 0> for AeroSection {
     const INNER: [usize; 9] = TURNING_AND_TRANSLATION;
+    /// The rates n and r carry do not depend on where the elastic axis is.
+    const AFFINE: [usize; 0] = [];
     fn quantities<S: DualNum<Primitive = f64> + Copy>(
         &self,
         f: &[S; FIELDS],
         station: &Station<S>,
     ) -> [S; 2] {
-        let (normal, rotation) = apparent_mass_rates(self, &section_motion(f, station));
+        // In the blade frame: the precone turns all three vectors alike.
+        let axes = section_axes(f, station);
+        let (normal, rotation) = normal_and_turning(self, &axes.r0_rate, &axes.a_rate, &axes.b);
         [normal, rotation]
     }
     fn apply_form(&self, q: &[T; 2]) -> [T; 2] {
@@ -325,9 +329,20 @@ fn apparent_mass_rates<S: crate::lanes::Kinematic>(
     aero: &AeroSection,
     m: &SectionMotion<S>,
 ) -> (S, S) {
+    normal_and_turning(aero, &m.r0_rate, &m.a_rate, &m.b)
+}
+
+/// [`apparent_mass_rates`] from the elastic axis's rate, the chord's rate and the normal,
+/// in any one frame (they are dot products).
+fn normal_and_turning<S: crate::lanes::Kinematic>(
+    aero: &AeroSection,
+    r0_rate: &Vec3<S>,
+    a_rate: &Vec3<S>,
+    b: &Vec3<S>,
+) -> (S, S) {
     let mid = aero.mid_chord();
-    let v_mid: Vec3<S> = vector(|i| m.r0_rate[i] + m.a_rate[i] * mid);
-    (dot(&v_mid, &m.b), dot(&m.a_rate, &m.b))
+    let v_mid: Vec3<S> = vector(|i| r0_rate[i] + a_rate[i] * mid);
+    (dot(&v_mid, b), dot(a_rate, b))
 }
 
 /// Momentum and angular momentum about the hub (rotating axes) of the apparent mass:

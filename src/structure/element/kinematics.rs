@@ -69,44 +69,84 @@ pub(crate) struct SectionMotion<S> {
     pub rotation: f64,
 }
 
-/// The section's motion from the fields and the station.
-pub(crate) fn section_motion<S: Kinematic>(
-    f: &[S; FIELDS],
-    station: &Station<S>,
-) -> SectionMotion<S> {
+/// The elastic axis and the section's unit vectors with their rates relative to the
+/// rotating frame, in the blade frame (before the precone): what the section's motion
+/// is built from.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SectionAxes<S> {
+    /// Elastic-axis position r₀ and its rate.
+    pub r0: Vec3<S>,
+    /// Rate of r₀.
+    pub r0_rate: Vec3<S>,
+    /// Chordwise unit vector a.
+    pub a: Vec3<S>,
+    /// Rate of a.
+    pub a_rate: Vec3<S>,
+    /// Flapwise unit vector b.
+    pub b: Vec3<S>,
+    /// Rate of b.
+    pub b_rate: Vec3<S>,
+}
+
+/// The section's axes from the fields and the station ([`SectionMotion`] says how).
+pub(crate) fn section_axes<S: Kinematic>(f: &[S; FIELDS], station: &Station<S>) -> SectionAxes<S> {
     use field::*;
     let theta = station.pitch + f[PHI];
     let (s1, c1) = (theta.sin(), theta.cos());
     let (vd, vd1, wd, wd1) = (f[RATE0 + 1], f[RATE0 + 2], f[RATE0 + 3], f[RATE0 + 4]);
     // The section turns with the elastic twist and with the prescribed pitch.
     let twist_rate = f[RATE0 + 5] + station.pitch_rate;
-    let r0 = [f[U] + station.x, f[V], f[W]];
-    let r0d = [f[RATE0], vd, wd];
-    let a = [-f[V1] * c1 - f[W1] * s1, c1, s1];
-    let ad = [
-        -vd1 * c1 - wd1 * s1 + (f[V1] * s1 - f[W1] * c1) * twist_rate,
-        -s1 * twist_rate,
-        c1 * twist_rate,
-    ];
-    let b = [f[V1] * s1 - f[W1] * c1, -s1, c1];
-    let bd = [
-        vd1 * s1 - wd1 * c1 + (f[V1] * c1 + f[W1] * s1) * twist_rate,
-        -c1 * twist_rate,
-        -s1 * twist_rate,
-    ];
+    SectionAxes {
+        r0: [f[U] + station.x, f[V], f[W]],
+        r0_rate: [f[RATE0], vd, wd],
+        a: [-f[V1] * c1 - f[W1] * s1, c1, s1],
+        a_rate: [
+            -vd1 * c1 - wd1 * s1 + (f[V1] * s1 - f[W1] * c1) * twist_rate,
+            -s1 * twist_rate,
+            c1 * twist_rate,
+        ],
+        b: [f[V1] * s1 - f[W1] * c1, -s1, c1],
+        b_rate: [
+            vd1 * s1 - wd1 * c1 + (f[V1] * c1 + f[W1] * s1) * twist_rate,
+            -c1 * twist_rate,
+            -s1 * twist_rate,
+        ],
+    }
+}
+
+impl<S: Kinematic> SectionAxes<S> {
+    /// The inertial velocities of the elastic axis and of the two unit vectors (v₀, vₐ,
+    /// v_b) in the rotating hub frame: all the kinetic energy needs.
+    pub(crate) fn inertial_velocities(&self, station: &Station<S>) -> [Vec3<S>; 3] {
+        [
+            hub_velocity(&self.r0, &self.r0_rate, station),
+            hub_velocity(&self.a, &self.a_rate, station),
+            hub_velocity(&self.b, &self.b_rate, station),
+        ]
+    }
+}
+
+/// The section's motion from the fields and the station.
+pub(crate) fn section_motion<S: Kinematic>(
+    f: &[S; FIELDS],
+    station: &Station<S>,
+) -> SectionMotion<S> {
+    use field::*;
+    let axes = section_axes(f, station);
+    let [v0, va, vb] = axes.inertial_velocities(station);
     let norm = (S::one() + f[V1] * f[V1] + f[W1] * f[W1]).sqrt();
     let e1 = [norm.recip(), f[V1] / norm, f[W1] / norm];
     SectionMotion {
-        r0: precone(&r0, station),
-        a: precone(&a, station),
-        b: precone(&b, station),
+        r0: precone(&axes.r0, station),
+        a: precone(&axes.a, station),
+        b: precone(&axes.b, station),
         e1: precone(&e1, station),
-        r0_rate: precone(&r0d, station),
-        a_rate: precone(&ad, station),
-        b_rate: precone(&bd, station),
-        v0: hub_velocity(&r0, &r0d, station),
-        va: hub_velocity(&a, &ad, station),
-        vb: hub_velocity(&b, &bd, station),
+        r0_rate: precone(&axes.r0_rate, station),
+        a_rate: precone(&axes.a_rate, station),
+        b_rate: precone(&axes.b_rate, station),
+        v0,
+        va,
+        vb,
         rotation: station.rotation,
     }
 }

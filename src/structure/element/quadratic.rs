@@ -9,11 +9,12 @@
 //!
 //!   ∇L = Jᵀ C q,   ∇²L = Jᵀ C J + Σᵢ (C q)ᵢ ∇²qᵢ,   J = ∂q/∂x,
 //!
-//! exactly. J comes from one pass in first-order dual numbers over the fourteen
-//! variables (cheap to copy), and the ∇²qᵢ from a hyper-dual pass in the few variables
-//! the quantities are nonlinear in ([`INNER_SLOTS`]): the total pitch θ + φ, the bending
-//! slopes and their rates, the total pitch rate and, for the apparent mass, the
-//! elastic-axis velocities. The hyper-dual numbers' size grows as the square of the
+//! exactly. The ∇²qᵢ and J's columns in the variables the quantities are nonlinear in
+//! ([`INNER_SLOTS`]: the total pitch θ + φ, the bending slopes and their rates, the total
+//! pitch rate and, for the apparent mass, the elastic-axis velocities) come from one
+//! hyper-dual pass in those alone; J's columns in the variables q is affine in (the
+//! elastic axis's position and velocity, in v₀) from a pass in first-order dual numbers
+//! over those. The hyper-dual numbers' size grows as the square of the
 //! variable count, so the pass costs a fraction of the fourteen-variable one, which
 //! [`super::add_hessian`] keeps as the reference (a test holds the two together).
 
@@ -47,14 +48,17 @@ pub(crate) const TURNING_AND_TRANSLATION: [usize; 9] = [0, 1, 2, 3, 4, 5, 6, 7, 
 /// A density that is half a quadratic form, L = ½ qᵀ C q, in K section quantities q with
 /// a constant symmetric C.
 ///
-/// What the exact Hessian assumes of q, and the test against the hyper-dual reference
-/// checks: q depends on the pitch and the twist only through their sum, and on their
-/// rates only through theirs; and the second derivatives of q in the variables vanish
-/// outside the inner variables `INNER` (indices into [`INNER_SLOTS`]): q is affine in
-/// every other kinetic variable, with no products between them and the inner ones.
-pub(crate) trait QuadraticDensity<T, const K: usize, const M: usize> {
+/// What the exact Hessian assumes of q, and the tests against the hyper-dual reference
+/// check: q depends on the pitch and the twist only through their sum, and on their
+/// rates only through theirs; its second derivatives vanish outside the inner variables
+/// `INNER` (indices into [`INNER_SLOTS`]); and of the other kinetic variables it depends
+/// on `AFFINE` alone, and on those affinely, with no products between them and the
+/// inner ones.
+pub(crate) trait QuadraticDensity<T, const K: usize, const M: usize, const A: usize> {
     /// The inner variables q is nonlinear in.
     const INNER: [usize; M];
+    /// The [`VARS`] slots q is affine in.
+    const AFFINE: [usize; A];
     /// The quantities q at the fields and station, in any number type.
     fn quantities<S: DualNum<Primitive = f64> + Copy>(
         &self,
@@ -63,6 +67,11 @@ pub(crate) trait QuadraticDensity<T, const K: usize, const M: usize> {
     ) -> [S; K];
     /// C q, for a vector q of the quantities' size.
     fn apply_form(&self, q: &[T; K]) -> [T; K];
+    /// How many of the quantities, from the first, are there: the rest are zero and C is
+    /// zero on them (a part of the density this section does not have).
+    fn present(&self) -> usize {
+        K
+    }
 }
 
 /// The value of inner variable `k` (the sums for the merged pairs).
@@ -77,9 +86,12 @@ fn inner_value<T: DualNum<Primitive = f64> + Copy>(
         .fold(T::zero(), |a, b| a + b)
 }
 
+/// The most columns J can have: every kinetic variable.
+const COLUMNS: usize = KINETIC_VARIABLES.len();
+
 /// Adds `scale` times the exact gradient and Hessian of the quadratic density `density`
 /// to `out` (see the module's documentation).
-pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize>(
+pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize, const A: usize>(
     out: &mut DensityDerivatives<T>,
     f: &[T; FIELDS],
     station: &Station<T>,
@@ -87,54 +99,11 @@ pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize>(
     scale: f64,
 ) where
     T: DualNum<Primitive = f64> + Copy,
-    D: QuadraticDensity<T, K, M>,
+    D: QuadraticDensity<T, K, M, A>,
 {
-    const N: usize = KINETIC_VARIABLES.len();
-    // J: the quantities in first-order dual numbers over the kinetic variables.
-    let seed = |k: usize| {
-        let mut d = DualN::<T, N>::from_re(variable_value(f, station, KINETIC_VARIABLES[k]));
-        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, k);
-        d
-    };
-    let (fields, st) = density_inputs(f, station, &KINETIC_VARIABLES, seed, DualN::from_re);
-    let q = density.quantities(&fields, &st);
-    let value: [T; K] = std::array::from_fn(|i| q[i].re);
-    let jacobian: [[T; N]; K] = std::array::from_fn(|i| match q[i].eps.0.as_ref() {
-        Some(eps) => std::array::from_fn(|a| eps[a]),
-        None => [T::zero(); N],
-    });
-    let cq = density.apply_form(&value);
-
-    // ∇L = Jᵀ C q and the Gauss–Newton part Jᵀ C J (C J a column at a time).
-    let mut cj = [[T::zero(); N]; K];
-    for a in 0..N {
-        let column = density.apply_form(&std::array::from_fn(|i| jacobian[i][a]));
-        for i in 0..K {
-            cj[i][a] = column[i];
-        }
-    }
-    for a in 0..N {
-        let sa = KINETIC_VARIABLES[a];
-        let mut g = T::zero();
-        for i in 0..K {
-            g += jacobian[i][a] * cq[i];
-        }
-        out.gradient[sa] += g * scale;
-        for b in a..N {
-            let mut h = T::zero();
-            for i in 0..K {
-                h += jacobian[i][a] * cj[i][b];
-            }
-            let sb = KINETIC_VARIABLES[b];
-            out.hessian[(sa, sb)] += h * scale;
-            if b != a {
-                out.hessian[(sb, sa)] += h * scale;
-            }
-        }
-    }
-
-    // Σ (C q)ᵢ ∇²qᵢ from a hyper-dual pass in the inner variables alone.
     let inner = D::INNER;
+    // The hyper-dual pass in the inner variables: q, its gradient there (J's inner
+    // columns) and its Hessian.
     let seeded = |k: usize| -> Option<HyperN<T, M>> {
         inner.iter().position(|&i| i == k).map(|position| {
             let mut d = HyperN::<T, M>::from_re(inner_value(f, station, k));
@@ -168,8 +137,76 @@ pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize>(
         rotation: station.rotation,
     };
     let q = density.quantities(&fields, &st);
+    let value: [T; K] = std::array::from_fn(|i| q[i].re);
+    let cq = density.apply_form(&value);
+
+    // J's columns: each inner variable's slots, then the affine slots.
+    let mut slots = [0; COLUMNS];
+    let mut jacobian = [[T::zero(); COLUMNS]; K];
+    let mut columns = 0;
+    for (position, &k) in inner.iter().enumerate() {
+        for &slot in INNER_SLOTS[k] {
+            slots[columns] = slot;
+            for (row, qi) in jacobian.iter_mut().zip(&q) {
+                if let Some(g) = qi.v1.0.as_ref() {
+                    row[columns] = g[position];
+                }
+            }
+            columns += 1;
+        }
+    }
+    if A > 0 {
+        let affine = D::AFFINE;
+        let seed = |k: usize| {
+            let mut d = DualN::<T, A>::from_re(variable_value(f, station, affine[k]));
+            d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<A>, nalgebra::U1, k);
+            d
+        };
+        let (fields, st) = density_inputs(f, station, &affine, seed, DualN::from_re);
+        let q = density.quantities(&fields, &st);
+        for (a, &slot) in affine.iter().enumerate() {
+            slots[columns + a] = slot;
+            for (row, qi) in jacobian.iter_mut().zip(&q) {
+                if let Some(eps) = qi.eps.0.as_ref() {
+                    row[columns + a] = eps[a];
+                }
+            }
+        }
+        columns += A;
+    }
+
+    // ∇L = Jᵀ C q and the Gauss–Newton part Jᵀ C J (C J a column at a time).
+    let present = density.present();
+    let mut cj = [[T::zero(); COLUMNS]; K];
+    for a in 0..columns {
+        let column = density.apply_form(&std::array::from_fn(|i| jacobian[i][a]));
+        for (row, c) in cj.iter_mut().zip(column) {
+            row[a] = c;
+        }
+    }
+    for a in 0..columns {
+        let sa = slots[a];
+        let mut g = T::zero();
+        for i in 0..present {
+            g += jacobian[i][a] * cq[i];
+        }
+        out.gradient[sa] += g * scale;
+        for b in a..columns {
+            let mut h = T::zero();
+            for i in 0..present {
+                h += jacobian[i][a] * cj[i][b];
+            }
+            let sb = slots[b];
+            out.hessian[(sa, sb)] += h * scale;
+            if b != a {
+                out.hessian[(sb, sa)] += h * scale;
+            }
+        }
+    }
+
+    // Σ (C q)ᵢ ∇²qᵢ, in the inner variables alone.
     let mut curvature = [[T::zero(); M]; M];
-    for (qi, &weight) in q.iter().zip(&cq) {
+    for (qi, &weight) in q.iter().zip(&cq).take(present) {
         if let Some(h) = qi.v2.0.as_ref() {
             for a in 0..M {
                 for b in 0..M {
@@ -199,33 +236,41 @@ fn kinetic_form<T: DualNum<Primitive = f64> + Copy>(m: &MassMoments<T>, q: &[T])
     })
 }
 
-/// The inertial velocities (v₀, vₐ, v_b) of a section motion, one after the other.
-pub(crate) fn velocities<S: Copy>(motion: &SectionMotion<S>) -> [S; 9] {
+/// The inertial velocities (v₀, vₐ, v_b), one after the other.
+fn velocities<S: Copy>([v0, va, vb]: [Vec3<S>; 3]) -> [S; 9] {
     std::array::from_fn(|i| match i / 3 {
-        0 => motion.v0[i],
-        1 => motion.va[i - 3],
-        _ => motion.vb[i - 6],
+        0 => v0[i],
+        1 => va[i - 3],
+        _ => vb[i - 6],
     })
 }
 
 /// The section's kinetic energy in its parts (the whole motion, and the untilted
 /// torsional part where the bending rotary inertia is left out): 18 quantities, the
 /// torsional part's zero where there is none.
-impl<T: DualNum<Primitive = f64> + Copy> QuadraticDensity<T, 18, 6>
+impl<T: DualNum<Primitive = f64> + Copy> QuadraticDensity<T, 18, 6, 6>
     for KineticParts<MassMoments<T>>
 {
     const INNER: [usize; 6] = TURNING;
+    /// The elastic axis's position and velocity, in v₀ alone.
+    const AFFINE: [usize; 6] = {
+        use field::*;
+        [U, V, W, RATE0, RATE0 + 1, RATE0 + 3]
+    };
     fn quantities<S: DualNum<Primitive = f64> + Copy>(
         &self,
         f: &[S; FIELDS],
         station: &Station<S>,
     ) -> [S; 18] {
-        let whole = velocities(&section_motion(f, station));
+        let whole = velocities(section_axes(f, station).inertial_velocities(station));
         let torsional = match self.torsional {
-            Some(_) => velocities(&section_motion(&untilted(f), station)),
+            Some(_) => velocities(section_axes(&untilted(f), station).inertial_velocities(station)),
             None => [S::zero(); 9],
         };
         std::array::from_fn(|i| if i < 9 { whole[i] } else { torsional[i - 9] })
+    }
+    fn present(&self) -> usize {
+        if self.torsional.is_some() { 18 } else { 9 }
     }
     fn apply_form(&self, q: &[T; 18]) -> [T; 18] {
         let whole = kinetic_form(&self.whole, &q[..9]);
