@@ -308,7 +308,7 @@ fn design(
     {
         if m.kind != DofKind::Axial {
             damping
-                .entry(format!("{:?} {}", m.kind, m.index).to_lowercase())
+                .entry(crate::modes::mode_name(m.kind, m.index))
                 .or_insert(m.damping_ratio);
         }
     }

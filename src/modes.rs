@@ -125,9 +125,7 @@ pub enum ModesError {
     #[error("the eigensolver did not converge")]
     Eigen,
     /// A negative eigenvalue: the blade is statically unstable.
-    #[error(
-        "the blade is statically unstable: mode {index} ({kind:?}) has ω² = {eigenvalue:.6} < 0"
-    )]
+    #[error("the blade is statically unstable: mode {index} ({kind}) has ω² = {eigenvalue:.6} < 0")]
     Unstable {
         /// Position in ascending order.
         index: usize,
@@ -137,7 +135,7 @@ pub enum ModesError {
         eigenvalue: f64,
     },
     /// Fewer modes of a kind exist than the problem asks for.
-    #[error("the problem asks for {wanted} {kind:?} modes but the model has only {found}")]
+    #[error("the problem asks for {wanted} {kind} modes but the model has only {found}")]
     NotEnough {
         /// The kind.
         kind: DofKind,
@@ -664,7 +662,7 @@ impl ModeSummary {
     /// The mode's name as the modes table prints it: its kind and its place among the
     /// modes of that kind ("lag 2").
     pub fn name(&self) -> String {
-        format!("{:?} {}", self.kind, self.kind_index).to_lowercase()
+        mode_name(self.kind, self.kind_index)
     }
 }
 
@@ -858,5 +856,5 @@ fn step(
 
 /// `"torsion 1"`, as modes are named in reports and messages.
 pub fn mode_name(kind: DofKind, index: usize) -> String {
-    format!("{kind:?} {index}").to_lowercase()
+    format!("{kind} {index}")
 }

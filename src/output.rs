@@ -172,27 +172,6 @@ pub enum Output {
 /// [`crate::response::ForwardFlight::tip_response`].
 pub(crate) const TIP_KINDS: [DofKind; 3] = [DofKind::Flap, DofKind::Lag, DofKind::Torsion];
 
-/// A kind of dof or mode as names spell it: `axial`, `lag`, `flap`, `torsion`.
-pub(crate) fn kind_name(kind: DofKind) -> &'static str {
-    match kind {
-        DofKind::Axial => "axial",
-        DofKind::Lag => "lag",
-        DofKind::Flap => "flap",
-        DofKind::Torsion => "torsion",
-    }
-}
-
-fn kind_from_name(name: &str) -> Option<DofKind> {
-    [
-        DofKind::Axial,
-        DofKind::Lag,
-        DofKind::Flap,
-        DofKind::Torsion,
-    ]
-    .into_iter()
-    .find(|&k| kind_name(k) == name)
-}
-
 /// The kind of mode a constraint names is the dof kind that labels the modes.
 impl From<ModeKind> for DofKind {
     fn from(kind: ModeKind) -> Self {
@@ -231,13 +210,13 @@ impl Output {
     /// The name, as [`Display`](fmt::Display) prints it.
     pub fn name(&self) -> String {
         let mode = |quantity: &str, kind: DofKind, index: usize| {
-            format!("{quantity}_{}_{index}", kind_name(kind))
+            format!("{quantity}_{}_{index}", kind.name())
         };
         match *self {
             Output::Trim(t) if t.in_degrees() => format!("{}_deg", TRIM_NAMES[t.index()]),
             Output::Trim(t) => TRIM_NAMES[t.index()].to_string(),
             Output::Tip { kind, azimuth_deg } => {
-                format!("tip_{}_{azimuth_deg}deg", kind_name(kind))
+                format!("tip_{}_{azimuth_deg}deg", kind.name())
             }
             Output::Frequency { kind, index } => mode("frequency", kind, index),
             Output::MeanHubLoad(c) => format!("{}_mean", c.name()),
@@ -269,11 +248,11 @@ impl Output {
         let harmonic = |n: &str| n.strip_suffix('p')?.parse::<usize>().ok();
         let mode = |rest: &str| {
             let (kind, index) = rest.rsplit_once('_')?;
-            Some((kind_from_name(kind)?, index.parse::<usize>().ok()?))
+            Some((DofKind::from_name(kind)?, index.parse::<usize>().ok()?))
         };
         if let Some(rest) = s.strip_prefix("tip_") {
             let (kind, azimuth) = rest.strip_suffix("deg")?.split_once('_')?;
-            let kind = kind_from_name(kind).filter(|k| TIP_KINDS.contains(k))?;
+            let kind = DofKind::from_name(kind).filter(|k| TIP_KINDS.contains(k))?;
             let azimuth_deg = azimuth.parse().ok()?;
             return Some(Output::Tip { kind, azimuth_deg });
         }

@@ -436,7 +436,7 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
         .max_by(|a, b| a.real_part.total_cmp(&b.real_part))
     {
         result.max_real_part = Some(worst.real_part);
-        result.least_stable_mode = Some(format!("{:?} {}", worst.kind, worst.index).to_lowercase());
+        result.least_stable_mode = Some(crate::modes::mode_name(worst.kind, worst.index));
     }
     result.status = if s.stable {
         CaseStatus::Ok

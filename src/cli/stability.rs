@@ -67,7 +67,7 @@ pub fn table(name: &str, report: &rotoropt::stability::Stability) -> String {
     for m in &report.modes {
         out += &format!(
             "{:<12} {:>10.4} {:>12.5} {:>14.5}{}\n",
-            format!("{:?} {}", m.kind, m.index).to_lowercase(),
+            rotoropt::stability::mode_name(m.kind, m.index),
             m.frequency_per_rev,
             m.real_part,
             m.damping_ratio,

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 
 use crate::analysis::Analysis;
 use crate::modes::Mode;
-use crate::output::{Output, kind_name};
+use crate::output::Output;
 use crate::problem::{
     DampingConstraint, DesignVariable, Flight, ModeKind, Optimization, Problem, StabilityFlight,
 };
@@ -161,7 +161,7 @@ pub(crate) fn applies_in(d: &DampingConstraint, flights: &[Flight]) -> Vec<usize
 }
 
 fn mode_name(mode: ModeKind, index: usize) -> String {
-    format!("{} {index}", kind_name(mode.into()))
+    crate::modes::mode_name(mode.into(), index)
 }
 
 /// The kept mode of `analysis` named `kind` `index`.

@@ -216,7 +216,7 @@ mod tests {
                 .iter()
                 .map(|&k| {
                     let mode = &model.modes.all[k];
-                    let name = format!("{:?} {}", mode.kind, mode.kind_index);
+                    let name = crate::modes::mode_name(mode.kind, mode.kind_index);
                     (mode.frequency_per_rev, name)
                 })
                 .collect();

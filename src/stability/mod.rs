@@ -128,12 +128,7 @@ pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Re
         .iter()
         .map(|&i| &model.modes.all[i])
         .max_by(|a, b| a.frequency_per_rev.total_cmp(&b.frequency_per_rev))
-        .map(|m| {
-            (
-                format!("{:?} {}", m.kind, m.kind_index).to_lowercase(),
-                m.frequency_per_rev,
-            )
-        })
+        .map(|m| (mode_name(m.kind, m.kind_index), m.frequency_per_rev))
         .unwrap_or_default();
     Err(format!(
         "{steps} Runge–Kutta steps a revolution cannot resolve the kept mode {name} at \

@@ -72,7 +72,7 @@ pub enum StabilitySensitivityError {
     /// An eigenvalue is repeated (its left and right eigenvectors are orthogonal), so its
     /// derivative is not defined.
     #[error(
-        "the {kind:?} {index} exponent is a repeated eigenvalue (z = {re} + {im}i): its derivative is not defined"
+        "the {kind} {index} exponent is a repeated eigenvalue (z = {re} + {im}i): its derivative is not defined"
     )]
     Repeated {
         /// The mode's kind.

@@ -36,6 +36,38 @@ pub enum DofKind {
     Torsion,
 }
 
+impl DofKind {
+    /// Every kind, in dof order.
+    pub const ALL: [DofKind; 4] = [
+        DofKind::Axial,
+        DofKind::Lag,
+        DofKind::Flap,
+        DofKind::Torsion,
+    ];
+
+    /// The kind as names spell it (in outputs, modes and problem files): `axial`, `lag`,
+    /// `flap`, `torsion`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DofKind::Axial => "axial",
+            DofKind::Lag => "lag",
+            DofKind::Flap => "flap",
+            DofKind::Torsion => "torsion",
+        }
+    }
+
+    /// The kind a name spells ([`Self::name`]), if any.
+    pub fn from_name(name: &str) -> Option<DofKind> {
+        DofKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+impl std::fmt::Display for DofKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Kind of each element dof in element order.
 pub(crate) const ELEMENT_DOF_KINDS: [DofKind; ELEMENT_DOFS] = {
     use DofKind::*;

@@ -1141,7 +1141,7 @@ fn optimisation(r: &Results, out: &mut Vec<Statement>) {
                 } else {
                     "UNSTABLE"
                 },
-                format!("{:?}", m.kind).to_lowercase(),
+                m.kind,
                 m.index,
                 100.0 * m.damping_ratio
             ),

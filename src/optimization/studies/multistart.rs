@@ -417,7 +417,7 @@ fn measure(design: &Problem, baseline: &Problem, label: &str) -> Result<Measures
     {
         if m.kind != DofKind::Axial {
             hover_damping
-                .entry(format!("{:?} {}", m.kind, m.index).to_lowercase())
+                .entry(crate::modes::mode_name(m.kind, m.index))
                 .or_insert(m.damping_ratio);
         }
     }
