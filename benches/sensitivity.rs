@@ -28,6 +28,7 @@ fn main() {
     let settings = NewtonSettings {
         max_iterations: 40,
         tolerance: 1e-12,
+        ..NewtonSettings::default()
     };
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "phases") {

@@ -33,6 +33,7 @@ fn main() {
     let settings = NewtonSettings {
         max_iterations: 40,
         tolerance: 1e-12,
+        ..NewtonSettings::default()
     };
     let modes = |flap, lag, torsion, axial| {
         let mut p = base.clone();

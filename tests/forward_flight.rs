@@ -135,7 +135,8 @@ fn only_multiples_of_the_blade_number_reach_the_hub() {
 }
 
 /// At convergence the trim residuals are below 1e-8 (they are forces and moments over
-/// the weight), and Newton on the exact Jacobian ends quadratically.
+/// the weight), Newton on the exact Jacobian converges quadratically, and the chord steps
+/// that finish it converge at least tenfold a step.
 #[test]
 fn baseline_trims_to_tight_residuals_with_quadratic_convergence() {
     let a = analyse(&common::baseline());
@@ -145,10 +146,20 @@ fn baseline_trims_to_tight_residuals_with_quadratic_convergence() {
         last.trim_residual < 1e-8 && last.response_residual < 1e-8,
         "{last:?}"
     );
-    // Quadratic: the residual before the last is below the square root of ten times the
-    // one before it (with room for the scale of the residuals).
-    let (r1, r2) = (h[h.len() - 3].trim_residual, h[h.len() - 2].trim_residual);
-    assert!(r2 < 10.0 * r1 * r1.sqrt(), "{h:?}");
+    // Quadratic on the exact-Jacobian steps: the residual after one is below ten times
+    // the power 1.5 of the residual before it (with room for the scale of the residuals).
+    // The chord steps near convergence (NewtonSettings::chord_below) each cut the largest
+    // residual tenfold, and there are some.
+    let largest = |s: &rotoropt::response::NewtonStep| s.trim_residual.max(s.response_residual);
+    assert!(h.iter().any(|s| s.chord), "{h:?}");
+    for pair in h.windows(2) {
+        if pair[0].chord {
+            assert!(largest(&pair[1]) <= 0.1 * largest(&pair[0]), "{h:?}");
+        } else {
+            let (r1, r2) = (pair[0].trim_residual, pair[1].trim_residual);
+            assert!(r2 < 10.0 * r1 * r1.sqrt(), "{h:?}");
+        }
+    }
     // The trim is a helicopter's: collective 5–12°, forward shaft tilt, forward cyclic.
     let t = a.solution.trim;
     assert!((5.0..12.0).contains(&t.theta_75.to_degrees()), "{t:?}");

@@ -42,6 +42,7 @@ fn tight() -> NewtonSettings {
     NewtonSettings {
         max_iterations: 40,
         tolerance: 1e-13,
+        ..NewtonSettings::default()
     }
 }
 

@@ -14,6 +14,7 @@ fn tight() -> NewtonSettings {
     NewtonSettings {
         max_iterations: 40,
         tolerance: 1e-13,
+        ..NewtonSettings::default()
     }
 }
 
@@ -88,11 +89,14 @@ fn check(advance_ratio: f64, steps: usize, variables: usize) {
     assert_eq!(exact.modes.len(), base.modes.len());
     let mut compared = 0;
     for (j, v) in variables.iter().enumerate() {
-        // 2e-4 of the scale: at 1e-4 the round-off of the hover eigenvalues (a step of
-        // 5e-5 doubles it, 2e-4 halves it) reached 2e-5 of the lag 1 damping's derivative
-        // in GJ, while at 2e-4 every derivative agrees to 3e-6 (measured after the
-        // apparent-mass change), so the truncation error is not what is being traded.
-        let h = 2e-4 * v.scale;
+        // 5e-4 of the scale, where round-off and truncation balance. The round-off of the
+        // hover eigenvalues, divided by the step, is what limits the small derivatives:
+        // at 2e-4 the lag 1 real part's in GJ (3.9e-3) was off by 3e-6 of itself with one
+        // exact Hessian and by 1.5e-5 with another, equally exact (the structured kinetic
+        // Hessian), while at 5e-4 it is off by 4e-7. The truncation error then sets the
+        // worst agreement of all, 4.5e-6 (the torsion 2 real part's in the inboard EI
+        // flap, and the c.g. offset's, which grow as the step squared), within 1e-5.
+        let h = 5e-4 * v.scale;
         let at = |delta: f64| {
             let mut q = p.clone();
             let moved = v.get(&q) + delta;

@@ -54,6 +54,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let settings = &NewtonSettings {
         max_iterations: args.max_iterations,
         tolerance: args.tolerance,
+        ..NewtonSettings::default()
     };
     let stability_steps = args.stability.then_some(args.steps);
     let problem = forward_flight_problem(file)?;

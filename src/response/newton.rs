@@ -17,6 +17,20 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Converged when the largest response and trim residuals are below this.
     pub tolerance: f64,
+    /// Once the largest residual is below this, the steps reuse the factorisation of the
+    /// last exact Jacobian (chord steps, which cost a residual each instead of a
+    /// Jacobian), as long as each cuts the residual tenfold; the exact Jacobian is
+    /// taken again at the converged point, which the derivatives and the stability need.
+    /// 0 takes a Newton step every iteration.
+    #[serde(default = "chord_below")]
+    pub chord_below: f64,
+}
+
+/// [`NewtonSettings::chord_below`]'s default: near enough that the Jacobian barely
+/// changes over the rest of the way (from the baseline's 1e-5, three chord steps replace
+/// two exact Jacobians).
+fn chord_below() -> f64 {
+    1e-4
 }
 
 impl Default for NewtonSettings {
@@ -24,6 +38,7 @@ impl Default for NewtonSettings {
         NewtonSettings {
             max_iterations: 40,
             tolerance: 1e-10,
+            chord_below: chord_below(),
         }
     }
 }
@@ -56,6 +71,10 @@ pub struct NewtonStep {
     pub step: f64,
     /// Line-search factor of that step.
     pub step_length: f64,
+    /// Whether that step reused an earlier iterate's factorised Jacobian (a chord step,
+    /// [`NewtonSettings::chord_below`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub chord: bool,
 }
 
 /// Why the forward-flight solution failed.
@@ -109,8 +128,13 @@ pub fn format_history(history: &[NewtonStep]) -> String {
     let mut out = String::from("\n  iter  response residual  trim residual  step      length\n");
     for h in history {
         out += &format!(
-            "  {:>4}  {:>17.3e}  {:>13.3e}  {:>8.2e}  {:>6.3}\n",
-            h.iteration, h.response_residual, h.trim_residual, h.step, h.step_length
+            "  {:>4}  {:>17.3e}  {:>13.3e}  {:>8.2e}  {:>6.3}{}\n",
+            h.iteration,
+            h.response_residual,
+            h.trim_residual,
+            h.step,
+            h.step_length,
+            if h.chord { "  chord" } else { "" }
         );
     }
     out
@@ -212,15 +236,32 @@ impl ForwardFlight {
         };
         let mut history = Vec::new();
         let (mut r, mut jac, mut weak_form) = self.linearised_system(&nodal, &trim);
+        // Whether `jac` and `weak_form` are at the current iterate (not after chord steps),
+        // and the factorisation of `jac` once taken.
+        let mut exact = true;
+        let mut lu: Option<Factorised> = None;
+        let norms = |r: &DVector<f64>| {
+            (
+                r.rows(0, n_resp).amax(),
+                r.rows(n_resp, TRIM_VARIABLES).amax(),
+            )
+        };
         for iteration in 0..=settings.max_iterations {
-            let response = r.rows(0, n_resp).amax();
-            let trim_residual = r.rows(n_resp, TRIM_VARIABLES).amax();
+            let (mut response, mut trim_residual) = norms(&r);
+            if !exact && response < settings.tolerance && trim_residual < settings.tolerance {
+                // Converged by chord steps: the exact Jacobian at the converged point,
+                // with its residual (the same function's, to round-off) as the check.
+                (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
+                (exact, lu) = (true, None);
+                (response, trim_residual) = norms(&r);
+            }
             history.push(NewtonStep {
                 iteration,
                 response_residual: response,
                 trim_residual,
                 step: 0.0,
                 step_length: 0.0,
+                chord: false,
             });
             if !(response.is_finite() && trim_residual.is_finite()) {
                 break;
@@ -237,25 +278,50 @@ impl ForwardFlight {
             if iteration == settings.max_iterations {
                 break;
             }
-            let step = Factorised::new(&jac).and_then(|lu| lu.solve(&(-&r)));
+            if !exact {
+                // A chord step on the factorisation of the last exact Jacobian, kept if it
+                // cuts the residual tenfold; else the exact Jacobian here.
+                let step = lu.as_ref().and_then(|lu| lu.solve(&(-&r)));
+                if let Some(step) = step {
+                    let (trial_nodal, trial_trim) = self.stepped(&nodal, &trim, &step, 1.0);
+                    let trial = self.residual(&trial_nodal, &trial_trim);
+                    if trial.amax() <= 0.1 * r.amax() {
+                        let last = history.last_mut().expect("pushed above");
+                        (last.step, last.step_length, last.chord) = (step.amax(), 1.0, true);
+                        (nodal, trim, r) = (trial_nodal, trial_trim, trial);
+                        continue;
+                    }
+                }
+                (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
+                lu = None;
+            }
+            if lu.is_none() {
+                lu = Factorised::new(&jac);
+            }
+            let step = lu.as_ref().and_then(|lu| lu.solve(&(-&r)));
             let Some(step) = step else {
                 return Err(ResponseError::Singular { iteration, history });
             };
             let merit = r.norm();
             let mut length: f64 = 1.0;
-            loop {
+            let trial = loop {
                 let (trial_nodal, trial_trim) = self.stepped(&nodal, &trim, &step, length);
-                let norm = self.residual(&trial_nodal, &trial_trim).norm();
-                if norm <= (1.0 - 1e-4 * length) * merit || length < 1.0 / 64.0 {
-                    break;
+                let trial = self.residual(&trial_nodal, &trial_trim);
+                if trial.norm() <= (1.0 - 1e-4 * length) * merit || length < 1.0 / 64.0 {
+                    break trial;
                 }
                 length *= 0.5;
-            }
+            };
             let last = history.last_mut().expect("pushed above");
             last.step = length * step.amax();
             last.step_length = length;
             (nodal, trim) = self.stepped(&nodal, &trim, &step, length);
-            (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
+            if length == 1.0 && trial.amax() < settings.chord_below {
+                (r, exact) = (trial, false);
+            } else {
+                (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
+                (exact, lu) = (true, None);
+            }
         }
         Err(ResponseError::NotConverged { history })
     }
