@@ -78,3 +78,49 @@ fn an_aft_centre_of_gravity_destabilises_torsion() {
     let aft = damping_at(0.35);
     assert!(!aft.stable, "{aft:?}");
 }
+
+/// At 180 steps a revolution the 67/rev axial mode's multiplier is below the transition
+/// matrix's round-off (its exponent computed from it moved by 20% between two equally
+/// exact builds): it is reported as unresolved, with the bound ln(1e-12 |z|max)/2π for
+/// its real part and its own frequency, and said so in the notes; at 720 steps it is
+/// resolved, and the modes that are resolved at both agree between them to the
+/// Runge–Kutta error. The hover eigenanalysis never reports a mode unresolved.
+#[test]
+fn modes_that_decay_below_round_off_are_reported_as_bounds() {
+    let a = analyse(&common::baseline());
+    let coarse = stability::stability(&a, 180, InHover::Eigenanalysis);
+    let fine = stability::stability(&a, 720, InHover::Eigenanalysis);
+    let axial = |s: &Stability| find(s, DofKind::Axial, 2).clone();
+    let (c, f) = (axial(&coarse), axial(&fine));
+    assert!(c.unresolved && !f.unresolved, "{c:?} {f:?}");
+    // The bound: the largest multiplier is the lightly damped lag 1's, e^(2πσ) ≈ 0.94.
+    let lag = find(&coarse, DofKind::Lag, 1).real_part;
+    let bound = (1e-12f64.ln() + 2.0 * std::f64::consts::PI * lag) / (2.0 * std::f64::consts::PI);
+    assert!(
+        (c.real_part - bound).abs() < 1e-3,
+        "{} against {bound}",
+        c.real_part
+    );
+    assert!(
+        f.real_part > c.real_part,
+        "{f:?} lies above the bound {c:?}"
+    );
+    assert!(
+        coarse
+            .notes()
+            .iter()
+            .any(|n| n.starts_with("axial 2 decays faster"))
+    );
+    for m in coarse.modes.iter().filter(|m| !m.unresolved) {
+        let other = find(&fine, m.kind, m.index);
+        assert!(!other.unresolved);
+        assert!(
+            (m.real_part - other.real_part).abs() < 0.05,
+            "{m:?} {other:?}"
+        );
+    }
+    let mut hover = common::baseline();
+    hover.flight.advance_ratio = 0.0;
+    let h = stability::stability(&analyse(&hover), 36, InHover::Eigenanalysis);
+    assert!(h.modes.iter().all(|m| !m.unresolved), "{h:?}");
+}

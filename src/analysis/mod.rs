@@ -154,6 +154,13 @@ pub struct ModeStability {
     /// decays.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coalesced_with: Option<String>,
+    /// Whether the mode decays faster than the transition matrix resolves (Floquet only):
+    /// its multiplier is below the matrix's round-off, a millionth of a millionth of the
+    /// largest ([`crate::stability::UNRESOLVED_MULTIPLIER`]), where its computed exponent
+    /// is noise. Its `real_part` is then the bound it lies below, ln(10⁻¹² |z|max)/2π, its
+    /// damping ratio the bound's, and its frequency the mode's own.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub unresolved: bool,
 }
 
 /// The stability report (`rotoropt stability --json`).

@@ -71,7 +71,13 @@ pub fn table(name: &str, report: &rotoropt::stability::Stability) -> String {
             m.frequency_per_rev,
             m.real_part,
             m.damping_ratio,
-            if m.real_part >= 0.0 { "  unstable" } else { "" }
+            if m.real_part >= 0.0 {
+                "  unstable"
+            } else if m.unresolved {
+                "  (below: unresolved)"
+            } else {
+                ""
+            }
         );
     }
     for note in report.notes() {

@@ -217,6 +217,12 @@ pub(crate) fn exponents(
         .map(|&i| &model.modes.all[i])
         .collect();
     let two_pi = 2.0 * std::f64::consts::PI;
+    // Multipliers below the transition matrix's round-off give no exponent, only a bound.
+    let floor = if hover {
+        0.0
+    } else {
+        UNRESOLVED_MULTIPLIER * values.iter().map(|z| z.norm()).fold(0.0, f64::max)
+    };
     // (eigenvalue, σ, ω) of one of each conjugate pair; a real eigenvalue is its own
     // conjugate, whatever the sign of its zero imaginary part.
     let candidates: Vec<(usize, f64, f64)> = values
@@ -304,6 +310,12 @@ pub(crate) fn exponents(
             }
             None => mode.frequency_per_rev,
         };
+        let unresolved = values[k].norm() < floor;
+        let (sigma, omega) = if unresolved {
+            (floor.ln() / two_pi, target)
+        } else {
+            (sigma, omega)
+        };
         let (frequency, frequency_sign) = if hover {
             (omega, 1.0)
         } else {
@@ -327,6 +339,7 @@ pub(crate) fn exponents(
                 coalesced_with: partner[e]
                     .and_then(|p| label[p])
                     .map(|j| mode_name(kept[j].kind, kept[j].kind_index)),
+                unresolved,
             },
             frequency_sign,
         });
@@ -338,6 +351,13 @@ pub(crate) fn exponents(
     });
     out
 }
+
+/// The smallest multiplier, as a fraction of the largest, whose Floquet exponent is
+/// reported: the transition matrix is a product of the revolution's Runge–Kutta steps, so
+/// its eigenvalues carry round-off of about 10⁻¹⁵ of the largest, and below 10⁻¹² of it an
+/// exponent's real part would be off by more than 10⁻⁴/rev (at 10⁻¹⁵, by up to 20%, as the
+/// 67/rev axial mode's is at 180 steps). Such a mode decays faster than the steps resolve.
+pub const UNRESOLVED_MULTIPLIER: f64 = 1e-12;
 
 /// The share of its own mode's energy the other exponent of a pair must hold, both ways,
 /// for the two to count as coalesced.
@@ -420,11 +440,21 @@ impl Stability {
         let mut notes = Vec::new();
         for (k, m) in self.modes.iter().enumerate() {
             let name = mode_name(m.kind, m.index);
-            if m.locked
-                && !self.modes[..k]
-                    .iter()
-                    .any(|o| o.locked && o.kind == m.kind && o.index == m.index)
-            {
+            let first = !self.modes[..k]
+                .iter()
+                .any(|o| o.kind == m.kind && o.index == m.index);
+            // An unresolved mode's exponents (one, or two real ones as if locked) are noise
+            // but for the bound they lie below.
+            if m.unresolved {
+                if first {
+                    notes.push(format!(
+                        "{name} decays faster than the revolution's steps resolve (its multiplier is below 1e-12 of the largest): its real part is only known to be below {:.3}/rev",
+                        m.real_part
+                    ));
+                }
+                continue;
+            }
+            if m.locked && first {
                 notes.push(format!(
                     "{name} is locked at {:.4}/rev (a multiple of ½/rev): its two real exponents both carry its label",
                     m.frequency_per_rev

@@ -47,6 +47,11 @@ pub struct ModeSensitivity {
     /// As [`super::ModeStability::coalesced_with`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coalesced_with: Option<String>,
+    /// Whether the exponent is below what the transition matrix resolves
+    /// ([`super::ModeStability::unresolved`]): its value is a bound and its gradients are
+    /// zero (a bound that holds for every nearby design).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub unresolved: bool,
 }
 
 /// Damping derivatives of every mode (`rotoropt stability --sensitivities --json`).
@@ -127,7 +132,8 @@ pub fn stability_sensitivities(
             let wx: c64 = (0..n).map(|i| w[i] * x[i]).sum();
             let scale =
                 (0..n).map(|i| w[i].norm()).sum::<f64>() * (0..n).map(|i| x[i].norm()).sum::<f64>();
-            if wx.norm() <= 1e-10 * scale {
+            // An unresolved exponent's eigenvector is noise; it gets no derivative.
+            if wx.norm() <= 1e-10 * scale && !e.mode.unresolved {
                 return Err(StabilitySensitivityError::Repeated {
                     kind: e.mode.kind,
                     index: e.mode.index,
@@ -158,6 +164,12 @@ pub fn stability_sensitivities(
                 .expect("derivatives were given")
         };
         for ((e, (w, x, wx)), out) in labelled.iter().zip(&pairs).zip(&mut gradients) {
+            if e.mode.unresolved {
+                for part in out.iter_mut() {
+                    part.push(0.0);
+                }
+                continue;
+            }
             let mut dz = c64::new(0.0, 0.0);
             for i in 0..n {
                 let mut row = c64::new(0.0, 0.0);
@@ -204,6 +216,7 @@ pub fn stability_sensitivities(
                 },
                 locked: e.mode.locked,
                 coalesced_with: e.mode.coalesced_with.clone(),
+                unresolved: e.mode.unresolved,
             },
         )
         .collect();
