@@ -289,6 +289,24 @@ where
     (fields, st)
 }
 
+/// The fields and station in first-order dual numbers, one derivative direction along
+/// each variable of `slots`, the rest constant.
+fn dual_inputs<T, const N: usize>(
+    f: &[T; FIELDS],
+    station: &Station<T>,
+    slots: &[usize; N],
+) -> ([DualN<T, N>; FIELDS], Station<DualN<T, N>>)
+where
+    T: DualNum<Primitive = f64> + Copy,
+{
+    let seed = |k: usize| {
+        let mut d = DualN::<T, N>::from_re(variable_value(f, station, slots[k]));
+        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, k);
+        d
+    };
+    density_inputs(f, station, slots, seed, DualN::from_re)
+}
+
 /// Adds `scale` times the exact gradient and Hessian of `density` to `out`.
 pub(crate) fn add_hessian<T, D, const N: usize>(
     out: &mut DensityDerivatives<T>,
@@ -331,13 +349,7 @@ pub(crate) fn add_gradient<T, D, const N: usize>(
     D: Density<T, N>,
 {
     let slots = D::SLOTS;
-    let value_of = |slot: usize| variable_value(f, station, slot);
-    let seed = |k: usize| {
-        let mut d = DualN::<T, N>::from_re(value_of(slots[k]));
-        d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<N>, nalgebra::U1, k);
-        d
-    };
-    let (fields, st) = density_inputs(f, station, &slots, seed, DualN::from_re);
+    let (fields, st) = dual_inputs(f, station, &slots);
     let value = density.eval(&fields, &st, DualN::from_re);
     if let Some(eps) = value.eps.0.as_ref() {
         for a in 0..N {

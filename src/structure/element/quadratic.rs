@@ -157,12 +157,7 @@ pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize, const 
     }
     if A > 0 {
         let affine = D::AFFINE;
-        let seed = |k: usize| {
-            let mut d = DualN::<T, A>::from_re(variable_value(f, station, affine[k]));
-            d.eps = num_dual::Derivative::derivative_generic(nalgebra::Const::<A>, nalgebra::U1, k);
-            d
-        };
-        let (fields, st) = density_inputs(f, station, &affine, seed, DualN::from_re);
+        let (fields, st) = dual_inputs(f, station, &affine);
         let q = density.quantities(&fields, &st);
         for (a, &slot) in affine.iter().enumerate() {
             slots[columns + a] = slot;
