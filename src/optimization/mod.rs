@@ -44,6 +44,7 @@ pub use crate::sensitivity::GradientMethod;
 use crate::sensitivity::{self, Gradient, Sensitivities};
 use crate::sqp::{EvaluationError, Jacobians, LeastSquares, NlpProblem, SqpSettings, Values};
 use crate::stability;
+use crate::structure::DofKind;
 
 /// Blade mass Σ(m l + m_ns), in m0·R.
 pub fn blade_mass(problem: &Problem) -> f64 {
@@ -648,22 +649,29 @@ impl RotorProblem {
                             (StabilityFlight::ForwardFlight, Some(a)) => Some(a),
                             _ => kept.get(&case),
                         };
-                        let sensitivities = match own {
-                            Some(a) => stability::sensitivity::damping_sensitivities_from(
-                                a,
-                                &self.variables,
-                                steps,
-                            ),
+                        let labels: Vec<(DofKind, usize)> = self
+                            .constraints
+                            .iter()
+                            .filter(|c| c.case() == Some(case))
+                            .filter_map(Constraint::mode)
+                            .map(|(mode, index)| (DofKind::from(mode), index))
+                            .collect();
+                        let run;
+                        let analysis = match own {
+                            Some(a) => a,
                             None => {
                                 self.analyses += 1;
-                                stability::sensitivity::damping_sensitivities(
-                                    &p,
-                                    &self.newton,
-                                    steps,
-                                )
+                                run = Analysis::run(&p, &self.newton).map_err(|e| fail(&e))?;
+                                &run
                             }
                         };
-                        sensitivities.map_err(|e| fail(&e))?.outputs()
+                        stability::sensitivity::damping_outputs_from(
+                            analysis,
+                            &self.variables,
+                            steps,
+                            &labels,
+                        )
+                        .map_err(|e| fail(&e))?
                     }
                     GradientMethod::FiniteDifference { relative_step } => {
                         self.analyses += 2 * self.variables.len() + 1;

@@ -79,13 +79,8 @@ impl ForwardFlight {
 
     /// The total derivative of A(ψ) along a design variable: through the model's data (the
     /// design tangent) and through the periodic solution and trim (`d_state`, nodal values
-    /// node by node then the trim, as from the direct solve), exactly.
-    ///
-    /// A column k of A's lower block is a = −M⁻¹∂E/∂y_k. Since E is linear in p̈, the
-    /// residual evaluated at y + ε₁e_k + ε₂δy and p̈ + ε₁a + ε₂δp̈ (hyper-dual numbers,
-    /// ε₂ also carrying the design tangent) has a zero ε₁ part, and its ε₁ε₂ part is
-    /// δ(∂E/∂y_k) + δM a, so δa = −M⁻¹ (ε₁ε₂ part): the change of M and of the
-    /// accelerations (δp̈ = −M⁻¹δE, one dual evaluation) are in without any Hessian.
+    /// node by node then the trim, as from the direct solve), exactly: δA's columns,
+    /// [`Self::linearised_derivative_along`] the unit vectors.
     pub(crate) fn linearised_derivative(
         &self,
         tangent: &DesignTangent,
@@ -94,6 +89,34 @@ impl ForwardFlight {
         d_state: &DVector<f64>,
         at: &Linearisation,
     ) -> DMatrix<f64> {
+        let n = 2 * self.modes_kept();
+        let units: Vec<DVector<f64>> = (0..n)
+            .map(|k| DVector::from_fn(n, |j, _| unit(k, j)))
+            .collect();
+        let columns = self.linearised_derivative_along(tangent, nodal, trim, d_state, at, &units);
+        DMatrix::from_columns(&columns)
+    }
+
+    /// δA v for each of `directions` (state vectors v = (δp, δṗ)), δA the total
+    /// derivative of A(ψ) along a design variable as in [`Self::linearised_derivative`]:
+    /// one hyper-dual evaluation per direction, so that where only a few products are
+    /// needed (an eigenvalue's derivative yᴴ δA x in hover) the whole of δA is not.
+    ///
+    /// A's lower block times v is a = −M⁻¹ ∂E/∂y v. Since E is linear in p̈, the residual
+    /// evaluated at y + ε₁v + ε₂δy and p̈ + ε₁a + ε₂δp̈ (hyper-dual numbers, ε₂ also
+    /// carrying the design tangent) has a zero ε₁ part, and its ε₁ε₂ part is
+    /// δ(∂E/∂y) v + δM a, so δA v = −M⁻¹ (ε₁ε₂ part) below and 0 above: the change of M
+    /// and of the accelerations (δp̈ = −M⁻¹δE, one dual evaluation) are in without any
+    /// Hessian.
+    pub(crate) fn linearised_derivative_along(
+        &self,
+        tangent: &DesignTangent,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        d_state: &DVector<f64>,
+        at: &Linearisation,
+        directions: &[DVector<f64>],
+    ) -> Vec<DVector<f64>> {
         let m = self.modes_kept();
         let n_resp = self.mesh.nodes() * m;
         let psi = at.psi;
@@ -111,7 +134,7 @@ impl ForwardFlight {
             .mass
             .solve(&e.map(|x| -x.eps))
             .expect("the modal mass matrix is positive definite");
-        // ε₁ along the state column, ε₂ along the design.
+        // ε₁ along the state direction, ε₂ along the design.
         let hyper = |d: Dual64, eps1: f64| HyperDual64::new(d.re, eps1, d.eps, 0.0);
         let points: Vec<SpatialPoint<HyperDual64>> = tangent
             .points
@@ -119,25 +142,28 @@ impl ForwardFlight {
             .map(|q| map_point(q, |d| hyper(d, 0.0)))
             .collect();
         let trim = trim.map(|d| hyper(d, 0.0));
-        let unit = |k: usize, j: usize| if k == j { 1.0 } else { 0.0 };
-        let mut da = DMatrix::zeros(2 * m, 2 * m);
-        for k in 0..2 * m {
-            let p_h = DVector::from_fn(m, |j, _| hyper(p[j], unit(k, j)));
-            let v_h = DVector::from_fn(m, |j, _| hyper(pdot[j], unit(k, m + j)));
-            let a_h = DVector::from_fn(m, |j, _| {
-                hyper(Dual64::new(at.pddot[j], d_pddot[j]), at.a[(m + j, k)])
-            });
-            let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi);
-            let column = at
-                .mass
-                .solve(&e.map(|x| -x.eps1eps2))
-                .expect("the modal mass matrix is positive definite");
-            for i in 0..m {
-                da[(m + i, k)] = column[i];
-            }
-        }
-        da
+        directions
+            .iter()
+            .map(|v| {
+                let p_h = DVector::from_fn(m, |j, _| hyper(p[j], v[j]));
+                let v_h = DVector::from_fn(m, |j, _| hyper(pdot[j], v[m + j]));
+                let a_h = DVector::from_fn(m, |j, _| {
+                    let along: f64 = (0..2 * m).map(|k| at.a[(m + j, k)] * v[k]).sum();
+                    hyper(Dual64::new(at.pddot[j], d_pddot[j]), along)
+                });
+                let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi);
+                let lower = at
+                    .mass
+                    .solve(&e.map(|x| -x.eps1eps2))
+                    .expect("the modal mass matrix is positive definite");
+                DVector::from_fn(2 * m, |i, _| if i < m { 0.0 } else { lower[i - m] })
+            })
+            .collect()
     }
+}
+
+fn unit(k: usize, j: usize) -> f64 {
+    if k == j { 1.0 } else { 0.0 }
 }
 
 #[cfg(test)]

@@ -511,22 +511,34 @@ pub(crate) fn governing<T>(
         if out.contains_key(&own) {
             continue;
         }
-        let partners: Vec<String> = modes
-            .iter()
-            .filter(|o| label(o) == own)
-            .filter_map(&partner)
-            .collect();
-        let seen = |o: &T| {
-            let (kind, index) = label(o);
-            label(o) == own || partners.contains(&mode_name(kind, index))
-        };
-        let chosen = (0..modes.len())
-            .filter(|&o| seen(&modes[o]))
+        let chosen = seen_by(modes, &label, &partner, own)
+            .into_iter()
             .min_by(|&a, &b| damping(&modes[a]).total_cmp(&damping(&modes[b])))
             .expect("the mode itself is seen");
         out.insert(own, chosen);
     }
     out
+}
+
+/// The positions of the exponents among `modes` that a damping constraint on the label
+/// `own` chooses from ([`governing`]): those labelled `own` and their coalesced partners.
+pub(crate) fn seen_by<T>(
+    modes: &[T],
+    label: impl Fn(&T) -> (DofKind, usize),
+    partner: impl Fn(&T) -> Option<String>,
+    own: (DofKind, usize),
+) -> Vec<usize> {
+    let partners: Vec<String> = modes
+        .iter()
+        .filter(|o| label(o) == own)
+        .filter_map(&partner)
+        .collect();
+    (0..modes.len())
+        .filter(|&o| {
+            let (kind, index) = label(&modes[o]);
+            (kind, index) == own || partners.contains(&mode_name(kind, index))
+        })
+        .collect()
 }
 
 fn report(hover: bool, modes: Vec<ModeStability>) -> Stability {

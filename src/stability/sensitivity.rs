@@ -17,7 +17,7 @@
 use std::collections::BTreeMap;
 
 use faer::{Mat, c64};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::{Exponent, InHover, Samples, eigen, exponents, propagate, step_length};
@@ -101,13 +101,47 @@ pub fn stability_sensitivities(
     steps: usize,
     in_hover: InHover,
 ) -> Result<StabilitySensitivities, StabilitySensitivityError> {
+    sensitivities_of(analysis, solves, names, steps, in_hover, None)
+}
+
+/// [`stability_sensitivities`] of every exponent, or where `labels` are given, of only
+/// the exponents that damping constraints on those labels choose from
+/// ([`super::seen_by`]): in hover each exponent left out saves two of the 2m + 1
+/// evaluations of the equations of motion per design variable.
+fn sensitivities_of(
+    analysis: &Analysis,
+    solves: &DirectSolves,
+    names: &[String],
+    steps: usize,
+    in_hover: InHover,
+    labels: Option<&[(DofKind, usize)]>,
+) -> Result<StabilitySensitivities, StabilitySensitivityError> {
     let model = &analysis.model;
     let solution = &analysis.solution;
     let samples = Samples::new(analysis, steps, in_hover);
     let what = if samples.hover { "state" } else { "transition" };
     let matrix = samples.matrix();
     let (values, right) = eigen(&matrix).ok_or(StabilitySensitivityError::Eigen(what))?;
-    let labelled = exponents(model, &values, &right, samples.hover);
+    let mut labelled = exponents(model, &values, &right, samples.hover);
+    if let Some(labels) = labels {
+        let asked: std::collections::BTreeSet<usize> = labels
+            .iter()
+            .flat_map(|&own| {
+                super::seen_by(
+                    &labelled,
+                    |e| (e.mode.kind, e.mode.index),
+                    |e| e.mode.coalesced_with.clone(),
+                    own,
+                )
+            })
+            .collect();
+        labelled = labelled
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| asked.contains(k))
+            .map(|(_, e)| e)
+            .collect();
+    }
     let (left_values, left) =
         eigen(&matrix.transpose()).ok_or(StabilitySensitivityError::Eigen(what))?;
     // Each exponent's left eigenvector: the transposed problem's eigenvector with the
@@ -147,38 +181,86 @@ pub fn stability_sensitivities(
 
     let two_pi = 2.0 * std::f64::consts::PI;
     let mut gradients = vec![[Vec::new(), Vec::new(), Vec::new()]; labelled.len()];
-    for (tangent, d_state) in solves.tangents.iter().zip(&solves.states) {
-        let da: Vec<DMatrix<f64>> = samples
-            .at
+    // In hover only the products δA x of the exponents' eigenvectors are needed: two
+    // evaluations for each exponent (x's real and imaginary parts), never more than the
+    // 2m columns of the whole δA.
+    let directions: Vec<DVector<f64>> = if samples.hover {
+        pairs
             .iter()
-            .map(|at| {
-                model.linearised_derivative(tangent, &solution.nodal, &solution.trim, d_state, at)
+            .flat_map(|(_, x, _)| {
+                [
+                    DVector::from_fn(n, |i, _| x[i].re),
+                    DVector::from_fn(n, |i, _| x[i].im),
+                ]
             })
-            .collect();
-        let d_matrix = if samples.hover {
-            da[0].clone()
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for (tangent, d_state) in solves.tangents.iter().zip(&solves.states) {
+        // yᴴ dΦ x = δz yᴴx (hover: Φ = A), for each exponent in turn.
+        let mut changes = if samples.hover {
+            let along = model.linearised_derivative_along(
+                tangent,
+                &solution.nodal,
+                &solution.trim,
+                d_state,
+                &samples.at[0],
+                &directions,
+            );
+            along
+                .chunks(2)
+                .zip(&pairs)
+                .map(|(products, (w, _, _))| {
+                    (0..n)
+                        .map(|i| w[i] * c64::new(products[0][i], products[1][i]))
+                        .sum::<c64>()
+                })
+                .collect::<Vec<c64>>()
+                .into_iter()
         } else {
+            let da: Vec<DMatrix<f64>> = samples
+                .at
+                .iter()
+                .map(|at| {
+                    model.linearised_derivative(
+                        tangent,
+                        &solution.nodal,
+                        &solution.trim,
+                        d_state,
+                        at,
+                    )
+                })
+                .collect();
             let a: Vec<&DMatrix<f64>> = samples.at.iter().map(|l| &l.a).collect();
-            propagate(&a, Some(&da), step_length(steps))
+            let d_matrix = propagate(&a, Some(&da), step_length(steps))
                 .1
-                .expect("derivatives were given")
+                .expect("derivatives were given");
+            pairs
+                .iter()
+                .map(|(w, x, _)| {
+                    let mut product = c64::new(0.0, 0.0);
+                    for i in 0..n {
+                        let mut row = c64::new(0.0, 0.0);
+                        for j in 0..n {
+                            row += x[j] * d_matrix[(i, j)];
+                        }
+                        product += w[i] * row;
+                    }
+                    product
+                })
+                .collect::<Vec<c64>>()
+                .into_iter()
         };
-        for ((e, (w, x, wx)), out) in labelled.iter().zip(&pairs).zip(&mut gradients) {
+        for ((e, (_, _, wx)), out) in labelled.iter().zip(&pairs).zip(&mut gradients) {
+            let product = changes.next().expect("one product per exponent");
             if e.mode.unresolved {
                 for part in out.iter_mut() {
                     part.push(0.0);
                 }
                 continue;
             }
-            let mut dz = c64::new(0.0, 0.0);
-            for i in 0..n {
-                let mut row = c64::new(0.0, 0.0);
-                for j in 0..n {
-                    row += x[j] * d_matrix[(i, j)];
-                }
-                dz += w[i] * row;
-            }
-            dz /= *wx;
+            let dz = product / *wx;
             let (d_sigma, d_omega) = if samples.hover {
                 (dz.re, dz.im)
             } else {
@@ -239,22 +321,44 @@ pub fn damping_sensitivities(
         return Err(SensitivityError::NoDesignVariables.into());
     }
     let analysis = Analysis::run(problem, settings).map_err(SensitivityError::from)?;
-    damping_sensitivities_from(&analysis, &variables, steps)
+    let solves = sensitivity::direct_solves(&analysis, &variables)?;
+    let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
+    stability_sensitivities(&analysis, &solves, &names, steps, InHover::Eigenanalysis)
 }
 
-/// [`damping_sensitivities`] from a trimmed analysis already run (of the problem whose
-/// design variables `variables` are).
-pub(crate) fn damping_sensitivities_from(
+/// The real parts and damping ratios, with their gradients, that damping constraints on
+/// the modes `labels` see ([`StabilitySensitivities::outputs`] of those labels alone), of a
+/// trimmed analysis already run (of the problem whose design variables `variables` are):
+/// only the exponents those constraints choose from are differentiated.
+pub(crate) fn damping_outputs_from(
     analysis: &Analysis,
     variables: &[DesignVariable],
     steps: usize,
-) -> Result<StabilitySensitivities, StabilitySensitivityError> {
+    labels: &[(DofKind, usize)],
+) -> Result<BTreeMap<Output, Gradient>, StabilitySensitivityError> {
     if variables.is_empty() {
         return Err(SensitivityError::NoDesignVariables.into());
     }
     let solves = sensitivity::direct_solves(analysis, variables)?;
     let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
-    stability_sensitivities(analysis, &solves, &names, steps, InHover::Eigenanalysis)
+    let chosen = sensitivities_of(
+        analysis,
+        &solves,
+        &names,
+        steps,
+        InHover::Eigenanalysis,
+        Some(labels),
+    )?;
+    // The partners among the exponents differentiated are labelled too, but what a
+    // constraint on them would choose from may have been left out.
+    let mut outputs = chosen.outputs();
+    outputs.retain(|output, _| match *output {
+        Output::RealPart { kind, index } | Output::DampingRatio { kind, index } => {
+            labels.contains(&(kind, index))
+        }
+        _ => false,
+    });
+    Ok(outputs)
 }
 
 impl StabilitySensitivities {
@@ -296,4 +400,87 @@ pub fn output_values(stability: &super::Stability) -> BTreeMap<Output, f64> {
         out.insert(Output::DampingRatio { kind, index }, m.damping_ratio);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::DVector;
+
+    use super::*;
+    use crate::problem::{DesignVariableSpec, Property};
+
+    /// The hover baseline with two design variables.
+    fn hover_analysis() -> (Analysis, Vec<DesignVariable>) {
+        let mut problem = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        problem.flight.advance_ratio = 0.0;
+        let spec = |kind, element, lower, upper| DesignVariableSpec {
+            kind,
+            elements: Some(vec![element]),
+            lower,
+            upper,
+            scale: None,
+        };
+        problem.design_variables = vec![
+            spec(Property::CgOffset, 4, -0.011, 0.011),
+            spec(Property::Gj, 3, 0.004305, 0.007995),
+        ];
+        let analysis = Analysis::run(&problem, &NewtonSettings::default()).unwrap();
+        (analysis, problem.design_variables())
+    }
+
+    /// δA v by one evaluation along v is δA's columns combined: the same products, in
+    /// another order (held to 1e-12 of |δA| |v|; observed at round-off).
+    #[test]
+    fn the_derivative_along_a_direction_is_the_matrix_times_it() {
+        let (analysis, variables) = hover_analysis();
+        let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
+        let samples = Samples::new(&analysis, 1, InHover::Eigenanalysis);
+        let (model, solution) = (&analysis.model, &analysis.solution);
+        let n = 2 * model.modes_kept();
+        let v = DVector::from_fn(n, |i, _| ((i * 7 + 3) % 11) as f64 / 5.0 - 1.0);
+        for (tangent, d_state) in solves.tangents.iter().zip(&solves.states) {
+            let at = &samples.at[0];
+            let whole =
+                model.linearised_derivative(tangent, &solution.nodal, &solution.trim, d_state, at);
+            let along = model.linearised_derivative_along(
+                tangent,
+                &solution.nodal,
+                &solution.trim,
+                d_state,
+                at,
+                std::slice::from_ref(&v),
+            );
+            let expected = &whole * &v;
+            let scale = whole.amax() * v.amax() * n as f64;
+            let gap = (&along[0] - &expected).amax();
+            assert!(
+                scale > 0.0 && gap <= 1e-12 * scale,
+                "gap {gap:e} of {scale:e}"
+            );
+        }
+    }
+
+    /// Differentiating only the exponents that constraints on two labels choose from
+    /// gives those labels' outputs exactly as differentiating every exponent does, and no
+    /// other label's.
+    #[test]
+    fn the_asked_modes_outputs_are_the_whole_computations() {
+        let (analysis, variables) = hover_analysis();
+        let labels = [(DofKind::Lag, 1), (DofKind::Torsion, 1)];
+        let asked = damping_outputs_from(&analysis, &variables, 1, &labels).unwrap();
+        let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
+        let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
+        let every = stability_sensitivities(&analysis, &solves, &names, 1, InHover::Eigenanalysis)
+            .unwrap()
+            .outputs();
+        assert_eq!(asked.len(), 4, "{:?}", asked.keys().collect::<Vec<_>>());
+        for (output, gradient) in &asked {
+            assert_eq!(gradient.gradient.len(), variables.len());
+            assert_eq!(gradient, &every[output], "{output:?}");
+        }
+    }
 }
