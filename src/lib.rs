@@ -70,6 +70,7 @@ pub mod problem;
 pub(crate) mod quadrature;
 pub mod response;
 pub mod sensitivity;
+pub mod shard;
 pub mod sqp;
 pub mod stability;
 pub mod structure;

@@ -92,6 +92,11 @@ enum Command {
     /// trimmed, with its hub loads, frequencies and Floquet stability, run in parallel.
     #[command(after_help = EXIT_STATUS)]
     Sweep(cli::sweep::Args),
+    /// Join the shards of one study (`sweep --shard K/N`, `optimize --starts M --shard
+    /// K/N`, each in its own --out) into what one process writes; refuses (exit 2)
+    /// shards of different studies, and missing or duplicated slices.
+    #[command(after_help = EXIT_STATUS)]
+    Merge(cli::merge::Args),
     /// Regenerate every result of Lim & Chopra (1990) — each figure as CSV/JSON and SVG —
     /// and REPORT.md, which puts each of the paper's statements beside our number.
     ///
@@ -129,6 +134,7 @@ fn run(command: Command) -> Result<(), CliError> {
         Command::Convergence(args) => cli::convergence::run(args),
         Command::Stability(args) => cli::stability::run(args),
         Command::Sweep(args) => cli::sweep::run(args),
+        Command::Merge(args) => cli::merge::run(args),
         Command::Reproduce(args) => cli::reproduce::run(args),
         Command::Schema => cli::schema::run(),
     }

@@ -395,6 +395,39 @@ pub struct Sweep {
     pub cases: Vec<CaseResult>,
 }
 
+/// A sweep as a study: what is varied over which values, how each case is computed and
+/// what is plotted. Its digest ties a sweep's shards together ([`crate::shard`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepStudy {
+    /// What is varied.
+    pub variation: Variation,
+    /// The values, in order (exactly as parsed).
+    pub values: Vec<f64>,
+    /// Runge–Kutta steps a revolution for the Floquet transition matrix.
+    pub floquet_steps: usize,
+    /// Most Newton iterations of a case's trim.
+    pub max_iterations: usize,
+    /// The outputs plotted and tabulated.
+    pub plot: Vec<String>,
+}
+
+impl SweepStudy {
+    /// The digest of this sweep of `problem` ([`crate::shard::study_digest`]).
+    pub fn digest(&self, problem: &Problem) -> String {
+        crate::shard::study_digest(problem, crate::shard::StudyKind::Sweep, self)
+    }
+
+    /// The sweep's results from its cases' (in the cases' order).
+    pub fn sweep(&self, cases: Vec<CaseResult>) -> Sweep {
+        Sweep {
+            variation: self.variation,
+            axis_label: self.variation.axis_label(),
+            floquet_steps: self.floquet_steps,
+            cases,
+        }
+    }
+}
+
 /// Runs one case: trim, loads, stability.
 pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
     let mut result = CaseResult {

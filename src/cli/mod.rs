@@ -11,6 +11,7 @@ use rotoropt::problem::Problem;
 pub mod analyze;
 pub mod compare;
 pub mod convergence;
+pub mod merge;
 pub mod modes;
 pub mod optimize;
 pub mod paper;
@@ -84,6 +85,8 @@ pub enum CliError {
     Sweep(#[from] rotoropt::sweep::SweepError),
     #[error(transparent)]
     Reproduce(#[from] paper::ReproduceError),
+    #[error(transparent)]
+    Merge(#[from] rotoropt::shard::MergeError),
     #[error("{path}: cannot write there: {source}")]
     Output {
         path: String,
@@ -95,9 +98,11 @@ impl CliError {
     /// 2 for bad input, 1 for an analysis that failed.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Problem(_) | CliError::Usage(_) | CliError::Sweep(_) | CliError::Limit(_) => {
-                2
-            }
+            CliError::Problem(_)
+            | CliError::Usage(_)
+            | CliError::Sweep(_)
+            | CliError::Limit(_)
+            | CliError::Merge(_) => 2,
             CliError::Optimization(e) if e.is_input() => 2,
             _ => 1,
         }

@@ -104,6 +104,12 @@ pub struct Args {
     /// --force as for --starts.
     #[arg(long, value_name = "CAPS", value_delimiter = ',', value_parser = parse_mass_cap)]
     mass_caps: Option<Vec<f64>>,
+    /// With --starts: run only the K-th of N contiguous slices of the starts (1 <= K <=
+    /// N: a job array's task), each in DIR/start-K as one process would, recording in
+    /// DIR/shard.json how each ended; `rotoropt merge` joins the N shards' directories
+    /// into the comparison one process writes.
+    #[arg(long, value_name = "K/N", requires = "starts")]
+    shard: Option<rotoropt::shard::Shard>,
 }
 
 /// Runs `rotoropt optimize`.
@@ -116,7 +122,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         gradients: method,
     };
     match (args.starts, args.mass_caps) {
-        (Some(n), _) => run_starts(&args.file, &options, n),
+        (Some(n), _) => match args.shard {
+            Some(shard) => run_starts_shard(&args.file, &options, n, shard),
+            None => run_starts(&args.file, &options, n),
+        },
         (None, Some(caps)) => run_mass_caps(&args.file, &options, &caps),
         (None, None) => run_optimize(&args.file, &args.out, args.resume, args.force, method),
     }
@@ -347,22 +356,39 @@ fn run_starts(
     let comparison = multistart::run_starts(&problem, &name, options, starts, &bars);
     bars.finish();
     let comparison = comparison.map_err(study_error)?;
-    let mut text = format!(
-        "{name}: {starts} starts, {} converged, {} distinct optima (scaled variables within {} of each other are one design)\n\n{}",
-        comparison.converged(),
-        comparison.optima.len(),
-        multistart::SAME_DESIGN,
-        comparison.short_table()
-    );
-    for r in comparison.runs.iter().filter(|r| r.error.is_some()) {
-        text += &format!(
-            "\nstart {} failed: {}",
-            r.start,
-            r.error.as_deref().unwrap_or_default()
+    report_starts(&name, &comparison, &options.out, false)
+}
+
+/// Prints a several-starts study's comparison (the table, or with `json` the JSON) and
+/// fails (exit 1) if no start converged; warns of the starts that did not.
+fn report_starts(
+    name: &str,
+    comparison: &rotoropt::optimization::studies::multistart::Comparison,
+    out: &Path,
+    json: bool,
+) -> Result<(), CliError> {
+    use rotoropt::optimization::studies::multistart;
+    let starts = comparison.runs.len();
+    if json {
+        emit(&serde_json::to_string_pretty(comparison).expect("comparisons serialise"));
+    } else {
+        let mut text = format!(
+            "{name}: {starts} starts, {} converged, {} distinct optima (scaled variables within {} of each other are one design)\n\n{}",
+            comparison.converged(),
+            comparison.optima.len(),
+            multistart::SAME_DESIGN,
+            comparison.short_table()
         );
+        for r in comparison.runs.iter().filter(|r| r.error.is_some()) {
+            text += &format!(
+                "\nstart {} failed: {}",
+                r.start,
+                r.error.as_deref().unwrap_or_default()
+            );
+        }
+        text += &format!("\nwritten to {}", out.display());
+        emit(&text);
     }
-    text += &format!("\nwritten to {}", options.out.display());
-    emit(&text);
     let unconverged: Vec<String> = comparison
         .runs
         .iter()
@@ -372,7 +398,7 @@ fn run_starts(
     if comparison.converged() == 0 {
         return Err(CliError::CheckFailed(format!(
             "{name}: no start converged; the runs' last designs are in {}",
-            options.out.join("start-K").display()
+            out.join("start-K").display()
         )));
     }
     if !unconverged.is_empty() {
@@ -383,6 +409,53 @@ fn run_starts(
         );
     }
     Ok(())
+}
+
+/// `optimize --starts N --shard K/N`: the shard's slice of the starts.
+fn run_starts_shard(
+    file: &Path,
+    options: &rotoropt::optimization::studies::StudyOptions,
+    starts: usize,
+    shard: rotoropt::shard::Shard,
+) -> Result<(), CliError> {
+    use rotoropt::optimization::studies::multistart;
+    let runs = shard.cases(starts).len();
+    let problem = study_problem(file, options, runs, "--starts with --shard")?;
+    let name = file.display().to_string();
+    let iterations = problem
+        .optimization
+        .as_ref()
+        .map_or(0, |o| o.max_iterations);
+    let bars = StudyBars::new(runs, iterations);
+    let ran = multistart::run_starts_shard(&problem, &name, options, starts, shard, &bars);
+    bars.finish();
+    let ran = ran.map_err(study_error)?;
+    emit(&format!(
+        "{name}: {starts} starts, shard {shard}: {} of them (starts {} to {}) run in {}; join every shard with rotoropt merge",
+        ran.len(),
+        ran.start,
+        ran.end.saturating_sub(1),
+        options.out.display()
+    ));
+    Ok(())
+}
+
+/// `rotoropt merge` of a several-starts study's shards.
+pub(super) fn merge_starts(
+    shards: &[(PathBuf, rotoropt::shard::ShardFile<serde_json::Value>)],
+    out: &Path,
+    force: bool,
+    json: bool,
+) -> Result<(), CliError> {
+    use rotoropt::optimization::studies::{StudyOptions, multistart};
+    let options = StudyOptions {
+        out: out.to_path_buf(),
+        resume: false,
+        force,
+        gradients: rotoropt::optimization::GradientMethod::Direct,
+    };
+    let comparison = multistart::merge_starts(shards, &options).map_err(study_error)?;
+    report_starts(&comparison.problem, &comparison, out, json)
 }
 
 fn run_mass_caps(

@@ -1,13 +1,14 @@
 //! `rotoropt sweep`: one design property varied over a list of values, each case trimmed
 //! with its loads, frequencies and stability, as a table or JSON, with plots.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
 
 use rotoropt::limits;
 use rotoropt::problem::Property;
 use rotoropt::response::NewtonSettings;
-use rotoropt::sweep::{SweepSettings, Variation};
+use rotoropt::shard::{SHARD_FILE, Shard, ShardFile, StudyKind};
+use rotoropt::sweep::{Sweep, SweepSettings, SweepStudy, Variation};
 
 use super::{
     CliError, check_floquet_steps, create_dir, emit, forward_flight_problem, warn, within_limits,
@@ -106,6 +107,11 @@ pub struct Args {
     /// Most Newton iterations before a case counts as not trimmed.
     #[arg(long, default_value_t = NewtonSettings::default().max_iterations)]
     max_iterations: usize,
+    /// Run only the K-th of N contiguous slices of the cases (1 <= K <= N: a job array's
+    /// task), into --out as shard.json; `rotoropt merge` joins the N shards' directories
+    /// into what one process writes.
+    #[arg(long, value_name = "K/N", requires = "out")]
+    shard: Option<Shard>,
 }
 
 /// Runs `rotoropt sweep`.
@@ -164,28 +170,102 @@ pub fn run(args: Args) -> Result<(), CliError> {
     )?;
     check_floquet_steps(&problem, &name, "--floquet-steps", settings.floquet_steps)?;
     let cases = sweep::cases(&problem, &name, variation, &values)?;
-    let bar = indicatif::ProgressBar::new(cases.len() as u64);
+    let study = SweepStudy {
+        variation,
+        values,
+        floquet_steps: settings.floquet_steps,
+        max_iterations: settings.newton.max_iterations,
+        plot: plot.to_vec(),
+    };
+    let range = args.shard.map_or(0..cases.len(), |s| s.cases(cases.len()));
+    let bar = indicatif::ProgressBar::new(range.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("sweep {bar:30} {pos}/{len} cases {elapsed}")
             .expect("the template is valid"),
     );
-    let results = sweep::run(&cases, &settings, &|_| bar.inc(1));
+    let results = sweep::run(&cases[range.clone()], &settings, &|_| bar.inc(1));
     bar.finish_and_clear();
     for case in &results {
         warn(&format!("{name} ({})", case.label), &case.warnings);
     }
-    let result = sweep::Sweep {
-        variation,
-        axis_label: variation.axis_label(),
-        floquet_steps: settings.floquet_steps,
-        cases: results,
-    };
-    let series = [(variation.name(), &result)];
+    if let (Some(shard), Some(dir)) = (args.shard, out) {
+        let record = ShardFile::new(
+            StudyKind::Sweep,
+            study.digest(&problem),
+            shard,
+            cases.len(),
+            serde_json::json!({ "file": name, "sweep": study }),
+            results,
+        );
+        write_shard(dir, &record)?;
+        let text = serde_json::to_string_pretty(&record).expect("shards serialise");
+        if json {
+            emit(&text);
+        } else {
+            emit(&format!(
+                "{name}: sweep of {}, shard {shard}: {} of the {} cases (numbers {} to {}) written to {}; join every shard with rotoropt merge",
+                variation.name(),
+                range.len(),
+                cases.len(),
+                range.start,
+                range.end.saturating_sub(1),
+                dir.join(SHARD_FILE).display()
+            ));
+        }
+        return Ok(());
+    }
+    write_sweep(&name, &study.sweep(results), &study.plot, out, json)
+}
+
+/// Writes a shard's record into `dir`, refusing to replace another study's or another
+/// slice's record there (a rerun of the same shard replaces its own).
+pub(super) fn write_shard<T: serde::Serialize>(
+    dir: &Path,
+    record: &ShardFile<T>,
+) -> Result<(), CliError> {
+    create_dir(dir)?;
+    let path = dir.join(SHARD_FILE);
+    if path.is_file() {
+        let earlier: Option<ShardFile<serde_json::Value>> = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let same = earlier
+            .as_ref()
+            .is_some_and(|e| e.digest == record.digest && e.shard == record.shard);
+        if !same {
+            return Err(CliError::Usage(format!(
+                "{}: holds {}; give each shard its own --out directory",
+                path.display(),
+                earlier.map_or("another file".to_string(), |e| format!(
+                    "shard {} of another study ({})",
+                    e.shard, e.digest
+                ))
+            )));
+        }
+    }
+    write_file(
+        &path,
+        &serde_json::to_string_pretty(record).expect("shards serialise"),
+    )
+}
+
+/// Writes a sweep's results as one process does: sweep.json, sweep.csv and one SVG per
+/// plotted output into `out` if given, and the table (or the JSON) on stdout.
+pub(super) fn write_sweep(
+    name: &str,
+    result: &Sweep,
+    plot: &[String],
+    out: Option<&Path>,
+    json: bool,
+) -> Result<(), CliError> {
+    use rotoropt::sweep;
+    let variation = result.variation;
+    let series = [(variation.name(), result)];
     if let Some(dir) = out {
         create_dir(dir)?;
         write_file(
             &dir.join("sweep.json"),
-            &serde_json::to_string_pretty(&result).expect("sweeps serialise"),
+            &serde_json::to_string_pretty(result).expect("sweeps serialise"),
         )?;
         write_file(&dir.join("sweep.csv"), &sweep::to_csv(&series))?;
     }
@@ -198,12 +278,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     if json {
-        emit(&serde_json::to_string_pretty(&result).expect("sweeps serialise"));
+        emit(&serde_json::to_string_pretty(result).expect("sweeps serialise"));
     } else {
         emit(&format!(
             "{name}: sweep of {}\n{}",
             variation.name(),
-            sweep::table(&result, &plot)
+            sweep::table(result, &plot)
         ));
     }
     if let Some(dir) = out {

@@ -97,14 +97,7 @@ pub fn problem_digest_from(
             text += &format!(" {:016x}", v.to_bits());
         }
     }
-    format!("fnv1a64:{:016x}", fnv1a_64(text.as_bytes()))
-}
-
-/// The 64-bit FNV-1a hash (Fowler, Noll and Vo's offset basis and prime).
-fn fnv1a_64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |hash, &b| {
-        (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+    format!("fnv1a64:{:016x}", crate::shard::fnv1a_64(text.as_bytes()))
 }
 
 /// The result of [`run`].
@@ -345,14 +338,6 @@ fn read_checkpoint(path: &Path) -> Result<Checkpoint, OptimizationError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The published FNV-1a 64 test vectors (Fowler, Noll and Vo).
-    #[test]
-    fn fnv1a_64_matches_the_published_vectors() {
-        assert_eq!(fnv1a_64(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a_64(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a_64(b"foobar"), 0x8594_4171_f739_67e8);
-    }
 
     #[test]
     fn the_digest_is_of_the_numbers_and_the_gradients() {

@@ -109,8 +109,8 @@ impl From<OptimizationError> for StudyError {
     }
 }
 
-/// How one run of a study ended.
-#[derive(Debug, Clone)]
+/// How one run of a study ended (a shard of the several-starts study records it).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) enum Ended {
     /// The SQP stopped (converged or not) and its outputs are written.
     Finished {

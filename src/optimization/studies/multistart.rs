@@ -10,6 +10,7 @@
 //! error: none is dropped.
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -18,11 +19,12 @@ use crate::analysis::{Analysis, COMPONENTS};
 use crate::plots::{self, LineChart, Series};
 use crate::problem::{Problem, Property};
 use crate::response::NewtonSettings;
+use crate::shard::{SHARD_FILE, Shard, ShardFile, StudyKind};
 use crate::sqp::SqpStatus;
 use crate::structure::DofKind;
 
 use super::super::report::spanwise;
-use super::super::{autorotational_inertia, blade_mass};
+use super::super::{GradientMethod, autorotational_inertia, blade_mass};
 use super::space_filling::{self, CANDIDATES, SEED};
 use super::table::{Cell, Table};
 use super::{
@@ -687,6 +689,137 @@ pub fn run_starts(
     starts: usize,
     progress: &dyn StudyProgress,
 ) -> Result<Comparison, StudyError> {
+    let (out, ends, pool) = run_slice(problem, file, options, starts, 0..starts, progress)?;
+    write_comparison(problem, file, &out, &ends, &pool)
+}
+
+/// What a shard of the several-starts study records besides its runs' ends: enough for
+/// the merge to write the comparison without the problem file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StartsArguments {
+    /// The problem file, as named.
+    file: String,
+    /// The problem as parsed.
+    problem: Problem,
+    /// The study's starts in all.
+    starts: usize,
+    /// How the gradients are computed.
+    gradients: GradientMethod,
+}
+
+/// The digest of the several-starts study: the problem, the number of starts and the
+/// gradients (a start's own digest adds its start point).
+fn starts_digest(problem: &Problem, starts: usize, gradients: GradientMethod) -> String {
+    crate::shard::study_digest(problem, StudyKind::Starts, &(starts, gradients))
+}
+
+/// The K-th of N shards of [`run_starts`]: the runs of its slice of the starts, each in
+/// `options.out/start-K` as one process would run it, and `options.out/shard.json`
+/// recording how each ended; [`merge_starts`] joins the shards into the comparison.
+/// Returns the starts it ran.
+pub fn run_starts_shard(
+    problem: &Problem,
+    file: &str,
+    options: &StudyOptions,
+    starts: usize,
+    shard: Shard,
+    progress: &dyn StudyProgress,
+) -> Result<std::ops::Range<usize>, StudyError> {
+    let range = shard.cases(starts);
+    let (out, ends, _) = run_slice(problem, file, options, starts, range.clone(), progress)?;
+    let arguments = StartsArguments {
+        file: file.to_string(),
+        problem: problem.clone(),
+        starts,
+        gradients: options.gradients,
+    };
+    let record = ShardFile::new(
+        StudyKind::Starts,
+        starts_digest(problem, starts, options.gradients),
+        shard,
+        starts,
+        serde_json::to_value(&arguments).expect("problems serialise"),
+        ends,
+    );
+    out.write(
+        SHARD_FILE,
+        &serde_json::to_string_pretty(&record).expect("shards serialise"),
+    )?;
+    Ok(range)
+}
+
+/// The comparison of every start from the shards of one several-starts study (read and
+/// checked by [`crate::shard::read_shards`]), written into `options.out` as
+/// [`run_starts`] writes it, with each start's directory copied there from its shard.
+pub fn merge_starts(
+    shards: &[(PathBuf, ShardFile<serde_json::Value>)],
+    options: &StudyOptions,
+) -> Result<Comparison, StudyError> {
+    let (first_dir, first) = &shards[0];
+    let unreadable = |dir: &Path, e: serde_json::Error| StudyError::Read {
+        path: dir.join(SHARD_FILE).display().to_string(),
+        message: format!("not a shard of a several-starts study: {e}"),
+    };
+    let arguments: StartsArguments =
+        serde_json::from_value(first.arguments.clone()).map_err(|e| unreadable(first_dir, e))?;
+    let (problem, file, starts) = (
+        &arguments.problem,
+        arguments.file.as_str(),
+        arguments.starts,
+    );
+    let names: Vec<String> = (0..starts).map(start_dir).collect();
+    let out = prepare(options, &study_files(problem), &names)?;
+    let mut ends = Vec::with_capacity(starts);
+    for (dir, shard) in shards {
+        for (k, end) in (shard.first..shard.end).zip(&shard.results) {
+            let end: Ended = serde_json::from_value(end.clone()).map_err(|e| unreadable(dir, e))?;
+            copy_run(&dir.join(&names[k]), &out.path().join(&names[k]))?;
+            ends.push(end);
+        }
+    }
+    record_starts(&out, problem, &start_points(problem, starts), false)?;
+    let pool = study_pool(starts)?;
+    write_comparison(problem, file, &out, &ends, &pool)
+}
+
+/// Copies the files of a run's directory (not its lock: no run holds the copy).
+fn copy_run(from: &Path, to: &Path) -> Result<(), StudyError> {
+    let fail = |path: &Path, e: std::io::Error| StudyError::Read {
+        path: path.display().to_string(),
+        message: format!("cannot copy the run: {e}"),
+    };
+    std::fs::create_dir_all(to).map_err(|e| fail(to, e))?;
+    for entry in std::fs::read_dir(from).map_err(|e| fail(from, e))? {
+        let entry = entry.map_err(|e| fail(from, e))?;
+        let name = entry.file_name();
+        if name == ".lock" || !entry.path().is_file() {
+            continue;
+        }
+        std::fs::copy(entry.path(), to.join(&name)).map_err(|e| fail(&entry.path(), e))?;
+    }
+    Ok(())
+}
+
+/// At most as many threads as the machine has cores, and no more than the runs.
+fn study_pool(runs: usize) -> Result<rayon::ThreadPool, StudyError> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(runs.max(1));
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| StudyError::Input(format!("cannot start {threads} threads: {e}")))
+}
+
+/// The runs of the starts `range` of a study of `starts`, in `options.out`.
+fn run_slice(
+    problem: &Problem,
+    file: &str,
+    options: &StudyOptions,
+    starts: usize,
+    range: std::ops::Range<usize>,
+    progress: &dyn StudyProgress,
+) -> Result<(super::OutDir, Vec<Ended>, rayon::ThreadPool), StudyError> {
     check_optimisable(problem, file)?;
     if starts == 0 {
         return Err(StudyError::Input(
@@ -694,18 +827,12 @@ pub fn run_starts(
         ));
     }
     let names: Vec<String> = (0..starts).map(start_dir).collect();
-    let out = prepare(options, &study_files(problem), &names)?;
+    let out = prepare(options, &study_files(problem), &names[range.clone()])?;
     let points = start_points(problem, starts);
     record_starts(&out, problem, &points, options.resume)?;
-    let threads = std::thread::available_parallelism()
-        .map_or(1, usize::from)
-        .min(starts);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| StudyError::Input(format!("cannot start {threads} threads: {e}")))?;
+    let pool = study_pool(range.len())?;
     let ends = pool.install(|| {
-        (0..starts)
+        range
             .into_par_iter()
             .map(|k| {
                 run_one(
@@ -720,7 +847,19 @@ pub fn run_starts(
             .collect::<Vec<_>>()
     });
     let ends = ends.into_iter().collect::<Result<Vec<Ended>, _>>()?;
-    let comparison = compare(problem, file, &ends, &pool)?;
+    Ok((out, ends, pool))
+}
+
+/// Writes the comparison of every start's end into `out`.
+fn write_comparison(
+    problem: &Problem,
+    file: &str,
+    out: &super::OutDir,
+    ends: &[Ended],
+    pool: &rayon::ThreadPool,
+) -> Result<Comparison, StudyError> {
+    let starts = ends.len();
+    let comparison = compare(problem, file, ends, pool)?;
     out.write(
         COMPARISON,
         &serde_json::to_string_pretty(&comparison).expect("comparisons serialise"),
