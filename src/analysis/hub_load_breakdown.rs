@@ -328,11 +328,9 @@ pub fn hub_load_breakdown(analysis: &Analysis) -> HubLoadBreakdown {
     let [aerodynamic, inertial] = model.load_harmonic_parts(nodal, trim, &pddot);
     let (aerodynamic, inertial) = (fixed(&aerodynamic), fixed(&inertial));
     let reference = mean_state(analysis);
-    let static_part = model
-        .static_load_harmonic_parts(trim, &reference)
-        .map(|h| fixed(&h));
-    let modal: Vec<[([f64; 6], [f64; 6]); 2]> = model
-        .modal_load_harmonic_parts(nodal, trim, &pddot, &reference)
+    let (static_part, modal) = model.modal_load_harmonic_parts(nodal, trim, &pddot, &reference);
+    let static_part = static_part.map(|h| fixed(&h));
+    let modal: Vec<[([f64; 6], [f64; 6]); 2]> = modal
         .iter()
         .map(|parts| parts.each_ref().map(fixed))
         .collect();

@@ -18,6 +18,9 @@ use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::structure::element::{self, FIELDS};
 use crate::time_element::TimeShape;
 
+/// Modes a pass of [`ForwardFlight::modal_load_harmonic_parts`] carries at once.
+const MODE_LANES: usize = 4;
+
 /// One blade's root loads at a time point (forces then moments) and apart the two
 /// integrals of the force summation they add up to.
 #[derive(Debug, Clone, Copy)]
@@ -342,55 +345,63 @@ impl ForwardFlight {
         self.load_harmonic_parts_with(&self.points, nodal, &trim.to_array(), pddot)
     }
 
-    /// The load harmonics (aerodynamic and inertial parts) of the blade held at rest at
-    /// the modal coordinates `reference` over the whole revolution, at the trim `trim`.
-    pub(crate) fn static_load_harmonic_parts(
-        &self,
-        trim: &Trim,
-        reference: &DVector<f64>,
-    ) -> [LoadHarmonics<f64>; 2] {
-        let m = self.modes_kept();
-        let nodal = DMatrix::from_fn(self.mesh.nodes(), m, |_, j| reference[j]);
-        let at_rest = vec![DVector::zeros(m); self.mesh.points_with(&self.loads_rule).len()];
-        self.load_harmonic_parts_with(&self.points, &nodal, &trim.to_array(), &at_rest)
-    }
-
     /// Each kept mode's first-order part of a state's load harmonics (aerodynamic and
     /// inertial parts, in that order), about the blade at rest at the modal coordinates
     /// `reference` with the trim held: the force summation linearised there and applied
     /// to that mode's coordinate history alone (p_j − reference_j, ṗ_j, and p̈_j from
     /// `pddot`, the solution's modal accelerations at every force-summation point). The
-    /// linearisation is the force summation itself
-    /// evaluated in dual numbers, as [`Self::load_harmonics_derivative`] does along a
-    /// design variable, so it holds every term the loads hold.
+    /// linearisation is the force summation itself evaluated in dual numbers, as
+    /// [`Self::load_harmonics_derivative`] does along a design variable, so it holds
+    /// every term the loads hold; [`MODE_LANES`] modes at a time share one pass, whose
+    /// value part is the loads of the blade held at rest there (the static part, returned
+    /// first).
+    #[allow(clippy::type_complexity)]
     pub(crate) fn modal_load_harmonic_parts(
         &self,
         nodal: &DMatrix<f64>,
         trim: &Trim,
         pddot: &[DVector<f64>],
         reference: &DVector<f64>,
-    ) -> Vec<[LoadHarmonics<f64>; 2]> {
+    ) -> ([LoadHarmonics<f64>; 2], Vec<[LoadHarmonics<f64>; 2]>) {
+        type Lanes = DualSVec64<MODE_LANES>;
         let m = self.modes_kept();
-        let points: Vec<SpatialPoint<Dual64>> = self
+        let points: Vec<SpatialPoint<Lanes>> = self
             .points
             .iter()
-            .map(|p| map_point(p, Dual64::from))
+            .map(|p| map_point(p, Lanes::from))
             .collect();
-        let t = trim.to_array().map(Dual64::from);
-        (0..m)
-            .map(|mode| {
-                let along = |k: usize, value: f64| if k == mode { value } else { 0.0 };
-                let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, k| {
-                    Dual64::new(reference[k], along(k, nodal[(i, k)] - reference[k]))
-                });
-                let pddot: Vec<DVector<Dual64>> = pddot
-                    .iter()
-                    .map(|a| DVector::from_fn(m, |k, _| Dual64::new(0.0, along(k, a[k]))))
-                    .collect();
-                self.load_harmonic_parts_with(&points, &nodal, &t, &pddot)
-                    .map(|h| h.map(|x| x.eps))
-            })
-            .collect()
+        let t = trim.to_array().map(Lanes::from);
+        let mut static_part = None;
+        let mut modal = Vec::with_capacity(m);
+        for first in (0..m).step_by(MODE_LANES) {
+            // Lane l carries mode first + l (lanes beyond the last mode carry nothing).
+            let lanes = |k: usize, value: f64| {
+                Lanes::new(
+                    0.0,
+                    num_dual::Derivative::some(nalgebra::SVector::from_fn(|l, _| {
+                        if first + l == k { value } else { 0.0 }
+                    })),
+                )
+            };
+            let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, k| {
+                lanes(k, nodal[(i, k)] - reference[k]) + reference[k]
+            });
+            let pddot: Vec<DVector<Lanes>> = pddot
+                .iter()
+                .map(|a| DVector::from_fn(m, |k, _| lanes(k, a[k])))
+                .collect();
+            let parts = self.load_harmonic_parts_with(&points, &nodal, &t, &pddot);
+            static_part.get_or_insert_with(|| parts.each_ref().map(|h| h.map(|x| x.re)));
+            for l in 0..MODE_LANES.min(m - first) {
+                modal.push(parts.each_ref().map(|h| h.map(|x| derivatives(&x)[l])));
+            }
+        }
+        let static_part = static_part.unwrap_or_else(|| {
+            let nodal = DMatrix::from_fn(self.mesh.nodes(), m, |_, j| reference[j]);
+            let at_rest = vec![DVector::zeros(m); pddot.len()];
+            self.load_harmonic_parts_with(&self.points, &nodal, &trim.to_array(), &at_rest)
+        });
+        (static_part, modal)
     }
 
     /// The harmonics of a root-load time history on the force-summation points.
