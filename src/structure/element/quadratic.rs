@@ -86,6 +86,19 @@ fn inner_value<T: DualNum<Primitive = f64> + Copy>(
         .fold(T::zero(), |a, b| a + b)
 }
 
+/// How many of a density's inner variables, from the first, its quantities may be
+/// nonlinear in: the orientation (θ, v′, w′, which every [`QuadraticDensity::INNER`]
+/// begins with). In the rest, the rates, the inertial velocities and the air's normal
+/// velocity and turning rate are affine (the rates multiply coefficients of the
+/// orientation alone), so ∇²q vanishes among them and only its rows in the orientation
+/// are computed: hyper-dual numbers with ε₁ in three variables and ε₂ in all, a fraction
+/// of the size of full second-order ones in all.
+const CURVED: usize = 3;
+
+/// Hyper-dual numbers for the inner pass: ε₁ in the [`CURVED`] variables, ε₂ in all `M`.
+type Curved<T, const M: usize> =
+    num_dual::HyperDualVec<T, nalgebra::Const<CURVED>, nalgebra::Const<M>>;
+
 /// The most columns J can have: every kinetic variable.
 const COLUMNS: usize = KINETIC_VARIABLES.len();
 
@@ -103,20 +116,28 @@ pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize, const 
 {
     let inner = D::INNER;
     // The hyper-dual pass in the inner variables: q, its gradient there (J's inner
-    // columns) and its Hessian.
-    let seeded = |k: usize| -> Option<HyperN<T, M>> {
+    // columns, the ε₂ parts) and its Hessian's rows in the first CURVED of them (the ε₁ε₂
+    // parts; q is affine in the rest, so the rows in those vanish there).
+    let seeded = |k: usize| -> Option<Curved<T, M>> {
         inner.iter().position(|&i| i == k).map(|position| {
-            let mut d = HyperN::<T, M>::from_re(inner_value(f, station, k));
-            d.v1 = num_dual::Derivative::derivative_generic(
+            let mut d = Curved::<T, M>::from_re(inner_value(f, station, k));
+            d.eps2 = num_dual::Derivative::derivative_generic(
                 nalgebra::U1,
                 nalgebra::Const::<M>,
                 position,
             );
+            if position < CURVED {
+                d.eps1 = num_dual::Derivative::derivative_generic(
+                    nalgebra::Const::<CURVED>,
+                    nalgebra::U1,
+                    position,
+                );
+            }
             d
         })
     };
-    let lift = HyperN::<T, M>::from_re;
-    let mut fields: [HyperN<T, M>; FIELDS] = std::array::from_fn(|i| lift(f[i]));
+    let lift = Curved::<T, M>::from_re;
+    let mut fields: [Curved<T, M>; FIELDS] = std::array::from_fn(|i| lift(f[i]));
     // The merged pairs ride on the station's pitch and pitch rate, the twist and its
     // rate left at zero.
     fields[field::PHI] = lift(T::zero());
@@ -148,7 +169,7 @@ pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize, const 
         for &slot in INNER_SLOTS[k] {
             slots[columns] = slot;
             for (row, qi) in jacobian.iter_mut().zip(&q) {
-                if let Some(g) = qi.v1.0.as_ref() {
+                if let Some(g) = qi.eps2.0.as_ref() {
                     row[columns] = g[position];
                 }
             }
@@ -199,23 +220,27 @@ pub(crate) fn add_quadratic_hessian<T, D, const K: usize, const M: usize, const 
         }
     }
 
-    // Σ (C q)ᵢ ∇²qᵢ, in the inner variables alone.
-    let mut curvature = [[T::zero(); M]; M];
+    // Σ (C q)ᵢ ∇²qᵢ, in the inner variables alone: its rows in the curved ones, and by
+    // symmetry their columns; zero among the others.
+    let mut curvature = [[T::zero(); M]; CURVED];
     for (qi, &weight) in q.iter().zip(&cq).take(present) {
-        if let Some(h) = qi.v2.0.as_ref() {
-            for a in 0..M {
-                for b in 0..M {
-                    curvature[a][b] += h[(a, b)] * weight;
+        if let Some(h) = qi.eps1eps2.0.as_ref() {
+            for (a, row) in curvature.iter_mut().enumerate() {
+                for (b, c) in row.iter_mut().enumerate() {
+                    *c += h[(a, b)] * weight;
                 }
             }
         }
     }
-    for a in 0..M {
-        for b in 0..M {
-            let h = curvature[a][b] * scale;
+    for (a, row) in curvature.iter().enumerate() {
+        for (b, &c) in row.iter().enumerate() {
+            let h = c * scale;
             for &sa in INNER_SLOTS[inner[a]] {
                 for &sb in INNER_SLOTS[inner[b]] {
                     out.hessian[(sa, sb)] += h;
+                    if b >= CURVED {
+                        out.hessian[(sb, sa)] += h;
+                    }
                 }
             }
         }
@@ -307,6 +332,28 @@ mod tests {
             .amax()
             .max((a.gradient - b.gradient).amax())
             / scale
+    }
+
+    /// The exact Hessian takes the quantities' second derivatives in the orientation
+    /// (θ, v′, w′) alone: every density's inner variables begin with it.
+    #[test]
+    fn every_density_is_curved_in_the_orientation_alone() {
+        let orientation = [0, 1, 2];
+        type Parts = KineticParts<MassMoments<f64>>;
+        assert_eq!(
+            <Parts as QuadraticDensity<f64, 18, 6, 6>>::INNER[..CURVED],
+            orientation
+        );
+        assert_eq!(
+            <crate::aero::AeroSection as QuadraticDensity<f64, 2, 9, 0>>::INNER[..CURVED],
+            orientation
+        );
+        for k in orientation {
+            assert!(matches!(
+                INNER_SLOTS[k],
+                [field::PHI, PITCH] | [field::V1] | [field::W1]
+            ));
+        }
     }
 
     /// Both are exact, so they agree to round-off; 1e-12 of the largest entry leaves
