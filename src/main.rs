@@ -100,8 +100,12 @@ enum Command {
     /// derivatives on the rest); it writes about 40 files.
     #[command(after_help = EXIT_STATUS)]
     Reproduce(cli::reproduce::Args),
-    /// Print the JSON Schema of the problem file.
-    Schema,
+    /// Write a problem file as the other kind: SI (dimensional, for a rotor of a given
+    /// radius, speed and reference mass per length) or non-dimensional.
+    #[command(after_help = EXIT_STATUS)]
+    Convert(cli::convert::Args),
+    /// Print the JSON Schema of the problem file (`--si`: of the SI problem file).
+    Schema(cli::schema::Args),
 }
 
 fn main() -> ExitCode {
@@ -130,6 +134,7 @@ fn run(command: Command) -> Result<(), CliError> {
         Command::Stability(args) => cli::stability::run(args),
         Command::Sweep(args) => cli::sweep::run(args),
         Command::Reproduce(args) => cli::reproduce::run(args),
-        Command::Schema => cli::schema::run(),
+        Command::Convert(args) => cli::convert::run(args),
+        Command::Schema(args) => cli::schema::run(args),
     }
 }

@@ -3,7 +3,9 @@
 //!
 //! All quantities are non-dimensional as in UMARC (see the crate documentation): lengths
 //! by R, mass per length by m0, stiffnesses by m0Ω²R⁴ (bending, torsion) or m0Ω²R²
-//! (axial). Angles are degrees in the file and radians inside.
+//! (axial). Angles are degrees in the file and radians inside. A file that says
+//! `"units": "si"` is dimensional instead ([`si`]), and is read by converting it to this
+//! non-dimensional problem with the reference it gives ([`units::Reference`]).
 //!
 //! Every error names the file, the JSON path of the field, the value and what is
 //! allowed; see [`ProblemError`].
@@ -15,9 +17,13 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 mod property;
+pub mod si;
+pub mod units;
 mod validation;
 
 pub use property::Property;
+pub use si::SiProblem;
+pub use units::{Quantity, Reference};
 
 /// Tolerance on the blade length: the element lengths must add up to 1 (the radius R)
 /// to this many parts in one, which is far tighter than any physical effect but loose
@@ -148,6 +154,11 @@ pub struct Problem {
     /// The JSON Schema this file follows (for editors); not used by the program.
     #[serde(rename = "$schema", default, skip_serializing_if = "Option::is_none")]
     pub schema: Option<String>,
+    /// `"nondimensional"` (the default when absent): every quantity non-dimensional, as
+    /// below. `"si"` makes the file an SI problem file, of its own schema
+    /// (`problem-si.schema.json`, `rotoropt schema --si`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<units::NondimensionalUnits>,
     /// Free text: what this problem is, and every modelling choice the source leaves open.
     #[serde(default)]
     pub description: String,
@@ -494,8 +505,9 @@ pub struct Hinge {
 pub struct Rotor {
     /// Number of blades N_b, 1 to 16.
     pub blades: usize,
-    /// Lock number γ = ρacR⁴/I_b, with I_b = m0R³/3; 0.001 to 30 (real rotors lie
-    /// between about 3 and 15).
+    /// Lock number γ = ρacR⁴/I_b, with I_b = m0R³/3 the reference flap inertia, not the
+    /// blade's own (an SI file's air density gives γ = 3ρacR/m0 the same way); 0.001 to
+    /// 30 (real rotors lie between about 3 and 15).
     pub lock_number: f64,
     /// Solidity σ = N_b c/(πR); must agree with `chord`.
     pub solidity: f64,
@@ -813,8 +825,15 @@ impl Problem {
             .collect()
     }
 
-    /// Reads, parses and validates a problem file.
+    /// Reads, parses and validates a problem file of either kind (non-dimensional, or
+    /// SI converted to non-dimensional).
     pub fn from_file(path: &Path) -> Result<Problem, ProblemError> {
+        Ok(Problem::load_file(path)?.problem)
+    }
+
+    /// Reads, parses and validates a problem file of either kind, with the reference it
+    /// was written in if it was SI.
+    pub fn load_file(path: &Path) -> Result<LoadedProblem, ProblemError> {
         let file = path.display().to_string();
         let bytes = std::fs::read(path).map_err(|source| ProblemError::Io {
             file: file.clone(),
@@ -845,35 +864,47 @@ impl Problem {
                 ),
             }
         })?;
-        Problem::from_json(text, &file)
+        Problem::load_json(text, &file)
     }
 
-    /// Parses and validates a problem from JSON text; `file` names its origin in errors.
+    /// Parses and validates a problem from JSON text of either kind; `file` names its
+    /// origin in errors.
     pub fn from_json(text: &str, file: &str) -> Result<Problem, ProblemError> {
+        Ok(Problem::load_json(text, file)?.problem)
+    }
+
+    /// Parses and validates a problem from JSON text of either kind, with the reference
+    /// it was written in if it was SI; `file` names its origin in errors.
+    pub fn load_json(text: &str, file: &str) -> Result<LoadedProblem, ProblemError> {
         // Editors on some systems save UTF-8 with a byte-order mark; it is not JSON.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut deserializer = serde_json::Deserializer::from_str(text);
-        let problem: Problem =
-            serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
-                let path = json_path(error.path());
-                let inner = error.into_inner();
-                ProblemError::Json {
+        match units::declared_units(text) {
+            units::Declared::Value(value) if value == "si" => {
+                let (problem, reference) = si::load(text, file)?;
+                Ok(LoadedProblem {
+                    problem,
+                    reference: Some(reference),
+                })
+            }
+            units::Declared::Value(value) if value != "nondimensional" => {
+                Err(ProblemError::Invalid {
                     file: file.to_string(),
-                    line: inner.line(),
-                    column: inner.column(),
-                    path,
-                    message: strip_position(&inner.to_string()),
-                }
-            })?;
-        deserializer.end().map_err(|inner| ProblemError::Json {
-            file: file.to_string(),
-            line: inner.line(),
-            column: inner.column(),
-            path: ".".to_string(),
-            message: strip_position(&inner.to_string()),
-        })?;
-        problem.validate(file)?;
-        Ok(problem)
+                    path: "units".to_string(),
+                    value: value.to_string(),
+                    allowed: "must be \"si\" (the rotor, blade and flight sections in SI \
+                              units) or \"nondimensional\" (the default)"
+                        .to_string(),
+                })
+            }
+            _ => {
+                let problem: Problem = parse(text, file).map_err(si::hint_units)?;
+                problem.validate(file)?;
+                Ok(LoadedProblem {
+                    problem,
+                    reference: None,
+                })
+            }
+        }
     }
 
     /// The JSON text of this problem, pretty-printed (a runnable problem file).
@@ -900,6 +931,41 @@ impl Problem {
                 .to_string(),
         })
     }
+}
+
+/// A problem as read from a file of either kind.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedProblem {
+    /// The non-dimensional problem the analysis uses.
+    pub problem: Problem,
+    /// The reference quantities of an SI file (none for a non-dimensional one), which
+    /// turn the analysis's non-dimensional loads back into newtons and newton metres.
+    pub reference: Option<Reference>,
+}
+
+/// Parses JSON text as a `T` (a problem file of one kind), each error naming the file,
+/// the position and the JSON path of the field.
+fn parse<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, ProblemError> {
+    let mut deserializer = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
+        let path = json_path(error.path());
+        let inner = error.into_inner();
+        ProblemError::Json {
+            file: file.to_string(),
+            line: inner.line(),
+            column: inner.column(),
+            path,
+            message: strip_position(&inner.to_string()),
+        }
+    })?;
+    deserializer.end().map_err(|inner| ProblemError::Json {
+        file: file.to_string(),
+        line: inner.line(),
+        column: inner.column(),
+        path: ".".to_string(),
+        message: strip_position(&inner.to_string()),
+    })?;
+    Ok(value)
 }
 
 /// The JSON path of a parse error, e.g. `blade.elements[2].ei_lag` ("." for the top

@@ -1,7 +1,7 @@
 //! Fuzz test of the problem-file reader and of the commands behind it (issue 13).
 //!
 //! A seeded generator mutates the shipped problem files (every `problems/*.json` but the
-//! schema) and runs the built binary on each case as a child process, so that an abort or
+//! schemas, the SI twin of the baseline included) and runs the built binary on each case as a child process, so that an abort or
 //! a stack overflow cannot take the test harness down. Mutations are made on the parsed
 //! JSON (a value replaced by an extreme or scaled, a key deleted, an unknown key added,
 //! two values swapped, an array made huge or empty, a number made a huge integer, the
@@ -90,6 +90,7 @@ const ADDRESS_SPACE_KB: u64 = 4 * 1024 * 1024;
 /// may name.
 const SECTIONS: &[&str] = &[
     "$schema",
+    "units",
     "description",
     "rotor",
     "blade",
@@ -1152,7 +1153,9 @@ fn sources() -> Vec<(String, String)> {
         .map(|entry| entry.unwrap().path())
         .filter(|path| {
             path.extension().is_some_and(|e| e == "json")
-                && path.file_name().is_some_and(|n| n != "problem.schema.json")
+                && path
+                    .file_name()
+                    .is_some_and(|n| !n.to_string_lossy().ends_with(".schema.json"))
         })
         .map(|path| {
             let name = path.file_name().unwrap().to_string_lossy().into_owned();

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::flight::Trim;
 use crate::modes::ModeSummary;
-use crate::problem::Problem;
+use crate::problem::{Problem, Reference};
 use crate::response::hub_loads::{self, Harmonic, HubLoads};
 
 use crate::response::{
@@ -56,6 +56,20 @@ impl Loads {
     /// As an array in component order.
     pub fn to_array(self) -> [f64; 6] {
         [self.fx, self.fy, self.fz, self.mx, self.my, self.mz]
+    }
+
+    /// In SI for the rotor of `reference`: the forces times m0Ω²R² (N), the moments
+    /// times m0Ω²R³ (N m).
+    pub fn to_si(self, reference: &Reference) -> Loads {
+        let (force, moment) = (reference.force(), reference.moment());
+        Loads {
+            fx: self.fx * force,
+            fy: self.fy * force,
+            fz: self.fz * force,
+            mx: self.mx * moment,
+            my: self.my * moment,
+            mz: self.mz * moment,
+        }
     }
 }
 
@@ -105,6 +119,10 @@ pub struct AnalysisReport {
     pub hub_loads_mean: Loads,
     /// N_b/rev hub load amplitudes √(c² + s²), fixed frame (4P for four blades).
     pub hub_loads_4p: Loads,
+    /// The same in SI, N and N m (`analyze` of an SI problem file, whose reference
+    /// gives the units: [`Loads::to_si`]; absent for a non-dimensional file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hub_loads_4p_si: Option<Loads>,
     /// Cosine and sine parts of the fixed-frame hub loads at 0, N_b and 2N_b /rev.
     pub hub_load_harmonics: Vec<Harmonic>,
     /// One blade's root-load amplitudes in the rotating frame by harmonic ("0p" is the
@@ -254,6 +272,7 @@ impl Analysis {
             thrust_coefficient_over_solidity: mean[2] / f.force_unit / f.solidity,
             hub_loads_mean: Loads::from_array(mean),
             hub_loads_4p: Loads::from_array(vibratory),
+            hub_loads_4p_si: None,
             hub_load_harmonics: self.hub_loads.fixed.clone(),
             root_load_harmonics: root,
             modes: self.model.modes.summary(),

@@ -9,11 +9,12 @@ use rotoropt::response::{NewtonSettings, format_history};
 use rotoropt::stability::InHover;
 
 use super::{
-    CliError, check_resolved_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
+    CliError, check_resolved_steps, check_steps, create_dir, emit, forward_flight_loaded, warn,
     within_limits,
 };
 
-/// The arguments of `rotoropt analyze`.
+/// The arguments of `rotoropt analyze`. The report is non-dimensional; for an SI problem
+/// file the N_b/rev hub loads are also given in N and N m (`hub_loads_4p_si` in --json).
 #[derive(clap::Args)]
 pub struct Args {
     /// The problem file.
@@ -57,7 +58,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         ..NewtonSettings::default()
     };
     let stability_steps = args.stability.then_some(args.steps);
-    let problem = forward_flight_problem(file)?;
+    let loaded = forward_flight_loaded(file)?;
+    let (problem, reference) = (loaded.problem, loaded.reference);
     let name = file.display().to_string();
     if !(settings.tolerance > 0.0 && settings.tolerance.is_finite()) {
         return Err(CliError::Usage(format!(
@@ -88,6 +90,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
     }
     let mut report = analysis.report();
+    report.hub_loads_4p_si = reference.map(|r| report.hub_loads_4p.to_si(&r));
     warn(&name, &report.warnings);
     report.stability = stability_steps
         .map(|steps| rotoropt::stability::stability(&analysis, steps, InHover::Eigenanalysis));
@@ -106,12 +109,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
         emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
     } else {
         let t = &report.trim;
+        let si = report.hub_loads_4p_si.map(|l| l.to_array());
         let mut out = format!(
             "{name}: trimmed in {} Newton iterations ({:.0} ms)\n\
              trim: θ_0.75 {:.3}°, θ_1c {:.3}°, θ_1s {:.3}°, α_s {:.3}°, φ_s {:.3}°, λ₀ {:.5}\n\
              C_T/σ {:.5}\n\
-             hub loads, fixed frame (forces /m0Ω²R², moments /m0Ω²R³):\n\
-             {:>10} {:>12} {:>12}\n",
+             hub loads, fixed frame (forces /m0Ω²R², moments /m0Ω²R³{}):\n\
+             {:>10} {:>12} {:>12}{}\n",
             report.iterations,
             elapsed.as_secs_f64() * 1e3,
             t.theta_75_deg,
@@ -121,14 +125,27 @@ pub fn run(args: Args) -> Result<(), CliError> {
             t.phi_s_deg,
             t.inflow,
             report.thrust_coefficient_over_solidity,
+            if si.is_some() {
+                "; in SI, N and N m"
+            } else {
+                ""
+            },
             "",
             "mean",
-            format!("{}P", problem.rotor.blades)
+            format!("{}P", problem.rotor.blades),
+            si.map_or(String::new(), |_| format!(
+                " {:>14}",
+                format!("{}P SI", problem.rotor.blades)
+            ))
         );
         let mean = report.hub_loads_mean.to_array();
         let vib = report.hub_loads_4p.to_array();
         for (k, name) in rotoropt::analysis::COMPONENTS.iter().enumerate() {
-            out += &format!("{:>10} {:>12.4e} {:>12.4e}\n", name, mean[k], vib[k]);
+            out += &format!("{:>10} {:>12.4e} {:>12.4e}", name, mean[k], vib[k]);
+            if let Some(si) = si {
+                out += &format!(" {:>14.4e}", si[k]);
+            }
+            out += "\n";
         }
         out += &breakdown.table();
         if let Some(stability) = &report.stability {

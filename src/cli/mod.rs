@@ -6,11 +6,12 @@
 use std::path::Path;
 
 use rotoropt::analysis::ValidityWarning;
-use rotoropt::problem::Problem;
+use rotoropt::problem::{LoadedProblem, Problem};
 
 pub mod analyze;
 pub mod compare;
 pub mod convergence;
+pub mod convert;
 pub mod modes;
 pub mod optimize;
 pub mod paper;
@@ -107,9 +108,17 @@ impl CliError {
 /// The problem of a command that trims the rotor in forward flight, refused if it
 /// leaves out a term only the structural modes can leave out.
 pub fn forward_flight_problem(file: &Path) -> Result<Problem, CliError> {
-    let problem = Problem::from_file(file)?;
-    problem.require_forward_flight_model(&file.display().to_string())?;
-    Ok(problem)
+    Ok(forward_flight_loaded(file)?.problem)
+}
+
+/// [`forward_flight_problem`] with the reference of an SI file, for the commands that
+/// report in SI too.
+pub fn forward_flight_loaded(file: &Path) -> Result<LoadedProblem, CliError> {
+    let loaded = Problem::load_file(file)?;
+    loaded
+        .problem
+        .require_forward_flight_model(&file.display().to_string())?;
+    Ok(loaded)
 }
 
 /// Refuses (exit 2) Floquet steps too coarse for the kept modes of `model`.

@@ -584,12 +584,19 @@ fn validate_blade(
     Ok(())
 }
 
-struct Checker<'a> {
-    file: &'a str,
+/// Checks of values at JSON paths, each refusal an error naming the file, the path, the
+/// value and what is allowed (the SI file's own checks use it too).
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
 }
 
 impl Checker<'_> {
-    fn invalid(&self, path: &str, value: impl fmt::Display, allowed: String) -> ProblemError {
+    pub(super) fn invalid(
+        &self,
+        path: &str,
+        value: impl fmt::Display,
+        allowed: String,
+    ) -> ProblemError {
         ProblemError::Invalid {
             file: self.file.to_string(),
             path: path.to_string(),
@@ -598,7 +605,7 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&self, path: &str, value: f64) -> Result<(), ProblemError> {
+    pub(super) fn positive(&self, path: &str, value: f64) -> Result<(), ProblemError> {
         if value > 0.0 && value.is_finite() {
             Ok(())
         } else {
@@ -615,7 +622,12 @@ impl Checker<'_> {
     }
 
     /// A physical property: its sign first (the plainer message), then its range.
-    fn range(&self, path: &str, value: f64, range: &PropertyRange) -> Result<(), ProblemError> {
+    pub(super) fn range(
+        &self,
+        path: &str,
+        value: f64,
+        range: &PropertyRange,
+    ) -> Result<(), ProblemError> {
         if range.low > 0.0 {
             self.positive(path, value)?;
         } else {
