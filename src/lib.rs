@@ -47,7 +47,8 @@
 //! progress bars live on the binary's side, in `src/cli/`.
 //!
 //! Everything inside is non-dimensional (lengths by R, mass per length by m0, time by
-//! 1/Ω, so frequencies are in /rev). Angles in problem files are degrees, inside radians.
+//! 1/Ω, so frequencies are in /rev); an SI problem file is converted as it is read
+//! ([`problem::si`]). Angles in problem files are degrees, inside radians.
 
 #![warn(missing_docs, unreachable_pub)]
 

@@ -372,7 +372,7 @@ fn bad_si_files_are_refused_naming_the_si_field_and_value() {
         &v,
         "blade.elements[2].ei_lag_n_m2",
         "-179463.3 N m^2",
-        &["ei_lag in units of m0Ω²R⁴", "must be positive"],
+        &["ei_lag in units of m0Ω²R⁴ = -0.0268: must be positive"],
     );
     // A stiffness beyond its range, refused on its non-dimensional value.
     let mut v = twin();
@@ -382,7 +382,7 @@ fn bad_si_files_are_refused_naming_the_si_field_and_value() {
         "blade.elements[0].gj_n_m2",
         "1e12 N m^2",
         &[
-            "gj in units of m0Ω²R⁴ = 149334.13",
+            "gj in units of m0Ω²R⁴ = 149334: ",
             "must lie in [1e-6, 1000]",
         ],
     );
@@ -419,7 +419,7 @@ fn bad_si_files_are_refused_naming_the_si_field_and_value() {
         "rotor.air_density_kg_m3",
         "100 kg/m^3",
         &[
-            "the Lock number γ = 3ρacR/m0 = 414",
+            "the Lock number γ = 3ρacR/m0 = 414.863: ",
             "must lie in [0.001, 30]",
         ],
     );
@@ -431,7 +431,7 @@ fn bad_si_files_are_refused_naming_the_si_field_and_value() {
         "flight.flight_speed_m_s",
         "150 m/s",
         &[
-            "the advance ratio μ = V/(ΩR) = 0.69",
+            "the advance ratio μ = V/(ΩR) = 0.695733: ",
             "must lie in [0, 0.6]",
         ],
     );

@@ -74,11 +74,18 @@ pub(super) fn in_si_terms(error: ProblemError, si: &SiProblem, r: &Reference) ->
             _ => value.clone(),
         },
     };
+    // The non-dimensional value to six digits: it explains the limit, the SI value
+    // beside it is the one to find in the file.
+    let nondimensional = value
+        .parse::<f64>()
+        .ok()
+        .and_then(|v| format!("{v:.5e}").parse().ok())
+        .map_or(value, |v: f64| Short(v).to_string());
     ProblemError::Invalid {
         file,
         path: origin.path,
         value: shown,
-        allowed: format!("{} = {value}: {allowed}", origin.meaning),
+        allowed: format!("{} = {nondimensional}: {allowed}", origin.meaning),
     }
 }
 
