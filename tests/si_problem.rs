@@ -288,6 +288,16 @@ fn convert_command_round_trips_a_file() {
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("--m0-kg-m -6: must be a positive number")
     );
+    // A reference the SI file could not hold is refused as the file would be.
+    let out = rotoropt(&["convert", TWIN_FILE, "--to", "si", "--radius-m", "1e5"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with(&format!(
+            "error: {TWIN_FILE} as SI: rotor.radius_m = 100000: must lie in"
+        )),
+        "{stderr}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -444,6 +454,30 @@ fn bad_si_files_are_refused_naming_the_si_field_and_value() {
         "400 kg",
         &["upper in units of m0R", "must lie in [0, 10]"],
     );
+    // A reference beyond its range.
+    let mut v = twin();
+    v["rotor"]["radius_m"] = json!(1e308);
+    assert_invalid(
+        &v,
+        "rotor.radius_m",
+        "1e308",
+        &["must lie in [0.001, 1000]"],
+    );
+    let mut v = twin();
+    v["rotor"]
+        .as_object_mut()
+        .unwrap()
+        .remove("reference_mass_per_length_kg_m");
+    v["blade"]["elements"][0]["mass_per_length_kg_m"] = json!(1e8);
+    // Σ m l / Σ l, summed as the loader sums it.
+    let l = 0.98;
+    let mean = (1e8 * l + 6.0 * l + 6.0 * l + 6.0 * l + 6.0 * l) / (l + l + l + l + l);
+    assert_invalid(
+        &v,
+        "blade.elements[*].mass_per_length_kg_m",
+        &format!("mean {mean:e} kg/m"),
+        &["the reference m0 when rotor.reference_mass_per_length_kg_m is absent"],
+    );
     // Element lengths that do not reach the tip.
     let mut v = twin();
     v["blade"]["elements"][4]["length_m"] = json!(0.9);
@@ -505,9 +539,8 @@ fn shipped_si_schema_is_current() {
     let generated =
         serde_json::to_string_pretty(&schemars::schema_for!(rotoropt::problem::SiProblem)).unwrap();
     let shipped = include_str!("../problems/problem-si.schema.json");
-    assert_eq!(
-        generated.trim(),
-        shipped.trim(),
+    assert!(
+        generated.trim() == shipped.trim(),
         "run `rotoropt schema --si > problems/problem-si.schema.json`"
     );
 }

@@ -61,7 +61,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
         Kind::Si => {
             let reference = reference(&options, loaded.reference, &args.file)?;
-            loaded.problem.to_si(&reference).to_json()
+            let text = loaded.problem.to_si(&reference).to_json();
+            // Never write a file that would be refused: a reference outside the SI
+            // file's ranges is named as the written file would name it.
+            let written = format!("{} as SI", args.file.display());
+            Problem::load_json(&text, &written)?;
+            text
         }
     };
     match &args.out {

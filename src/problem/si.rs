@@ -18,8 +18,8 @@ use super::units::{Quantity, Reference, SiUnits};
 use super::validation::Checker;
 use super::{
     Airfoil, DesignVariableSpec, Discretisation, HubType, InflowModel, LENGTH_TOLERANCE,
-    Optimization, Problem, ProblemError, Property, Short, default_elastic_axis, default_station,
-    ranges,
+    Optimization, Problem, ProblemError, Property, PropertyRange, Short, default_elastic_axis,
+    default_station, ranges,
 };
 
 mod convert;
@@ -76,12 +76,13 @@ pub struct SiProblem {
 pub struct SiRotor {
     /// Number of blades N_b, 1 to 16.
     pub blades: usize,
-    /// Rotor radius R, m: the reference length.
+    /// Rotor radius R, m: the reference length; 0.001 to 1000.
     pub radius_m: f64,
-    /// Rotor speed Ω, rad/s: the reference frequency (give this or `rotor_speed_rpm`).
+    /// Rotor speed Ω, rad/s: the reference frequency (give this or `rotor_speed_rpm`);
+    /// 0.01 to 1e5.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotor_speed_rad_s: Option<f64>,
-    /// Rotor speed, rpm (give this or `rotor_speed_rad_s`).
+    /// Rotor speed, rpm (give this or `rotor_speed_rad_s`); 0.0955 to 9.55e5.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotor_speed_rpm: Option<f64>,
     /// Air density ρ, kg/m³. With the chord c, the lift slope a, R and m0 it gives the
@@ -98,7 +99,7 @@ pub struct SiRotor {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solidity: Option<f64>,
     /// Reference mass per length m0, kg/m: the unit of mass per length, and with R and Ω
-    /// of every other quantity. Absent: the blade's mean mass per length
+    /// of every other quantity; 1e-6 to 1e6. Absent: the blade's mean mass per length
     /// Σ m l / Σ l (non-structural masses left out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_mass_per_length_kg_m: Option<f64>,
@@ -227,6 +228,35 @@ pub struct SiFlight {
     pub inflow: InflowModel,
 }
 
+/// The range of the rotor radius R: the reference length.
+const RADIUS_M: PropertyRange = PropertyRange {
+    low: 1e-3,
+    high: 1e3,
+    why: "the largest helicopter rotors are under 20 m and model rotors a few tens of \
+          centimetres; beyond a millimetre or a kilometre the reference is wrong",
+};
+
+/// The range of the rotor speed Ω in rad/s: the reference frequency.
+const ROTOR_SPEED_RAD_S: PropertyRange = PropertyRange {
+    low: 1e-2,
+    high: 1e5,
+    why: "full-scale rotors turn at 20 to 60 rad/s, model rotors up to a few hundred",
+};
+
+/// [`ROTOR_SPEED_RAD_S`] in rpm.
+const ROTOR_SPEED_RPM: PropertyRange = PropertyRange {
+    low: ROTOR_SPEED_RAD_S.low * 30.0 / std::f64::consts::PI,
+    high: ROTOR_SPEED_RAD_S.high * 30.0 / std::f64::consts::PI,
+    why: ROTOR_SPEED_RAD_S.why,
+};
+
+/// The range of the reference mass per length m0.
+const M0_KG_M: PropertyRange = PropertyRange {
+    low: 1e-6,
+    high: 1e6,
+    why: "full-scale blades weigh 2 to 30 kg/m, model blades tens of grams a metre",
+};
+
 /// An element field: its name in a non-dimensional file, in an SI file, and the
 /// quantity it converts as (none: the same number in both).
 pub(super) struct ElementField {
@@ -313,14 +343,20 @@ impl SiProblem {
     fn check(&self, file: &str) -> Result<Reference, ProblemError> {
         let check = Checker { file };
         let rotor = &self.rotor;
-        check.positive("rotor.radius_m", rotor.radius_m)?;
-        let speed = check.one_of(
+        // The references within ranges that keep every unit (m0Ω²R⁴ the widest) far from
+        // overflow and underflow.
+        check.range("rotor.radius_m", rotor.radius_m, &RADIUS_M)?;
+        let (speed, value) = check.one_of(
             "rotor",
             ("rotor_speed_rad_s", rotor.rotor_speed_rad_s),
             ("rotor_speed_rpm", rotor.rotor_speed_rpm),
             "the rotor speed",
         )?;
-        check.positive(&format!("rotor.{}", speed.0), speed.1)?;
+        let range = match speed {
+            "rotor_speed_rpm" => &ROTOR_SPEED_RPM,
+            _ => &ROTOR_SPEED_RAD_S,
+        };
+        check.range(&format!("rotor.{speed}"), value, range)?;
         check.positive("rotor.air_density_kg_m3", rotor.air_density_kg_m3)?;
         // The chord and lift slope set the Lock number with the density: checked here so
         // that a wrong one is named, not the density the Lock number is reported on.
@@ -357,15 +393,30 @@ impl SiProblem {
         }
         let m0 = match rotor.reference_mass_per_length_kg_m {
             Some(m0) => {
-                check.positive("rotor.reference_mass_per_length_kg_m", m0)?;
+                check.range("rotor.reference_mass_per_length_kg_m", m0, &M0_KG_M)?;
                 m0
             }
             None => {
-                elements
+                let mean = elements
                     .iter()
                     .map(|e| e.mass_per_length_kg_m * e.length_m)
                     .sum::<f64>()
-                    / length
+                    / length;
+                if !(M0_KG_M.low..=M0_KG_M.high).contains(&mean) {
+                    return Err(check.invalid(
+                        "blade.elements[*].mass_per_length_kg_m",
+                        format!("mean {} kg/m", Short(mean)),
+                        format!(
+                            "the mean, the reference m0 when \
+                             rotor.reference_mass_per_length_kg_m is absent, must lie in \
+                             [{}, {}] kg/m: {}",
+                            Short(M0_KG_M.low),
+                            Short(M0_KG_M.high),
+                            M0_KG_M.why
+                        ),
+                    ));
+                }
+                mean
             }
         };
         let flight = &self.flight;
