@@ -105,8 +105,12 @@ enum Command {
     /// derivatives on the rest); it writes about 40 files.
     #[command(after_help = EXIT_STATUS)]
     Reproduce(cli::reproduce::Args),
-    /// Print the JSON Schema of the problem file.
-    Schema,
+    /// Write a problem file as the other kind: SI (dimensional, for a rotor of a given
+    /// radius, speed and reference mass per length) or non-dimensional.
+    #[command(after_help = EXIT_STATUS)]
+    Convert(cli::convert::Args),
+    /// Print the JSON Schema of the problem file (`--si`: of the SI problem file).
+    Schema(cli::schema::Args),
 }
 
 fn main() -> ExitCode {
@@ -136,6 +140,7 @@ fn run(command: Command) -> Result<(), CliError> {
         Command::Sweep(args) => cli::sweep::run(args),
         Command::Merge(args) => cli::merge::run(args),
         Command::Reproduce(args) => cli::reproduce::run(args),
-        Command::Schema => cli::schema::run(),
+        Command::Convert(args) => cli::convert::run(args),
+        Command::Schema(args) => cli::schema::run(args),
     }
 }
