@@ -1,9 +1,13 @@
 //! The optimum against the mass cap (`rotoropt optimize FILE --mass-caps 1.0,1.05,…`):
 //! one run per cap, `optimization.max_mass_ratio` replaced by it, in `DIR/mass-cap-X`,
 //! in the order given, each started from the optimum of the last cap before it that
-//! converged (the first from the file's design). The baseline stays the file's design
-//! throughout: the objective is normalised by its loads and the cap is a ratio to its
-//! mass, whatever design a run starts from.
+//! converged (the first from the file's design). A run so started that does not
+//! converge is run again from the file's design, in `DIR/mass-cap-X-from-file`: an
+//! optimum can sit where a mode's name is about to change, and a run started there can
+//! find every step that adds mass refused, where the file's design is well inside the
+//! identities. The baseline stays the file's design throughout: the objective is
+//! normalised by its loads and the cap is a ratio to its mass, whatever design a run
+//! starts from.
 
 use serde::{Deserialize, Serialize};
 
@@ -24,6 +28,11 @@ const TRADE_OFF_PLOT: &str = "trade_off.svg";
 /// The subdirectory of a cap: `mass-cap-1.05` (Rust's shortest form of the number).
 pub(crate) fn cap_dir(cap: f64) -> String {
     format!("mass-cap-{cap}")
+}
+
+/// The subdirectory of a cap's second run, from the file's design.
+fn retry_dir(cap: f64) -> String {
+    format!("{}-from-file", cap_dir(cap))
 }
 
 /// One cap's run.
@@ -53,6 +62,10 @@ pub struct TradeOffPoint {
     /// Why the run failed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// Where the run started from the previous optimum did not converge and this point is
+    /// the run from the file's design instead: how that first run ended, and where.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_attempt: Option<String>,
 }
 
 /// `trade_off.json`.
@@ -79,6 +92,7 @@ impl TradeOff {
                 "analyses",
                 "started_from",
                 "error",
+                "first_attempt",
             ]
             .map(String::from)
             .to_vec(),
@@ -99,6 +113,7 @@ impl TradeOff {
                         p.analyses.into(),
                         p.started_from.as_str().into(),
                         p.error.clone().into(),
+                        p.first_attempt.clone().into(),
                     ]
                 })
                 .collect(),
@@ -171,53 +186,77 @@ pub fn run_mass_caps(
         .map(|&cap| capped(problem, file, cap))
         .collect::<Result<Vec<_>, _>>()?;
     let names: Vec<String> = caps.iter().map(|&c| cap_dir(c)).collect();
+    let retries: Vec<String> = caps.iter().map(|&c| retry_dir(c)).collect();
     let files = [TRADE_OFF, TRADE_OFF_CSV, TRADE_OFF_PLOT].map(String::from);
-    let out = prepare(options, &files, &names)?;
+    let all: Vec<String> = names.iter().chain(&retries).cloned().collect();
+    let out = prepare(options, &files, &all)?;
     let (mass, inertia) = (blade_mass(problem), autorotational_inertia(problem));
+    let point = |cap: f64, dir: &str, started_from: String, ended: &Ended| match ended {
+        Ended::Finished { summary, x } => {
+            let design = design_of(problem, x);
+            TradeOffPoint {
+                mass_cap: cap,
+                dir: dir.to_string(),
+                started_from,
+                status: Some(summary.status),
+                objective: Some(summary.objective),
+                mass_ratio: Some(blade_mass(&design) / mass),
+                inertia_ratio: Some(autorotational_inertia(&design) / inertia),
+                active_constraints: summary.active_constraints.clone(),
+                iterations: Some(summary.iterations),
+                analyses: Some(summary.analyses),
+                error: None,
+                first_attempt: None,
+            }
+        }
+        Ended::Failed(message) => TradeOffPoint {
+            mass_cap: cap,
+            dir: dir.to_string(),
+            started_from,
+            status: None,
+            objective: None,
+            mass_ratio: None,
+            inertia_ratio: None,
+            active_constraints: Vec::new(),
+            iterations: None,
+            analyses: None,
+            error: Some(message.clone()),
+            first_attempt: None,
+        },
+    };
+    let file_design = || "the file's design".to_string();
     let mut points = Vec::new();
     let mut warm: Option<(String, Vec<f64>)> = None;
-    for ((&cap, p), name) in caps.iter().zip(&problems).zip(&names) {
+    for (k, (&cap, p)) in caps.iter().zip(&problems).enumerate() {
         let x0 = warm.as_ref().map(|(_, x)| x.as_slice());
-        let ended = run_one(p, file, options, name, x0, progress)?;
+        let mut ended = run_one(p, file, options, &names[k], x0, progress)?;
         let started_from = warm
             .as_ref()
-            .map_or_else(|| "the file's design".to_string(), |(from, _)| from.clone());
-        let point = match &ended {
-            Ended::Finished { summary, x } => {
-                let design = design_of(problem, x);
-                TradeOffPoint {
-                    mass_cap: cap,
-                    dir: name.clone(),
-                    started_from,
-                    status: Some(summary.status),
-                    objective: Some(summary.objective),
-                    mass_ratio: Some(blade_mass(&design) / mass),
-                    inertia_ratio: Some(autorotational_inertia(&design) / inertia),
-                    active_constraints: summary.active_constraints.clone(),
-                    iterations: Some(summary.iterations),
-                    analyses: Some(summary.analyses),
-                    error: None,
-                }
-            }
-            Ended::Failed(message) => TradeOffPoint {
-                mass_cap: cap,
-                dir: name.clone(),
-                started_from,
-                status: None,
-                objective: None,
-                mass_ratio: None,
-                inertia_ratio: None,
-                active_constraints: Vec::new(),
-                iterations: None,
-                analyses: None,
-                error: Some(message.clone()),
-            },
-        };
-        points.push(point);
+            .map_or_else(file_design, |(from, _)| from.clone());
+        let mut this = point(cap, &names[k], started_from, &ended);
+        if warm.is_some() && !ended.converged() {
+            let how = match (&this.status, &this.error) {
+                (Some(status), _) => format!(
+                    "{status:?} after {} iterations at objective {}",
+                    this.iterations.unwrap_or(0),
+                    this.objective
+                        .map_or("?".to_string(), |o| format!("{o:.6}"))
+                ),
+                (None, error) => format!("failed: {}", error.as_deref().unwrap_or("")),
+            };
+            let first = format!(
+                "from the optimum of {}, in {}: {how}",
+                this.started_from, this.dir
+            );
+            ended = run_one(p, file, options, &retries[k], None, progress)?;
+            this = point(cap, &retries[k], file_design(), &ended);
+            this.first_attempt = Some(first);
+        }
+        points.push(this);
         if let Ended::Finished { x, .. } = &ended
             && ended.converged()
         {
-            warm = Some((name.clone(), x.clone()));
+            warm = Some((points[k].dir.clone(), x.clone()));
         }
     }
     let trade_off = TradeOff {
