@@ -93,7 +93,8 @@ impl FlightCondition {
     pub fn from_problem(problem: &Problem) -> Self {
         let rotor = &problem.rotor;
         let a = problem.airfoil.lift_slope;
-        // ρ = γ/(3ac) in units of m0/R³, with I_b = m0R³/3.
+        // ρ = γ/(3ac) in units of m0/R² (γ = ρacR⁴/I_b with I_b = m0R³/3 and c in units
+        // of R).
         let rho = rotor.lock_number / (3.0 * a * rotor.chord);
         let force_unit = rho * std::f64::consts::PI;
         let f = &problem.flight;
