@@ -259,3 +259,50 @@ fn each_mass_cap_starts_from_the_previous_optimum() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A cap whose run from the previous optimum does not converge is run again from the
+/// file's design, in its own directory, and reported as that run with how the first one
+/// ended. A cap of 0.9 cannot be met (the small problem can shed only its 0.01 m0 of
+/// non-structural mass), so its run fails from any start: the second run is made, and its
+/// point says it did not converge either.
+#[test]
+fn a_cap_that_does_not_converge_from_the_previous_optimum_is_run_from_the_file_design() {
+    let mut p = small_problem(20);
+    p.optimization.as_mut().unwrap().max_mass_ratio = None;
+    let dir = scratch("caps-retry");
+    let study = StudyOptions {
+        out: dir.clone(),
+        resume: false,
+        force: false,
+        gradients: GradientMethod::Direct,
+    };
+    let trade_off = mass_caps::run_mass_caps(&p, "small", &study, &[1.03, 0.9], &Silent).unwrap();
+    let [first, infeasible] = &trade_off.points[..] else {
+        panic!("two points")
+    };
+    assert!(first.status.is_some_and(|s| s.is_converged()), "{first:?}");
+    assert!(first.first_attempt.is_none());
+    assert_eq!(infeasible.dir, "mass-cap-0.9-from-file");
+    assert_eq!(infeasible.started_from, "the file's design");
+    let attempt = infeasible
+        .first_attempt
+        .as_deref()
+        .expect("the first attempt is recorded");
+    assert!(
+        attempt.starts_with("from the optimum of mass-cap-1.03, in mass-cap-0.9:"),
+        "{attempt}"
+    );
+    assert!(!trade_off.all_converged());
+    for run in ["mass-cap-0.9", "mass-cap-0.9-from-file"] {
+        assert!(
+            dir.join(run).join("summary.json").is_file() || dir.join(run).is_dir(),
+            "{run}"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.join("trade_off.csv")).unwrap();
+    assert!(
+        csv.lines().next().unwrap().ends_with("first_attempt"),
+        "{csv}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
