@@ -127,16 +127,22 @@ impl<T> ShardFile<T> {
 /// canonical JSON without `$schema` and `description`) and the study's arguments (as
 /// JSON), by 64-bit FNV-1a.
 pub fn study_digest(problem: &Problem, study: StudyKind, arguments: &impl Serialize) -> String {
-    let mut p = problem.clone();
-    p.schema = None;
-    p.description.clear();
     let text = format!(
         "{}\n{}\n{}",
-        p.to_json(),
+        canonical_json(problem),
         serde_json::to_string(&study).expect("study kinds serialise"),
         serde_json::to_string(arguments).expect("study arguments serialise")
     );
     format!("fnv1a64:{:016x}", fnv1a_64(text.as_bytes()))
+}
+
+/// The problem as a digest sees it: its canonical JSON without `$schema` and
+/// `description`, which change no number (so the file's layout does not matter either).
+pub(crate) fn canonical_json(problem: &Problem) -> String {
+    let mut p = problem.clone();
+    p.schema = None;
+    p.description.clear();
+    p.to_json()
 }
 
 /// The 64-bit FNV-1a hash (Fowler, Noll and Vo's offset basis and prime): a guard against

@@ -7,30 +7,10 @@ use rotoropt::optimization::studies::{Silent, StudyOptions, mass_caps, multistar
 use rotoropt::optimization::{
     GradientMethod, OptimizationError, RotorProblem, RunOptions, blade_mass, run, run_from,
 };
-use rotoropt::problem::{Problem, Property};
+use rotoropt::problem::Problem;
 use rotoropt::sqp::NlpProblem;
 
 mod common;
-
-/// The shipped problem cut to two variables at the 70% span element (non-structural
-/// mass present, so the mass cap has a derivative), no damping constraint, fewer modes
-/// and time elements, `max_iterations` iterations.
-fn small_problem(max_iterations: usize) -> Problem {
-    let mut p = common::shipped_problem_at_element_3(&[
-        (Property::Nsm, 0.0, 0.05),
-        (Property::EiLag, 0.01876, 0.03484),
-    ]);
-    let o = p.optimization.as_mut().unwrap();
-    o.damping.clear();
-    o.max_iterations = max_iterations;
-    p.discretisation.modes.flap = 2;
-    p.discretisation.modes.lag = 2;
-    p.discretisation.modes.torsion = 1;
-    p.discretisation.modes.axial = 0;
-    p.discretisation.time_elements = 4;
-    p.validate("small").unwrap();
-    p
-}
 
 fn scratch(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("rotoropt-studies-{}-{name}", std::process::id()));
@@ -54,7 +34,7 @@ fn options(dir: &std::path::Path, resume: bool) -> RunOptions {
 /// file's design, bit for bit.
 #[test]
 fn a_run_from_another_start_keeps_the_file_design_as_its_baseline() {
-    let p = small_problem(2);
+    let p = common::small_optimisation(2);
     let x0 = vec![0.03, 0.021];
     let mut rotor = RotorProblem::new(&p).unwrap();
     assert_ne!(rotor.start_values(), x0);
@@ -147,7 +127,7 @@ fn a_run_from_another_start_keeps_the_file_design_as_its_baseline() {
 /// an SQP iteration.
 #[test]
 fn a_finished_study_resumes_to_the_same_comparison() {
-    let p = small_problem(3);
+    let p = common::small_optimisation(3);
     let dir = scratch("starts");
     let study = |resume| StudyOptions {
         out: dir.clone(),
@@ -215,7 +195,7 @@ fn a_finished_study_resumes_to_the_same_comparison() {
 /// takes them, and the looser cap's optimum is no worse.
 #[test]
 fn each_mass_cap_starts_from_the_previous_optimum() {
-    let mut p = small_problem(6);
+    let mut p = common::small_optimisation(6);
     p.optimization.as_mut().unwrap().max_mass_ratio = None;
     let dir = scratch("caps");
     let study = StudyOptions {
@@ -267,7 +247,7 @@ fn each_mass_cap_starts_from_the_previous_optimum() {
 /// point says it did not converge either.
 #[test]
 fn a_cap_that_does_not_converge_from_the_previous_optimum_is_run_from_the_file_design() {
-    let mut p = small_problem(20);
+    let mut p = common::small_optimisation(20);
     p.optimization.as_mut().unwrap().max_mass_ratio = None;
     let dir = scratch("caps-retry");
     let study = StudyOptions {

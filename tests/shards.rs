@@ -5,8 +5,6 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use rotoropt::problem::Property;
-
 mod common;
 
 fn rotoropt(args: &[&str]) -> Output {
@@ -164,19 +162,8 @@ fn three_sweep_shards_merge_to_the_one_process_sweep() {
 #[test]
 fn three_start_shards_merge_to_the_one_process_comparison() {
     let dir = scratch("starts");
-    let mut p = common::shipped_problem_at_element_3(&[
-        (Property::Nsm, 0.0, 0.05),
-        (Property::EiLag, 0.01876, 0.03484),
-    ]);
+    let mut p = common::small_optimisation(3);
     p.schema = None;
-    let o = p.optimization.as_mut().unwrap();
-    o.damping.clear();
-    o.max_iterations = 3;
-    p.discretisation.modes.flap = 2;
-    p.discretisation.modes.lag = 2;
-    p.discretisation.modes.torsion = 1;
-    p.discretisation.modes.axial = 0;
-    p.discretisation.time_elements = 4;
     let file = dir.join("small.json");
     std::fs::write(&file, p.to_json()).unwrap();
     let starts = |out: &Path, shard: Option<&str>| {

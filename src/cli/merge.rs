@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use rotoropt::shard::{self, ShardFile, StudyKind};
+use rotoropt::shard::{self, StudyKind};
 use rotoropt::sweep::{CaseResult, SweepStudy};
 
 use super::{CliError, sweep::write_sweep};
@@ -64,8 +64,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             )
         }
         StudyKind::Starts => {
-            let records: Vec<(PathBuf, ShardFile<serde_json::Value>)> = shards;
-            super::optimize::merge_starts(&records, &args.out, args.force, args.json)
+            super::optimize::merge_starts(&shards, &args.out, args.force, args.json)
         }
     }
 }

@@ -85,10 +85,7 @@ pub fn problem_digest_from(
     gradients: GradientMethod,
     x0: Option<&[f64]>,
 ) -> String {
-    let mut p = problem.clone();
-    p.schema = None;
-    p.description.clear();
-    let mut text = p.to_json()
+    let mut text = crate::shard::canonical_json(problem)
         + "\n"
         + &serde_json::to_string(&gradients).expect("gradient methods serialise");
     if let Some(x0) = x0 {

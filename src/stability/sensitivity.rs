@@ -199,7 +199,7 @@ fn sensitivities_of(
     };
     for (tangent, d_state) in solves.tangents.iter().zip(&solves.states) {
         // yᴴ dΦ x = δz yᴴx (hover: Φ = A), for each exponent in turn.
-        let mut changes = if samples.hover {
+        let products: Vec<c64> = if samples.hover {
             let along = model.linearised_derivative_along(
                 tangent,
                 &solution.nodal,
@@ -216,8 +216,7 @@ fn sensitivities_of(
                         .map(|i| w[i] * c64::new(products[0][i], products[1][i]))
                         .sum::<c64>()
                 })
-                .collect::<Vec<c64>>()
-                .into_iter()
+                .collect()
         } else {
             let da: Vec<DMatrix<f64>> = samples
                 .at
@@ -249,11 +248,14 @@ fn sensitivities_of(
                     }
                     product
                 })
-                .collect::<Vec<c64>>()
-                .into_iter()
+                .collect()
         };
-        for ((e, (_, _, wx)), out) in labelled.iter().zip(&pairs).zip(&mut gradients) {
-            let product = changes.next().expect("one product per exponent");
+        for (((e, (_, _, wx)), out), &product) in labelled
+            .iter()
+            .zip(&pairs)
+            .zip(&mut gradients)
+            .zip(&products)
+        {
             if e.mode.unresolved {
                 for part in out.iter_mut() {
                     part.push(0.0);

@@ -36,3 +36,23 @@ pub fn shipped_problem_at_element_3(variables: &[(Property, f64, f64)]) -> Probl
         .collect();
     p
 }
+
+/// The shipped problem cut to two variables at the 70% span element (non-structural
+/// mass present, so the mass cap has a derivative), no damping constraint, fewer modes
+/// and time elements, `max_iterations` iterations: a run takes a second or two.
+pub fn small_optimisation(max_iterations: usize) -> Problem {
+    let mut p = shipped_problem_at_element_3(&[
+        (Property::Nsm, 0.0, 0.05),
+        (Property::EiLag, 0.01876, 0.03484),
+    ]);
+    let o = p.optimization.as_mut().unwrap();
+    o.damping.clear();
+    o.max_iterations = max_iterations;
+    p.discretisation.modes.flap = 2;
+    p.discretisation.modes.lag = 2;
+    p.discretisation.modes.torsion = 1;
+    p.discretisation.modes.axial = 0;
+    p.discretisation.time_elements = 4;
+    p.validate("small").unwrap();
+    p
+}
