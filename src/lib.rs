@@ -19,6 +19,8 @@
 //! [`sensitivity::analytic`] gives the exact design derivatives of every [`Output`],
 //! [`RotorProblem`] poses a problem file's optimisation for the [`Sqp`] optimiser and
 //! [`optimization::run`] runs it in a run directory that survives interruption.
+//! [`reports`] assembles what `rotoropt analyze`, `sensitivity` and `stability` print
+//! with `--json`, for any user of the library.
 //!
 //! # The pipeline
 //!
@@ -69,6 +71,7 @@ pub mod output;
 pub mod plots;
 pub mod problem;
 pub(crate) mod quadrature;
+pub mod reports;
 pub mod response;
 pub mod sensitivity;
 pub mod shard;

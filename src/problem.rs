@@ -834,6 +834,13 @@ impl Problem {
     /// Reads, parses and validates a problem file of either kind, with the reference it
     /// was written in if it was SI.
     pub fn load_file(path: &Path) -> Result<LoadedProblem, ProblemError> {
+        Problem::load_json(&Problem::read_text(path)?, &path.display().to_string())
+    }
+
+    /// The text of a problem file, refused (naming the file) if it cannot be read, is
+    /// larger than any problem could be or is not UTF-8: what [`Problem::load_file`]
+    /// parses, for a caller that parses it elsewhere (a task on another machine).
+    pub fn read_text(path: &Path) -> Result<String, ProblemError> {
         let file = path.display().to_string();
         let bytes = std::fs::read(path).map_err(|source| ProblemError::Io {
             file: file.clone(),
@@ -864,7 +871,7 @@ impl Problem {
                 ),
             }
         })?;
-        Problem::load_json(text, &file)
+        Ok(text.to_string())
     }
 
     /// Parses and validates a problem from JSON text of either kind; `file` names its

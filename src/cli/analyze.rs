@@ -6,10 +6,9 @@ use std::path::PathBuf;
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
 use rotoropt::response::{NewtonSettings, format_history};
-use rotoropt::stability::InHover;
 
 use super::{
-    CliError, check_resolved_steps, check_steps, create_dir, emit, forward_flight_loaded, warn,
+    CliError, check_steps, create_dir, emit, forward_flight_loaded, report_error, warn,
     within_limits,
 };
 
@@ -59,43 +58,30 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     let stability_steps = args.stability.then_some(args.steps);
     let loaded = forward_flight_loaded(file)?;
-    let (problem, reference) = (loaded.problem, loaded.reference);
+    let problem = &loaded.problem;
     let name = file.display().to_string();
-    if !(settings.tolerance > 0.0 && settings.tolerance.is_finite()) {
-        return Err(CliError::Usage(format!(
-            "--tolerance {}: must be a positive number",
-            settings.tolerance
-        )));
-    }
-    if settings.max_iterations == 0 {
-        return Err(CliError::Usage(
-            "--max-iterations 0: Newton needs at least one iteration".to_string(),
-        ));
-    }
+    rotoropt::reports::check_newton(settings).map_err(|e| CliError::Usage(e.to_string()))?;
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
     }
     let estimate = match stability_steps {
-        Some(steps) => limits::stability(&problem, steps, "--steps", limits::is_hover(&problem)),
-        None => limits::analysis(&problem),
+        Some(steps) => limits::stability(problem, steps, "--steps", limits::is_hover(problem)),
+        None => limits::analysis(problem),
     };
     within_limits(&estimate, file, "the analysis")?;
     let started = std::time::Instant::now();
-    let analysis = Analysis::run(&problem, settings).map_err(|source| CliError::Response {
+    let analysis = Analysis::run(problem, settings).map_err(|source| CliError::Response {
         file: name.clone(),
         source,
     })?;
     let elapsed = started.elapsed();
-    if let Some(steps) = stability_steps {
-        check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
-    }
-    let mut report = analysis.report();
-    report.hub_loads_4p_si = reference.map(|r| report.hub_loads_4p.to_si(&r));
+    let report = rotoropt::reports::analysis_report(&analysis, &loaded, stability_steps)
+        .map_err(|e| report_error(&name, stability_steps, e))?;
     warn(&name, &report.warnings);
-    report.stability = stability_steps
-        .map(|steps| rotoropt::stability::stability(&analysis, steps, InHover::Eigenanalysis));
-    let breakdown = rotoropt::hub_load_breakdown::hub_load_breakdown(&analysis);
-    report.hub_load_breakdown = Some(breakdown.clone());
+    let breakdown = report
+        .hub_load_breakdown
+        .as_ref()
+        .expect("analyze reports the breakdown");
     if verbose {
         eprintln!(
             "{}: converged in {} iterations ({:.0} ms){}",

@@ -154,14 +154,31 @@ pub fn check_floquet_steps(
     check_resolved_steps(&model, name, option, steps)
 }
 
+/// A library report's error as the commands report it: the steps option named as
+/// `--steps` with its value (the unresolved modes are the file's), the failed analyses
+/// with the file.
+pub fn report_error(
+    name: &str,
+    steps: Option<usize>,
+    error: rotoropt::reports::ReportError,
+) -> CliError {
+    use rotoropt::reports::ReportError;
+    let file = name.to_string();
+    match error {
+        ReportError::Steps(message) => CliError::Usage(format!(
+            "{name}: --steps {}: {message}",
+            steps.unwrap_or_default()
+        )),
+        ReportError::Option(message) => CliError::Usage(message),
+        ReportError::Response(source) => CliError::Response { file, source },
+        ReportError::Sensitivity(source) => CliError::Sensitivity { file, source },
+        ReportError::Damping(source) => CliError::Damping { file, source },
+    }
+}
+
 /// Runge–Kutta steps a revolution below 16 resolve nothing.
 pub fn check_steps(steps: usize) -> Result<(), CliError> {
-    if steps < 16 {
-        return Err(CliError::Usage(format!(
-            "--steps {steps}: use at least 16 steps a revolution"
-        )));
-    }
-    Ok(())
+    rotoropt::reports::check_steps(steps).map_err(|e| CliError::Usage(e.to_string()))
 }
 
 /// Writes `text` to `path`, naming the path if it cannot.

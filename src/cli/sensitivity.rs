@@ -12,8 +12,8 @@ use rotoropt::sensitivity::{GradientCheck, GradientMethod, Verdict};
 use rotoropt::stability::InHover;
 
 use super::{
-    CliError, check_floquet_steps, check_steps, create_dir, emit, forward_flight_problem, warn,
-    within_limits,
+    CliError, check_floquet_steps, check_steps, create_dir, emit, forward_flight_problem,
+    report_error, warn, within_limits,
 };
 
 /// How `rotoropt sensitivity` computes derivatives.
@@ -36,9 +36,7 @@ impl MethodArg {
         match self {
             MethodArg::Direct => GradientMethod::Direct,
             MethodArg::Adjoint => GradientMethod::Adjoint,
-            // Both share the partials; the solves are the difference.
-            MethodArg::Auto if variables > 40 => GradientMethod::Adjoint,
-            MethodArg::Auto => GradientMethod::Direct,
+            MethodArg::Auto => rotoropt::reports::auto_method(variables),
             MethodArg::Fd => GradientMethod::FiniteDifference {
                 relative_step: step,
             },
@@ -116,18 +114,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "--azimuth {bad}: the azimuth must be a finite number of degrees"
         )));
     }
-    if problem.design_variables.is_empty() {
-        return Err(CliError::Problem(
-            rotoropt::problem::ProblemError::Invalid {
-                file: name.clone(),
-                path: "design_variables".to_string(),
-                value: "absent".to_string(),
-                allowed: "sensitivity differentiates with respect to the design variables: give \
-                      at least one"
-                    .to_string(),
-            },
-        ));
-    }
+    rotoropt::reports::require_design_variables(&problem, &name)?;
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
     }
@@ -181,18 +168,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
             fd(&problem, relative_step).map_err(wrap)?
         }
         exact => {
-            let mut report =
-                sensitivity::analytic_at(&problem, exact, &settings, azimuths).map_err(wrap)?;
-            if let Some(steps) = stability_steps {
-                let modes = damping::damping_sensitivities(&problem, &settings, steps).map_err(
-                    |source| CliError::Damping {
-                        file: name.clone(),
-                        source,
-                    },
-                )?;
-                report.outputs.extend(modes.outputs());
-            }
-            report
+            let options = rotoropt::reports::SensitivityOptions {
+                method: exact,
+                stability_steps,
+                azimuths_deg: azimuths.to_vec(),
+            };
+            rotoropt::reports::sensitivities(&problem, &options)
+                .map_err(|e| report_error(&name, stability_steps, e))?
         }
     };
     let elapsed = started.elapsed();

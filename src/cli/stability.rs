@@ -6,10 +6,9 @@ use std::path::PathBuf;
 use rotoropt::analysis::Analysis;
 use rotoropt::limits;
 use rotoropt::response::NewtonSettings;
-use rotoropt::stability::InHover;
 
 use super::{
-    CliError, check_resolved_steps, check_steps, emit, forward_flight_problem, warn, within_limits,
+    CliError, check_steps, emit, forward_flight_problem, report_error, warn, within_limits,
 };
 
 /// The arguments of `rotoropt stability`.
@@ -42,9 +41,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
             source,
         }
     })?;
-    check_resolved_steps(&analysis.model, &name, "--steps", steps)?;
+    let report = rotoropt::reports::stability_report(&analysis, steps)
+        .map_err(|e| report_error(&name, Some(steps), e))?;
     warn(&name, &rotoropt::analysis::validity(&analysis));
-    let report = rotoropt::stability::stability(&analysis, steps, InHover::Eigenanalysis);
     if json {
         emit(&serde_json::to_string_pretty(&report).expect("reports serialise"));
         return Ok(());
