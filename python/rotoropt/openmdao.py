@@ -80,12 +80,13 @@ class RotorComponent(om.ExplicitComponent):
         # The model keeps the analyses of the design compute saw last: only the
         # derivative solves are paid for here.
         grads = json.loads(self._model.partials(self._x(inputs)))
+        if self._optimizes:
+            rows = np.asarray(grads["constraints"], dtype=float).reshape(
+                len(self.constraint_names), len(self.inputs)
+            )
         for j, wrt in enumerate(self.inputs):
             for name, gradient in grads["outputs"].items():
                 partials[name, wrt] = gradient[j]
             if self._optimizes:
                 partials["objective", wrt] = grads["objective"][j]
-                rows = np.asarray(grads["constraints"], dtype=float).reshape(
-                    len(self.constraint_names), len(self.inputs)
-                )
                 partials["constraints", wrt] = rows[:, j]
