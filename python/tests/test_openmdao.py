@@ -1,0 +1,96 @@
+"""The OpenMDAO component: its exact partials against OpenMDAO's own central differences,
+and an OpenMDAO-driven optimisation (SLSQP) against `rotoropt optimize`."""
+
+import numpy as np
+import openmdao.api as om
+import pytest
+
+import rotoropt
+from conftest import small_problem
+from rotoropt.openmdao import RotorComponent, input_name
+
+# A partial this small is exactly zero in the model (a frequency against a stiffness
+# it does not see: 1e-25 and below); the smallest that are not are above 1e-4. Central
+# differences give an exactly zero partial as round-off, which the absolute floor bounds.
+EXACTLY_ZERO = 1e-15
+ZERO_FLOOR = 1e-7
+# What central differences can resolve of an output's partial, as `rotoropt sensitivity
+# --check` bounds it (sensitivity::OUTPUT_ROUND_OFF): the output's round-off, |value| x
+# 1e-12, over twice the step. The modes' frequencies carry round-off of the dense
+# eigensolver (about 5e-13 of a frequency: the largest eigenvalue's round-off), which
+# leaves d frequency_flap_1 / d ei_lag_3 (1e-3, the weakest coupling) resolved to 1e-4
+# only; every other partial is held to 1e-5.
+OUTPUT_ROUND_OFF = 1e-12
+
+def om_problem(problem):
+    """An OpenMDAO problem with the component at its top, every name promoted."""
+    prob = om.Problem(reports=False)
+    component = RotorComponent(problem)
+    prob.model.add_subsystem("rotor", component, promotes=["*"])
+    return prob, component
+
+
+def test_inputs_and_outputs_are_named_as_the_problem_names_them():
+    _, component = om_problem(small_problem())
+    assert component.inputs == ["nsm_3", "ei_lag_3"]
+    assert input_name("ei_lag[3]") == "ei_lag_3"
+    for name in ("fz_4p", "mz_4p", "frequency_lag_2", "damping_ratio_lag_1"):
+        assert name in component._outputs
+    assert "mass" in " ".join(component.constraint_names)
+
+
+def test_check_partials_agrees_with_the_exact_partials():
+    prob, component = om_problem(small_problem())
+    prob.setup()
+    prob.run_model()
+    data = prob.check_partials(
+        method="fd", form="central", step=1e-4, step_calc="rel_element",
+        out_stream=None, compact_print=True,
+    )
+    checked, within_round_off = 0, []
+    values = {name: np.atleast_1d(prob.get_val(name)) for name in component._outputs}
+    values.update(objective=np.atleast_1d(prob.get_val("objective")),
+                  constraints=np.atleast_1d(prob.get_val("constraints")))
+    steps = {name: 1e-4 * abs(float(prob.get_val(name)[0])) for name in component.inputs}
+    for (of, wrt), d in data["rotor"].items():
+        exact = np.atleast_1d(d["J_fwd"]).ravel()
+        fd = d["J_fd"][0] if isinstance(d["J_fd"], list) else d["J_fd"]
+        for e, f, v in zip(exact, np.atleast_1d(fd).ravel(), values[of]):
+            if abs(e) <= EXACTLY_ZERO:
+                assert abs(f) <= ZERO_FLOOR, f"d {of} / d {wrt}: exactly zero, differences {f}"
+                continue
+            checked += 1
+            if abs(e - f) <= 1e-5 * abs(f):
+                continue
+            noise = OUTPUT_ROUND_OFF * abs(v) / (2 * steps[wrt])
+            assert of.startswith("frequency_") and abs(e - f) <= noise, (
+                f"d {of} / d {wrt}: exact {e}, differences {f}"
+            )
+            within_round_off.append((of, wrt))
+    # The frequencies' round-off alone, and only where the partial is small.
+    assert len(within_round_off) <= 1, within_round_off
+    # Every output's partials but those exactly zero: most of them.
+    assert checked >= len(data["rotor"]) // 2
+
+
+def test_slsqp_in_openmdao_reaches_the_objective_of_rotoropt_optimize(tmp_path):
+    problem = small_problem()
+    problem["optimization"]["max_iterations"] = 40
+    ours = rotoropt.optimize(problem, tmp_path / "run")
+    assert ours["status"] == "Converged", ours["status"]
+
+    prob, component = om_problem(problem)
+    for name in component.inputs:
+        lower, upper = component.bounds(name)
+        # Each variable scaled to [0, 1] over its bounds, as the SQP scales it.
+        prob.model.add_design_var(name, lower=lower, upper=upper, ref0=lower, ref=upper)
+    prob.model.add_objective("objective")
+    prob.model.add_constraint("constraints", upper=0.0)
+    prob.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", tol=1e-10, maxiter=100, disp=False)
+    prob.setup()
+    prob.run_driver()
+    objective = float(prob.get_val("objective")[0])
+    assert max(prob.get_val("constraints")) <= 1e-6
+    assert abs(objective - ours["objective"]) <= 1e-3 * ours["objective"], (
+        objective, ours["objective"], {n: float(prob.get_val(n)[0]) for n in component.inputs},
+    )
