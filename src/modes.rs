@@ -248,7 +248,13 @@ pub fn free_vibration(
             .max_by(|&a, &b| fractions[a].total_cmp(&fractions[b]))
             .unwrap();
         let kind = KINDS[slot];
-        let eigenvalue = eigenvalues[j];
+        // The Rayleigh quotient of the computed shape rather than the solver's
+        // eigenvalue: the solver's is accurate to round-off of the largest eigenvalue
+        // (the axial modes', thousands of times the lowest), which left the low
+        // frequencies scattered by 5e-13 from design to nearby design, too much for
+        // central differences of them at steps of 1e-4; the quotient's error is the
+        // square of the shape's.
+        let eigenvalue = rayleigh_quotient(matrices, &shape).unwrap_or(eigenvalues[j]);
         if eigenvalue <= 0.0 {
             return Err(ModesError::Unstable {
                 index: j + 1,
@@ -270,6 +276,12 @@ pub fn free_vibration(
     }
     number_within_kinds(&mut modes);
     Ok(modes)
+}
+
+/// φᵀKφ / φᵀMφ, none if φᵀMφ is not positive.
+fn rayleigh_quotient(matrices: &GlobalMatrices<f64>, shape: &DVector<f64>) -> Option<f64> {
+    let mass = shape.dot(&(&matrices.mass * shape));
+    (mass > 0.0).then(|| shape.dot(&(&matrices.stiffness * shape)) / mass)
 }
 
 /// Signs a mode's shape so that its kind's tip displacement is positive.
