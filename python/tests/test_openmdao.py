@@ -11,16 +11,10 @@ from rotoropt.openmdao import RotorComponent, input_name
 
 # A partial this small is exactly zero in the model (a frequency against a stiffness
 # it does not see: 1e-25 and below); the smallest that are not are above 1e-4. Central
-# differences give an exactly zero partial as round-off, which the absolute floor bounds.
+# differences give an exactly zero partial as round-off, which the absolute floor bounds:
+# a frequency's round-off of 1e-14 over steps of 1e-4 of the variables is about 1e-9.
 EXACTLY_ZERO = 1e-15
 ZERO_FLOOR = 1e-7
-# What central differences can resolve of an output's partial, as `rotoropt sensitivity
-# --check` bounds it (sensitivity::OUTPUT_ROUND_OFF): the output's round-off, |value| x
-# 1e-12, over twice the step. The modes' frequencies carry round-off of the dense
-# eigensolver (about 5e-13 of a frequency: the largest eigenvalue's round-off), which
-# leaves d frequency_flap_1 / d ei_lag_3 (1e-3, the weakest coupling) resolved to 1e-4
-# only; every other partial is held to 1e-5.
-OUTPUT_ROUND_OFF = 1e-12
 
 def om_problem(problem):
     """An OpenMDAO problem with the component at its top, every name promoted."""
@@ -47,28 +41,16 @@ def test_check_partials_agrees_with_the_exact_partials():
         method="fd", form="central", step=1e-4, step_calc="rel_element",
         out_stream=None, compact_print=True,
     )
-    checked, within_round_off = 0, []
-    values = {name: np.atleast_1d(prob.get_val(name)) for name in component._outputs}
-    values.update(objective=np.atleast_1d(prob.get_val("objective")),
-                  constraints=np.atleast_1d(prob.get_val("constraints")))
-    steps = {name: 1e-4 * abs(float(prob.get_val(name)[0])) for name in component.inputs}
+    checked = 0
     for (of, wrt), d in data["rotor"].items():
         exact = np.atleast_1d(d["J_fwd"]).ravel()
         fd = d["J_fd"][0] if isinstance(d["J_fd"], list) else d["J_fd"]
-        for e, f, v in zip(exact, np.atleast_1d(fd).ravel(), values[of]):
+        for e, f in zip(exact, np.atleast_1d(fd).ravel()):
             if abs(e) <= EXACTLY_ZERO:
                 assert abs(f) <= ZERO_FLOOR, f"d {of} / d {wrt}: exactly zero, differences {f}"
                 continue
             checked += 1
-            if abs(e - f) <= 1e-5 * abs(f):
-                continue
-            noise = OUTPUT_ROUND_OFF * abs(v) / (2 * steps[wrt])
-            assert of.startswith("frequency_") and abs(e - f) <= noise, (
-                f"d {of} / d {wrt}: exact {e}, differences {f}"
-            )
-            within_round_off.append((of, wrt))
-    # The frequencies' round-off alone, and only where the partial is small.
-    assert len(within_round_off) <= 1, within_round_off
+            assert abs(e - f) <= 1e-5 * abs(f), f"d {of} / d {wrt}: exact {e}, differences {f}"
     # Every output's partials but those exactly zero: most of them.
     assert checked >= len(data["rotor"]) // 2
 
