@@ -124,8 +124,22 @@ fn assert_central_differences(p: &Problem) {
         // The differences cannot resolve a change below the solution's own accuracy:
         // 1e-13 relative over a step of 2e-4, times the output's size. It matters only
         // for outputs the trim pins (the mean thrust balances the weight), whose
-        // gradients are a millionth of their value.
-        let noise = 1e-9 * a.value.abs();
+        // gradients are a millionth of their value. Nor, for a root load's harmonic,
+        // below the round-off of the time history it is taken from: a few ε of that
+        // load's size over the step, which the mean sets (4ε|F̄|/2e-4 is 2.3e-12 for the
+        // radial force's centrifugal 0.51, where its 5/rev part is 5.6e-6 with
+        // gradients below 1e-6; a change in the order of the sums moved that difference
+        // by 1e-12).
+        let history = match name {
+            Output::RootLoad { component, .. } => analytic.outputs[&Output::RootLoad {
+                component: *component,
+                harmonic: 0,
+            }]
+                .value
+                .abs(),
+            _ => 0.0,
+        };
+        let noise = 1e-9 * a.value.abs() + 4.0 * f64::EPSILON * history / 2e-4;
         for (k, (x, y)) in sa.iter().zip(&sf).enumerate() {
             assert!(
                 (x - y).abs() <= tolerance * largest + noise,

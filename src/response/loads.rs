@@ -11,7 +11,9 @@ use num_dual::{Dual64, DualNum, DualSVec64};
 
 use super::dual::{Real, derivatives};
 use super::motion::AccelerationAt;
-use super::section::{LOAD_OUTPUTS, LOAD_VARS, LOCALS, seeded_vars};
+use super::section::{
+    DISPLACEMENT_ROWS, FieldMap, LOAD_OUTPUTS, LOAD_VARS, LOCALS, RATE_ROWS, seeded_vars,
+};
 use super::{Body, DesignTangent, ForwardFlight, SpatialPoint, map_point};
 use crate::aero;
 use crate::flight::{TRIM_VARIABLES, Trim};
@@ -89,7 +91,106 @@ pub(super) struct PointLoads {
     pub(super) airloads: SMatrix<f64, 4, LOAD_VARS>,
 }
 
+/// The blade totals of one time point's force-summation quantities as they are summed
+/// over the spatial points, each point's derivatives in its fields and locals chained
+/// to p, ṗ and the trim; [`Self::finish`] gives the [`BladeLoadsAt`].
+#[derive(Debug, Clone)]
+pub(super) struct BladeLoadsSum {
+    values: [f64; LOAD_OUTPUTS],
+    d_p: DMatrix<f64>,
+    d_pdot: DMatrix<f64>,
+    d_trim: DMatrix<f64>,
+    points: Vec<PointLoads>,
+}
+
+impl BladeLoadsSum {
+    /// Empty sums for `modes` modes and room for `points` spatial points.
+    pub(super) fn new(modes: usize, points: usize) -> Self {
+        BladeLoadsSum {
+            values: [0.0; LOAD_OUTPUTS],
+            d_p: DMatrix::zeros(LOAD_OUTPUTS, modes),
+            d_pdot: DMatrix::zeros(LOAD_OUTPUTS, modes),
+            d_trim: DMatrix::zeros(LOAD_OUTPUTS, TRIM_VARIABLES),
+            points: Vec::with_capacity(points),
+        }
+    }
+
+    /// Adds a spatial point of quadrature weight `weight`: its outputs and generalised
+    /// airloads ([`ForwardFlight::point_loads`]), differentiated in its fields and locals,
+    /// with its field map and the locals' trim Jacobian.
+    pub(super) fn add(
+        &mut self,
+        (out, generalised): &PointOutputs,
+        map: &FieldMap<f64>,
+        locals_trim: &SMatrix<f64, LOCALS, TRIM_VARIABLES>,
+        weight: f64,
+    ) {
+        let mut kept = PointLoads {
+            jacobian: SMatrix::zeros(),
+            airloads: SMatrix::zeros(),
+        };
+        let rows = out.iter().chain(generalised).enumerate();
+        for (k, o) in rows {
+            for (j, d) in derivatives(o).into_iter().enumerate() {
+                if k < LOAD_OUTPUTS {
+                    kept.jacobian[(k, j)] = d;
+                } else {
+                    kept.airloads[(k - LOAD_OUTPUTS, j)] = d;
+                }
+            }
+        }
+        // Chained through the field map's nonzero rows and the locals' trim Jacobian.
+        let fields_p = kept
+            .jacobian
+            .columns(DISPLACEMENT_ROWS.start, DISPLACEMENT_ROWS.len());
+        let fields_v = kept.jacobian.columns(RATE_ROWS.start, RATE_ROWS.len());
+        let locals = kept.jacobian.fixed_columns::<LOCALS>(FIELDS);
+        self.d_p
+            .gemm(weight, &fields_p, &map.displacement_rows(), 1.0);
+        self.d_pdot.gemm(weight, &fields_v, &map.rate_rows(), 1.0);
+        self.d_trim.gemm(weight, &locals, locals_trim, 1.0);
+        for (value, o) in self.values.iter_mut().zip(out) {
+            *value += weight * o.re;
+        }
+        self.points.push(kept);
+    }
+
+    /// The sums, at the time point `shape`.
+    pub(super) fn finish(self, shape: &TimeShape) -> BladeLoadsAt {
+        BladeLoadsAt {
+            psi: shape.psi,
+            weight: shape.weight,
+            values: self.values,
+            d_p: self.d_p,
+            d_pdot: self.d_pdot,
+            d_trim: self.d_trim,
+            shape: shape.clone(),
+            points: self.points,
+        }
+    }
+}
+
+/// A spatial point's force-summation quantities and its generalised airloads on
+/// (u, v, w, φ), as dual numbers in its fields and locals (the [`LOAD_VARS`] variables).
+pub(super) type PointOutputs = (
+    [DualSVec64<LOAD_VARS>; LOAD_OUTPUTS],
+    [DualSVec64<LOAD_VARS>; 4],
+);
+
 impl ForwardFlight {
+    /// [`Self::point_outputs`] at fields `f` and locals `locals`, differentiated in both.
+    pub(super) fn point_loads(
+        &self,
+        point: &SpatialPoint<f64>,
+        f: &[f64; FIELDS],
+        locals: &[f64; LOCALS],
+    ) -> PointOutputs {
+        let v = seeded_vars(f, locals);
+        let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
+        let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
+        self.point_outputs(point, &fields, &loc, DualSVec64::from, true)
+    }
+
     /// Force-summation quantities of the whole blade at a time point, with derivatives.
     pub(crate) fn blade_loads_at(
         &self,
@@ -97,72 +198,15 @@ impl ForwardFlight {
         nodal: &DMatrix<f64>,
         trim: &Trim,
     ) -> BladeLoadsAt {
-        let m = self.modes_kept();
         let (p, pdot) = self.modal_state(nodal, shape);
-        let mut values = [0.0; LOAD_OUTPUTS];
-        let mut d_p = DMatrix::zeros(LOAD_OUTPUTS, m);
-        let mut d_pdot = DMatrix::zeros(LOAD_OUTPUTS, m);
-        let mut d_trim = DMatrix::zeros(LOAD_OUTPUTS, TRIM_VARIABLES);
-        let mut points = Vec::with_capacity(self.points.len());
+        let mut sum = BladeLoadsSum::new(self.modes_kept(), self.points.len());
         for point in &self.points {
             let map = self.field_map(point, &p, &pdot);
-            let f = map.f;
             let (locals, locals_trim) = self.locals(trim, point.x, shape.psi);
-            let v = seeded_vars(&f, &locals);
-            let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
-            let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
-            let (out, generalised) =
-                self.point_outputs(point, &fields, &loc, DualSVec64::from, true);
-            let mut kept = PointLoads {
-                jacobian: SMatrix::zeros(),
-                airloads: SMatrix::zeros(),
-            };
-            let rows = out.iter().chain(&generalised).enumerate();
-            for (k, o) in rows {
-                for (j, d) in derivatives(o).into_iter().enumerate() {
-                    if k < LOAD_OUTPUTS {
-                        kept.jacobian[(k, j)] = d;
-                    } else {
-                        kept.airloads[(k - LOAD_OUTPUTS, j)] = d;
-                    }
-                }
-            }
-            points.push(kept);
-            let w = point.weight;
-            for (k, o) in out.iter().enumerate() {
-                values[k] += w * o.re;
-                let Some(eps) = o.eps.0.as_ref() else {
-                    continue;
-                };
-                for j in 0..m {
-                    let mut sd = 0.0;
-                    let mut sr = 0.0;
-                    for r in 0..FIELDS {
-                        sd += eps[r] * map.dp[(r, j)];
-                        sr += eps[r] * map.dv[(r, j)];
-                    }
-                    d_p[(k, j)] += w * sd;
-                    d_pdot[(k, j)] += w * sr;
-                }
-                for j in 0..TRIM_VARIABLES {
-                    let mut s = 0.0;
-                    for l in 0..LOCALS {
-                        s += eps[FIELDS + l] * locals_trim[(l, j)];
-                    }
-                    d_trim[(k, j)] += w * s;
-                }
-            }
+            let outputs = self.point_loads(point, &map.f, &locals);
+            sum.add(&outputs, &map, &locals_trim, point.weight);
         }
-        BladeLoadsAt {
-            psi: shape.psi,
-            weight: shape.weight,
-            values,
-            d_p,
-            d_pdot,
-            d_trim,
-            shape: shape.clone(),
-            points,
-        }
+        sum.finish(shape)
     }
 
     /// Force-summation quantities of the whole blade at a time point, values only, for

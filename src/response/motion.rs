@@ -7,7 +7,9 @@
 use nalgebra::{DMatrix, DVector, SMatrix};
 
 use super::dual::Real;
-use super::section::{AIRLOAD_SLOTS, FieldMap, KineticWithAir, LOCALS};
+use super::section::{
+    AIRLOAD_SLOTS, DISPLACEMENT_ROWS, FieldMap, KineticWithAir, LOCALS, RATE_ROWS, add_modal_blocks,
+};
 use super::{Body, ForwardFlight, SpatialPoint};
 use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::linalg::Factorised;
@@ -89,15 +91,15 @@ impl ForwardFlight {
             }
             keep(&g, &d);
             let w = T::from(point.weight);
-            let gv = DVector::from_column_slice(&g);
-            r_d += map.dp.transpose() * &gv * w;
-            let h = DMatrix::from_fn(FIELDS, FIELDS, |i, j| d.hessian[(i, j)]);
-            let h_dv = &h * &map.dv;
+            let gv = DVector::from_column_slice(&g[DISPLACEMENT_ROWS]);
+            r_d.gemv_tr(w, &map.displacement_rows(), &gv, T::one());
+            let h = SMatrix::<T, FIELDS, FIELDS>::from_fn(|i, j| d.hessian[(i, j)]);
+            add_modal_blocks(&h, &map, w, [None, None, Some(&mut j_rd), Some(&mut j_rr)]);
             // ∂²U̇/∂p∂ṗ = −S: the foreshortening's curvature of the field map.
-            j_rd += (h_dv.transpose() * &map.dp - &point.foreshortening * g[field::RATE0]) * w;
-            j_rr += map.dv.transpose() * &h_dv * w;
-            let h_l = DMatrix::from_fn(FIELDS, 2, |i, j| d.hessian[(i, PITCH + j)]);
-            j_rl += map.dv.transpose() * h_l * w;
+            j_rd -= &point.foreshortening * (g[field::RATE0] * w);
+            let h_l = SMatrix::<T, FIELDS, 2>::from_fn(|i, j| d.hessian[(i, PITCH + j)]);
+            let h_l_rates = h_l.rows(RATE_ROWS.start, RATE_ROWS.len());
+            j_rl.gemm_tr(w, &map.rate_rows(), &h_l_rates, T::one());
         }
         let (s, c) = psi.sin_cos();
         let pitch_rate = -trim[1] * s + trim[2] * c;

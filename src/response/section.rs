@@ -6,7 +6,7 @@
 //! number type, so that the layers above take values, Jacobians and design derivatives
 //! from the same code.
 
-use nalgebra::{DMatrix, DVector, SMatrix};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_dual::{DualNum, DualSVec64};
 
 use super::dual::{Real, jacobian, seeded};
@@ -87,6 +87,58 @@ pub(super) struct FieldMap<T: nalgebra::Scalar> {
     pub(super) dv: DMatrix<T>,
 }
 
+/// The rows of the fields' Jacobian in p that can be nonzero: the displacements and,
+/// through the foreshortening's rate, u̇.
+pub(super) const DISPLACEMENT_ROWS: std::ops::Range<usize> = 0..field::RATE0 + 1;
+/// The rows of the fields' Jacobian in ṗ that can be nonzero: the rates.
+pub(super) const RATE_ROWS: std::ops::Range<usize> = field::RATE0..FIELDS;
+
+impl<T: nalgebra::Scalar> FieldMap<T> {
+    /// dp's [`DISPLACEMENT_ROWS`], the rest being zero.
+    pub(super) fn displacement_rows(&self) -> nalgebra::DMatrixView<'_, T> {
+        self.dp
+            .rows(DISPLACEMENT_ROWS.start, DISPLACEMENT_ROWS.len())
+    }
+
+    /// dv's [`RATE_ROWS`], the rest being zero.
+    pub(super) fn rate_rows(&self) -> nalgebra::DMatrixView<'_, T> {
+        self.dv.rows(RATE_ROWS.start, RATE_ROWS.len())
+    }
+}
+
+/// Adds `w` times the modal blocks of a point's field Hessian `a` through its field
+/// map, dpᵀ a dp, dpᵀ a dv, dvᵀ a dp and dvᵀ a dv, to `blocks` (in that order; `None`
+/// skips one). Only the field map's nonzero rows enter, and nothing is allocated: this
+/// runs at every point of every Jacobian and of the accelerations.
+pub(super) fn add_modal_blocks<T: Real>(
+    a: &SMatrix<T, FIELDS, FIELDS>,
+    map: &FieldMap<T>,
+    w: T,
+    mut blocks: [Option<&mut DMatrix<T>>; 4],
+) {
+    let (dp, dv) = (map.displacement_rows(), map.rate_rows());
+    let (p, r) = (DISPLACEMENT_ROWS, RATE_ROWS);
+    let a_p = a.columns(p.start, p.len());
+    let a_r = a.columns(r.start, r.len());
+    for j in 0..dp.ncols() {
+        let a_dp: SVector<T, FIELDS> = a_p * dp.column(j);
+        let a_dv: SVector<T, FIELDS> = a_r * dv.column(j);
+        let rows = [
+            (a_dp.rows(p.start, p.len()), &dp),
+            (a_dv.rows(p.start, p.len()), &dp),
+            (a_dp.rows(r.start, r.len()), &dv),
+            (a_dv.rows(r.start, r.len()), &dv),
+        ];
+        for (block, (column, left)) in blocks.iter_mut().zip(rows) {
+            if let Some(block) = block {
+                for i in 0..left.ncols() {
+                    block[(i, j)] += w * left.column(i).dot(&column);
+                }
+            }
+        }
+    }
+}
+
 /// The elastic energy at a point, taken with −: a beam section's strain energy or the
 /// hinge springs'.
 pub(super) enum Elastic<T> {
@@ -118,7 +170,7 @@ impl<T: DualNum<Primitive = f64> + Copy> Elastic<T> {
         scale: f64,
     ) {
         match self {
-            Elastic::Beam(s) => element::add_hessian(out, f, station, s, scale),
+            Elastic::Beam(s) => s.add_hessian(out, f, station, scale),
             Elastic::Hinge(h) => element::add_hessian(out, f, station, h, scale),
         }
     }
@@ -150,48 +202,71 @@ impl ForwardFlight {
         pdot: &DVector<T>,
     ) -> FieldMap<T> {
         let m = p.len();
-        let d = &point.displacement * p;
-        let r = &point.rate * pdot;
-        let mut f: [T; FIELDS] = std::array::from_fn(|i| {
-            if i < 10 {
-                point.base[i] + d[i]
-            } else {
-                r[i - 10]
-            }
-        });
         let mut dp = DMatrix::zeros(FIELDS, m);
         let mut dv = DMatrix::zeros(FIELDS, m);
         dp.rows_mut(0, 10).copy_from(&point.displacement);
         dv.rows_mut(10, 6).copy_from(&point.rate);
-        let sp = &point.foreshortening * p;
-        let sv = &point.foreshortening * pdot;
-        let (v1, w1) = (f[field::V1], f[field::W1]);
-        f[field::U] -= p.dot(&sp) * 0.5;
-        f[field::U1] -= (v1 * v1 + w1 * w1) * 0.5;
-        f[field::RATE0] -= p.dot(&sv);
+        // f = base + dp p + dv ṗ before the foreshortening, summed in place: this runs
+        // at every point of every pass, where temporaries would cost more than the sums.
+        let mut f: [T; FIELDS] =
+            std::array::from_fn(|i| if i < 10 { point.base[i] } else { T::zero() });
         for j in 0..m {
-            dp[(field::U, j)] -= sp[j];
+            for (i, fi) in f[..10].iter_mut().enumerate() {
+                *fi += point.displacement[(i, j)] * p[j];
+            }
+            for (i, fi) in f[10..].iter_mut().enumerate() {
+                *fi += point.rate[(i, j)] * pdot[j];
+            }
+        }
+        let (v1, w1) = (f[field::V1], f[field::W1]);
+        let s = &point.foreshortening;
+        let (mut psp, mut psv) = (T::zero(), T::zero());
+        for j in 0..m {
+            let (mut sp, mut sv) = (T::zero(), T::zero());
+            for i in 0..m {
+                sp += s[(j, i)] * p[i];
+                sv += s[(j, i)] * pdot[i];
+            }
+            psp += p[j] * sp;
+            psv += p[j] * sv;
+            dp[(field::U, j)] -= sp;
             dp[(field::U1, j)] -=
                 v1 * point.displacement[(field::V1, j)] + w1 * point.displacement[(field::W1, j)];
-            dp[(field::RATE0, j)] -= sv[j];
-            dv[(field::RATE0, j)] -= sp[j];
+            dp[(field::RATE0, j)] -= sv;
+            dv[(field::RATE0, j)] -= sp;
         }
+        f[field::U] -= psp * 0.5;
+        f[field::U1] -= (v1 * v1 + w1 * w1) * 0.5;
+        f[field::RATE0] -= psv;
         FieldMap { f, dp, dv }
     }
 
-    /// The second-derivative terms of the field map contracted with the field forces g:
-    /// Σᵢ gᵢ ∂²fᵢ/∂p² and Σᵢ gᵢ ∂²fᵢ/∂p∂ṗ.
-    pub(super) fn field_curvature(
+    /// Adds w times the second-derivative terms of the field map contracted with the
+    /// field forces g, Σᵢ gᵢ ∂²fᵢ/∂p² to `pp` and Σᵢ gᵢ ∂²fᵢ/∂p∂ṗ to `pv` and (its
+    /// transpose) `vp`: the foreshortening's, in u, u′ and u̇.
+    pub(super) fn add_field_curvature(
         &self,
         point: &SpatialPoint<f64>,
         g: &[f64; FIELDS],
-    ) -> (DMatrix<f64>, DMatrix<f64>) {
-        let v1 = point.displacement.row(field::V1);
-        let w1 = point.displacement.row(field::W1);
-        let pp = -(&point.foreshortening * g[field::U])
-            - (v1.transpose() * v1 + w1.transpose() * w1) * g[field::U1];
-        let pv = -(&point.foreshortening * g[field::RATE0]);
-        (pp, pv)
+        w: f64,
+        pp: &mut DMatrix<f64>,
+        pv: &mut DMatrix<f64>,
+        vp: &mut DMatrix<f64>,
+    ) {
+        let s = &point.foreshortening;
+        let (v1, w1) = (
+            point.displacement.row(field::V1),
+            point.displacement.row(field::W1),
+        );
+        let m = s.nrows();
+        for j in 0..m {
+            for i in 0..m {
+                pp[(i, j)] -=
+                    w * (s[(i, j)] * g[field::U] + (v1[i] * v1[j] + w1[i] * w1[j]) * g[field::U1]);
+                pv[(i, j)] -= w * s[(i, j)] * g[field::RATE0];
+                vp[(i, j)] -= w * s[(j, i)] * g[field::RATE0];
+            }
+        }
     }
 
     /// Pitch change, pitch rate and air velocity at radius x and azimuth ψ, and their

@@ -5,12 +5,14 @@
 //! residual's partial derivative along a design variable at fixed state.
 
 use nalgebra::{DMatrix, DVector, SMatrix};
-use num_dual::{Dual64, DualSVec64};
+use num_dual::Dual64;
 
 use super::dual::{Real, derivatives};
 use super::hub_loads;
-use super::loads::BladeLoadsAt;
-use super::section::{AIRLOAD_SLOTS, LOAD_VARS, LOCALS, seeded_vars};
+use super::loads::{BladeLoadsAt, BladeLoadsSum};
+use super::section::{
+    AIRLOAD_SLOTS, DISPLACEMENT_ROWS, LOAD_VARS, LOCALS, RATE_ROWS, add_modal_blocks,
+};
 use super::trim::{trim_equations, trim_equations_of};
 use super::{Body, DesignTangent, ForwardFlight, SpatialPoint};
 use crate::flight::{TRIM_VARIABLES, Trim};
@@ -30,6 +32,8 @@ struct TimePointTerms {
     j_rt: DMatrix<f64>,
     /// At each spatial point, what the design derivatives need.
     points: Vec<WeakFormPoint>,
+    /// The force-summation totals at the time point, for the trim rows.
+    loads: BladeLoadsSum,
 }
 
 /// The weak form's field forces at one spatial point of one time point.
@@ -72,6 +76,7 @@ impl ForwardFlight {
             j_dt: DMatrix::zeros(m, TRIM_VARIABLES),
             j_rt: DMatrix::zeros(m, TRIM_VARIABLES),
             points: Vec::with_capacity(self.points.len()),
+            loads: BladeLoadsSum::new(m, self.points.len()),
         };
         for point in &self.points {
             let map = self.field_map(point, p, pdot);
@@ -86,13 +91,13 @@ impl ForwardFlight {
             }
             // Airloads on the fields u, v, w, φ, with their Jacobian in the fields and
             // the locals.
+            // The force summation's pass at the point gives them (the trim rows need its
+            // blade totals at these same points), so the airloads are evaluated once.
+            let outputs = self.point_loads(point, &f, &locals);
             let mut q_value = [0.0; FIELDS];
             let mut q_jac = SMatrix::<f64, FIELDS, LOAD_VARS>::zeros();
-            if let Body::Section(_, Some(airfoil)) = &point.body {
-                let v = seeded_vars(&f, &locals);
-                let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
-                let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
-                let g = self.generalised_airloads(point, airfoil, &fields, &loc);
+            if let Body::Section(_, Some(_)) = &point.body {
+                let g = &outputs.1;
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
                     q_value[slot] = g[k].re;
                     for (j, d) in derivatives(&g[k]).into_iter().enumerate() {
@@ -100,25 +105,35 @@ impl ForwardFlight {
                     }
                 }
             }
+            t.loads.add(&outputs, &map, &locals_trim, point.weight);
             let w = point.weight;
             let g: [f64; FIELDS] = std::array::from_fn(|i| d.gradient[i] + q_value[i]);
-            let gv = DVector::from_column_slice(&g);
-            t.r_d += map.dp.transpose() * &gv * w;
-            t.r_r += map.dv.transpose() * &gv * w;
-            let a = DMatrix::from_fn(FIELDS, FIELDS, |i, j| d.hessian[(i, j)] + q_jac[(i, j)]);
+            let a =
+                SMatrix::<f64, FIELDS, FIELDS>::from_fn(|i, j| d.hessian[(i, j)] + q_jac[(i, j)]);
             t.points.push(WeakFormPoint {
                 force: g,
-                jacobian: SMatrix::from_fn(|i, j| a[(i, j)]),
+                jacobian: a,
             });
-            let (curve_pp, curve_pv) = self.field_curvature(point, &g);
-            let a_dp = &a * &map.dp;
-            let a_dv = &a * &map.dv;
-            t.j_dd += (map.dp.transpose() * &a_dp + curve_pp) * w;
-            t.j_dr += (map.dp.transpose() * &a_dv + &curve_pv) * w;
-            t.j_rd += (map.dv.transpose() * &a_dp + curve_pv.transpose()) * w;
-            t.j_rr += map.dv.transpose() * &a_dv * w;
+            // The field map's Jacobians are zero outside their rows (DISPLACEMENT_ROWS of
+            // dp, RATE_ROWS of dv): the products take those rows alone, in place.
+            let (dp, dv) = (map.displacement_rows(), map.rate_rows());
+            let (gp, gr) = (&g[DISPLACEMENT_ROWS], &g[RATE_ROWS]);
+            t.r_d.gemv_tr(w, &dp, &DVector::from_column_slice(gp), 1.0);
+            t.r_r.gemv_tr(w, &dv, &DVector::from_column_slice(gr), 1.0);
+            add_modal_blocks(
+                &a,
+                &map,
+                w,
+                [
+                    Some(&mut t.j_dd),
+                    Some(&mut t.j_dr),
+                    Some(&mut t.j_rd),
+                    Some(&mut t.j_rr),
+                ],
+            );
+            self.add_field_curvature(point, &g, w, &mut t.j_dd, &mut t.j_dr, &mut t.j_rd);
             // Locals: the structure sees the pitch and pitch rate, the airloads all five.
-            let a_l = DMatrix::from_fn(FIELDS, LOCALS, |i, j| {
+            let a_l = SMatrix::<f64, FIELDS, LOCALS>::from_fn(|i, j| {
                 let structural = match j {
                     0 => d.hessian[(i, PITCH)],
                     1 => d.hessian[(i, PITCH_RATE)],
@@ -126,9 +141,15 @@ impl ForwardFlight {
                 };
                 structural + q_jac[(i, FIELDS + j)]
             });
-            let lt = DMatrix::from_fn(LOCALS, TRIM_VARIABLES, |i, j| locals_trim[(i, j)]);
-            t.j_dt += map.dp.transpose() * &a_l * &lt * w;
-            t.j_rt += map.dv.transpose() * a_l * lt * w;
+            let a_trim = a_l * locals_trim;
+            t.j_dt.gemm_tr(
+                w,
+                &dp,
+                &a_trim.rows(DISPLACEMENT_ROWS.start, DISPLACEMENT_ROWS.len()),
+                1.0,
+            );
+            t.j_rt
+                .gemm_tr(w, &dv, &a_trim.rows(RATE_ROWS.start, RATE_ROWS.len()), 1.0);
         }
         t
     }
@@ -164,9 +185,12 @@ impl ForwardFlight {
                 }
             }
             let w = T::from(point.weight);
-            let gv = DVector::from_fn(FIELDS, |i, _| g[i]);
-            r_d += map.dp.transpose() * &gv * w;
-            r_r += map.dv.transpose() * gv * w;
+            let g_p = DVector::from_fn(DISPLACEMENT_ROWS.len(), |i, _| {
+                g[DISPLACEMENT_ROWS.start + i]
+            });
+            let g_r = DVector::from_fn(RATE_ROWS.len(), |i, _| g[RATE_ROWS.start + i]);
+            r_d.gemv_tr(w, &map.displacement_rows(), &g_p, T::one());
+            r_r.gemv_tr(w, &map.rate_rows(), &g_r, T::one());
         }
         (r_d, r_r)
     }
@@ -254,10 +278,12 @@ impl ForwardFlight {
         let mut r = DVector::zeros(n);
         let mut jac = DMatrix::zeros(n, n);
         let mut weak_form = Vec::new();
+        let mut loads: Vec<BladeLoadsAt> = Vec::new();
         for shape in self.mesh.quadrature_points() {
             let (p, pdot) = self.modal_state(nodal, &shape);
-            let mut t = self.time_point_terms(&shape, &p, &pdot, trim);
-            weak_form.push(std::mem::take(&mut t.points));
+            let t = self.time_point_terms(&shape, &p, &pdot, trim);
+            weak_form.push(t.points);
+            loads.push(t.loads.finish(&shape));
             let w = shape.weight;
             for (a, &node_a) in shape.nodes.iter().enumerate() {
                 let (na, ra) = (shape.value[a], shape.rate[a]);
@@ -284,14 +310,8 @@ impl ForwardFlight {
                 }
             }
         }
-        // Trim rows from the mean hub loads, on the weak form's time points: the mean
-        // integrand is smooth and of low harmonic content.
-        let loads: Vec<BladeLoadsAt> = self
-            .mesh
-            .quadrature_points()
-            .iter()
-            .map(|shape| self.blade_loads_at(shape, nodal, trim))
-            .collect();
+        // Trim rows from the mean hub loads, on the weak form's time points (the blade
+        // totals summed above): the mean integrand is smooth and of low harmonic content.
         let (mean, d_mean) = hub_loads::mean_hub_loads(self, &loads);
         let (trim_residual, d_residual) = trim_equations(&self.flight, &mean, trim);
         for i in 0..TRIM_VARIABLES {

@@ -226,6 +226,97 @@ impl<T: DualNum<Primitive = f64> + Copy> Density<T, 8> for Strain<T> {
     }
 }
 
+impl<T: DualNum<Primitive = f64> + Copy> Strain<T> {
+    /// Adds `scale` times the exact gradient and Hessian of the strain energy
+    /// ([`strain_density`]) to `out`, in closed form: the energy is a low-order
+    /// polynomial in four strain measures q = (ε, κ_lag, κ_flap, φ′), so its Hessian is
+    /// Jᵀ(∂²U/∂q²)J + Σ (∂U/∂q)∇²q, with J the measures' short gradients and ∇²q their
+    /// few second derivatives (ε's in v′ and w′, the curvatures' in the curvatures and
+    /// θ₁ = θ + φ). The same numbers as [`add_hessian`] on the density (a unit test holds
+    /// them to round-off) at a fraction of the cost: this runs at every point of every
+    /// Newton Jacobian.
+    pub(crate) fn add_hessian(
+        &self,
+        out: &mut DensityDerivatives<T>,
+        f: &[T; FIELDS],
+        station: &Station<T>,
+        scale: f64,
+    ) {
+        use field::*;
+        let k = &self.0;
+        let theta = station.pitch + f[PHI];
+        let (s1, c1) = (theta.sin(), theta.cos());
+        let eps = f[U1] + (f[V1] * f[V1] + f[W1] * f[W1]) * 0.5;
+        let kappa_lag = f[V2] * c1 + f[W2] * s1;
+        let kappa_flap = -f[V2] * s1 + f[W2] * c1;
+        let twist = station.twist_rate * f[PHI1] * 2.0 + f[PHI1] * f[PHI1];
+        let twist_slope = (station.twist_rate + f[PHI1]) * 2.0;
+        // ∂U/∂q.
+        let u_eps = k.axial * eps - k.axial_offset * kappa_lag + k.axial_polar * twist * 0.5;
+        let u_lag = k.lag * kappa_lag - k.axial_offset * eps;
+        let u_flap = k.flap * kappa_flap;
+        let u_phi1 = k.axial_polar * eps * twist_slope * 0.5 + k.torsion * f[PHI1];
+        // ∂²U/∂q², symmetric: (ε, κ_lag, κ_flap, φ′).
+        let zero = T::zero();
+        let hq = [
+            [
+                k.axial,
+                -k.axial_offset,
+                zero,
+                k.axial_polar * twist_slope * 0.5,
+            ],
+            [-k.axial_offset, k.lag, zero, zero],
+            [zero, zero, k.flap, zero],
+            [
+                k.axial_polar * twist_slope * 0.5,
+                zero,
+                zero,
+                k.axial_polar * eps + k.torsion,
+            ],
+        ];
+        // The measures' gradients in the slots, [U1, V1, V2, W1, W2, PHI, PHI1, PITCH]
+        // (θ₁ moves with φ and the pitch alike).
+        let slots = STRAIN_VARIABLES;
+        let one = T::one();
+        let j: [[T; 8]; 4] = [
+            [one, f[V1], zero, f[W1], zero, zero, zero, zero],
+            [zero, zero, c1, zero, s1, kappa_flap, zero, kappa_flap],
+            [zero, zero, -s1, zero, c1, -kappa_lag, zero, -kappa_lag],
+            [zero, zero, zero, zero, zero, zero, one, zero],
+        ];
+        let uq = [u_eps, u_lag, u_flap, u_phi1];
+        for a in 0..8 {
+            let g = (0..4).fold(zero, |acc, q| acc + uq[q] * j[q][a]);
+            out.gradient[slots[a]] += g * scale;
+            let hj: [T; 4] =
+                std::array::from_fn(|q| (0..4).fold(zero, |acc, r| acc + hq[q][r] * j[r][a]));
+            for b in 0..8 {
+                let h = (0..4).fold(zero, |acc, q| acc + j[q][b] * hj[q]);
+                out.hessian[(slots[a], slots[b])] += h * scale;
+            }
+        }
+        // Σ (∂U/∂q)∇²q: ε's in v′ and w′, the curvatures' in (v″, w″, θ₁).
+        let mut add = |a: usize, b: usize, v: T| {
+            out.hessian[(slots[a], slots[b])] += v * scale;
+        };
+        add(1, 1, u_eps);
+        add(3, 3, u_eps);
+        // ∂²κ_lag: (v″, θ₁) −s, (w″, θ₁) c, (θ₁, θ₁) −κ_lag; ∂²κ_flap: −c, −s, −κ_flap.
+        let v2_theta = -u_lag * s1 - u_flap * c1;
+        let w2_theta = u_lag * c1 - u_flap * s1;
+        let theta_theta = -u_lag * kappa_lag - u_flap * kappa_flap;
+        for t in [5, 7] {
+            add(2, t, v2_theta);
+            add(t, 2, v2_theta);
+            add(4, t, w2_theta);
+            add(t, 4, w2_theta);
+            for t2 in [5, 7] {
+                add(t, t2, theta_theta);
+            }
+        }
+    }
+}
+
 /// The rotational springs of root hinges, ½(k_ζ v′² + k_β w′²) at the root node (taken
 /// like a strain energy).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -906,6 +997,45 @@ impl ElementModel<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form strain Hessian against the hyper-dual one of the density itself,
+    /// at a pitched, twisted, bent and stretched state where every term is alive (the
+    /// tension offset and the tension–torsion moment among them): round-off apart, the
+    /// same numbers. Each term dropped or mis-signed moves entries by O(1) of the
+    /// stiffnesses, far above the 1e-12 of the largest entry allowed here.
+    #[test]
+    fn the_closed_form_strain_hessian_is_the_densitys() {
+        let strain = Strain(StiffnessMoments {
+            axial: 180.0,
+            axial_offset: 0.9,
+            axial_polar: 0.35,
+            lag: 0.027,
+            flap: 0.011,
+            torsion: 0.006,
+        });
+        let mut f = [0.0; FIELDS];
+        let values = [
+            0.002, 0.0013, -0.004, 0.03, 0.21, 0.011, 0.02, -0.35, 0.013, -0.04,
+        ];
+        f[..10].copy_from_slice(&values);
+        let station = Station {
+            x: 0.6,
+            pitch: 0.17,
+            pitch_rate: 0.04,
+            twist_rate: -0.12,
+            precone: 0.02,
+            rotation: 1.0,
+        };
+        for scale in [1.0, -1.0] {
+            let mut closed = DensityDerivatives::zeros();
+            strain.add_hessian(&mut closed, &f, &station, scale);
+            let mut dual = DensityDerivatives::zeros();
+            add_hessian(&mut dual, &f, &station, &strain, scale);
+            let largest = dual.hessian.amax();
+            assert!((closed.hessian - dual.hessian).amax() <= 1e-12 * largest);
+            assert!((closed.gradient - dual.gradient).amax() <= 1e-12 * dual.gradient.amax());
+        }
+    }
 
     #[test]
     fn lagrange_basis_interpolates_and_differentiates() {
