@@ -84,10 +84,30 @@
 //! it (but for a part sin³α of it along the wind, from writing the lift's forward tilt
 //! with |w| for U_T), so nothing is divided by the tangential velocity and nothing blows
 //! up at U_T = 0.
-//! Stall and compressibility are not modelled.
+//! Stall and compressibility are not modelled by the linear airfoil.
+//!
+//! **In wind axes.** With α = atan2(w_b, U_T), U_T = −w_a, the normal and chordwise
+//! forces above are a lift q|w|² c_l perpendicular to the wind and a drag q|w|² c_d along
+//! it with c_l = a sin α cos α (1 + sin²α) and c_d = c_d0 + a sin⁴α (the lift's forward
+//! tilt written with |w| leaves a sin⁴α along the wind), and the spanwise drag
+//! q c_d0 |w| w_e₁.
+//!
+//! **Airfoil tables.** With a table ([`airfoil_table`]), the section's force is the
+//! table's: lift q|w|² c_l(α, M) perpendicular to the wind and drag q|w|² c_d(α, M)
+//! along it, in the section's plane, the spanwise drag q c_d |w| w_e₁, and the moment
+//! q c |w|² c_m(α, M), at the Mach number M = M_tip |w|; the apparent-mass, flow-curvature
+//! and a.c.-offset terms are as above. A table sampled from the linear airfoil's c_l and
+//! c_d above gives the linear airfoil's loads but for the spanwise part of a sin⁴α,
+//! q a sin⁴α |w| w_e₁, which the linear airfoil does not have (its a sin⁴α is the
+//! in-plane lift's, not drag).
+
+use std::sync::Arc;
 
 use num_dual::DualNum;
-use serde::{Deserialize, Serialize};
+
+pub(crate) mod airfoil_table;
+
+pub(crate) use airfoil_table::Interpolant;
 
 use crate::problem::{InflowModel, Problem};
 use crate::structure::element::{
@@ -96,7 +116,7 @@ use crate::structure::element::{
 };
 
 /// Aerodynamic constants of a section, non-dimensional.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct AeroSection {
     /// ½ρc = γ/(6a) in units of m0/R.
     pub half_rho_chord: f64,
@@ -112,11 +132,31 @@ pub(crate) struct AeroSection {
     pub ac_offset: f64,
     /// Apparent mass per length πρc²/4.
     pub apparent_mass: f64,
+    /// The airfoil table, if the problem has one (shared by every section).
+    pub table: Option<Arc<Interpolant>>,
+    /// Tip Mach number: a section's Mach number is this times its |w| (0 without a
+    /// table, where it is not used).
+    pub tip_mach: f64,
 }
 
 impl AeroSection {
-    /// The constants of element `element` of a problem.
-    pub(crate) fn from_problem(problem: &Problem, element: usize) -> Self {
+    /// The problem's airfoil table ready to evaluate, if it has one: built once for all
+    /// the sections of an analysis.
+    pub(crate) fn table_of(problem: &Problem) -> Option<Arc<Interpolant>> {
+        problem
+            .airfoil
+            .table
+            .as_ref()
+            .map(|t| Arc::new(Interpolant::new(t)))
+    }
+
+    /// The constants of element `element` of a problem, with the problem's table
+    /// ([`AeroSection::table_of`]).
+    pub(crate) fn from_problem(
+        problem: &Problem,
+        element: usize,
+        table: Option<&Arc<Interpolant>>,
+    ) -> Self {
         let a = problem.airfoil.lift_slope;
         let c = problem.rotor.chord;
         let gamma = problem.rotor.lock_number;
@@ -130,6 +170,12 @@ impl AeroSection {
             chord: c,
             ac_offset: problem.blade.elements[element].ac_offset,
             apparent_mass: std::f64::consts::PI * rho_chord * c / 4.0,
+            table: table.cloned(),
+            tip_mach: problem
+                .rotor
+                .tip_mach
+                .filter(|_| table.is_some())
+                .unwrap_or(0.0),
         }
     }
 
@@ -201,20 +247,40 @@ pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     let speed = speed2.sqrt();
     let tangential = -w_a;
     let q = aero.half_rho_chord;
-    let a = aero.lift_slope;
-    let normal_circulatory = w_b * speed * (q * a);
-    let drag = speed * (q * aero.drag);
-    // The section's own force (lift and profile drag), at the a.c.
-    let normal_section = normal_circulatory + w_b * drag;
-    let chordwise = (w_b * w_b * tangential / speed) * (q * a) + w_a * drag;
-    let radial = w_r * drag;
+    // The section's own force (lift and profile drag) at the a.c., normal, chordwise and
+    // spanwise, and its moment about the a.c.
+    let (normal_section, chordwise, radial, section_moment) = match &aero.table {
+        None => {
+            let a = aero.lift_slope;
+            let normal_circulatory = w_b * speed * (q * a);
+            let drag = speed * (q * aero.drag);
+            (
+                normal_circulatory + w_b * drag,
+                (w_b * w_b * tangential / speed) * (q * a) + w_a * drag,
+                w_r * drag,
+                speed2 * (q * aero.chord * aero.moment),
+            )
+        }
+        Some(table) => {
+            // Lift along (sin α, cos α) = (w_b, U_T)/|w| in (a, b), drag along the wind
+            // (w_a, w_b)/|w|, each q|w|² times its coefficient.
+            let alpha = wind_angle(w_b, tangential);
+            let c = table.coefficients(alpha, speed * aero.tip_mach);
+            let lift = c.lift * speed * q;
+            let drag = c.drag * speed * q;
+            (
+                lift * tangential + drag * w_b,
+                lift * w_b + drag * w_a,
+                drag * w_r,
+                c.moment * speed2 * (q * aero.chord),
+            )
+        }
+    };
     let normal_rate = apparent_mass_rate_force(aero, m, air);
     let mid = aero.mid_chord();
     // The inertial turning rate of the chord about the span: flow curvature.
     let curvature = dot(&m.va, &m.b);
-    let moment = speed2 * (q * aero.chord * aero.moment)
-        + normal_section * aero.ac_offset
-        + normal_rate * mid
+    let moment = section_moment + normal_section * aero.ac_offset + normal_rate * mid
         - tangential * curvature * (aero.apparent_mass * 0.25 * aero.chord)
         - frame_spin_rate(m) * (aero.apparent_mass * aero.chord * aero.chord / 32.0);
     let normal = normal_section + normal_rate;
@@ -235,6 +301,21 @@ pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
         hub_moment,
         generalised,
     }
+}
+
+/// atan2(y, x) in any number type, its derivatives from atan(y/x) or atan(x/y),
+/// whichever has the smaller ratio, so that none divides by a vanishing component
+/// (num-dual's atan2 takes atan(y/x), whose derivatives blow up where x = 0: U_T = 0 at
+/// the edge of the reverse-flow circle). The real part is atan2's, in (−π, π].
+pub(crate) fn wind_angle<S: DualNum<Primitive = f64> + Copy>(y: S, x: S) -> S {
+    let (yr, xr) = (y.re(), x.re());
+    let angle = if xr.abs() >= yr.abs() {
+        (y / x).atan()
+    } else {
+        -(x / y).atan()
+    };
+    // The branch differs from atan2 by a constant: a multiple of π/2.
+    angle + (yr.atan2(xr) - angle.re())
 }
 
 /// The normal apparent-mass force per unit span that the apparent-mass energy's Lagrange
@@ -409,6 +490,8 @@ mod tests {
             chord,
             ac_offset: 0.01,
             apparent_mass: std::f64::consts::PI * 0.48 * chord / 4.0,
+            table: None,
+            tip_mach: 0.0,
         }
     }
 

@@ -16,6 +16,7 @@ use std::path::Path;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+pub(crate) mod airfoil;
 mod property;
 pub mod si;
 pub mod units;
@@ -526,6 +527,11 @@ pub struct Rotor {
     /// starts at the hub centre.
     #[serde(default)]
     pub root_cutout: f64,
+    /// Tip Mach number ΩR/a (a the speed of sound), 0 to 1: each section's Mach number
+    /// is this times its relative wind speed in units of ΩR. Required with an airfoil
+    /// table, not used without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_mach: Option<f64>,
 }
 
 /// The blade: beam elements from root (x = 0) to tip (x = 1).
@@ -616,17 +622,64 @@ pub struct ElementProperties {
     pub nsm_station: f64,
 }
 
-/// Airfoil characteristics: c_l = a α, c_d = c_d0, c_m = c_m0.
+/// Airfoil characteristics: c_l = a α, c_d = c_d0, c_m = c_m0; or, with `table`, the
+/// table's c_l, c_d and c_m against angle of attack and Mach number.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Airfoil {
-    /// Lift-curve slope a, per radian; 0.1 to 10 (thin-airfoil theory gives 2π).
+    /// Lift-curve slope a, per radian; 0.1 to 10 (thin-airfoil theory gives 2π). With a
+    /// table it still sets the air density through the Lock number, γ = ρacR⁴/I_b (give
+    /// the table's low-Mach slope), and the trim's first guess; the loads are the table's.
     pub lift_slope: f64,
-    /// Profile drag coefficient c_d0.
+    /// Profile drag coefficient c_d0 (not used with a table).
     pub drag: f64,
-    /// Pitching moment coefficient about the aerodynamic centre c_m0.
+    /// Pitching moment coefficient about the aerodynamic centre c_m0 (not used with a
+    /// table).
     #[serde(default)]
     pub moment: f64,
+    /// An airfoil table, which replaces the linear airfoil: inline, or `{"c81": PATH}`
+    /// for a C81 file (a relative path from the problem file's directory; the file is
+    /// read into the problem as it is loaded, so a problem written back carries the
+    /// table inline). Requires `rotor.tip_mach`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<AirfoilTable>,
+}
+
+/// An airfoil table: c_l, c_d and c_m (about the aerodynamic centre, nose up) against
+/// angle of attack and Mach number, each on its own grid, interpolated by natural cubic
+/// splines in both (C², with straight-line extensions beyond the last knots). Angles
+/// should cover −180° to 180° (reverse flow reaches them), as C81 tables do.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AirfoilTable {
+    /// A C81 file to read the table from, instead of `lift`, `drag` and `moment`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c81: Option<String>,
+    /// The airfoil's name (a C81 file's first 30 characters).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub name: String,
+    /// Lift coefficient c_l, perpendicular to the relative wind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift: Option<CoefficientTable>,
+    /// Drag coefficient c_d, along the relative wind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag: Option<CoefficientTable>,
+    /// Pitching moment coefficient c_m about the aerodynamic centre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub moment: Option<CoefficientTable>,
+}
+
+/// One coefficient against angle of attack and Mach number.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CoefficientTable {
+    /// Mach numbers, strictly increasing, 0 to 2 (one: the same at every Mach number).
+    pub mach: Vec<f64>,
+    /// Angles of attack, degrees, strictly increasing, at least two.
+    pub alpha_deg: Vec<f64>,
+    /// The coefficient: one row for each angle of attack, one value in a row for each
+    /// Mach number.
+    pub values: Vec<Vec<f64>>,
 }
 
 /// The inflow model.
@@ -904,7 +957,8 @@ impl Problem {
                 })
             }
             _ => {
-                let problem: Problem = parse(text, file).map_err(si::hint_units)?;
+                let mut problem: Problem = parse(text, file).map_err(si::hint_units)?;
+                airfoil::resolve(&mut problem.airfoil, file)?;
                 problem.validate(file)?;
                 Ok(LoadedProblem {
                     problem,

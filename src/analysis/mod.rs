@@ -338,6 +338,9 @@ pub enum ValidityKind {
     ReverseFlow,
     /// An advance ratio beyond the range the trim and response were checked over.
     AdvanceRatio,
+    /// The advancing tip's Mach number M_tip(1 + μ) beyond the airfoil table's largest
+    /// Mach number or [`ADVANCING_TIP_MACH_LIMIT`].
+    TipMach,
     /// A kept mode's name is a guess ([`crate::modes::Mode::identity_warning`]); the
     /// value is the ratio of its modal assurance criteria with its start-design namesake
     /// and with the next most like it.
@@ -376,12 +379,50 @@ pub(crate) const REVERSE_FLOW_SHARE_LIMIT: f64 = 0.05;
 /// (`tests/forward_flight.rs` trims 0 to 0.4 at three thrusts).
 pub(crate) const CHECKED_ADVANCE_RATIO: f64 = 0.4;
 
+/// The advancing tip's Mach number M_tip(1 + μ) above which a solution is flagged
+/// whatever the airfoil: 0.9 is past drag divergence of every rotor section (NACA 0012's
+/// is about 0.75 at zero lift, thin tip sections' 0.85 to 0.9), where shocks and
+/// transonic drag rise take over, which neither the linear airfoil nor a quasi-steady
+/// table with Prandtl–Glauert describes. A table is also flagged above its largest
+/// tabulated Mach number, beyond which it is extended linearly.
+pub const ADVANCING_TIP_MACH_LIMIT: f64 = 0.9;
+
+/// The advancing tip's Mach number of a problem, and the limit it is held to; `None`
+/// without a tip Mach number.
+fn advancing_tip_mach(problem: &crate::problem::Problem) -> Option<(f64, f64, String)> {
+    let tip = problem.rotor.tip_mach?;
+    let advancing = tip * (1.0 + problem.flight.advance_ratio);
+    let largest = problem.airfoil.table.as_ref().map(|t| {
+        [&t.lift, &t.drag, &t.moment]
+            .iter()
+            .filter_map(|c| c.as_ref()?.mach.last().copied())
+            .fold(f64::INFINITY, f64::min)
+    });
+    Some(match largest {
+        Some(m) if m < ADVANCING_TIP_MACH_LIMIT => (
+            advancing,
+            m,
+            format!(
+                "the advancing tip's Mach number M_tip(1 + μ) = {advancing:.3} is beyond the                  airfoil table's largest Mach number {m}, where the table is extended                  linearly"
+            ),
+        ),
+        _ => (
+            advancing,
+            ADVANCING_TIP_MACH_LIMIT,
+            format!(
+                "the advancing tip's Mach number M_tip(1 + μ) = {advancing:.3} is beyond                  {ADVANCING_TIP_MACH_LIMIT}, past every rotor section's drag divergence:                  the airfoil model has no transonic flow"
+            ),
+        ),
+    })
+}
+
 /// Azimuths at which the disc is sampled for [`validity`] (every 5°).
 const VALIDITY_AZIMUTHS: usize = 72;
 
 /// Whether the solution lies within the model's validity: the share of the disc (area
-/// r dr dψ) whose sections see angles of attack beyond [`LINEAR_ANGLE_LIMIT_DEG`], the
-/// share in reverse flow, and the advance ratio.
+/// r dr dψ) whose sections see angles of attack beyond [`LINEAR_ANGLE_LIMIT_DEG`] (for
+/// the linear airfoil only: a table has its own stall), the share in reverse flow, the
+/// advance ratio, and with a tip Mach number the advancing tip's Mach number.
 pub fn validity(analysis: &Analysis) -> Vec<ValidityWarning> {
     let model = &analysis.model;
     let solution = &analysis.solution;
@@ -437,6 +478,14 @@ pub fn validity(analysis: &Analysis) -> Vec<ValidityWarning> {
         ),
     ]
     .into_iter()
+    .chain(
+        advancing_tip_mach(&model.problem)
+            .map(|(value, limit, message)| (ValidityKind::TipMach, value, limit, message)),
+    )
+    // An airfoil table has its own stall: the linear airfoil's angle limit is not its.
+    .filter(|(kind, _, _, _)| {
+        !(*kind == ValidityKind::Stall && model.problem.airfoil.table.is_some())
+    })
     .filter(|(_, value, limit, _)| value > limit)
     .chain(model.modes.kept.iter().filter_map(|&i| {
         let mode = &model.modes.all[i];

@@ -115,6 +115,13 @@ pub struct SiRotor {
     /// Aerodynamic root cut-out r_c, m (r_c/R 0 to 0.9): no air loads inboard of it.
     #[serde(default)]
     pub root_cutout_m: f64,
+    /// Speed of sound a, m/s (give this or `tip_mach`, or neither without an airfoil
+    /// table): the tip Mach number is ΩR/a.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_of_sound_m_s: Option<f64>,
+    /// Tip Mach number ΩR/a (give this or `speed_of_sound_m_s`), 0 to 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_mach: Option<f64>,
 }
 
 /// The hinges of an articulated hub at the hub centre, each with its rotational spring.
@@ -358,6 +365,19 @@ impl SiProblem {
         };
         check.range(&format!("rotor.{speed}"), value, range)?;
         check.positive("rotor.air_density_kg_m3", rotor.air_density_kg_m3)?;
+        match (rotor.speed_of_sound_m_s, rotor.tip_mach) {
+            (Some(_), Some(m)) => {
+                return Err(check.invalid(
+                    "rotor.tip_mach",
+                    Short(m),
+                    "give the tip Mach number once: rotor.speed_of_sound_m_s or \
+                     rotor.tip_mach, not both"
+                        .to_string(),
+                ));
+            }
+            (Some(a), None) => check.positive("rotor.speed_of_sound_m_s", a)?,
+            _ => {}
+        }
         // The chord and lift slope set the Lock number with the density: checked here so
         // that a wrong one is named, not the density the Lock number is reported on.
         check.positive("rotor.chord_m", rotor.chord_m)?;
@@ -503,7 +523,8 @@ pub(super) fn hint_units(error: ProblemError) -> ProblemError {
 /// validated as a non-dimensional problem, with any refusal named as the SI file
 /// writes it.
 pub(super) fn load(text: &str, file: &str) -> Result<(Problem, Reference), ProblemError> {
-    let si: SiProblem = super::parse(text, file)?;
+    let mut si: SiProblem = super::parse(text, file)?;
+    super::airfoil::resolve(&mut si.airfoil, file)?;
     let reference = si.check(file)?;
     let problem = convert::to_problem(&si, &reference);
     problem

@@ -126,6 +126,12 @@ impl Problem {
         check.non_negative("airfoil.drag", airfoil.drag)?;
         check.within("airfoil.drag", airfoil.drag, 0.0, 0.5, true)?;
         check.within("airfoil.moment", airfoil.moment, -0.5, 0.5, true)?;
+        if let Some(m) = rotor.tip_mach {
+            check.within("rotor.tip_mach", m, 0.0, 1.0, false)?;
+        }
+        if let Some(table) = &airfoil.table {
+            super::airfoil::validate_table(&check, table, rotor.tip_mach)?;
+        }
 
         let flight = &self.flight;
         check.flight_point(

@@ -127,7 +127,7 @@ fn map_point<T: Real, S: nalgebra::Scalar>(
         base: p.base.map(f),
         foreshortening: p.foreshortening.map(f),
         body: match &p.body {
-            Body::Section(s, a) => Body::Section(s.map(f), *a),
+            Body::Section(s, a) => Body::Section(s.map(f), a.clone()),
             Body::Point(m) => Body::Point(m.map(f)),
             Body::Hinge(h) => Body::Hinge(*h),
         },
@@ -197,6 +197,7 @@ fn build_points<T: Real>(
         }
         total
     };
+    let table = AeroSection::table_of(problem);
     let mut points = Vec::new();
     let mut inboard = DMatrix::zeros(m, m);
     for (e, model) in elements.iter().enumerate() {
@@ -224,7 +225,8 @@ fn build_points<T: Real>(
         };
         for &(xi, w) in element::gauss_points() {
             let x = model.x_start + xi * length;
-            let airfoil = (x >= cutout).then(|| AeroSection::from_problem(problem, e));
+            let airfoil =
+                (x >= cutout).then(|| AeroSection::from_problem(problem, e, table.as_ref()));
             project(xi, w * length, Body::Section(model.section, airfoil));
         }
         let pm = model.point_mass;

@@ -32,7 +32,7 @@ pub(super) const AIRLOAD_SLOTS: [usize; 4] = [field::U, field::V, field::W, fiel
 
 /// The blade's kinetic energy and the air's apparent mass: they share the section
 /// motion, so they are differentiated together.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct KineticWithAir<T> {
     /// Mass moments of the section or point mass, by the part of the kinetic energy they
     /// are in (the bending rotary inertia's option, [`element::KineticParts`]).
@@ -246,7 +246,7 @@ impl ForwardFlight {
             Body::Section(section, airfoil) => (
                 KineticWithAir {
                     inertia,
-                    airfoil: *airfoil,
+                    airfoil: airfoil.clone(),
                 },
                 Some(Elastic::Beam(element::Strain(section.stiffness_moments()))),
             ),

@@ -165,9 +165,9 @@ impl ForwardFlight {
                         &d_inboard[e] + d_gram(slope_moments, e),
                     )
                 };
-                let (body, d_base, d_foreshortening) = match point.body {
+                let (body, d_base, d_foreshortening) = match &point.body {
                     Body::Section(_, airfoil) => {
-                        stretched(Body::Section(seeded[e].section, airfoil))
+                        stretched(Body::Section(seeded[e].section, airfoil.clone()))
                     }
                     Body::Point(_) if pm.mass.re > 0.0 || pm.mass.eps != 0.0 => {
                         stretched(Body::Point(MassMoments::point(pm.mass, pm.offset)))
@@ -175,7 +175,7 @@ impl ForwardFlight {
                     Body::Point(_) => return None,
                     // At the root, unstretched, and with nothing inboard to foreshorten.
                     Body::Hinge(spring) => (
-                        Body::Hinge(spring),
+                        Body::Hinge(*spring),
                         DMatrix::zeros(10, 1),
                         DMatrix::zeros(m, m),
                     ),

@@ -58,6 +58,11 @@ pub(super) fn to_problem(si: &SiProblem, r: &Reference) -> Problem {
                 lag_spring: h.lag_spring_n_m_rad.map(|k| nd(Quantity::HingeSpring, k)),
             }),
             root_cutout: nd(Quantity::Length, rotor.root_cutout_m),
+            tip_mach: rotor.tip_mach.or_else(|| {
+                rotor
+                    .speed_of_sound_m_s
+                    .map(|a| r.rotor_speed_rad_s * r.radius_m / a)
+            }),
         },
         blade: blade_to_nondimensional(&si.blade, r),
         airfoil: si.airfoil.clone(),
@@ -116,6 +121,8 @@ pub(super) fn to_si(problem: &Problem, r: &Reference) -> SiProblem {
                 lag_spring_n_m_rad: h.lag_spring.map(|k| si(Quantity::HingeSpring, k)),
             }),
             root_cutout_m: si(Quantity::Length, rotor.root_cutout),
+            speed_of_sound_m_s: None,
+            tip_mach: rotor.tip_mach,
         },
         blade: blade_to_si(&problem.blade, r),
         airfoil: problem.airfoil.clone(),

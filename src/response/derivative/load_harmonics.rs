@@ -470,7 +470,7 @@ impl ForwardFlight {
         };
         let inertia = inertia.moments_map(lift);
         let airfoil = match &point.body {
-            Body::Section(_, a) => *a,
+            Body::Section(_, a) => a.as_ref(),
             _ => None,
         };
         let motion = element::section_motion(fields, station);
