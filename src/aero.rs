@@ -94,12 +94,14 @@
 //!
 //! **Airfoil tables.** With a table ([`airfoil_table`]), the section's force is the
 //! table's: lift q|w|² c_l(α, M) perpendicular to the wind and drag q|w|² c_d(α, M)
-//! along it, in the section's plane, the spanwise drag q c_d |w| w_e₁, and the moment
-//! q c |w|² c_m(α, M), at the Mach number M = M_tip |w|; the apparent-mass, flow-curvature
-//! and a.c.-offset terms are as above. A table sampled from the linear airfoil's c_l and
-//! c_d above gives the linear airfoil's loads but for the spanwise part of a sin⁴α,
-//! q a sin⁴α |w| w_e₁, which the linear airfoil does not have (its a sin⁴α is the
-//! in-plane lift's, not drag).
+//! along it, in the section's plane, and the moment q c |w|² c_m(α, M), at the Mach
+//! number M = M_tip |w|; the spanwise drag is skin friction, q c_d(0, M) |w| w_e₁ with the
+//! table's drag at zero angle of attack (the pressure drag of a separated section, a flat
+//! plate's normal force, has no spanwise part; and the table's c_d(α) would put the
+//! a sin⁴α of the lift's tilt along the span, which near U_T = 0, where |w| is small and
+//! w_e₁ is not, moves the 4P hub loads by half). The apparent-mass, flow-curvature and
+//! a.c.-offset terms are as above. So a table sampled from the linear airfoil's c_l and
+//! c_d above gives the linear airfoil's loads, to the interpolation error.
 
 use std::sync::Arc;
 
@@ -265,13 +267,18 @@ pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
             // Lift along (sin α, cos α) = (w_b, U_T)/|w| in (a, b), drag along the wind
             // (w_a, w_b)/|w|, each q|w|² times its coefficient.
             let alpha = wind_angle(w_b, tangential);
-            let c = table.coefficients(alpha, speed * aero.tip_mach);
+            let mach = speed * aero.tip_mach;
+            let c = table.coefficients(alpha, mach);
             let lift = c.lift * speed * q;
             let drag = c.drag * speed * q;
+            // The spanwise drag is skin friction, the table's drag at zero angle of
+            // attack: a separated section's pressure drag (a flat plate's normal force)
+            // has no spanwise part.
+            let friction = table.zero_lift_drag(mach) * speed * q;
             (
                 lift * tangential + drag * w_b,
                 lift * w_b + drag * w_a,
-                drag * w_r,
+                friction * w_r,
                 c.moment * speed2 * (q * aero.chord),
             )
         }

@@ -661,7 +661,8 @@ pub struct AirfoilTable {
     /// Lift coefficient c_l, perpendicular to the relative wind.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lift: Option<CoefficientTable>,
-    /// Drag coefficient c_d, along the relative wind.
+    /// Drag coefficient c_d, along the relative wind in the section's plane; its value
+    /// at α = 0 is the skin friction of the spanwise flow.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag: Option<CoefficientTable>,
     /// Pitching moment coefficient c_m about the aerodynamic centre.

@@ -209,6 +209,12 @@ impl Interpolant {
         }
     }
 
+    /// c_d at zero angle of attack and Mach number `mach`: the skin friction the
+    /// spanwise drag takes.
+    pub(crate) fn zero_lift_drag<S: DualNum<Primitive = f64> + Copy>(&self, mach: S) -> S {
+        self.drag.eval(S::zero(), mach)
+    }
+
     /// c_l, c_d, c_m at angle of attack `alpha` (radians) and Mach number `mach`.
     pub(crate) fn coefficients<S: DualNum<Primitive = f64> + Copy>(
         &self,
