@@ -224,6 +224,13 @@ fn the_advancing_tip_mach_number_is_flagged() {
     let warning = tip(0.72).expect("M_tip(1 + μ) = 0.936 is flagged");
     assert!((warning.value - 0.72 * 1.3).abs() < 1e-12);
     assert_eq!(warning.limit, 0.9);
+    assert!(
+        warning
+            .message
+            .contains("M_tip(1 + μ) = 0.936 is beyond 0.9, past every"),
+        "{}",
+        warning.message
+    );
 }
 
 /// An SI file's speed of sound gives the tip Mach number ΩR/a; giving both is refused.

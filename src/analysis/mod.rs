@@ -403,14 +403,18 @@ fn advancing_tip_mach(problem: &crate::problem::Problem) -> Option<(f64, f64, St
             advancing,
             m,
             format!(
-                "the advancing tip's Mach number M_tip(1 + μ) = {advancing:.3} is beyond the                  airfoil table's largest Mach number {m}, where the table is extended                  linearly"
+                "the advancing tip's Mach number M_tip(1 + μ) = {advancing:.3} is beyond the \
+                 airfoil table's largest Mach number {m}, where the table is extended \
+                 linearly"
             ),
         ),
         _ => (
             advancing,
             ADVANCING_TIP_MACH_LIMIT,
             format!(
-                "the advancing tip's Mach number M_tip(1 + μ) = {advancing:.3} is beyond                  {ADVANCING_TIP_MACH_LIMIT}, past every rotor section's drag divergence:                  the airfoil model has no transonic flow"
+                "the advancing tip's Mach number M_tip(1 + μ) = {advancing:.3} is beyond \
+                 {ADVANCING_TIP_MACH_LIMIT}, past every rotor section's drag divergence: \
+                 the airfoil model has no transonic flow"
             ),
         ),
     })
