@@ -7,14 +7,14 @@ use std::path::{Path, PathBuf};
 
 use rotoropt::analysis::{Analysis, AnalysisReport, ValidityKind, validity};
 use rotoropt::output::Output;
-use rotoropt::problem::{
-    AirfoilTable, CoefficientTable, DesignVariableSpec, Problem, ProblemError, Property,
-};
+use rotoropt::problem::{AirfoilTable, CoefficientTable, Problem, ProblemError};
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{self, GradientMethod};
 use serde_json::{Value, json};
 
 mod common;
+
+use common::tight;
 
 fn shipped_problem_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -24,14 +24,6 @@ fn shipped_problem_path() -> PathBuf {
 /// The baseline with the shipped NACA 0012 model table at tip Mach 0.6.
 fn shipped() -> Problem {
     Problem::from_file(&shipped_problem_path()).expect("the shipped table problem loads")
-}
-
-fn tight() -> NewtonSettings {
-    NewtonSettings {
-        max_iterations: 40,
-        tolerance: 1e-13,
-        ..NewtonSettings::default()
-    }
 }
 
 fn report(p: &Problem) -> AnalysisReport {
@@ -159,27 +151,7 @@ fn a_plain_linear_table_differs_by_the_cubic_terms() {
 /// differences' round-off reaches 1.3e-6 of it), as tests/sensitivity.rs holds them.
 #[test]
 fn derivatives_with_the_shipped_table_match_central_differences() {
-    let mut p = shipped();
-    p.blade.elements[2].nsm = 0.02;
-    p.blade.elements[2].nsm_offset = 0.003;
-    p.blade.elements[2].cg_offset = -0.002;
-    let spec = |kind, lower, upper| DesignVariableSpec {
-        kind,
-        elements: Some(vec![2]),
-        lower,
-        upper,
-        scale: None,
-    };
-    p.design_variables = vec![
-        spec(Property::Nsm, 0.0, 0.05),
-        spec(Property::NsmOffset, -0.011, 0.011),
-        spec(Property::CgOffset, -0.011, 0.011),
-        spec(Property::EiFlap, 0.00756, 0.01404),
-        spec(Property::EiLag, 0.01876, 0.03484),
-        spec(Property::Gj, 0.004305, 0.007995),
-        spec(Property::KM2, 0.0185, 0.0309),
-    ];
-    p.validate("midspan with table").unwrap();
+    let p = common::with_midspan_variables(shipped(), "midspan with table");
     let variables = p.design_variables();
     let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &tight()).unwrap();
     let fd = sensitivity::finite_difference(&p, 1e-4, &tight(), &mut |_, _| {}).unwrap();

@@ -2,48 +2,21 @@
 //! the direct method against the adjoint.
 
 use rotoropt::output::Output;
-use rotoropt::problem::{DesignVariableSpec, Problem, Property};
+use rotoropt::problem::Problem;
 use rotoropt::response::NewtonSettings;
 use rotoropt::sensitivity::{self, GradientMethod};
 use rotoropt::structure::DofKind;
 
 mod common;
 
+use common::tight;
+
 /// The baseline with non-structural mass and a c.g. offset at midspan (so that every
 /// kind of variable has a non-trivial derivative) and the seven kinds at the midspan
 /// element as design variables: the paper's six of Figs. 2 and 3, and the chordwise mass
 /// radius of gyration k_m2 (within 25% of the baseline's 0.0247).
 fn midspan_problem() -> Problem {
-    let mut p = common::baseline();
-    p.blade.elements[2].nsm = 0.02;
-    p.blade.elements[2].nsm_offset = 0.003;
-    p.blade.elements[2].cg_offset = -0.002;
-    let spec = |kind, lower, upper| DesignVariableSpec {
-        kind,
-        elements: Some(vec![2]),
-        lower,
-        upper,
-        scale: None,
-    };
-    p.design_variables = vec![
-        spec(Property::Nsm, 0.0, 0.05),
-        spec(Property::NsmOffset, -0.011, 0.011),
-        spec(Property::CgOffset, -0.011, 0.011),
-        spec(Property::EiFlap, 0.00756, 0.01404),
-        spec(Property::EiLag, 0.01876, 0.03484),
-        spec(Property::Gj, 0.004305, 0.007995),
-        spec(Property::KM2, 0.0185, 0.0309),
-    ];
-    p.validate("midspan").unwrap();
-    p
-}
-
-fn tight() -> NewtonSettings {
-    NewtonSettings {
-        max_iterations: 40,
-        tolerance: 1e-13,
-        ..NewtonSettings::default()
-    }
+    common::with_midspan_variables(common::baseline(), "midspan")
 }
 
 /// Direct and adjoint use the same factorisation and partials; they agree to 1e-10 of

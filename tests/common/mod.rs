@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use rotoropt::problem::{DesignVariableSpec, Problem, Property};
+use rotoropt::response::NewtonSettings;
 
 /// The paper's baseline rotor, problems/lim-chopra-baseline.json, as shipped.
 pub fn baseline() -> Problem {
@@ -54,5 +55,42 @@ pub fn small_optimisation(max_iterations: usize) -> Problem {
     p.discretisation.modes.axial = 0;
     p.discretisation.time_elements = 4;
     p.validate("small").unwrap();
+    p
+}
+
+/// Newton converged to 1e-13, for comparisons with central differences.
+pub fn tight() -> NewtonSettings {
+    NewtonSettings {
+        max_iterations: 40,
+        tolerance: 1e-13,
+        ..NewtonSettings::default()
+    }
+}
+
+/// `p` with non-structural mass and a c.g. offset at midspan (so that every kind of
+/// variable has a non-trivial derivative) and the seven kinds at the midspan element as
+/// its design variables: the paper's six of Figs. 2 and 3, and the chordwise mass radius
+/// of gyration k_m2 (within 25% of the baseline's 0.0247).
+pub fn with_midspan_variables(mut p: Problem, name: &str) -> Problem {
+    p.blade.elements[2].nsm = 0.02;
+    p.blade.elements[2].nsm_offset = 0.003;
+    p.blade.elements[2].cg_offset = -0.002;
+    let spec = |kind, lower, upper| DesignVariableSpec {
+        kind,
+        elements: Some(vec![2]),
+        lower,
+        upper,
+        scale: None,
+    };
+    p.design_variables = vec![
+        spec(Property::Nsm, 0.0, 0.05),
+        spec(Property::NsmOffset, -0.011, 0.011),
+        spec(Property::CgOffset, -0.011, 0.011),
+        spec(Property::EiFlap, 0.00756, 0.01404),
+        spec(Property::EiLag, 0.01876, 0.03484),
+        spec(Property::Gj, 0.004305, 0.007995),
+        spec(Property::KM2, 0.0185, 0.0309),
+    ];
+    p.validate(name).unwrap();
     p
 }
