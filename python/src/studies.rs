@@ -18,7 +18,12 @@ use crate::{analysis_error, load, problem_error, to_json};
 
 /// A study's error: an input error (a bad option or directory) a ValueError.
 fn study_error(e: rotoropt::optimization::studies::StudyError) -> PyErr {
-    if e.is_input() {
+    input_or_analysis(e.is_input(), e)
+}
+
+/// A ValueError where the input was refused (`input`), else an AnalysisError.
+fn input_or_analysis(input: bool, e: impl std::fmt::Display) -> PyErr {
+    if input {
         PyValueError::new_err(e.to_string())
     } else {
         analysis_error(e)
@@ -58,13 +63,7 @@ fn optimize(
             }
         })
     });
-    let outcome = outcome.map_err(|e| {
-        if e.is_input() {
-            PyValueError::new_err(e.to_string())
-        } else {
-            analysis_error(e)
-        }
-    })?;
+    let outcome = outcome.map_err(|e| input_or_analysis(e.is_input(), e))?;
     Ok(to_json(&outcome.summary))
 }
 
