@@ -128,9 +128,9 @@ fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Optio
             sensitivity::direct_solves(&analysis, &variables).unwrap();
         },
     );
-    let mean = model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+    let mean = model.mean_linearisation(&solution.nodal, &solution.trim, analysis.blade_loads());
     time("mean loads' linearisation (once)", &mut || {
-        model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+        model.mean_linearisation(&solution.nodal, &solution.trim, analysis.blade_loads());
     });
     time("mean loads' partials", &mut || {
         for t in &solves.tangents {
@@ -139,7 +139,7 @@ fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Optio
                 &mean,
                 &solution.nodal,
                 &solution.trim,
-                &analysis.blade_loads,
+                analysis.blade_loads(),
             );
         }
     });
@@ -148,7 +148,7 @@ fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Optio
             &solution.nodal,
             &solution.trim,
             &analysis.accelerations,
-            &analysis.blade_loads,
+            analysis.blade_loads(),
         )
     };
     let motion = linearise();

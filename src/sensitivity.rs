@@ -184,9 +184,9 @@ impl<'a> Along<'a> {
     fn new(analysis: &Analysis, tangents: &'a [DesignTangent], states: &[DVector<f64>]) -> Self {
         let model = &analysis.model;
         let solution = &analysis.solution;
-        let (_, d_mean) = hub_loads::mean_hub_loads(model, &analysis.blade_loads);
+        let (_, d_mean) = hub_loads::mean_hub_loads(model, analysis.blade_loads());
         let mean_linearisation =
-            model.mean_linearisation(&solution.nodal, &solution.trim, &analysis.blade_loads);
+            model.mean_linearisation(&solution.nodal, &solution.trim, analysis.blade_loads());
         let design_mean = tangents
             .iter()
             .map(|t| {
@@ -195,7 +195,7 @@ impl<'a> Along<'a> {
                     &mean_linearisation,
                     &solution.nodal,
                     &solution.trim,
-                    &analysis.blade_loads,
+                    analysis.blade_loads(),
                 )
             })
             .collect();
@@ -208,7 +208,7 @@ impl<'a> Along<'a> {
             &solution.nodal,
             &solution.trim,
             &analysis.accelerations,
-            &analysis.blade_loads,
+            analysis.blade_loads(),
         );
         let harmonics = model.load_harmonics_kept(
             tangents,
@@ -397,7 +397,8 @@ pub fn direct_solves(
 ) -> Result<DirectSolves, SensitivityError> {
     let model = &analysis.model;
     let solution = &analysis.solution;
-    let lu = Factorised::new(&solution.jacobian).ok_or(SensitivityError::Singular)?;
+    let lu = Factorised::new(&model.converged_system(solution).jacobian)
+        .ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
     let bases = model.weak_form_linearisation(solution);
     let partials = model.residual_partials_kept(&tangents, solution, &bases);

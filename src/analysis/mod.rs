@@ -6,6 +6,7 @@ pub mod hub_load_breakdown;
 
 use hub_load_breakdown::HubLoadBreakdown;
 use std::collections::BTreeMap;
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
@@ -204,8 +205,9 @@ pub struct Analysis {
     /// The modal accelerations and factorised modal mass matrices at the force-summation
     /// points (what the hub loads were computed with; the sensitivities reuse them).
     pub accelerations: Vec<AccelerationAt>,
-    /// The blade loads with their state derivatives at the force-summation points.
-    pub blade_loads: Vec<BladeLoadsAt>,
+    /// The blade loads with their state derivatives at the force-summation points
+    /// ([`Self::blade_loads`]).
+    blade_loads: OnceLock<Vec<BladeLoadsAt>>,
 }
 
 impl Analysis {
@@ -225,15 +227,25 @@ impl Analysis {
         let solution = model.solve_from(settings, start)?;
         let accelerations = model.accelerations(&solution.nodal, &solution.trim);
         let harmonics = model.load_harmonics_given(&solution.nodal, &solution.trim, &accelerations);
-        let blade_loads = model.blade_loads(&solution.nodal, &solution.trim);
-        let hub_loads = hub_loads::hub_loads_from(&model, &harmonics, &blade_loads);
+        let mean = hub_loads::mean_hub_load_values(&model, &solution.nodal, &solution.trim);
+        let hub_loads = hub_loads::hub_loads_from(&harmonics, &mean);
         check_trim_balance(&model, &solution, &hub_loads)?;
         Ok(Analysis {
             model,
             solution,
             hub_loads,
             accelerations,
-            blade_loads,
+            blade_loads: OnceLock::new(),
+        })
+    }
+
+    /// The force-summation quantities and their derivatives in the state at every
+    /// force-summation point, which the design derivatives linearise: taken on first
+    /// use, since the analysis itself needs only their values (the mean hub loads).
+    pub fn blade_loads(&self) -> &[BladeLoadsAt] {
+        self.blade_loads.get_or_init(|| {
+            self.model
+                .blade_loads(&self.solution.nodal, &self.solution.trim)
         })
     }
 

@@ -198,18 +198,29 @@ impl HubLoads {
 /// trim balances.
 pub fn hub_loads(model: &ForwardFlight, nodal: &DMatrix<f64>, trim: &Trim) -> HubLoads {
     let h = model.load_harmonics(nodal, trim);
-    let loads = model.blade_loads(nodal, trim);
-    hub_loads_from(model, &h, &loads)
+    hub_loads_from(&h, &mean_hub_load_values(model, nodal, trim))
 }
 
-/// [`hub_loads`] from the load harmonics and the blade loads at the force-summation
-/// points, computed already.
-pub(crate) fn hub_loads_from(
+/// The mean hub loads in the fixed frame (forces then moments), the values of
+/// [`mean_hub_loads`] without its derivatives: the force-summation quantities at every
+/// force-summation point in plain numbers, summed as [`harmonic_part`] sums them.
+pub(crate) fn mean_hub_load_values(
     model: &ForwardFlight,
-    h: &LoadHarmonics<f64>,
-    loads: &[BladeLoadsAt],
-) -> HubLoads {
-    let mean = harmonic_part(model, loads, Frame::Fixed, Part::Mean).0;
+    nodal: &DMatrix<f64>,
+    trim: &Trim,
+) -> [f64; 6] {
+    let t = trim.to_array();
+    let mut mean = DVector::zeros(6);
+    for shape in model.mesh.points_with(&model.loads_rule) {
+        let values = model.blade_load_values(&model.points, &shape, nodal, &t);
+        let w = weights(Frame::Fixed, Part::Mean, shape.psi, model.flight.blades) * shape.weight;
+        mean += &w * DVector::from_column_slice(&values);
+    }
+    std::array::from_fn(|i| mean[i])
+}
+
+/// [`hub_loads`] from the load harmonics and the mean hub loads, computed already.
+pub(crate) fn hub_loads_from(h: &LoadHarmonics<f64>, mean: &[f64; 6]) -> HubLoads {
     let mut fixed = vec![Harmonic {
         n: 0,
         cos: std::array::from_fn(|i| mean[i]),

@@ -75,7 +75,9 @@ pub(crate) use linearised::Linearisation;
 pub(crate) use loads::BladeLoadsAt;
 pub use loads::LoadHarmonics;
 pub(crate) use motion::AccelerationAt;
-pub use newton::{NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart, format_history};
+pub use newton::{
+    ConvergedSystem, NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart, format_history,
+};
 pub(crate) use trim::trim_equations_of;
 
 /// What is at a spatial integration point.

@@ -1,6 +1,8 @@
 //! The Newton solve of the coupled trim and periodic response: its settings, its
 //! residual history, its errors, where it starts and what it returns.
 
+use std::sync::OnceLock;
+
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -19,9 +21,9 @@ pub struct NewtonSettings {
     pub tolerance: f64,
     /// Once the largest residual is below this, the steps reuse the factorisation of the
     /// last exact Jacobian (chord steps, which cost a residual each instead of a
-    /// Jacobian), as long as each cuts the residual tenfold; the exact Jacobian is
-    /// taken again at the converged point, which the derivatives and the stability need.
-    /// 0 takes a Newton step every iteration.
+    /// Jacobian), as long as each cuts the residual tenfold; the exact Jacobian at the
+    /// converged point, which the derivatives need, is then taken only when they ask
+    /// for it ([`ForwardFlight::converged_system`]). 0 takes a Newton step every iteration.
     #[serde(default = "chord_below")]
     pub chord_below: f64,
 }
@@ -169,14 +171,37 @@ pub struct Solution {
     pub nodal: DMatrix<f64>,
     /// Residual history.
     pub history: Vec<NewtonStep>,
-    /// The converged Jacobian of the coupled system (unknowns: nodal values node by
-    /// node, then the trim).
+    /// The coupled system linearised at the converged point, where the last Newton
+    /// step left it; else empty until [`ForwardFlight::converged_system`] takes it. Only
+    /// the derivatives need it, and an analysis whose last steps were chord steps
+    /// (most are) would otherwise pay a Jacobian no one reads: an optimiser's trial
+    /// designs, a sweep's cases, `analyze`.
+    converged_system: OnceLock<ConvergedSystem>,
+}
+
+/// The coupled system linearised at a converged solution.
+#[derive(Debug, Clone)]
+pub struct ConvergedSystem {
+    /// The exact Jacobian of the coupled system (unknowns: nodal values node by node,
+    /// then the trim).
     pub jacobian: DMatrix<f64>,
-    /// The weak form linearised where the Jacobian was taken.
+    /// The weak form linearised there, point by point.
     pub(crate) weak_form: WeakForm,
 }
 
 impl ForwardFlight {
+    /// The coupled system linearised at `solution` (a solution of this model): the one
+    /// Newton's last exact step took there, or taken now, once, and kept in it.
+    pub fn converged_system<'s>(&self, solution: &'s Solution) -> &'s ConvergedSystem {
+        solution.converged_system.get_or_init(|| {
+            let (_, jacobian, weak_form) = self.linearised_system(&solution.nodal, &solution.trim);
+            ConvergedSystem {
+                jacobian,
+                weak_form,
+            }
+        })
+    }
+
     /// Adds a step (nodal values node by node, then the trim) to a state.
     fn stepped(
         &self,
@@ -247,14 +272,7 @@ impl ForwardFlight {
             )
         };
         for iteration in 0..=settings.max_iterations {
-            let (mut response, mut trim_residual) = norms(&r);
-            if !exact && response < settings.tolerance && trim_residual < settings.tolerance {
-                // Converged by chord steps: the exact Jacobian at the converged point,
-                // with its residual (the same function's, to round-off) as the check.
-                (r, jac, weak_form) = self.linearised_system(&nodal, &trim);
-                (exact, lu) = (true, None);
-                (response, trim_residual) = norms(&r);
-            }
+            let (response, trim_residual) = norms(&r);
             history.push(NewtonStep {
                 iteration,
                 response_residual: response,
@@ -267,12 +285,20 @@ impl ForwardFlight {
                 break;
             }
             if response < settings.tolerance && trim_residual < settings.tolerance {
+                // Converged by chord steps, the linearisation is left to whoever needs
+                // it: `r` is the residual function's own value there, the same check.
+                let converged_system = OnceLock::new();
+                if exact {
+                    let _ = converged_system.set(ConvergedSystem {
+                        jacobian: jac,
+                        weak_form,
+                    });
+                }
                 return Ok(Solution {
                     trim,
                     nodal,
                     history,
-                    jacobian: jac,
-                    weak_form,
+                    converged_system,
                 });
             }
             if iteration == settings.max_iterations {

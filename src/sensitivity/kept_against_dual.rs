@@ -57,9 +57,9 @@ fn assert_kept_equal_dual(p: &Problem) {
     let (model, s) = (&a.model, &a.solution);
     let solves = sensitivity::direct_solves(&a, &variables).unwrap();
     let bases = model.weak_form_linearisation(s);
-    let mean = model.mean_linearisation(&s.nodal, &s.trim, &a.blade_loads);
+    let mean = model.mean_linearisation(&s.nodal, &s.trim, a.blade_loads());
     let linearisation =
-        model.motion_linearisation(&s.nodal, &s.trim, &a.accelerations, &a.blade_loads);
+        model.motion_linearisation(&s.nodal, &s.trim, &a.accelerations, a.blade_loads());
     let harmonics = model.load_harmonics_kept(
         &solves.tangents,
         &solves.states,
@@ -75,7 +75,7 @@ fn assert_kept_equal_dual(p: &Problem) {
         let reference = model.residual_partial(tangent, &s.nodal, &s.trim);
         let w = worst(fast.as_slice(), reference.as_slice());
         assert!(w <= 1e-11, "{name}: residual partial {w:e}");
-        let fast = model.mean_loads_partial(tangent, &mean, &s.nodal, &s.trim, &a.blade_loads);
+        let fast = model.mean_loads_partial(tangent, &mean, &s.nodal, &s.trim, a.blade_loads());
         let reference = model.mean_hub_loads_with(Some(tangent), &s.nodal, &s.trim);
         let w = worst(&fast, &reference);
         assert!(w <= 1e-11, "{name}: mean loads {w:e}");

@@ -63,7 +63,7 @@ impl ForwardFlight {
             plain.push(f);
             pitch.push(l);
         }
-        let loads = &solution.weak_form.loads;
+        let loads = &self.converged_system(solution).weak_form.loads;
         let mean = self.mean_linearisation(&solution.nodal, &solution.trim, loads);
         let (mean_loads, _) = hub_loads::mean_hub_loads(self, loads);
         let (_, trim_jacobian) = trim_equations(&self.flight, &mean_loads, &solution.trim);
@@ -124,7 +124,7 @@ impl ForwardFlight {
         };
         for c in 0..self.points.len() {
             for k in 0..nk {
-                let kept = &solution.weak_form.points[k][c];
+                let kept = &self.converged_system(solution).weak_form.points[k][c];
                 let state_k = state(k);
                 for (v, tangent) in tangents.iter().enumerate() {
                     let Some(s) = at_plain[v][c] else { continue };
@@ -164,7 +164,7 @@ impl ForwardFlight {
                 }
             }
         }
-        let loads = &solution.weak_form.loads;
+        let loads = &self.converged_system(solution).weak_form.loads;
         tangents
             .iter()
             .enumerate()
