@@ -91,6 +91,24 @@ fn analyze_json_has_the_documented_fields() {
     );
 }
 
+/// `analyze --threads 2` prints what one thread prints, byte for byte (the time the run
+/// took is in the text summary only), and `--threads 0` is refused as a usage error.
+#[test]
+fn analyze_with_threads_prints_the_same_json() {
+    let problem = "problems/lim-chopra-baseline.json";
+    let one = rotoropt(&["analyze", problem, "--json"]);
+    let two = rotoropt(&["analyze", problem, "--json", "--threads", "2"]);
+    assert!(
+        two.status.success(),
+        "{}",
+        String::from_utf8_lossy(&two.stderr)
+    );
+    assert_eq!(one.stdout, two.stdout);
+    let none = rotoropt(&["analyze", problem, "--json", "--threads", "0"]);
+    assert_eq!(none.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&none.stderr).contains("--threads 0"));
+}
+
 #[test]
 fn analyze_json_with_stability_has_the_stability_report() {
     let out = rotoropt(&[

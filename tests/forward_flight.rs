@@ -295,3 +295,57 @@ fn trim_is_robust_over_advance_ratio_and_thrust() {
         }
     }
 }
+
+/// `--threads`: the passes over the time points in parallel give the numbers of one
+/// thread to the last bit (each time point's terms are computed alone and summed in
+/// the same order), the derivatives too, which take the converged Jacobian and the force
+/// summation's linearisation in the same passes. A reordered sum would move the last
+/// digits, so exact equality is what shows the order kept.
+#[test]
+fn time_points_in_parallel_give_the_same_numbers_to_the_last_bit() {
+    let p = common::with_midspan_variables(common::baseline(), "nsm");
+    let sequential = NewtonSettings::for_derivatives();
+    let parallel = NewtonSettings {
+        time_points_in_parallel: true,
+        ..sequential.clone()
+    };
+    let one = Analysis::run(&p, &sequential).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let gradients_of = |a: &Analysis| {
+        let direct = rotoropt::sensitivity::GradientMethod::Direct;
+        rotoropt::sensitivity::analytic_from(a, &p.design_variables(), direct, &[0.0]).unwrap()
+    };
+    let (two, gradients) = pool.install(|| {
+        let a = Analysis::run(&p, &parallel).unwrap();
+        let g = gradients_of(&a);
+        (a, g)
+    });
+    let (s1, s2) = (&one.solution, &two.solution);
+    assert_eq!(s1.trim.to_array(), s2.trim.to_array());
+    assert_eq!(s1.nodal, s2.nodal);
+    let history = |s: &rotoropt::response::Solution| {
+        s.history
+            .iter()
+            .map(|h| (h.response_residual, h.trim_residual, h.step))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(history(s1), history(s2));
+    assert_eq!(
+        serde_json::to_value(&one.hub_loads).unwrap(),
+        serde_json::to_value(&two.hub_loads).unwrap()
+    );
+    for (a, b) in one.accelerations.iter().zip(&two.accelerations) {
+        assert_eq!(a.pddot, b.pddot);
+    }
+    assert_eq!(
+        serde_json::to_value(rotoropt::hub_load_breakdown::hub_load_breakdown(&one)).unwrap(),
+        serde_json::to_value(rotoropt::hub_load_breakdown::hub_load_breakdown(&two)).unwrap()
+    );
+    assert_eq!(
+        serde_json::to_value(gradients_of(&one)).unwrap(),
+        serde_json::to_value(&gradients).unwrap()
+    );
+}

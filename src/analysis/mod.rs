@@ -223,7 +223,8 @@ impl Analysis {
         settings: &NewtonSettings,
         start: Option<&crate::response::WarmStart>,
     ) -> Result<Analysis, ResponseError> {
-        let model = ForwardFlight::new(problem)?;
+        let mut model = ForwardFlight::new(problem)?;
+        model.set_time_points_in_parallel(settings.time_points_in_parallel);
         let solution = model.solve_from(settings, start)?;
         let accelerations = model.accelerations(&solution.nodal, &solution.trim);
         let harmonics = model.load_harmonics_given(&solution.nodal, &solution.trim, &accelerations);

@@ -41,6 +41,11 @@ pub struct Args {
     /// Runge–Kutta steps a revolution for --stability.
     #[arg(long, default_value_t = rotoropt::stability::FLOQUET_STEPS)]
     steps: usize,
+    /// Threads for this one analysis: above 1, its passes over the time points (the
+    /// Jacobians, residuals, accelerations and force summations) run in parallel. The
+    /// numbers are the same to the last bit as with one thread.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
 }
 
 /// Runs `rotoropt analyze`.
@@ -54,8 +59,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let settings = &NewtonSettings {
         max_iterations: args.max_iterations,
         tolerance: args.tolerance,
+        time_points_in_parallel: args.threads > 1,
         ..NewtonSettings::default()
     };
+    let pool = super::thread_pool(args.threads)?;
     let stability_steps = args.stability.then_some(args.steps);
     let loaded = forward_flight_loaded(file)?;
     let problem = &loaded.problem;
@@ -70,13 +77,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     within_limits(&estimate, file, "the analysis")?;
     let started = std::time::Instant::now();
-    let analysis = Analysis::run(problem, settings).map_err(|source| CliError::Response {
-        file: name.clone(),
-        source,
+    let (analysis, elapsed, report) = pool.install(|| {
+        let analysis = Analysis::run(problem, settings).map_err(|source| CliError::Response {
+            file: name.clone(),
+            source,
+        })?;
+        let elapsed = started.elapsed();
+        let report = rotoropt::reports::analysis_report(&analysis, &loaded, stability_steps)
+            .map_err(|e| report_error(&name, stability_steps, e))?;
+        Ok::<_, CliError>((analysis, elapsed, report))
     })?;
-    let elapsed = started.elapsed();
-    let report = rotoropt::reports::analysis_report(&analysis, &loaded, stability_steps)
-        .map_err(|e| report_error(&name, stability_steps, e))?;
     warn(&name, &report.warnings);
     let breakdown = report
         .hub_load_breakdown

@@ -126,6 +126,20 @@ pub fn forward_flight_loaded(file: &Path) -> Result<LoadedProblem, CliError> {
     Ok(loaded)
 }
 
+/// The rayon pool of `--threads N` for one analysis (at least 1; refused, exit 2,
+/// otherwise). One thread runs on the calling thread as before.
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
+    if threads == 0 {
+        return Err(CliError::Usage(
+            "--threads 0: at least one thread is needed".to_string(),
+        ));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::Usage(format!("--threads {threads}: {e}")))
+}
+
 /// Refuses (exit 2) Floquet steps too coarse for the kept modes of `model`.
 pub fn check_resolved_steps(
     model: &rotoropt::response::ForwardFlight,

@@ -210,9 +210,12 @@ pub(crate) fn mean_hub_load_values(
     trim: &Trim,
 ) -> [f64; 6] {
     let t = trim.to_array();
+    let shapes = model.mesh.points_with(&model.loads_rule);
+    let values = model.over_time_points(&shapes, |shape| {
+        model.blade_load_values(&model.points, shape, nodal, &t)
+    });
     let mut mean = DVector::zeros(6);
-    for shape in model.mesh.points_with(&model.loads_rule) {
-        let values = model.blade_load_values(&model.points, &shape, nodal, &t);
+    for (shape, values) in shapes.iter().zip(values) {
         let w = weights(Frame::Fixed, Part::Mean, shape.psi, model.flight.blades) * shape.weight;
         mean += &w * DVector::from_column_slice(&values);
     }

@@ -233,11 +233,8 @@ impl ForwardFlight {
 
     /// Blade loads at every force-summation point of the revolution.
     pub fn blade_loads(&self, nodal: &DMatrix<f64>, trim: &Trim) -> Vec<BladeLoadsAt> {
-        self.mesh
-            .points_with(&self.loads_rule)
-            .iter()
-            .map(|shape| self.blade_loads_at(shape, nodal, trim))
-            .collect()
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        self.over_time_points(&shapes, |shape| self.blade_loads_at(shape, nodal, trim))
     }
 
     /// One blade's root loads in the rotating frame at azimuth ψ (forces then moments),
@@ -322,15 +319,12 @@ impl ForwardFlight {
         accelerations: Option<&[DVector<T>]>,
     ) -> LoadHarmonics<T> {
         let shapes = self.mesh.points_with(&self.loads_rule);
-        let history: Vec<[T; 6]> = shapes
-            .iter()
-            .enumerate()
-            .map(|(k, shape)| {
-                let given = accelerations.map(|a| a[k].clone());
-                self.root_load_parts_with(points, nodal, trim, shape.psi, given)
-                    .total
-            })
-            .collect();
+        let indexed: Vec<(usize, &TimeShape)> = shapes.iter().enumerate().collect();
+        let history: Vec<[T; 6]> = self.over_time_points(&indexed, |&(k, shape)| {
+            let given = accelerations.map(|a| a[k].clone());
+            self.root_load_parts_with(points, nodal, trim, shape.psi, given)
+                .total
+        });
         self.harmonics_of(&shapes, &history)
     }
 
@@ -361,13 +355,10 @@ impl ForwardFlight {
         accelerations: &[DVector<T>],
     ) -> [LoadHarmonics<T>; 2] {
         let shapes = self.mesh.points_with(&self.loads_rule);
-        let parts: Vec<RootLoadParts<T>> = shapes
-            .iter()
-            .zip(accelerations)
-            .map(|(shape, a)| {
-                self.root_load_parts_with(points, nodal, trim, shape.psi, Some(a.clone()))
-            })
-            .collect();
+        let given: Vec<(&TimeShape, &DVector<T>)> = shapes.iter().zip(accelerations).collect();
+        let parts: Vec<RootLoadParts<T>> = self.over_time_points(&given, |&(shape, a)| {
+            self.root_load_parts_with(points, nodal, trim, shape.psi, Some(a.clone()))
+        });
         let aerodynamic: Vec<[T; 6]> = parts.iter().map(|p| p.aerodynamic).collect();
         let inertial: Vec<[T; 6]> = parts.iter().map(|p| p.inertial).collect();
         [

@@ -299,6 +299,9 @@ pub struct ForwardFlight {
     pub loads_rule: Vec<(f64, f64)>,
     precone: f64,
     inflow: InflowModel,
+    /// Whether the passes over the time points (the Jacobian's, the residual's, the
+    /// accelerations', the force summation's) run in parallel ([`Self::over_time_points`]).
+    time_points_in_parallel: bool,
 }
 
 /// The forward-flight model's data differentiated with respect to one design variable.
@@ -310,6 +313,33 @@ pub struct DesignTangent {
     pub equilibrium: DVector<Dual64>,
     /// dω of each kept mode.
     pub frequencies: Vec<f64>,
+}
+
+impl ForwardFlight {
+    /// Runs the passes over the time points of each Jacobian, residual, acceleration and
+    /// force summation in parallel on the current rayon pool (`on`), or one after another
+    /// (the default: where analyses run side by side, as in sweeps and several starts,
+    /// one thread each is the better use of the cores). Either gives the same numbers to
+    /// the last bit: each time point's terms are computed alone, and they are summed in
+    /// the same order.
+    pub fn set_time_points_in_parallel(&mut self, on: bool) {
+        self.time_points_in_parallel = on;
+    }
+
+    /// `f` at each of `items` (time points, or what is computed per time point), in
+    /// order; in parallel where [`Self::set_time_points_in_parallel`] asks.
+    pub(crate) fn over_time_points<S: Sync, R: Send>(
+        &self,
+        items: &[S],
+        f: impl Fn(&S) -> R + Sync + Send,
+    ) -> Vec<R> {
+        use rayon::prelude::*;
+        if self.time_points_in_parallel {
+            items.par_iter().map(f).collect()
+        } else {
+            items.iter().map(f).collect()
+        }
+    }
 }
 
 impl ForwardFlight {
@@ -359,6 +389,7 @@ impl ForwardFlight {
             loads_rule: gauss_legendre(2 * d.time_order + 4),
             precone: problem.rotor.precone_deg.to_radians(),
             inflow: problem.flight.inflow,
+            time_points_in_parallel: false,
         })
     }
 

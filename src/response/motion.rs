@@ -194,26 +194,23 @@ impl ForwardFlight {
     /// state, computed once and shared by the derivatives along every design variable.
     pub fn accelerations(&self, nodal: &DMatrix<f64>, trim: &Trim) -> Vec<AccelerationAt> {
         let t = trim.to_array();
-        self.mesh
-            .points_with(&self.loads_rule)
-            .iter()
-            .map(|shape| {
-                let (p, pdot) = self.modal_state(nodal, shape);
-                let mut points = Vec::with_capacity(self.points.len());
-                let mut keep = |g: &[f64; FIELDS], d: &element::DensityDerivatives<f64>| {
-                    points.push(PointForces {
-                        force: *g,
-                        kinetic_hessian: d.hessian.fixed_rows::<FIELDS>(0).into_owned(),
-                    })
-                };
-                let (pddot, mass) =
-                    self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi, &mut keep);
-                AccelerationAt {
-                    pddot,
-                    mass: Factorised::new(&mass).expect("the modal mass matrix is finite"),
-                    points,
-                }
-            })
-            .collect()
+        let shapes = self.mesh.points_with(&self.loads_rule);
+        self.over_time_points(&shapes, |shape| {
+            let (p, pdot) = self.modal_state(nodal, shape);
+            let mut points = Vec::with_capacity(self.points.len());
+            let mut keep = |g: &[f64; FIELDS], d: &element::DensityDerivatives<f64>| {
+                points.push(PointForces {
+                    force: *g,
+                    kinetic_hessian: d.hessian.fixed_rows::<FIELDS>(0).into_owned(),
+                })
+            };
+            let (pddot, mass) =
+                self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi, &mut keep);
+            AccelerationAt {
+                pddot,
+                mass: Factorised::new(&mass).expect("the modal mass matrix is finite"),
+                points,
+            }
+        })
     }
 }

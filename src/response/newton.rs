@@ -26,6 +26,11 @@ pub struct NewtonSettings {
     /// for it ([`ForwardFlight::converged_system`]). 0 takes a Newton step every iteration.
     #[serde(default = "chord_below")]
     pub chord_below: f64,
+    /// The passes over the time points in parallel on the current rayon pool
+    /// ([`ForwardFlight::set_time_points_in_parallel`]; the same numbers to the last bit).
+    /// Off by default; `--threads` turns it on for one analysis.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub time_points_in_parallel: bool,
 }
 
 /// [`NewtonSettings::chord_below`]'s default: near enough that the Jacobian barely
@@ -41,6 +46,7 @@ impl Default for NewtonSettings {
             max_iterations: 40,
             tolerance: 1e-10,
             chord_below: chord_below(),
+            time_points_in_parallel: false,
         }
     }
 }

@@ -213,19 +213,19 @@ impl ForwardFlight {
         let n_resp = self.mesh.nodes() * m;
         let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
         let shapes = self.mesh.quadrature_points();
-        for shape in &shapes {
+        let parts = self.over_time_points(&shapes, |shape| {
             let (p, pdot) = self.modal_state(nodal, shape);
-            let (r_d, r_r) = self.time_point_residual(points, shape, &p, &pdot, trim);
+            let residual = self.time_point_residual(points, shape, &p, &pdot, trim);
+            (residual, self.blade_load_values(points, shape, nodal, trim))
+        });
+        let mut mean = [T::zero(); 6];
+        for (shape, ((r_d, r_r), values)) in shapes.iter().zip(parts) {
             for (a, &node) in shape.nodes.iter().enumerate() {
                 for i in 0..m {
                     r[node * m + i] +=
                         (r_d[i] * shape.value[a] + r_r[i] * shape.rate[a]) * shape.weight;
                 }
             }
-        }
-        let mut mean = [T::zero(); 6];
-        for shape in &shapes {
-            let values = self.blade_load_values(points, shape, nodal, trim);
             let w = hub_loads::mean_weights(shape.psi, self.flight.blades) * shape.weight;
             for i in 0..6 {
                 for (k, v) in values.iter().enumerate() {
@@ -279,9 +279,12 @@ impl ForwardFlight {
         let mut jac = DMatrix::zeros(n, n);
         let mut weak_form = Vec::new();
         let mut loads: Vec<BladeLoadsAt> = Vec::new();
-        for shape in self.mesh.quadrature_points() {
-            let (p, pdot) = self.modal_state(nodal, &shape);
-            let t = self.time_point_terms(&shape, &p, &pdot, trim);
+        let shapes = self.mesh.quadrature_points();
+        let terms = self.over_time_points(&shapes, |shape| {
+            let (p, pdot) = self.modal_state(nodal, shape);
+            self.time_point_terms(shape, &p, &pdot, trim)
+        });
+        for (shape, t) in shapes.into_iter().zip(terms) {
             weak_form.push(t.points);
             loads.push(t.loads.finish(&shape));
             let w = shape.weight;
