@@ -11,7 +11,7 @@ use super::dual::{Real, derivatives};
 use super::hub_loads;
 use super::loads::{BladeLoadsAt, BladeLoadsSum};
 use super::section::{
-    AIRLOAD_SLOTS, DISPLACEMENT_ROWS, LOAD_VARS, LOCALS, RATE_ROWS, add_modal_blocks,
+    AIRLOAD_SLOTS, DISPLACEMENT_ROWS, LOAD_OUTPUTS, LOAD_VARS, LOCALS, RATE_ROWS, add_modal_blocks,
 };
 use super::trim::{trim_equations, trim_equations_of};
 use super::{Body, DesignTangent, ForwardFlight, SpatialPoint};
@@ -156,7 +156,9 @@ impl ForwardFlight {
 
     /// The weak-form residual parts alone at one time point (gradients by first-order
     /// dual numbers, airloads as plain values), for the points `points` in any number
-    /// type.
+    /// type, with the blade's force-summation totals there for the trim rows (the
+    /// [`ForwardFlight::blade_load_values`] of the time point: one pass over the section
+    /// gives both, so the airloads are evaluated once a point, as in the Jacobian).
     fn time_point_residual<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
@@ -164,9 +166,10 @@ impl ForwardFlight {
         p: &DVector<T>,
         pdot: &DVector<T>,
         trim: &[T; TRIM_VARIABLES],
-    ) -> (DVector<T>, DVector<T>) {
+    ) -> (DVector<T>, DVector<T>, [T; LOAD_OUTPUTS]) {
         let m = p.len();
         let (mut r_d, mut r_r) = (DVector::zeros(m), DVector::zeros(m));
+        let mut values = [T::zero(); LOAD_OUTPUTS];
         for point in points {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
@@ -178,8 +181,11 @@ impl ForwardFlight {
             if let Some(strain) = &strain {
                 strain.add_gradient(&mut g, &f, &station, -1.0);
             }
-            if let Body::Section(_, Some(airfoil)) = &point.body {
-                let q = self.generalised_airloads(point, airfoil, &f, &locals);
+            let (out, q) = self.point_outputs(point, &f, &locals, |x| x, true);
+            for k in 0..LOAD_OUTPUTS {
+                values[k] += out[k] * point.weight;
+            }
+            if let Body::Section(_, Some(_)) = &point.body {
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
                     g[slot] += q[k];
                 }
@@ -192,7 +198,7 @@ impl ForwardFlight {
             r_d.gemv_tr(w, &map.displacement_rows(), &g_p, T::one());
             r_r.gemv_tr(w, &map.rate_rows(), &g_r, T::one());
         }
-        (r_d, r_r)
+        (r_d, r_r, values)
     }
 
     /// Residual of the coupled system at (nodal, trim).
@@ -215,11 +221,10 @@ impl ForwardFlight {
         let shapes = self.mesh.quadrature_points();
         let parts = self.over_time_points(&shapes, |shape| {
             let (p, pdot) = self.modal_state(nodal, shape);
-            let residual = self.time_point_residual(points, shape, &p, &pdot, trim);
-            (residual, self.blade_load_values(points, shape, nodal, trim))
+            self.time_point_residual(points, shape, &p, &pdot, trim)
         });
         let mut mean = [T::zero(); 6];
-        for (shape, ((r_d, r_r), values)) in shapes.iter().zip(parts) {
+        for (shape, (r_d, r_r, values)) in shapes.iter().zip(parts) {
             for (a, &node) in shape.nodes.iter().enumerate() {
                 for i in 0..m {
                     r[node * m + i] +=
