@@ -146,6 +146,9 @@ pub struct SensitivityOptions {
     pub stability_steps: Option<usize>,
     /// Azimuths of the tip-response outputs, degrees.
     pub azimuths_deg: Vec<f64>,
+    /// The analysis's and the derivatives' passes over the time points in parallel on
+    /// the current rayon pool ([`NewtonSettings::time_points_in_parallel`]).
+    pub time_points_in_parallel: bool,
 }
 
 impl SensitivityOptions {
@@ -156,6 +159,7 @@ impl SensitivityOptions {
             method: auto_method(problem.design_variables().len()),
             stability_steps: None,
             azimuths_deg: vec![0.0],
+            time_points_in_parallel: false,
         }
     }
 }
@@ -178,7 +182,10 @@ pub fn sensitivities(
         stability::check_steps(&model, steps, InHover::Eigenanalysis)
             .map_err(ReportError::Steps)?;
     }
-    let settings = NewtonSettings::for_derivatives();
+    let settings = NewtonSettings {
+        time_points_in_parallel: options.time_points_in_parallel,
+        ..NewtonSettings::for_derivatives()
+    };
     let mut report =
         sensitivity::analytic_at(problem, options.method, &settings, &options.azimuths_deg)?;
     if let Some(steps) = options.stability_steps {

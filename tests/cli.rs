@@ -91,10 +91,11 @@ fn analyze_json_has_the_documented_fields() {
     );
 }
 
-/// `analyze --threads 2` prints what one thread prints, byte for byte (the time the run
-/// took is in the text summary only), and `--threads 0` is refused as a usage error.
+/// `analyze --threads 2` and `sensitivity --threads 2` print what one thread prints,
+/// byte for byte (the time a run took is in the text summaries only), and `--threads 0`
+/// is refused as a usage error.
 #[test]
-fn analyze_with_threads_prints_the_same_json() {
+fn threads_print_the_same_json() {
     let problem = "problems/lim-chopra-baseline.json";
     let one = rotoropt(&["analyze", problem, "--json"]);
     let two = rotoropt(&["analyze", problem, "--json", "--threads", "2"]);
@@ -107,6 +108,16 @@ fn analyze_with_threads_prints_the_same_json() {
     let none = rotoropt(&["analyze", problem, "--json", "--threads", "0"]);
     assert_eq!(none.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&none.stderr).contains("--threads 0"));
+    let optimisation = "problems/lim-chopra-optimization.json";
+    let exact = ["sensitivity", optimisation, "--method", "direct", "--json"];
+    let one = rotoropt(&exact);
+    let two = rotoropt(&[&exact[..], &["--threads", "2"]].concat());
+    assert!(
+        two.status.success(),
+        "{}",
+        String::from_utf8_lossy(&two.stderr)
+    );
+    assert_eq!(one.stdout, two.stdout);
 }
 
 #[test]

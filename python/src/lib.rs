@@ -138,6 +138,7 @@ fn sensitivity(
         method,
         stability_steps,
         azimuths_deg,
+        time_points_in_parallel: false,
     };
     let report = py
         .detach(|| reports::sensitivities(&problem, &options))

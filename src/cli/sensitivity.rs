@@ -87,6 +87,10 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     azimuths: Vec<f64>,
+    /// Threads for the exact derivatives: above 1, the analysis's and the derivatives'
+    /// passes over the time points run in parallel, the numbers the same to the last bit.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
 }
 
 /// Runs `rotoropt sensitivity`.
@@ -115,6 +119,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         )));
     }
     rotoropt::reports::require_design_variables(&problem, &name)?;
+    let pool = super::thread_pool(args.threads)?;
     if let Some(steps) = stability_steps {
         check_steps(steps)?;
     }
@@ -172,8 +177,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 method: exact,
                 stability_steps,
                 azimuths_deg: azimuths.to_vec(),
+                time_points_in_parallel: args.threads > 1,
             };
-            rotoropt::reports::sensitivities(&problem, &options)
+            pool.install(|| rotoropt::reports::sensitivities(&problem, &options))
                 .map_err(|e| report_error(&name, stability_steps, e))?
         }
     };

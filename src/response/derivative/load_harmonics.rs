@@ -229,28 +229,26 @@ impl ForwardFlight {
             .iter()
             .map(|q| PointData::new(&map_point(q, Dual64::from)))
             .collect();
-        let points = shapes
-            .iter()
-            .enumerate()
-            .map(|(k, shape)| {
-                let (p, pdot) = self.modal_state(nodal, shape);
-                let acc = &accelerations[k];
-                self.points
-                    .iter()
-                    .enumerate()
-                    .map(|(c, point)| {
-                        self.motion_point(
-                            (point, &lifted[c]),
-                            (&p, &pdot, &acc.pddot),
-                            &acceleration_loads[k],
-                            &locals.0[k][c],
-                            &acc.points[c],
-                            &loads[k].points[c],
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
+        let indexed: Vec<(usize, &crate::time_element::TimeShape)> =
+            shapes.iter().enumerate().collect();
+        let points = self.over_time_points(&indexed, |&(k, shape)| {
+            let (p, pdot) = self.modal_state(nodal, shape);
+            let acc = &accelerations[k];
+            self.points
+                .iter()
+                .enumerate()
+                .map(|(c, point)| {
+                    self.motion_point(
+                        (point, &lifted[c]),
+                        (&p, &pdot, &acc.pddot),
+                        &acceleration_loads[k],
+                        &locals.0[k][c],
+                        &acc.points[c],
+                        &loads[k].points[c],
+                    )
+                })
+                .collect()
+        });
         MotionLinearisation {
             points,
             locals,
