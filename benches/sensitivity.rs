@@ -2,7 +2,7 @@
 //! respect to 1, 5, 10, 20 and 30 design variables by central differences, the direct
 //! and the adjoint method, in one run, with the ratios. Medians of 5 interleaved runs of
 //! one analysis, the analytic methods (which include their own analysis) and the direct
-//! method's derivatives alone, from an analysis already run (`analytic_from`, what the
+//! method's derivatives alone, from a fresh analysis already run (`analytic_from`, what the
 //! optimiser pays for a gradient); one run each for the finite differences (which repeat
 //! 2n analyses).
 //!
@@ -55,7 +55,6 @@ fn main() {
         // The machine is shared: the analysis, direct and adjoint runs are interleaved so
         // that each ratio compares runs made under the same load.
         let runs = 5;
-        let analysed = rotoropt::analysis::Analysis::run(&p, &settings).unwrap();
         let variables = p.design_variables();
         let mut samples = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..runs {
@@ -68,6 +67,9 @@ fn main() {
             samples.2.push(time(&|| {
                 sensitivity::analytic(&p, GradientMethod::Adjoint, &settings).unwrap();
             }));
+            // A fresh analysis each time: the derivatives take the converged Jacobian and
+            // the force summation's linearisation on first use, and pay for them here.
+            let analysed = rotoropt::analysis::Analysis::run(&p, &settings).unwrap();
             samples.3.push(time(&|| {
                 sensitivity::analytic_from(&analysed, &variables, GradientMethod::Direct, &[0.0])
                     .unwrap();
@@ -166,7 +168,14 @@ fn phases(problem: &Problem, settings: &NewtonSettings, runs: usize, only: Optio
         );
     });
     time(
-        "all the derivatives from the analysis (analytic_from)",
+        "the linearisations the analysis leaves to the derivatives (converged Jacobian, force summation's)",
+        &mut || {
+            model.residual_and_jacobian(&solution.nodal, &solution.trim);
+            model.blade_loads(&solution.nodal, &solution.trim);
+        },
+    );
+    time(
+        "all the derivatives from the analysis (analytic_from, those linearisations taken already)",
         &mut || {
             sensitivity::analytic_from(&analysis, &variables, GradientMethod::Direct, &[0.0])
                 .unwrap();
