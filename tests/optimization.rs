@@ -24,6 +24,46 @@ fn small_problem() -> Problem {
     p
 }
 
+/// The constraints [`NlpProblem::cheap_constraints`] gives, those of the design alone
+/// (the frequency bands from a free-vibration analysis, mass and inertia), are what an
+/// evaluation gives there, bit for bit, with no trimmed analysis run; the damping
+/// constraints, which need one, are not given.
+#[test]
+fn cheap_constraints_are_the_evaluations_values_without_an_analysis() {
+    let p = small_problem();
+    let mut rotor = RotorProblem::new(&p).unwrap();
+    let names = rotoropt::optimization::constraint_names(&p);
+    let variables = p.design_variables();
+    // Off the start (more non-structural mass, the c.g. moved, EI lag up), where the
+    // frequencies, mass and inertia differ from the baseline's.
+    let x: Vec<f64> = rotor
+        .start_values()
+        .iter()
+        .zip(&variables)
+        .map(|(x, v)| x + 0.3 * v.scale)
+        .collect();
+    let before = (rotor.analyses, rotor.newton_iterations);
+    let cheap = rotor
+        .cheap_constraints(&x)
+        .expect("the rotor problem has cheap constraints");
+    assert_eq!((rotor.analyses, rotor.newton_iterations), before);
+    assert_eq!(rotor.free_vibrations, 1);
+    assert!(cheap.equality.is_empty());
+    let values = rotor.evaluate(&x).unwrap();
+    assert_eq!(cheap.inequality.len(), values.inequality.len());
+    let mut given = 0;
+    for ((name, cheap), evaluated) in names.iter().zip(&cheap.inequality).zip(&values.inequality) {
+        if name.contains("damping") {
+            assert_eq!(*cheap, None, "{name} needs a trimmed analysis");
+        } else {
+            assert_eq!(*cheap, Some(*evaluated), "{name}");
+            given += 1;
+        }
+    }
+    // Four frequency bounds (flap 2 has two), mass and inertia.
+    assert_eq!(given, 6);
+}
+
 /// Objective and every constraint row of `p`'s rotor problem against central
 /// differences at 1e-4 of each variable's range: within 1e-6 of each row's largest
 /// scaled component (the central-difference truncation error at that step is of order

@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 
 use crate::analysis::Analysis;
-use crate::modes::Mode;
+use crate::modes::{Mode, ModeSet};
 use crate::output::Output;
 use crate::problem::{
     DampingConstraint, DesignVariable, Flight, ModeKind, Optimization, Problem, StabilityFlight,
@@ -166,8 +166,11 @@ fn mode_name(mode: ModeKind, index: usize) -> String {
 
 /// The kept mode of `analysis` named `kind` `index`.
 fn kept_mode(analysis: &Analysis, kind: ModeKind, index: usize) -> Option<&Mode> {
+    kept_in(&analysis.model.modes, kind, index)
+}
+
+fn kept_in(modes: &ModeSet, kind: ModeKind, index: usize) -> Option<&Mode> {
     let kind = DofKind::from(kind);
-    let modes = &analysis.model.modes;
     modes
         .kept
         .iter()
@@ -335,18 +338,53 @@ impl Constraint {
         reference: &Reference,
     ) -> Result<f64, EvaluationError> {
         Ok(match *self {
+            Constraint::DampingMin { bound, .. } => bound - self.damping(damping)?.value,
+            _ => self
+                .value_from(problem, reference, |mode, index| {
+                    Some(frequency(analysis, mode, index))
+                })
+                .expect("only a damping constraint needs the damping"),
+        })
+    }
+
+    /// g where it needs no trimmed analysis: a frequency band's from the design's modes
+    /// `modes` (those the forward-flight model computes, at the reference pitch), the
+    /// mass and inertia in closed form; `None` for a damping constraint, and for a band
+    /// whose mode is not kept or whose name is a guess there (the evaluation refuses
+    /// such a design, [`identity_refusal`]).
+    pub fn design_value(
+        &self,
+        problem: &Problem,
+        modes: &ModeSet,
+        reference: &Reference,
+    ) -> Option<f64> {
+        self.value_from(problem, reference, |mode, index| {
+            kept_in(modes, mode, index)
+                .filter(|m| m.identity_warning().is_none())
+                .map(|m| m.frequency_per_rev)
+        })
+    }
+
+    /// g of every kind but damping (`None`), the frequencies read by `frequency`.
+    fn value_from(
+        &self,
+        problem: &Problem,
+        reference: &Reference,
+        frequency: impl Fn(ModeKind, usize) -> Option<f64>,
+    ) -> Option<f64> {
+        match *self {
             Constraint::FrequencyMin { mode, index, bound } => {
-                bound - frequency(analysis, mode, index)
+                Some(bound - frequency(mode, index)?)
             }
             Constraint::FrequencyMax { mode, index, bound } => {
-                frequency(analysis, mode, index) - bound
+                Some(frequency(mode, index)? - bound)
             }
-            Constraint::MassMax { ratio } => blade_mass(problem) / reference.mass - ratio,
-            Constraint::DampingMin { bound, .. } => bound - self.damping(damping)?.value,
+            Constraint::MassMax { ratio } => Some(blade_mass(problem) / reference.mass - ratio),
+            Constraint::DampingMin { .. } => None,
             Constraint::InertiaMin { ratio } => {
-                ratio - autorotational_inertia(problem) / reference.inertia
+                Some(ratio - autorotational_inertia(problem) / reference.inertia)
             }
-        })
+        }
     }
 
     /// ∇g over the design variables, from the design's sensitivities (and its damping

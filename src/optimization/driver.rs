@@ -59,6 +59,10 @@ pub struct Checkpoint {
     /// Newton iterations of the trimmed analyses so far (over all resumed sessions).
     #[serde(default)]
     pub newton_iterations: usize,
+    /// Free-vibration analyses for the cheap constraint values so far (over all
+    /// resumed sessions; `RotorProblem::free_vibrations`).
+    #[serde(default)]
+    pub free_vibrations: usize,
     /// Every converged solution the analyses start from (`super::WarmStarts`): what a
     /// resumed run needs to start each analysis where the uninterrupted one would.
     #[serde(default)]
@@ -252,6 +256,7 @@ pub fn run_from(
         // price of resuming and are not counted again.
         rotor.analyses = c.analyses;
         rotor.newton_iterations = c.newton_iterations;
+        rotor.free_vibrations = c.free_vibrations;
         rotor.warm_starts = c.warm_starts.clone();
         c
     } else {
@@ -265,6 +270,7 @@ pub fn run_from(
             gradients: Some(options.gradients),
             problem_digest: Some(digest.clone()),
             newton_iterations: rotor.newton_iterations,
+            free_vibrations: rotor.free_vibrations,
             warm_starts: rotor.warm_starts.clone(),
             refusals: Vec::new(),
         }
@@ -299,6 +305,7 @@ pub fn run_from(
             gradients: Some(options.gradients),
             problem_digest: Some(digest.clone()),
             newton_iterations: rotor.newton_iterations,
+            free_vibrations: rotor.free_vibrations,
             warm_starts: rotor.warm_starts.clone(),
             refusals: refusals.clone(),
         };

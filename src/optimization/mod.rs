@@ -42,9 +42,11 @@ use crate::response::NewtonSettings;
 /// closed-form whatever the method: they need no analysis).
 pub use crate::sensitivity::GradientMethod;
 use crate::sensitivity::{self, Gradient, Sensitivities};
-use crate::sqp::{EvaluationError, Jacobians, LeastSquares, NlpProblem, SqpSettings, Values};
+use crate::sqp::{
+    CheapValues, EvaluationError, Jacobians, LeastSquares, NlpProblem, SqpSettings, Values,
+};
 use crate::stability;
-use crate::structure::DofKind;
+use crate::structure::{BladeStructure, DofKind};
 
 /// Blade mass Σ(m l + m_ns), in m0·R.
 pub fn blade_mass(problem: &Problem) -> f64 {
@@ -231,6 +233,9 @@ pub struct RotorProblem {
     pub warm_starts: WarmStarts,
     /// Newton iterations of the trimmed analyses run so far, for the history.
     pub newton_iterations: usize,
+    /// Free-vibration analyses run for the cheap constraint values
+    /// ([`NlpProblem::cheap_constraints`]), beside the trimmed ones.
+    pub free_vibrations: usize,
     /// Why the last evaluation that failed failed: the reason the driver records for a
     /// refused trial step ([`Refusal`]).
     pub last_failure: Option<String>,
@@ -409,6 +414,7 @@ impl RotorProblem {
             least_squares: None,
             warm_starts,
             newton_iterations,
+            free_vibrations: 0,
             last_failure: None,
             trial_basis: None,
             iterate_basis: None,
@@ -851,6 +857,32 @@ impl NlpProblem for RotorProblem {
             .as_ref()
             .filter(|(at, _)| at == x)
             .map(|(_, ls)| ls.clone())
+    }
+
+    /// The frequency bands, mass and inertia: the modes at the reference pitch, as the
+    /// forward-flight model computes them, cost a free-vibration analysis, a small part
+    /// of a trimmed one, and mass and inertia are closed form.
+    fn cheap_constraints(&mut self, x: &[f64]) -> Option<CheapValues> {
+        let problem = self.problem_in(x, &self.conditions[0]);
+        let pitch = crate::flight::reference_pitch(&problem);
+        let structure = BladeStructure::from_problem(&problem, pitch);
+        let start = BladeStructure::start_of(&problem, pitch);
+        let modes = crate::modes::rotating_modes(
+            &structure,
+            start.as_ref(),
+            1.0,
+            &problem.discretisation.modes,
+        )
+        .ok()?;
+        self.free_vibrations += 1;
+        Some(CheapValues {
+            equality: Vec::new(),
+            inequality: self
+                .constraints
+                .iter()
+                .map(|g| g.design_value(&problem, &modes, &self.reference))
+                .collect(),
+        })
     }
 }
 

@@ -113,6 +113,11 @@ pub struct Summary {
     /// design's solution: `super::WarmStarts`).
     #[serde(default)]
     pub newton_iterations: usize,
+    /// Free-vibration analyses (no trim, no response) for the values of the frequency
+    /// constraints at trial steps before they are evaluated
+    /// ([`crate::sqp::NlpProblem::cheap_constraints`]); not counted in `analyses`.
+    #[serde(default)]
+    pub free_vibrations: usize,
     /// Function evaluations of the SQP.
     pub evaluations: usize,
     /// Gradient evaluations of the SQP.
@@ -181,6 +186,7 @@ pub(super) fn write(
         iterations: state.iteration(),
         analyses: rotor.analyses,
         newton_iterations: rotor.newton_iterations,
+        free_vibrations: rotor.free_vibrations,
         evaluations: state.evaluations(),
         gradient_evaluations: state.gradient_evaluations(),
         wall_time_seconds: seconds,

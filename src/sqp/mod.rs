@@ -112,7 +112,7 @@ mod state;
 mod structured;
 
 pub use filter::StepAcceptance;
-pub use problem::{ClosureProblem, EvaluationError, Jacobians, NlpProblem, Values};
+pub use problem::{CheapValues, ClosureProblem, EvaluationError, Jacobians, NlpProblem, Values};
 pub use settings::SqpSettings;
 pub use state::{IterationRecord, KktResidual, SqpResult, SqpState, SqpStatus, StepOutcome};
 pub use structured::{HessianApproximation, LeastSquares};
@@ -642,7 +642,8 @@ impl Sqp {
                 || kkt.complementarity > s.complementarity_tolerance);
         let d = match restoring.then(|| self.feasibility_step(state)).flatten() {
             Some(step) if inf_norm(&step) > 0.0 => step,
-            _ => sub.step.clone(),
+            _ if sub.elastic => sub.step.clone(),
+            _ => self.cheap_correction(problem, state, sub.step.clone()),
         };
         let viol0 = l1_violation(&state.c_eq, &state.c_in);
         let d_norm = inf_norm(&d);
@@ -866,6 +867,82 @@ impl Sqp {
             RadiusChange::Keep => {}
         }
         Ok(snapshot.record(state, outcome, iteration))
+    }
+
+    /// The QP step `d` corrected, before it is evaluated, for the curvature of the
+    /// constraints the problem evaluates cheaply ([`NlpProblem::cheap_constraints`]):
+    /// while one of them is violated at the trial point by more than its linearisation
+    /// predicts, the QP is solved again with their constants moved by the difference
+    /// (Fletcher's second-order correction, here with no evaluation spent), at most
+    /// [`SqpSettings::cheap_corrections`] times. On the rotor problem the torsion
+    /// frequency floor is curved in the c.g. and mass offsets (they enter the section's
+    /// polar inertia squared): the QP's steps along it left it violated by up to 3e-2,
+    /// and the next iteration spent its step going back.
+    fn cheap_correction<P: NlpProblem + ?Sized>(
+        &self,
+        problem: &mut P,
+        state: &SqpState,
+        step: Vec<f64>,
+    ) -> Vec<f64> {
+        let n = state.u.len();
+        let mut d = step.clone();
+        let tol = self.settings.feasibility_tolerance;
+        for _ in 0..self.settings.cheap_corrections {
+            let u_trial: Vec<f64> = state.u.iter().zip(&d).map(|(u, di)| u + di).collect();
+            let x = to_x(&state.lower, &state.upper, &state.scale, &u_trial);
+            let Some(cheap) = problem.cheap_constraints(&x) else {
+                break;
+            };
+            if cheap.equality.len() != state.c_eq.len()
+                || cheap.inequality.len() != state.c_in.len()
+            {
+                break;
+            }
+            // The constants c(x + d) − J d where c(x + d) is known, so that the
+            // linearisation meets the cheap constraints' values at the trial point.
+            let mut worse = false;
+            let mut shift =
+                |c: &[f64], jac: &[f64], values: &[Option<f64>], violation: fn(f64) -> f64| {
+                    let jd = rows_times(jac, n, &d);
+                    c.iter()
+                        .zip(values)
+                        .zip(jd)
+                        .map(|((c, v), jd)| match v.filter(|v| v.is_finite()) {
+                            Some(v) => {
+                                worse |= violation(v) > violation(c + jd) + tol;
+                                v - jd
+                            }
+                            None => *c,
+                        })
+                        .collect::<Vec<_>>()
+                };
+            let c_eq = shift(&state.c_eq, &state.jac_eq, &cheap.equality, f64::abs);
+            let c_in = shift(&state.c_in, &state.jac_in, &cheap.inequality, |c| {
+                c.max(0.0)
+            });
+            if !worse {
+                break;
+            }
+            match self.subproblem(
+                state,
+                &c_eq,
+                &c_in,
+                false,
+                state.penalty,
+                state.trust_radius,
+            ) {
+                Some(corrected) => d = corrected.step,
+                None => break,
+            }
+        }
+        // Where the curvature is large against the constraint's slack, the corrected QP
+        // may have to step back for feasibility, uphill in the model; the step is then
+        // no descent step, and the QP's own is evaluated instead.
+        if self.predicted_reduction(state, &d, state.penalty) > 0.0 {
+            d
+        } else {
+            step
+        }
     }
 
     fn check_state<P: NlpProblem + ?Sized>(
@@ -1307,5 +1384,112 @@ mod tests {
         );
         // An interior QP step says nothing about the radius.
         assert_eq!(radius_change(0.9, 0.1, 0.1, true, 1.0), RadiusChange::Keep);
+    }
+}
+
+#[cfg(test)]
+mod cheap_tests {
+    use super::*;
+
+    /// min −x − 2y on the disc x² + y² ≤ 100 (bounds ±20), from (10, 0) on its edge, so
+    /// that the run walks along the curved edge to (10, 20)/√5; the disc is cheap
+    /// ([`NlpProblem::cheap_constraints`]) where asked, and every point evaluated is
+    /// kept.
+    struct Disc {
+        cheap: bool,
+        evaluated: Vec<Vec<f64>>,
+    }
+
+    fn disc(x: &[f64]) -> f64 {
+        (x[0] * x[0] + x[1] * x[1]) / 100.0 - 1.0
+    }
+
+    impl NlpProblem for Disc {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+            (vec![-20.0; 2], vec![20.0; 2])
+        }
+        fn num_equality(&self) -> usize {
+            0
+        }
+        fn num_inequality(&self) -> usize {
+            1
+        }
+        fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
+            self.evaluated.push(x.to_vec());
+            Ok(Values {
+                objective: -x[0] - 2.0 * x[1],
+                equality: Vec::new(),
+                inequality: vec![disc(x)],
+            })
+        }
+        fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
+            Ok(Jacobians {
+                objective: vec![-1.0, -2.0],
+                equality: Vec::new(),
+                inequality: vec![vec![x[0] / 50.0, x[1] / 50.0]],
+            })
+        }
+        fn cheap_constraints(&mut self, x: &[f64]) -> Option<CheapValues> {
+            self.cheap.then(|| CheapValues {
+                equality: Vec::new(),
+                inequality: vec![Some(disc(x))],
+            })
+        }
+    }
+
+    /// Along the curved edge the QP's linearised steps leave the disc by the square of
+    /// their length; corrected for its curvature before they are evaluated, they stay
+    /// on it, and the run reaches the same optimum in fewer evaluations (8 against 10).
+    /// Without cheap values, or with no corrections allowed, it is the uncorrected run
+    /// exactly.
+    #[test]
+    fn cheap_constraints_correct_the_steps_before_they_are_evaluated() {
+        let run = |cheap: bool, corrections: usize| {
+            let mut problem = Disc {
+                cheap,
+                evaluated: Vec::new(),
+            };
+            let settings = SqpSettings {
+                cheap_corrections: corrections,
+                ..SqpSettings::default()
+            };
+            let result = Sqp::new(settings)
+                .solve(&mut problem, &[10.0, 0.0])
+                .unwrap();
+            assert!(
+                result.status.is_converged(),
+                "cheap {cheap}, {corrections} corrections: {:?} at {:?} after {} evaluations, kkt {:?}",
+                result.status,
+                result.x,
+                result.evaluations,
+                result.kkt
+            );
+            let optimum = [10.0 / 5f64.sqrt(), 20.0 / 5f64.sqrt()];
+            assert!((result.x[0] - optimum[0]).abs() < 1e-6, "{:?}", result.x);
+            assert!((result.x[1] - optimum[1]).abs() < 1e-6, "{:?}", result.x);
+            (result, problem.evaluated)
+        };
+        let (plain, plain_points) = run(false, 3);
+        let (corrected, corrected_points) = run(true, 3);
+        let (none, none_points) = run(true, 0);
+        assert_eq!(none_points, plain_points);
+        assert_eq!(none.iterations, plain.iterations);
+        // The first step, along the edge from the start: the linearisation's tangent
+        // leaves the disc by the square of its length, the corrected step stays on it.
+        assert!(disc(&plain_points[1]) > 1e-2, "{:?}", plain_points[1]);
+        assert!(
+            disc(&corrected_points[1]).abs() < 1e-6,
+            "{:?}",
+            corrected_points[1]
+        );
+        assert!(
+            corrected.evaluations < plain.evaluations,
+            "{} evaluations corrected, {} not",
+            corrected.evaluations,
+            plain.evaluations
+        );
     }
 }

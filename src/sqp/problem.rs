@@ -80,6 +80,26 @@ pub trait NlpProblem {
     fn least_squares(&mut self, _x: &[f64]) -> Option<LeastSquares> {
         None
     }
+    /// The values at `x` of those constraints that cost little beside
+    /// [`NlpProblem::evaluate`] (say, ones that depend on the design alone where the
+    /// objective needs a simulation), `None` in place of each that does not; `None`
+    /// (the default) where there are none. The solver uses them to correct a trial step
+    /// for those constraints' curvature before it pays for an evaluation there
+    /// ([`super::SqpSettings::cheap_corrections`]). Each value must be the one
+    /// [`NlpProblem::evaluate`] would give at `x`.
+    fn cheap_constraints(&mut self, _x: &[f64]) -> Option<CheapValues> {
+        None
+    }
+}
+
+/// The constraint values [`NlpProblem::cheap_constraints`] gives: one entry per
+/// constraint, `None` where that constraint is not cheap.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CheapValues {
+    /// c_eq(x) where cheap; length [`NlpProblem::num_equality`].
+    pub equality: Vec<Option<f64>>,
+    /// c_in(x) where cheap; length [`NlpProblem::num_inequality`].
+    pub inequality: Vec<Option<f64>>,
 }
 
 /// Adapter that makes an [`NlpProblem`] out of two closures.

@@ -40,6 +40,11 @@ pub struct SqpSettings {
     pub multiplier_threshold: f64,
     /// Try a second-order correction before rejecting a step.
     pub second_order_correction: bool,
+    /// At most this many second-order corrections of each trial step for the curvature
+    /// of the constraints the problem evaluates cheaply
+    /// ([`super::NlpProblem::cheap_constraints`]), made before the step is evaluated;
+    /// 0 evaluates the QP's step as it is.
+    pub cheap_corrections: usize,
     /// Gap and feasibility tolerance for Clarabel on the QP subproblem; it should be
     /// well below the KKT tolerances.
     pub qp_tolerance: f64,
@@ -67,6 +72,7 @@ impl Default for SqpSettings {
             acceptance_ratio: 0.1,
             multiplier_threshold: 1e-8,
             second_order_correction: true,
+            cheap_corrections: 3,
             qp_tolerance: 1e-11,
             qp_max_iterations: 200,
             hessian: HessianApproximation::default(),
