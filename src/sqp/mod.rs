@@ -885,7 +885,7 @@ impl Sqp {
         step: Vec<f64>,
     ) -> Vec<f64> {
         let n = state.u.len();
-        let mut d = step.clone();
+        let mut d = step;
         let tol = self.settings.feasibility_tolerance;
         for _ in 0..self.settings.cheap_corrections {
             let u_trial: Vec<f64> = state.u.iter().zip(&d).map(|(u, di)| u + di).collect();
@@ -923,26 +923,20 @@ impl Sqp {
             if !worse {
                 break;
             }
-            match self.subproblem(
-                state,
-                &c_eq,
-                &c_in,
-                false,
-                state.penalty,
-                state.trust_radius,
-            ) {
-                Some(corrected) => d = corrected.step,
-                None => break,
+            // Where the curvature is large against the constraint's slack, the corrected
+            // QP may have to step back for feasibility, uphill in the model; such a step
+            // is no descent step, and the last one that is is evaluated instead.
+            let radius = state.trust_radius;
+            match self.subproblem(state, &c_eq, &c_in, false, state.penalty, radius) {
+                Some(corrected)
+                    if self.predicted_reduction(state, &corrected.step, state.penalty) > 0.0 =>
+                {
+                    d = corrected.step;
+                }
+                _ => break,
             }
         }
-        // Where the curvature is large against the constraint's slack, the corrected QP
-        // may have to step back for feasibility, uphill in the model; the step is then
-        // no descent step, and the QP's own is evaluated instead.
-        if self.predicted_reduction(state, &d, state.penalty) > 0.0 {
-            d
-        } else {
-            step
-        }
+        d
     }
 
     fn check_state<P: NlpProblem + ?Sized>(
@@ -1442,7 +1436,7 @@ mod cheap_tests {
 
     /// Along the curved edge the QP's linearised steps leave the disc by the square of
     /// their length; corrected for its curvature before they are evaluated, they stay
-    /// on it, and the run reaches the same optimum in fewer evaluations (8 against 10).
+    /// on it, and the run reaches the same optimum in fewer evaluations.
     /// Without cheap values, or with no corrections allowed, it is the uncorrected run
     /// exactly.
     #[test]
