@@ -228,7 +228,7 @@ impl Analysis {
         let solution = model.solve_from(settings, start)?;
         let accelerations = model.accelerations(&solution.nodal, &solution.trim);
         let harmonics = model.load_harmonics_given(&solution.nodal, &solution.trim, &accelerations);
-        let mean = hub_loads::mean_hub_load_values(&model, &solution.nodal, &solution.trim);
+        let mean = model.mean_hub_loads_with(None, &solution.nodal, &solution.trim);
         let hub_loads = hub_loads::hub_loads_from(&harmonics, &mean);
         check_trim_balance(&model, &solution, &hub_loads)?;
         Ok(Analysis {

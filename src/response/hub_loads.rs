@@ -198,28 +198,7 @@ impl HubLoads {
 /// trim balances.
 pub fn hub_loads(model: &ForwardFlight, nodal: &DMatrix<f64>, trim: &Trim) -> HubLoads {
     let h = model.load_harmonics(nodal, trim);
-    hub_loads_from(&h, &mean_hub_load_values(model, nodal, trim))
-}
-
-/// The mean hub loads in the fixed frame (forces then moments), the values of
-/// [`mean_hub_loads`] without its derivatives: the force-summation quantities at every
-/// force-summation point in plain numbers, summed as [`harmonic_part`] sums them.
-pub(crate) fn mean_hub_load_values(
-    model: &ForwardFlight,
-    nodal: &DMatrix<f64>,
-    trim: &Trim,
-) -> [f64; 6] {
-    let t = trim.to_array();
-    let shapes = model.mesh.points_with(&model.loads_rule);
-    let values = model.over_time_points(&shapes, |shape| {
-        model.blade_load_values(&model.points, shape, nodal, &t)
-    });
-    let mut mean = DVector::zeros(6);
-    for (shape, values) in shapes.iter().zip(values) {
-        let w = weights(Frame::Fixed, Part::Mean, shape.psi, model.flight.blades) * shape.weight;
-        mean += &w * DVector::from_column_slice(&values);
-    }
-    std::array::from_fn(|i| mean[i])
+    hub_loads_from(&h, &model.mean_hub_loads_with(None, nodal, trim))
 }
 
 /// [`hub_loads`] from the load harmonics and the mean hub loads, computed already.
@@ -294,10 +273,9 @@ impl ForwardFlight {
         trim: &Trim,
     ) -> [f64; 6] {
         let shapes = self.mesh.points_with(&self.loads_rule);
-        let mean_of = |values: &dyn Fn(&TimeShape) -> [f64; LOAD_OUTPUTS]| {
+        let mean_of = |values: &(dyn Fn(&TimeShape) -> [f64; LOAD_OUTPUTS] + Sync)| {
             let mut mean = [0.0; 6];
-            for shape in &shapes {
-                let v = values(shape);
+            for (shape, v) in shapes.iter().zip(self.over_time_points(&shapes, values)) {
                 let w = mean_weights(shape.psi, self.flight.blades) * shape.weight;
                 for i in 0..6 {
                     for (k, x) in v.iter().enumerate() {
