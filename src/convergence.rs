@@ -176,6 +176,7 @@ pub fn run(
         file: file.to_string(),
         source: ResponseError::NotConverged {
             history: Vec::new(),
+            resonance: None,
         },
     };
     progress(0, "baseline");

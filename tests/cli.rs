@@ -210,6 +210,38 @@ fn a_run_that_does_not_converge_says_so_and_exits_non_zero() {
 }
 
 #[test]
+fn a_run_stalled_by_a_resonance_of_the_time_mesh_names_it_and_what_clears_it() {
+    // tests/data/mesh-resonance.json: torsion 2 0.64% from a frequency that the 6 × 4
+    // time mesh gives harmonic 9 (12.455/rev), where Newton stalls at a residual of 2e-6.
+    let file = "tests/data/mesh-resonance.json";
+    let out = rotoropt(&["analyze", file, "--json"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("did not converge"), "{stderr}");
+    assert!(
+        stderr.contains("likely cause: torsion 2 at 12.536/rev is 0.64% from 12.455/rev")
+            && stderr.contains("harmonic 9")
+            && stderr.contains("discretisation.time_elements (with 5, 8 or 9 none is)"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty());
+    // What the message offers works: the same design on 8 time elements converges.
+    let dir = scratch("mesh-resonance");
+    let mut problem: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    problem["discretisation"]["time_elements"] = 8.into();
+    let changed = dir.join("eight-elements.json");
+    std::fs::write(&changed, problem.to_string()).unwrap();
+    let out = rotoropt(&["analyze", changed.to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn modes_json_lists_the_kept_modes() {
     let out = rotoropt(&["modes", "problems/lim-chopra-baseline.json", "--json"]);
     assert!(out.status.success());

@@ -349,3 +349,36 @@ fn time_points_in_parallel_give_the_same_numbers_to_the_last_bit() {
         serde_json::to_value(&gradients).unwrap()
     );
 }
+
+#[test]
+fn a_mode_at_a_frequency_of_the_time_mesh_is_found() {
+    // The baseline's kept modes are clear of the 6 × 4 mesh's own frequencies (torsion 2
+    // at 13.53/rev is 4% from 14.13, the mesh's harmonic 10); on 6 elements of order 5
+    // torsion 2 is 0.05% from 13.522/rev, the mesh's harmonic 12 (the spectrum of
+    // TimeMesh::frequencies, checked against an independent assembly in its unit test).
+    let baseline = common::baseline();
+    assert_eq!(
+        ForwardFlight::new(&baseline).unwrap().mesh_resonance(),
+        None
+    );
+    let mut p = baseline;
+    p.discretisation.time_order = 5;
+    let r = ForwardFlight::new(&p).unwrap().mesh_resonance().unwrap();
+    assert_eq!((r.mode.as_str(), r.mesh.harmonic), ("torsion 2", 12));
+    assert!((r.mesh.frequency - 13.522).abs() < 1e-3, "{r:?}");
+    assert!(
+        (r.frequency - r.mesh.frequency).abs() < 6e-4 * r.frequency,
+        "{r:?}"
+    );
+    // The meshes it offers are clear of every kept mode.
+    assert!(!r.clear.is_empty());
+    for n in &r.clear {
+        let mut q = p.clone();
+        q.discretisation.time_elements = *n;
+        assert_eq!(
+            ForwardFlight::new(&q).unwrap().mesh_resonance(),
+            None,
+            "{n}"
+        );
+    }
+}

@@ -76,7 +76,8 @@ pub(crate) use loads::BladeLoadsAt;
 pub use loads::LoadHarmonics;
 pub(crate) use motion::AccelerationAt;
 pub use newton::{
-    ConvergedSystem, NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart, format_history,
+    ConvergedSystem, MeshResonance, NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart,
+    format_history,
 };
 pub(crate) use trim::trim_equations_of;
 

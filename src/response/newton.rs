@@ -11,6 +11,7 @@ use super::weak_form::WeakForm;
 use crate::flight::{self, TRIM_VARIABLES, Trim};
 use crate::linalg::Factorised;
 use crate::modes::ModesError;
+use crate::time_element::{MESH_RESONANCE_BAND, MeshFrequency};
 
 /// Settings of the Newton iteration.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -100,10 +101,12 @@ pub enum ResponseError {
     #[error(transparent)]
     Modes(#[from] ModesError),
     /// Newton did not converge.
-    #[error("the coupled trim and response did not converge in {} iterations: {}", .history.len().saturating_sub(1), format_history(.history))]
+    #[error("the coupled trim and response did not converge in {} iterations: {}{}", .history.len().saturating_sub(1), format_history(.history), resonance_note(.resonance))]
     NotConverged {
         /// The residual history.
         history: Vec<NewtonStep>,
+        /// A kept mode at a resonance of the time mesh, the likely cause.
+        resonance: Option<Box<MeshResonance>>,
     },
     /// Newton converged, but the force summation's mean hub loads do not balance the
     /// trim equations: the time mesh is too coarse for the loads, and the answer is not
@@ -122,13 +125,112 @@ pub enum ResponseError {
         tolerance: f64,
     },
     /// The Jacobian is singular.
-    #[error("the coupled trim Jacobian is singular at iteration {iteration}: {}", format_history(.history))]
+    #[error("the coupled trim Jacobian is singular at iteration {iteration}: {}{}", format_history(.history), resonance_note(.resonance))]
     Singular {
         /// The iteration.
         iteration: usize,
         /// The residual history.
         history: Vec<NewtonStep>,
+        /// A kept mode at a resonance of the time mesh, the likely cause.
+        resonance: Option<Box<MeshResonance>>,
     },
+}
+
+/// A kept mode whose frequency lies within [`MESH_RESONANCE_BAND`] of a frequency of the
+/// time mesh that misrepresents its harmonic ([`crate::time_element::TimeMesh::frequencies`]):
+/// the discrete periodic problem is nearly singular along that mode, though the rotor
+/// is not resonant, and Newton may stall or the mode's response at that harmonic be
+/// amplified by the mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MeshResonance {
+    /// The mode's name.
+    pub mode: String,
+    /// Its rotating frequency at the reference pitch, /rev.
+    pub frequency: f64,
+    /// The mesh's frequency near it.
+    pub mesh: MeshFrequency,
+    /// The mesh: time elements and their order.
+    pub time_elements: usize,
+    /// The elements' Lagrange order.
+    pub time_order: usize,
+    /// Numbers of time elements near this one (same order) at which no kept mode is
+    /// resonant.
+    pub clear: Vec<usize>,
+}
+
+impl MeshResonance {
+    /// The resonance in words, with what to change.
+    pub fn message(&self) -> String {
+        let clear = match self.clear.as_slice() {
+            [] => String::new(),
+            [one] => format!(" (with {one} none is)"),
+            many => {
+                let (last, rest) = many.split_last().expect("not empty");
+                let rest: Vec<String> = rest.iter().map(|n| n.to_string()).collect();
+                format!(" (with {} or {last} none is)", rest.join(", "))
+            }
+        };
+        format!(
+            "{} at {:.3}/rev is {:.2}% from {:.3}/rev, a frequency of the time mesh \
+             ({} elements of order {}) that stands for harmonic {}: a resonance of the \
+             discretisation, not of the rotor; change discretisation.time_elements{}",
+            self.mode,
+            self.frequency,
+            100.0 * (self.frequency - self.mesh.frequency).abs() / self.frequency,
+            self.mesh.frequency,
+            self.time_elements,
+            self.time_order,
+            self.mesh.harmonic,
+            clear
+        )
+    }
+}
+
+fn resonance_note(resonance: &Option<Box<MeshResonance>>) -> String {
+    resonance
+        .as_ref()
+        .map_or_else(String::new, |r| format!("likely cause: {}", r.message()))
+}
+
+impl ForwardFlight {
+    /// The kept mode nearest a resonance of the time mesh, if one is within
+    /// [`MESH_RESONANCE_BAND`] ([`MeshResonance`]).
+    pub fn mesh_resonance(&self) -> Option<MeshResonance> {
+        let resonant = |mesh: &crate::time_element::TimeMesh| {
+            self.modes
+                .kept
+                .iter()
+                .filter_map(|&i| {
+                    let mode = &self.modes.all[i];
+                    let near = mesh.resonance_near(mode.frequency_per_rev, MESH_RESONANCE_BAND)?;
+                    let detuning = (near.frequency - mode.frequency_per_rev).abs();
+                    Some((detuning / mode.frequency_per_rev, mode, near))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+        };
+        let (_, mode, near) = resonant(&self.mesh)?;
+        let (elements, order) = (self.mesh.elements, self.mesh.order);
+        // The nearest meshes first: one element fewer or more costs least to try.
+        let mut clear: Vec<usize> = [1, -1, 2, -2, 3]
+            .into_iter()
+            .filter_map(|step: isize| elements.checked_add_signed(step))
+            .filter(|&n| n >= 2)
+            .filter(|&n| {
+                let mesh = crate::time_element::TimeMesh::new(n, order, order + 2);
+                resonant(&mesh).is_none()
+            })
+            .take(3)
+            .collect();
+        clear.sort_unstable();
+        Some(MeshResonance {
+            mode: crate::modes::mode_name(mode.kind, mode.kind_index),
+            frequency: mode.frequency_per_rev,
+            mesh: near,
+            time_elements: elements,
+            time_order: order,
+            clear,
+        })
+    }
 }
 
 /// The residual history as a table.
@@ -332,7 +434,11 @@ impl ForwardFlight {
             }
             let step = lu.as_ref().and_then(|lu| lu.solve(&(-&r)));
             let Some(step) = step else {
-                return Err(ResponseError::Singular { iteration, history });
+                return Err(ResponseError::Singular {
+                    iteration,
+                    history,
+                    resonance: self.mesh_resonance().map(Box::new),
+                });
             };
             let merit = r.norm();
             let mut length: f64 = 1.0;
@@ -355,6 +461,9 @@ impl ForwardFlight {
                 (exact, lu) = (true, None);
             }
         }
-        Err(ResponseError::NotConverged { history })
+        Err(ResponseError::NotConverged {
+            history,
+            resonance: self.mesh_resonance().map(Box::new),
+        })
     }
 }
