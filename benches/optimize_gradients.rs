@@ -84,6 +84,7 @@ fn optimise(problem: &Problem, gradients: GradientMethod, tag: &str) -> Optimiza
         resume: false,
         force: false,
         gradients,
+        time_points_in_parallel: false,
     };
     let outcome = run(problem, tag, &options, &mut |r| {
         eprint!(

@@ -121,6 +121,71 @@ fn threads_print_the_same_json() {
 }
 
 #[test]
+fn an_optimisation_on_two_threads_writes_the_same_files() {
+    // Three SQP iterations of the shipped problem: every file the same to the byte but
+    // the wall times in summary.json and checkpoint.json.
+    let dir = scratch("optimize-threads");
+    let mut problem: serde_json::Value =
+        serde_json::from_str(include_str!("../problems/lim-chopra-optimization.json")).unwrap();
+    problem["optimization"]["max_iterations"] = 3.into();
+    let file = dir.join("three-iterations.json");
+    std::fs::write(&file, problem.to_string()).unwrap();
+    let run = |threads: &str| {
+        let out = dir.join(format!("threads-{threads}"));
+        let o = rotoropt(&[
+            "optimize",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+        ]);
+        // Not converged in three iterations: exit 1, with every file written.
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    let (one, two) = (run("1"), run("2"));
+    let timeless = |path: std::path::PathBuf| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        for key in ["seconds", "wall_time_seconds"] {
+            v.as_object_mut().unwrap().remove(key);
+        }
+        v
+    };
+    for entry in std::fs::read_dir(&one).unwrap() {
+        let name = entry.unwrap().file_name();
+        let name = name.to_str().unwrap();
+        if name == "summary.json" || name == "checkpoint.json" {
+            assert_eq!(timeless(one.join(name)), timeless(two.join(name)), "{name}");
+        } else if !name.starts_with('.') {
+            assert_eq!(
+                std::fs::read(one.join(name)).unwrap(),
+                std::fs::read(two.join(name)).unwrap(),
+                "{name}"
+            );
+        }
+    }
+    let refused = rotoropt(&[
+        "optimize",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("starts").to_str().unwrap(),
+        "--starts",
+        "2",
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn analyze_json_with_stability_has_the_stability_report() {
     let out = rotoropt(&[
         "analyze",

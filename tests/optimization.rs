@@ -476,6 +476,7 @@ fn the_driver_resumes_a_killed_run_to_the_same_optimum() {
         resume,
         force: false,
         gradients: GradientMethod::Direct,
+        time_points_in_parallel: false,
     };
     let whole_dir = scratch("whole");
     let whole = run(&p, "small", &options(&whole_dir, false), &mut |_| {}).unwrap();

@@ -24,6 +24,7 @@ fn options(dir: &std::path::Path, resume: bool) -> RunOptions {
         resume,
         force: false,
         gradients: GradientMethod::Direct,
+        time_points_in_parallel: false,
     }
 }
 

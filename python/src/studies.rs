@@ -49,6 +49,7 @@ fn optimize(
         resume,
         force,
         gradients: GradientMethod::Direct,
+        time_points_in_parallel: false,
     };
     let outcome = py.detach(|| {
         rotoropt::optimization::run(&problem, name, &options, &mut |record| {

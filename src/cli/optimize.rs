@@ -110,6 +110,12 @@ pub struct Args {
     /// into the comparison one process writes.
     #[arg(long, value_name = "K/N", requires = "starts")]
     shard: Option<rotoropt::shard::Shard>,
+    /// Threads for a single optimisation: above 1, each analysis's and gradient's passes
+    /// over the time points run in parallel; the iterates, the optimum and every file
+    /// are the same to the last bit as with one thread. Not with --starts or
+    /// --mass-caps (--starts already runs one start a core).
+    #[arg(long, default_value_t = 1, conflicts_with_all = ["starts", "mass_caps"])]
+    threads: usize,
 }
 
 /// Runs `rotoropt optimize`.
@@ -127,19 +133,24 @@ pub fn run(args: Args) -> Result<(), CliError> {
             None => run_starts(&args.file, &options, n),
         },
         (None, Some(caps)) => run_mass_caps(&args.file, &options, &caps),
-        (None, None) => run_optimize(&args.file, &args.out, args.resume, args.force, method),
+        (None, None) => {
+            let pool = super::thread_pool(args.threads)?;
+            let options = rotoropt::optimization::RunOptions {
+                out: args.out.clone(),
+                resume: args.resume,
+                force: args.force,
+                gradients: method,
+                time_points_in_parallel: args.threads > 1,
+            };
+            pool.install(|| run_optimize(&args.file, &options))
+        }
     }
 }
 
-fn run_optimize(
-    file: &Path,
-    out: &Path,
-    resume: bool,
-    force: bool,
-    gradients: rotoropt::optimization::GradientMethod,
-) -> Result<(), CliError> {
-    use rotoropt::optimization::{self, RunOptions};
+fn run_optimize(file: &Path, options: &rotoropt::optimization::RunOptions) -> Result<(), CliError> {
+    use rotoropt::optimization;
     use rotoropt::sqp::SqpStatus;
+    let (gradients, out) = (options.gradients, options.out.as_path());
     let problem = forward_flight_problem(file)?;
     within_limits(
         &limits::optimization(
@@ -162,13 +173,7 @@ fn run_optimize(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} {elapsed}")
             .expect("the template is valid"),
     );
-    let options = RunOptions {
-        out: out.to_path_buf(),
-        resume,
-        force,
-        gradients,
-    };
-    let outcome = optimization::run(&problem, &name, &options, &mut |record| {
+    let outcome = optimization::run(&problem, &name, options, &mut |record| {
         bar.set_position(record.iteration as u64);
         bar.set_message(format!(
             "objective {:.4} violation {:.1e} KKT {:.1e}",

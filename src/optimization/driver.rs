@@ -30,6 +30,11 @@ pub struct RunOptions {
     pub force: bool,
     /// How the gradients are computed.
     pub gradients: GradientMethod,
+    /// Each analysis's and gradient's passes over the time points in parallel, on the
+    /// current rayon pool ([`crate::response::NewtonSettings::time_points_in_parallel`]):
+    /// the same iterates, optimum and files to the last bit. Not part of the problem's
+    /// digest, so a run may be resumed with or without it.
+    pub time_points_in_parallel: bool,
 }
 
 /// What is checkpointed after every iteration: enough to continue exactly.
@@ -140,6 +145,7 @@ pub struct OptimizationOutcome {
 ///     resume: false,
 ///     force: false,
 ///     gradients: GradientMethod::Direct,
+///     time_points_in_parallel: false,
 /// };
 /// let outcome = run(&problem, file, &options, &mut |record| {
 ///     eprintln!("{} {:.4}", record.iteration, record.objective);
@@ -250,6 +256,7 @@ pub fn run_from(
     let mut rotor = RotorProblem::new(problem)
         .map_err(setup)?
         .with_gradients(options.gradients);
+    rotor.newton.time_points_in_parallel = options.time_points_in_parallel;
     let sqp = Sqp::new(rotor.settings());
     let checkpoint = if let Some(c) = resumed {
         // The analyses of the normalisation, rerun by `RotorProblem::new`, are the

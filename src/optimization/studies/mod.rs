@@ -277,6 +277,8 @@ fn run_one(
         resume,
         force: options.force,
         gradients: options.gradients,
+        // One thread a run: the study runs as many at a time as there are cores.
+        time_points_in_parallel: false,
     };
     progress.started(name, resume);
     let outcome = run_from(problem, file, &run_options, x0, &mut |record| {
