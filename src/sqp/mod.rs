@@ -235,6 +235,17 @@ fn rows_times(j: &[f64], n: usize, d: &[f64]) -> Vec<f64> {
     j.chunks(n.max(1)).map(|row| dot(row, d)).collect()
 }
 
+/// The constants c(x + d) − J d of a linearisation that meets the constraints' values at
+/// the trial point x + d (a second-order correction's), from the values there where
+/// they are known and finite; elsewhere the constant stays c(x).
+fn constants_through(c: &[f64], jac: &[f64], d: &[f64], at_trial: &[Option<f64>]) -> Vec<f64> {
+    c.iter()
+        .zip(at_trial)
+        .zip(rows_times(jac, d.len(), d))
+        .map(|((c, v), jd)| v.filter(|v| v.is_finite()).map_or(*c, |v| v - jd))
+        .collect()
+}
+
 /// Scaled Lagrangian gradient g + J_eqᵀμ + J_inᵀλ.
 fn lagrangian_gradient(
     n: usize,
@@ -745,20 +756,9 @@ impl Sqp {
         if accepted.is_none() && s.second_order_correction && !sub.elastic && m_eq + m_in > 0 {
             // Re-linearise with the constraint values seen at the trial point, so the
             // corrected step follows the curvature of the constraints.
-            let jd_eq = rows_times(&state.jac_eq, n, &d);
-            let jd_in = rows_times(&state.jac_in, n, &d);
-            let ceq: Vec<f64> = values
-                .equality
-                .iter()
-                .zip(&jd_eq)
-                .map(|(c, j)| c - j)
-                .collect();
-            let cin: Vec<f64> = values
-                .inequality
-                .iter()
-                .zip(&jd_in)
-                .map(|(c, j)| c - j)
-                .collect();
+            let known = |v: &[f64]| v.iter().copied().map(Some).collect::<Vec<_>>();
+            let ceq = constants_through(&state.c_eq, &state.jac_eq, &d, &known(&values.equality));
+            let cin = constants_through(&state.c_in, &state.jac_in, &d, &known(&values.inequality));
             if let Some(soc) = self.subproblem(state, &ceq, &cin, false, nu, state.trust_radius) {
                 let u_soc: Vec<f64> = state
                     .u
@@ -898,31 +898,27 @@ impl Sqp {
             {
                 break;
             }
-            // The constants c(x + d) − J d where c(x + d) is known, so that the
-            // linearisation meets the cheap constraints' values at the trial point.
-            let mut worse = false;
-            let mut shift =
+            // Worth correcting only where a cheap constraint is violated at the trial
+            // point by more than its linearisation predicts.
+            let worse_than_predicted =
                 |c: &[f64], jac: &[f64], values: &[Option<f64>], violation: fn(f64) -> f64| {
-                    let jd = rows_times(jac, n, &d);
                     c.iter()
                         .zip(values)
-                        .zip(jd)
-                        .map(|((c, v), jd)| match v.filter(|v| v.is_finite()) {
-                            Some(v) => {
-                                worse |= violation(v) > violation(c + jd) + tol;
-                                v - jd
-                            }
-                            None => *c,
+                        .zip(rows_times(jac, n, &d))
+                        .any(|((c, v), jd)| {
+                            v.filter(|v| v.is_finite())
+                                .is_some_and(|v| violation(v) > violation(c + jd) + tol)
                         })
-                        .collect::<Vec<_>>()
                 };
-            let c_eq = shift(&state.c_eq, &state.jac_eq, &cheap.equality, f64::abs);
-            let c_in = shift(&state.c_in, &state.jac_in, &cheap.inequality, |c| {
-                c.max(0.0)
-            });
+            let worse = worse_than_predicted(&state.c_eq, &state.jac_eq, &cheap.equality, f64::abs)
+                | worse_than_predicted(&state.c_in, &state.jac_in, &cheap.inequality, |c| {
+                    c.max(0.0)
+                });
             if !worse {
                 break;
             }
+            let c_eq = constants_through(&state.c_eq, &state.jac_eq, &d, &cheap.equality);
+            let c_in = constants_through(&state.c_in, &state.jac_in, &d, &cheap.inequality);
             // Where the curvature is large against the constraint's slack, the corrected
             // QP may have to step back for feasibility, uphill in the model; such a step
             // is no descent step, and the last one that is is evaluated instead.
