@@ -126,6 +126,12 @@ use filter::Filter;
 /// (five times as many while the steps still move x).
 const MAX_STALLED: usize = 3;
 
+/// The box, as a fraction of the step's ∞-norm, a cheap correction that cannot descend
+/// shortens the step to. On the shipped rotor problem 0.5 took 16 iterations and 35
+/// analyses where evaluating the last descending correction took 20 and 43; 0.3 and 0.7
+/// took 17 and 37, to the same optimum.
+const SHORTENED_STEP: f64 = 0.5;
+
 /// Errors that stop the solver outright (as opposed to a failed evaluation at a trial
 /// point, which is a rejected step).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -887,6 +893,7 @@ impl Sqp {
         let n = state.u.len();
         let mut d = step;
         let tol = self.settings.feasibility_tolerance;
+        let mut radius = state.trust_radius;
         for _ in 0..self.settings.cheap_corrections {
             let u_trial: Vec<f64> = state.u.iter().zip(&d).map(|(u, di)| u + di).collect();
             let x = to_x(&state.lower, &state.upper, &state.scale, &u_trial);
@@ -920,16 +927,31 @@ impl Sqp {
             let c_eq = constants_through(&state.c_eq, &state.jac_eq, &d, &cheap.equality);
             let c_in = constants_through(&state.c_in, &state.jac_in, &d, &cheap.inequality);
             // Where the curvature is large against the constraint's slack, the corrected
-            // QP may have to step back for feasibility, uphill in the model; such a step
-            // is no descent step, and the last one that is is evaluated instead.
-            let radius = state.trust_radius;
+            // QP may have to step back for feasibility, uphill in the model: the step has
+            // gone past where the linearisation holds. The QP is then solved again in a
+            // box a fraction of the step's length (the trust radius kept for the next
+            // iteration), and that shorter step is corrected in turn: the evaluation is
+            // spent on a step the model still describes.
             match self.subproblem(state, &c_eq, &c_in, false, state.penalty, radius) {
                 Some(corrected)
                     if self.predicted_reduction(state, &corrected.step, state.penalty) > 0.0 =>
                 {
                     d = corrected.step;
                 }
-                _ => break,
+                _ => {
+                    radius = SHORTENED_STEP * inf_norm(&d);
+                    match self.subproblem(
+                        state,
+                        &state.c_eq,
+                        &state.c_in,
+                        false,
+                        state.penalty,
+                        radius,
+                    ) {
+                        Some(short) => d = short.step,
+                        None => break,
+                    }
+                }
             }
         }
         d
@@ -1381,20 +1403,30 @@ mod tests {
 mod cheap_tests {
     use super::*;
 
-    /// min −x − 2y on the disc x² + y² ≤ 100 (bounds ±20), from (10, 0) on its edge, so
-    /// that the run walks along the curved edge to (10, 20)/√5; the disc is cheap
-    /// ([`NlpProblem::cheap_constraints`]) where asked, and every point evaluated is
-    /// kept.
-    struct Disc {
+    /// min c·x under one curved constraint g(x) ≤ 0 (bounds ±20), which is cheap
+    /// ([`NlpProblem::cheap_constraints`]) where asked; every point evaluated is kept.
+    struct Curved {
+        objective: [f64; 2],
+        /// g(x) and its gradient.
+        constraint: fn(&[f64]) -> (f64, [f64; 2]),
         cheap: bool,
         evaluated: Vec<Vec<f64>>,
     }
 
-    fn disc(x: &[f64]) -> f64 {
-        (x[0] * x[0] + x[1] * x[1]) / 100.0 - 1.0
+    /// The disc x² + y² ≤ 100.
+    fn disc(x: &[f64]) -> (f64, [f64; 2]) {
+        (
+            (x[0] * x[0] + x[1] * x[1]) / 100.0 - 1.0,
+            [x[0] / 50.0, x[1] / 50.0],
+        )
     }
 
-    impl NlpProblem for Disc {
+    /// The cap y ≤ 1 − x², flat at its top, curved as strongly as its own height.
+    fn cap(x: &[f64]) -> (f64, [f64; 2]) {
+        (x[1] - 1.0 + x[0] * x[0], [2.0 * x[0], 1.0])
+    }
+
+    impl NlpProblem for Curved {
         fn dimension(&self) -> usize {
             2
         }
@@ -1410,68 +1442,78 @@ mod cheap_tests {
         fn evaluate(&mut self, x: &[f64]) -> Result<Values, EvaluationError> {
             self.evaluated.push(x.to_vec());
             Ok(Values {
-                objective: -x[0] - 2.0 * x[1],
+                objective: self.objective[0] * x[0] + self.objective[1] * x[1],
                 equality: Vec::new(),
-                inequality: vec![disc(x)],
+                inequality: vec![(self.constraint)(x).0],
             })
         }
         fn gradients(&mut self, x: &[f64]) -> Result<Jacobians, EvaluationError> {
             Ok(Jacobians {
-                objective: vec![-1.0, -2.0],
+                objective: self.objective.to_vec(),
                 equality: Vec::new(),
-                inequality: vec![vec![x[0] / 50.0, x[1] / 50.0]],
+                inequality: vec![(self.constraint)(x).1.to_vec()],
             })
         }
         fn cheap_constraints(&mut self, x: &[f64]) -> Option<CheapValues> {
             self.cheap.then(|| CheapValues {
                 equality: Vec::new(),
-                inequality: vec![Some(disc(x))],
+                inequality: vec![Some((self.constraint)(x).0)],
             })
         }
     }
 
-    /// Along the curved edge the QP's linearised steps leave the disc by the square of
-    /// their length; corrected for its curvature before they are evaluated, they stay
-    /// on it, and the run reaches the same optimum in fewer evaluations.
-    /// Without cheap values, or with no corrections allowed, it is the uncorrected run
-    /// exactly.
+    /// Runs `problem` from `start` with at most `corrections` cheap corrections per step,
+    /// asserting convergence to `optimum`; the result and the points evaluated.
+    fn run(
+        mut problem: Curved,
+        start: [f64; 2],
+        corrections: usize,
+        optimum: [f64; 2],
+    ) -> (SqpResult, Vec<Vec<f64>>) {
+        let settings = SqpSettings {
+            cheap_corrections: corrections,
+            ..SqpSettings::default()
+        };
+        let result = Sqp::new(settings).solve(&mut problem, &start).unwrap();
+        assert!(
+            result.status.is_converged(),
+            "cheap {}, {corrections} corrections: {:?} at {:?} after {} evaluations, kkt {:?}",
+            problem.cheap,
+            result.status,
+            result.x,
+            result.evaluations,
+            result.kkt
+        );
+        assert!((result.x[0] - optimum[0]).abs() < 1e-6, "{:?}", result.x);
+        assert!((result.x[1] - optimum[1]).abs() < 1e-6, "{:?}", result.x);
+        (result, problem.evaluated)
+    }
+
+    /// min −x − 2y on the disc from (10, 0) on its edge, so that the run walks along the
+    /// curved edge to (10, 20)/√5. Along it the QP's linearised steps leave the disc by
+    /// the square of their length; corrected for its curvature before they are
+    /// evaluated, they stay on it, and the run reaches the same optimum in fewer
+    /// evaluations. Without cheap values, or with no corrections allowed, it is the
+    /// uncorrected run exactly.
     #[test]
     fn cheap_constraints_correct_the_steps_before_they_are_evaluated() {
-        let run = |cheap: bool, corrections: usize| {
-            let mut problem = Disc {
-                cheap,
-                evaluated: Vec::new(),
-            };
-            let settings = SqpSettings {
-                cheap_corrections: corrections,
-                ..SqpSettings::default()
-            };
-            let result = Sqp::new(settings)
-                .solve(&mut problem, &[10.0, 0.0])
-                .unwrap();
-            assert!(
-                result.status.is_converged(),
-                "cheap {cheap}, {corrections} corrections: {:?} at {:?} after {} evaluations, kkt {:?}",
-                result.status,
-                result.x,
-                result.evaluations,
-                result.kkt
-            );
-            let optimum = [10.0 / 5f64.sqrt(), 20.0 / 5f64.sqrt()];
-            assert!((result.x[0] - optimum[0]).abs() < 1e-6, "{:?}", result.x);
-            assert!((result.x[1] - optimum[1]).abs() < 1e-6, "{:?}", result.x);
-            (result, problem.evaluated)
+        let problem = |cheap| Curved {
+            objective: [-1.0, -2.0],
+            constraint: disc,
+            cheap,
+            evaluated: Vec::new(),
         };
-        let (plain, plain_points) = run(false, 3);
-        let (corrected, corrected_points) = run(true, 3);
-        let (none, none_points) = run(true, 0);
+        let optimum = [10.0 / 5f64.sqrt(), 20.0 / 5f64.sqrt()];
+        let (plain, plain_points) = run(problem(false), [10.0, 0.0], 3, optimum);
+        let (corrected, corrected_points) = run(problem(true), [10.0, 0.0], 3, optimum);
+        let (none, none_points) = run(problem(true), [10.0, 0.0], 0, optimum);
         assert_eq!(none_points, plain_points);
         assert_eq!(none.iterations, plain.iterations);
         // The first step, along the edge from the start: the linearisation's tangent
         // leaves the disc by the square of its length, the corrected step stays on it.
-        assert!(disc(&plain_points[1]) > 1e-2, "{:?}", plain_points[1]);
+        assert!(disc(&plain_points[1]).0 > 1e-2, "{:?}", plain_points[1]);
         assert!(
-            disc(&corrected_points[1]).abs() < 1e-6,
+            disc(&corrected_points[1]).0.abs() < 1e-6,
             "{:?}",
             corrected_points[1]
         );
@@ -1479,6 +1521,42 @@ mod cheap_tests {
             corrected.evaluations < plain.evaluations,
             "{} evaluations corrected, {} not",
             corrected.evaluations,
+            plain.evaluations
+        );
+    }
+
+    /// min −x − y on the cap from its top (0, 1), optimum (1/2, 3/4). The first QP step
+    /// runs along the flat linearisation to the trust box's edge, x = 1, where the cap
+    /// lies 1 below; stepping back to it (y = 0) loses all the step gains, no descent in
+    /// the model. The step is halved, to x = 1/2, and its correction back to the cap,
+    /// y = 3/4, descends: the first point evaluated is the optimum, where the
+    /// uncorrected run's is 1 outside the cap and it takes 10 evaluations.
+    #[test]
+    fn a_correction_that_cannot_descend_shortens_the_step() {
+        let problem = || Curved {
+            objective: [-1.0, -1.0],
+            constraint: cap,
+            cheap: true,
+            evaluated: Vec::new(),
+        };
+        let optimum = [0.5, 0.75];
+        let (plain, plain_points) = run(problem(), [0.0, 1.0], 0, optimum);
+        let (shortened, shortened_points) = run(problem(), [0.0, 1.0], 3, optimum);
+        assert!(
+            cap(&plain_points[1]).0 > 1.0 - 1e-9,
+            "{:?}",
+            plain_points[1]
+        );
+        assert!(
+            (shortened_points[1][0] - optimum[0]).abs() < 1e-9
+                && (shortened_points[1][1] - optimum[1]).abs() < 1e-9,
+            "{:?}",
+            shortened_points[1]
+        );
+        assert!(
+            shortened.evaluations < plain.evaluations,
+            "{} evaluations shortened, {} not",
+            shortened.evaluations,
             plain.evaluations
         );
     }

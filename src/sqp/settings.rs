@@ -42,7 +42,8 @@ pub struct SqpSettings {
     pub second_order_correction: bool,
     /// At most this many second-order corrections of each trial step for the curvature
     /// of the constraints the problem evaluates cheaply
-    /// ([`super::NlpProblem::cheap_constraints`]), made before the step is evaluated;
+    /// ([`super::NlpProblem::cheap_constraints`]), made before the step is evaluated
+    /// (a correction that cannot descend halves the step instead, and counts as one);
     /// 0 evaluates the QP's step as it is.
     pub cheap_corrections: usize,
     /// Gap and feasibility tolerance for Clarabel on the QP subproblem; it should be
