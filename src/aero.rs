@@ -92,6 +92,11 @@
 //! tilt written with |w| leaves a sin⁴α along the wind), and the spanwise drag
 //! q c_d0 |w| w_e₁.
 //!
+//! **Unsteady lift.** With `airfoil.unsteady_lift = "jones"` the circulation lags the
+//! motion by Theodorsen's lift deficiency in R.T. Jones' two-state form ([`unsteady`]):
+//! the circulatory lift takes the lagged downwash w_eff in place of w_b (the `lag`
+//! argument of [`section_loads`]); everything else here is unchanged.
+//!
 //! **Airfoil tables.** With a table ([`airfoil_table`]), the section's force is the
 //! table's: lift q|w|² c_l(α, M) perpendicular to the wind and drag q|w|² c_d(α, M)
 //! along it, in the section's plane, and the moment q c |w|² c_m(α, M), at the Mach
@@ -108,6 +113,7 @@ use std::sync::Arc;
 use num_dual::DualNum;
 
 pub(crate) mod airfoil_table;
+pub(crate) mod unsteady;
 
 pub(crate) use airfoil_table::Interpolant;
 
@@ -228,13 +234,20 @@ pub(crate) fn angle_of_attack(
     (tangential > 0.0).then(|| normal.atan2(tangential))
 }
 
-/// Quasi-steady section loads. `air` is the air velocity at the section in the rotating
-/// hub frame (free stream plus inflow, positive where the air goes).
+/// Section loads. `air` is the air velocity at the section in the rotating hub frame
+/// (free stream plus inflow, positive where the air goes). `lag` is the sum z₁ + z₂ of
+/// the section's unsteady-lift states ([`unsteady`]), or `None` for quasi-steady lift:
+/// with it the circulatory lift takes the lagged downwash
+/// w_eff = (1 − A₁ − A₂) w_b + z₁ + z₂ in place of the three-quarter-chord normal wind
+/// w_b (with a table, the angle of attack atan2(w_eff, U_T)), while the lift's direction,
+/// the drag, the moment and the non-circulatory terms keep the instantaneous wind; in a
+/// steady flow z_i = A_i w_b and the loads are the quasi-steady ones.
 pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     aero: &AeroSection,
     motion: &SectionMotion<S>,
     air: &Vec3<S>,
     precone: f64,
+    lag: Option<S>,
 ) -> SectionLoads<S> {
     let m = motion;
     let w: Vec3<S> = vector(|i| air[i] - m.v0[i]);
@@ -249,16 +262,21 @@ pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     let speed = speed2.sqrt();
     let tangential = -w_a;
     let q = aero.half_rho_chord;
+    // The downwash the circulation sees: w_b itself, or lagged by the states.
+    let w_circ = match lag {
+        None => w_b,
+        Some(z) => w_b * unsteady::DIRECT + z,
+    };
     // The section's own force (lift and profile drag) at the a.c., normal, chordwise and
     // spanwise, and its moment about the a.c.
     let (normal_section, chordwise, radial, section_moment) = match &aero.table {
         None => {
             let a = aero.lift_slope;
-            let normal_circulatory = w_b * speed * (q * a);
+            let normal_circulatory = w_circ * speed * (q * a);
             let drag = speed * (q * aero.drag);
             (
                 normal_circulatory + w_b * drag,
-                (w_b * w_b * tangential / speed) * (q * a) + w_a * drag,
+                (w_circ * w_b * tangential / speed) * (q * a) + w_a * drag,
                 w_r * drag,
                 speed2 * (q * aero.chord * aero.moment),
             )
@@ -266,7 +284,7 @@ pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
         Some(table) => {
             // Lift along (sin α, cos α) = (w_b, U_T)/|w| in (a, b), drag along the wind
             // (w_a, w_b)/|w|, each q|w|² times its coefficient.
-            let alpha = wind_angle(w_b, tangential);
+            let alpha = wind_angle(w_circ, tangential);
             let mach = speed * aero.tip_mach;
             let c = table.coefficients(alpha, mach);
             let lift = c.lift * speed * q;
@@ -609,7 +627,7 @@ mod tests {
         let station = station_at(0.7, 0.1, 0.0, 1.0);
         let m = section_motion(&f, &station);
         let air = [0.0, 0.0, -0.05];
-        let loads = section_loads(&aero, &m, &air, 0.0);
+        let loads = section_loads(&aero, &m, &air, 0.0, None);
         let normal = dot(&loads.force, &m.b);
         let u = -dot(&vector(|i| air[i] - m.v0[i]), &m.a);
         let inertial_rate = dot(&m.va, &m.b);
@@ -633,7 +651,7 @@ mod tests {
         let m = section_motion(&[0.0; FIELDS], &station);
         // The air comes at the leading edge: along −a at zero pitch.
         let air = [0.0, -u, 0.0];
-        let loads = section_loads(&aero, &m, &air, 0.0);
+        let loads = section_loads(&aero, &m, &air, 0.0, None);
         let b = 0.5 * aero.chord;
         let u_chord = -dot(&air, &m.a);
         let lift = aero.apparent_mass * u_chord * alpha_rate;
@@ -655,14 +673,14 @@ mod tests {
         let air = [0.0, -0.8, -0.03];
         let w: Vec3<f64> = vector(|i| air[i] - m.v0[i]);
         let speed = (dot(&w, &m.a).powi(2) + dot(&w, &m.b).powi(2)).sqrt();
-        let drag = section_loads(&aero, &m, &air, 0.0).force;
+        let drag = section_loads(&aero, &m, &air, 0.0, None).force;
         for i in 0..3 {
             let expected = aero.half_rho_chord * aero.drag * speed * w[i];
             assert!((drag[i] - expected).abs() < 1e-15, "{drag:?} vs wind {w:?}");
         }
         let mut lifting = section(6.0, 0.0);
         lifting.ac_offset = aero.ac_offset;
-        let lift = section_loads(&lifting, &m, &air, 0.0).force;
+        let lift = section_loads(&lifting, &m, &air, 0.0, None).force;
         let normal = lifting.half_rho_chord * lifting.lift_slope * dot(&w, &m.b) * speed;
         let sin_alpha = dot(&w, &m.b) / speed;
         let along = dot(&lift, &w) / speed;

@@ -59,6 +59,99 @@ impl Factorised {
     }
 }
 
+/// An LU factorisation of J by the Schur complement of a block-diagonal part: the
+/// unknowns of each of `blocks` couple among themselves only (J restricted to the
+/// eliminated unknowns is block diagonal over them), so each block is factorised alone
+/// and the rest solved with S = A − Σ B_b D_b⁻¹ C_b. For the Newton steps of a system
+/// whose unsteady-lift states are most of the unknowns but couple, state by state, only
+/// across the time nodes: the dense factorisation of the whole would cost the cube of
+/// their number.
+pub(crate) struct SchurFactorised {
+    /// The unknowns kept in the Schur complement, in order.
+    keep: Vec<usize>,
+    /// Each block's unknowns, its factorisation, D_b⁻¹ C_b (block × kept) and B_b
+    /// (kept × block).
+    blocks: Vec<SchurBlock>,
+    schur: Factorised,
+    n: usize,
+}
+
+struct SchurBlock {
+    index: Vec<usize>,
+    lu: Factorised,
+    d_inv_c: DMatrix<f64>,
+    b: DMatrix<f64>,
+}
+
+impl SchurFactorised {
+    /// Factorises J with the unknowns of `blocks` eliminated block by block; `None` if J
+    /// has non-finite entries or a block is singular.
+    pub(crate) fn new(jac: &DMatrix<f64>, blocks: &[Vec<usize>]) -> Option<Self> {
+        if !jac.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let n = jac.nrows();
+        let mut eliminated = vec![false; n];
+        for block in blocks {
+            for &i in block {
+                eliminated[i] = true;
+            }
+        }
+        let keep: Vec<usize> = (0..n).filter(|&i| !eliminated[i]).collect();
+        let nk = keep.len();
+        let mut s = DMatrix::from_fn(nk, nk, |i, j| jac[(keep[i], keep[j])]);
+        let mut factored = Vec::with_capacity(blocks.len());
+        for block in blocks {
+            let nb = block.len();
+            let d = DMatrix::from_fn(nb, nb, |i, j| jac[(block[i], block[j])]);
+            let lu = Factorised::new(&d)?;
+            let c: Vec<DVector<f64>> = (0..nk)
+                .map(|j| DVector::from_fn(nb, |i, _| jac[(block[i], keep[j])]))
+                .collect();
+            let solved = lu.solve_many(&c)?;
+            let d_inv_c = DMatrix::from_fn(nb, nk, |i, j| solved[j][i]);
+            let b = DMatrix::from_fn(nk, nb, |i, j| jac[(keep[i], block[j])]);
+            s.gemm(-1.0, &b, &d_inv_c, 1.0);
+            factored.push(SchurBlock {
+                index: block.clone(),
+                lu,
+                d_inv_c,
+                b,
+            });
+        }
+        Some(SchurFactorised {
+            keep,
+            blocks: factored,
+            schur: Factorised::new(&s)?,
+            n,
+        })
+    }
+
+    /// Solves J x = b; `None` if the result is not finite (J singular).
+    pub(crate) fn solve(&self, rhs: &DVector<f64>) -> Option<DVector<f64>> {
+        let mut kept = DVector::from_fn(self.keep.len(), |i, _| rhs[self.keep[i]]);
+        let mut partial = Vec::with_capacity(self.blocks.len());
+        for block in &self.blocks {
+            let r = DVector::from_fn(block.index.len(), |i, _| rhs[block.index[i]]);
+            let y = block.lu.solve(&r)?;
+            kept.gemv(-1.0, &block.b, &y, 1.0);
+            partial.push(y);
+        }
+        let x_keep = self.schur.solve(&kept)?;
+        let mut x = DVector::zeros(self.n);
+        for (i, &k) in self.keep.iter().enumerate() {
+            x[k] = x_keep[i];
+        }
+        for (block, mut y) in self.blocks.iter().zip(partial) {
+            y.gemv(-1.0, &block.d_inv_c, &x_keep, 1.0);
+            for (i, &k) in block.index.iter().enumerate() {
+                x[k] = y[i];
+            }
+        }
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+}
+
 /// Dense Gaussian elimination with partial pivoting, generic over the number type so
 /// that dual parts carry exact derivatives through the solve. For the small systems here
 /// (the axial dofs), this is cheaper than converting to and from a library type.

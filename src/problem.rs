@@ -643,6 +643,32 @@ pub struct Airfoil {
     /// table inline). Requires `rotor.tip_mach`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub table: Option<AirfoilTable>,
+    /// The circulatory lift's lag behind the motion: `quasi_steady` (the default, the
+    /// paper's C(k) = 1) or `jones` (Theodorsen's lift deficiency by R.T. Jones' two-state
+    /// approximation, two states at every aerodynamic point, solved with the response
+    /// and trim). With `jones` the stability analysis and the damping constraints are not
+    /// yet available and are refused; the exact design sensitivities carry the states.
+    #[serde(default, skip_serializing_if = "UnsteadyLift::is_quasi_steady")]
+    pub unsteady_lift: UnsteadyLift,
+}
+
+/// The unsteady lift model ([`Airfoil::unsteady_lift`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum UnsteadyLift {
+    /// Quasi-steady circulatory lift, C(k) = 1 (the paper's).
+    #[default]
+    QuasiSteady,
+    /// Theodorsen's C(k) by R.T. Jones' two-state approximation,
+    /// C(k) ≈ 1 − 0.165 ik/(ik + 0.0455) − 0.335 ik/(ik + 0.3).
+    Jones,
+}
+
+impl UnsteadyLift {
+    /// Whether this is the quasi-steady default (which a problem written back leaves out).
+    pub fn is_quasi_steady(&self) -> bool {
+        *self == UnsteadyLift::QuasiSteady
+    }
 }
 
 /// An airfoil table: c_l, c_d and c_m (about the aerodynamic centre, nose up) against

@@ -102,6 +102,10 @@ pub enum SensitivityError {
         "central differences are not an exact method: they come from sensitivity::finite_difference"
     )]
     NotExact,
+    /// The problem's lift lags by unsteady states, which the damping derivatives do not
+    /// carry yet.
+    #[error("{}", crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY)]
+    UnsteadyLift,
 }
 
 /// The outputs of an analysis, with the tip response at each of `azimuths_deg`
@@ -185,6 +189,28 @@ impl<'a> Along<'a> {
         let model = &analysis.model;
         let solution = &analysis.solution;
         let (_, d_mean) = hub_loads::mean_hub_loads(model, analysis.blade_loads());
+        if model.lag_states() > 0 {
+            // With unsteady lift, the dual-number passes the kept linearisations are
+            // tested against, which carry the lag states: one per variable.
+            let (nodal, trim) = (&solution.nodal, &solution.trim);
+            let design_mean = tangents
+                .iter()
+                .map(|t| model.mean_hub_loads_with(Some(t), nodal, trim))
+                .collect();
+            let harmonics = tangents
+                .iter()
+                .zip(states)
+                .map(|(t, d)| {
+                    model.load_harmonics_derivative(t, nodal, trim, d, &analysis.accelerations)
+                })
+                .collect();
+            return Along {
+                tangents,
+                d_mean,
+                design_mean,
+                harmonics,
+            };
+        }
         let mean_linearisation =
             model.mean_linearisation(&solution.nodal, &solution.trim, analysis.blade_loads());
         let design_mean = tangents
@@ -238,7 +264,9 @@ fn evaluate(
     let model = &analysis.model;
     let solution = &analysis.solution;
     let m = model.modes_kept();
-    let n_resp = model.mesh.nodes() * m;
+    // The state: at each time node the modal coordinates and any lag states, then trim.
+    let width = model.width();
+    let n_resp = model.mesh.nodes() * width;
     let n = n_resp + TRIM_VARIABLES;
     let nb = model.flight.blades;
     // An amplitude √(c² + s²) or a part c, s of a harmonic, with the derivative from
@@ -301,7 +329,7 @@ fn evaluate(
                 let mut d_state = DVector::zeros(n);
                 for (a, &node) in shape.nodes.iter().enumerate() {
                     for j in 0..m {
-                        d_state[node * m + j] += shape.value[a] * model.basis[(dof, j)];
+                        d_state[node * width + j] += shape.value[a] * model.basis[(dof, j)];
                     }
                 }
                 let d_design = a
@@ -400,8 +428,17 @@ pub fn direct_solves(
     let lu = Factorised::new(&model.converged_system(solution).jacobian)
         .ok_or(SensitivityError::Singular)?;
     let tangents: Vec<DesignTangent> = model.design_tangents(variables)?;
-    let bases = model.weak_form_linearisation(solution);
-    let partials = model.residual_partials_kept(&tangents, solution, &bases);
+    let partials = if model.lag_states() > 0 {
+        // The kept linearisations do not carry the unsteady-lift states: one dual-number
+        // pass through the residual per variable, exact all the same.
+        tangents
+            .iter()
+            .map(|t| model.residual_partial(t, &solution.nodal, &solution.trim))
+            .collect()
+    } else {
+        let bases = model.weak_form_linearisation(solution);
+        model.residual_partials_kept(&tangents, solution, &bases)
+    };
     let minus: Vec<DVector<f64>> = partials.iter().map(|b| -b).collect();
     let states = lu.solve_many(&minus).ok_or(SensitivityError::Singular)?;
     Ok(DirectSolves {

@@ -68,6 +68,19 @@ fn without_bending_rotary_inertia_derivatives_match_central_differences() {
     assert_direct_matches_adjoint(&p);
 }
 
+/// With unsteady lift (`airfoil.unsteady_lift = "jones"`, two lag states at every
+/// aerodynamic point in the Newton system), on the midspan problem's seven variables
+/// (one of each kind): the direct solves, the residual's partials and the load
+/// harmonics' derivatives carry the states, and every output still agrees with central
+/// differences to the tolerances above; direct and adjoint agree as above.
+#[test]
+fn with_unsteady_lift_derivatives_match_central_differences() {
+    let mut p = midspan_problem();
+    p.airfoil.unsteady_lift = rotoropt::problem::UnsteadyLift::Jones;
+    assert_central_differences(&p);
+    assert_direct_matches_adjoint(&p);
+}
+
 /// The analytic derivatives of every output of `p` against central differences at 1e-4
 /// of each variable's range (the tolerances of
 /// [`analytic_derivatives_match_central_differences`]).

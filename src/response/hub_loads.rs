@@ -132,7 +132,8 @@ pub(crate) fn mean_weights(psi: f64, blades: usize) -> DMatrix<f64> {
 }
 
 /// One harmonic part of the six loads, and its derivatives with respect to the coupled
-/// unknowns (nodal modal coordinates node by node, then the trim): 6 × unknowns.
+/// unknowns (nodal modal coordinates and lag states node by node, then the trim):
+/// 6 × unknowns.
 pub fn harmonic_part(
     model: &ForwardFlight,
     loads: &[BladeLoadsAt],
@@ -140,7 +141,8 @@ pub fn harmonic_part(
     part: Part,
 ) -> (DVector<f64>, DMatrix<f64>) {
     let m = model.modes_kept();
-    let n_resp = model.mesh.nodes() * m;
+    let width = model.width();
+    let n_resp = model.mesh.nodes() * width;
     let mut value = DVector::zeros(6);
     let mut jac = DMatrix::zeros(6, n_resp + TRIM_VARIABLES);
     for point in loads {
@@ -148,11 +150,18 @@ pub fn harmonic_part(
         value += &w * DVector::from_column_slice(&point.values);
         let wp = &w * &point.d_p;
         let wr = &w * &point.d_pdot;
+        let wl = &w * &point.d_lag;
         for (k, &node) in point.shape.nodes.iter().enumerate() {
             let (nv, nr) = (point.shape.value[k], point.shape.rate[k]);
             for i in 0..6 {
                 for j in 0..m {
-                    jac[(i, node * m + j)] += nv * wp[(i, j)] + nr * wr[(i, j)];
+                    jac[(i, node * width + j)] += nv * wp[(i, j)] + nr * wr[(i, j)];
+                }
+                // Both lag states of a point enter through their sum.
+                for s in 0..wl.ncols() {
+                    for state in 0..2 {
+                        jac[(i, node * width + m + 2 * s + state)] += nv * wl[(i, s)];
+                    }
                 }
             }
         }

@@ -39,11 +39,12 @@ impl ForwardFlight {
         trim: &Trim,
         psi: f64,
     ) -> Linearisation {
+        assert!(!self.unsteady, "{}", super::UNSTEADY_LIFT_NOT_IN_STABILITY);
         let m = self.modes_kept();
         let (p, pdot) = self.state_at(nodal, psi);
         let t = trim.to_array();
         let (pddot, mass) =
-            self.acceleration_with(&self.points, &p, &pdot, &t, psi, &mut |_, _| {});
+            self.acceleration_with(&self.points, &p, &pdot, &t, psi, &[], &mut |_, _| {});
         let mass = Factorised::new(&mass).expect("the modal mass matrix is finite");
         let lifted: Vec<SpatialPoint<Dual64>> = self
             .points
@@ -61,7 +62,7 @@ impl ForwardFlight {
             let v_d = DVector::from_fn(m, |j, _| {
                 Dual64::new(pdot[j], if k == m + j { 1.0 } else { 0.0 })
             });
-            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi);
+            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi, &[]);
             let column = mass
                 .solve(&e.map(|x| -x.eps))
                 .expect("the modal mass matrix is positive definite");
@@ -129,7 +130,7 @@ impl ForwardFlight {
         let trim: [Dual64; TRIM_VARIABLES] =
             std::array::from_fn(|k| Dual64::new(t[k], d_state[n_resp + k]));
         let held = at.pddot.map(Dual64::from);
-        let e = self.motion_equation_with(&tangent.points, (&p, &pdot, &held), &trim, psi);
+        let e = self.motion_equation_with(&tangent.points, (&p, &pdot, &held), &trim, psi, &[]);
         let d_pddot = at
             .mass
             .solve(&e.map(|x| -x.eps))
@@ -151,7 +152,7 @@ impl ForwardFlight {
                     let along: f64 = (0..2 * m).map(|k| at.a[(m + j, k)] * v[k]).sum();
                     hyper(Dual64::new(at.pddot[j], d_pddot[j]), along)
                 });
-                let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi);
+                let e = self.motion_equation_with(&points, (&p_h, &v_h, &a_h), &trim, psi, &[]);
                 let lower = at
                     .mass
                     .solve(&e.map(|x| -x.eps1eps2))

@@ -14,6 +14,7 @@ use super::motion::AccelerationAt;
 use super::section::{
     DISPLACEMENT_ROWS, FieldMap, LOAD_OUTPUTS, LOAD_VARS, LOCALS, RATE_ROWS, seeded_vars,
 };
+use super::unsteady::with_lags;
 use super::{Body, DesignTangent, ForwardFlight, SpatialPoint, map_point};
 use crate::aero;
 use crate::flight::{TRIM_VARIABLES, Trim};
@@ -74,6 +75,9 @@ pub struct BladeLoadsAt {
     pub d_pdot: DMatrix<f64>,
     /// Derivatives with respect to the trim (18 × 6).
     pub d_trim: DMatrix<f64>,
+    /// Derivatives with respect to each aerodynamic point's lag-state sum z₁ + z₂
+    /// (18 × aerodynamic points; none with quasi-steady lift).
+    pub d_lag: DMatrix<f64>,
     /// The time shape functions of the point.
     pub shape: TimeShape,
     /// At each spatial point of the model, the Jacobians in the fields and locals, kept
@@ -100,18 +104,29 @@ pub(super) struct BladeLoadsSum {
     d_p: DMatrix<f64>,
     d_pdot: DMatrix<f64>,
     d_trim: DMatrix<f64>,
+    d_lag: DMatrix<f64>,
     points: Vec<PointLoads>,
 }
 
 impl BladeLoadsSum {
-    /// Empty sums for `modes` modes and room for `points` spatial points.
-    pub(super) fn new(modes: usize, points: usize) -> Self {
+    /// Empty sums for `modes` modes, `lags` aerodynamic points with lag states and room
+    /// for `points` spatial points.
+    pub(super) fn new(modes: usize, lags: usize, points: usize) -> Self {
         BladeLoadsSum {
             values: [0.0; LOAD_OUTPUTS],
             d_p: DMatrix::zeros(LOAD_OUTPUTS, modes),
             d_pdot: DMatrix::zeros(LOAD_OUTPUTS, modes),
             d_trim: DMatrix::zeros(LOAD_OUTPUTS, TRIM_VARIABLES),
+            d_lag: DMatrix::zeros(LOAD_OUTPUTS, lags),
             points: Vec::with_capacity(points),
+        }
+    }
+
+    /// Adds the force and hub moment's derivative in the lag-state sum of aerodynamic
+    /// point `s` (weighted already, [`super::unsteady::LagTerms::loads`]).
+    pub(super) fn add_lag(&mut self, s: usize, loads: &[f64; 6]) {
+        for (k, d) in loads.iter().enumerate() {
+            self.d_lag[(k, s)] += d;
         }
     }
 
@@ -164,6 +179,7 @@ impl BladeLoadsSum {
             d_p: self.d_p,
             d_pdot: self.d_pdot,
             d_trim: self.d_trim,
+            d_lag: self.d_lag,
             shape: shape.clone(),
             points: self.points,
         }
@@ -178,17 +194,20 @@ pub(super) type PointOutputs = (
 );
 
 impl ForwardFlight {
-    /// [`Self::point_outputs`] at fields `f` and locals `locals`, differentiated in both.
+    /// [`Self::point_outputs`] at fields `f` and locals `locals`, differentiated in both,
+    /// at the lag-state sum `lag` (held).
     pub(super) fn point_loads(
         &self,
         point: &SpatialPoint<f64>,
         f: &[f64; FIELDS],
         locals: &[f64; LOCALS],
+        lag: Option<f64>,
     ) -> PointOutputs {
         let v = seeded_vars(f, locals);
         let fields: [DualSVec64<LOAD_VARS>; FIELDS] = std::array::from_fn(|i| v[i]);
         let loc: [DualSVec64<LOAD_VARS>; LOCALS] = std::array::from_fn(|i| v[FIELDS + i]);
-        self.point_outputs(point, &fields, &loc, DualSVec64::from, true)
+        let lag = lag.map(DualSVec64::from_re);
+        self.point_outputs(point, &fields, &loc, DualSVec64::from, true, lag)
     }
 
     /// Force-summation quantities of the whole blade at a time point, with derivatives.
@@ -199,11 +218,16 @@ impl ForwardFlight {
         trim: &Trim,
     ) -> BladeLoadsAt {
         let (p, pdot) = self.modal_state(nodal, shape);
-        let mut sum = BladeLoadsSum::new(self.modes_kept(), self.points.len());
-        for point in &self.points {
+        let lags = self.lag_states_at(nodal, shape);
+        let mut sum = BladeLoadsSum::new(self.modes_kept(), lags.len(), self.points.len());
+        for (point, lag) in with_lags(&self.points, &lags) {
             let map = self.field_map(point, &p, &pdot);
             let (locals, locals_trim) = self.locals(trim, point.x, shape.psi);
-            let outputs = self.point_loads(point, &map.f, &locals);
+            let outputs = self.point_loads(point, &map.f, &locals, lag.map(|(_, l)| l.sum()));
+            if let (Some((s, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) {
+                let terms = self.lag_terms(point, airfoil, &map, &locals, &locals_trim, &lag);
+                sum.add_lag(s, &terms.loads);
+            }
             sum.add(&outputs, &map, &locals_trim, point.weight);
         }
         sum.finish(shape)
@@ -219,11 +243,13 @@ impl ForwardFlight {
         trim: &[T; TRIM_VARIABLES],
     ) -> [T; LOAD_OUTPUTS] {
         let (p, pdot) = self.modal_state(nodal, shape);
+        let lags = self.lag_states_at(nodal, shape);
         let mut values = [T::zero(); LOAD_OUTPUTS];
-        for point in points {
+        for (point, lag) in with_lags(points, &lags) {
             let f = self.field_map(point, &p, &pdot).f;
             let locals = self.locals_at(trim, point.x, shape.psi);
-            let out = self.point_outputs(point, &f, &locals, |x| x, true).0;
+            let lag = lag.map(|(_, l)| l.sum());
+            let out = self.point_outputs(point, &f, &locals, |x| x, true, lag).0;
             for k in 0..LOAD_OUTPUTS {
                 values[k] += out[k] * point.weight;
             }
@@ -254,19 +280,27 @@ impl ForwardFlight {
         let (e, xi) = self.mesh.locate(psi);
         let shape = self.mesh.shape(e, xi, 0.0);
         let (p, pdot) = self.modal_state(nodal, &shape);
+        let lags = self.lag_states_at(nodal, &shape);
         let pddot = pddot.unwrap_or_else(|| {
-            self.acceleration_with(points, &p, &pdot, trim, psi, &mut |_, _| {})
+            self.acceleration_with(points, &p, &pdot, trim, psi, &lags, &mut |_, _| {})
                 .0
         });
         let trim_t: [num_dual::Dual<T>; TRIM_VARIABLES] = trim.map(num_dual::Dual::from_re);
         let azimuth = num_dual::Dual::<T>::new(T::from(psi), T::one());
         let mut totals = [num_dual::Dual::<T>::from_re(T::zero()); LOAD_OUTPUTS];
-        for point in points {
+        for (point, lag) in with_lags(points, &lags) {
             let (map, fields, locals) =
                 self.along_motion(point, &p, &pdot, &pddot, &trim_t, azimuth);
             // Only the momenta's rates are needed: the airloads are taken at their values.
             let out = self
-                .point_outputs(point, &fields, &locals, num_dual::Dual::from_re, false)
+                .point_outputs(
+                    point,
+                    &fields,
+                    &locals,
+                    num_dual::Dual::from_re,
+                    false,
+                    None,
+                )
                 .0;
             for k in 0..LOAD_OUTPUTS {
                 totals[k] += out[k] * point.weight;
@@ -276,7 +310,8 @@ impl ForwardFlight {
                 let station = self.station(point, local_values[0], local_values[1]);
                 let motion = element::section_motion(&map.f, &station);
                 let air = [local_values[2], local_values[3], local_values[4]];
-                let loads = aero::section_loads(airfoil, &motion, &air, self.precone);
+                let lag = lag.map(|(_, l)| l.sum());
+                let loads = aero::section_loads(airfoil, &motion, &air, self.precone, lag);
                 for i in 0..3 {
                     totals[i].re += loads.force[i] * point.weight;
                     totals[3 + i].re += loads.hub_moment[i] * point.weight;
@@ -418,8 +453,13 @@ impl ForwardFlight {
                     })),
                 )
             };
-            let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, k| {
-                lanes(k, nodal[(i, k)] - reference[k]) + reference[k]
+            // The lag states, if any, are held at the solution's.
+            let nodal = DMatrix::from_fn(nodal.nrows(), nodal.ncols(), |i, k| {
+                if k < m {
+                    lanes(k, nodal[(i, k)] - reference[k]) + reference[k]
+                } else {
+                    Lanes::from(nodal[(i, k)])
+                }
             });
             let pddot: Vec<DVector<Lanes>> = pddot
                 .iter()
@@ -432,7 +472,9 @@ impl ForwardFlight {
             }
         }
         let static_part = static_part.unwrap_or_else(|| {
-            let nodal = DMatrix::from_fn(self.mesh.nodes(), m, |_, j| reference[j]);
+            let nodal = DMatrix::from_fn(nodal.nrows(), nodal.ncols(), |i, j| {
+                if j < m { reference[j] } else { nodal[(i, j)] }
+            });
             let at_rest = vec![DVector::zeros(m); pddot.len()];
             self.load_harmonic_parts_with(&self.points, &nodal, &trim.to_array(), &at_rest)
         });
@@ -493,7 +535,9 @@ impl ForwardFlight {
     /// from the equations of motion δp̈ = −(∂²L/∂ṗ²)⁻¹δE (first derivatives only).
     ///
     /// A pass through the whole model for every variable: the reference that
-    /// [`Self::load_harmonics_kept`], which the sensitivities use, is tested against.
+    /// [`Self::load_harmonics_kept`], which the sensitivities use, is tested against, and
+    /// what they use where the lift is unsteady (the kept linearisations do not carry
+    /// the lag states).
     pub fn load_harmonics_derivative(
         &self,
         tangent: &DesignTangent,
@@ -503,9 +547,11 @@ impl ForwardFlight {
         accelerations: &[AccelerationAt],
     ) -> LoadHarmonics<f64> {
         let m = self.modes_kept();
-        let n_resp = self.mesh.nodes() * m;
-        let nodal = DMatrix::from_fn(nodal.nrows(), m, |i, j| {
-            Dual64::new(nodal[(i, j)], d_state[i * m + j])
+        // The nodal matrix with its lag states, if any, each with its derivative.
+        let width = self.width();
+        let n_resp = self.mesh.nodes() * width;
+        let nodal = DMatrix::from_fn(nodal.nrows(), width, |i, j| {
+            Dual64::new(nodal[(i, j)], d_state[i * width + j])
         });
         let t = trim.to_array();
         let trim: [Dual64; TRIM_VARIABLES] =
@@ -516,12 +562,14 @@ impl ForwardFlight {
             .zip(accelerations)
             .map(|(shape, AccelerationAt { pddot, mass, .. })| {
                 let (p, pdot) = self.modal_state(&nodal, shape);
+                let lags = self.lag_states_at(&nodal, shape);
                 let held = pddot.map(Dual64::from);
                 let e = self.motion_equation_with(
                     &tangent.points,
                     (&p, &pdot, &held),
                     &trim,
                     shape.psi,
+                    &lags,
                 );
                 let change = mass
                     .solve(&e.map(|x| -x.eps))

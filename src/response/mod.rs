@@ -3,7 +3,8 @@
 //!
 //! Unknowns: the modal coordinates p at every time node (q = q₀ + Φp, with q₀ the
 //! centrifugally stretched equilibrium and Φ the coupled rotating modes at the reference
-//! pitch) and the six trim variables ([`Trim`](crate::flight::Trim)).
+//! pitch), with unsteady lift the two lag states of every aerodynamic point at every time
+//! node (`unsteady.rs`), and the six trim variables ([`Trim`](crate::flight::Trim)).
 //!
 //! Response equations: Hamilton's principle in weak form over one revolution,
 //! ∫ [δqᵀ(∂L/∂q + Q) + δq̇ᵀ ∂L/∂q̇] dψ = 0 (Eq. 3 with Q of Eq. 2 in its nonlinear form),
@@ -37,6 +38,8 @@
 //! - `loads.rs`: force summation, one blade's root loads and their harmonics, and
 //!   [`hub_loads`]: the rotor's hub loads in the fixed frame and their harmonic parts;
 //! - `trim.rs`: the vehicle's trim equations at the mean hub loads;
+//! - `unsteady.rs`: the unsteady-lift states at the time points and their equations'
+//!   weak-form terms at one point;
 //! - `weak_form.rs`: the weak form in time: the coupled residual and its exact Jacobian;
 //! - `newton.rs`: the Newton solve of the coupled trim and response, its settings and
 //!   errors (its linear algebra, `Factorised`, is `crate::linalg`);
@@ -51,7 +54,7 @@ use num_dual::Dual64;
 use crate::aero::AeroSection;
 use crate::flight::{self, FlightCondition, TRIM_VARIABLES};
 use crate::modes::{self, ModeSet};
-use crate::problem::{InflowModel, Problem};
+use crate::problem::{InflowModel, Problem, UnsteadyLift};
 use crate::quadrature::gauss_legendre;
 use crate::structure::BladeStructure;
 use crate::structure::element::{self, DISPLACEMENT_ROWS, ElementModel, MassMoments, field};
@@ -67,6 +70,7 @@ mod newton;
 mod section;
 mod tangent;
 mod trim;
+mod unsteady;
 mod weak_form;
 
 pub(crate) use crate::linalg::Factorised;
@@ -79,6 +83,7 @@ pub use newton::{
     ConvergedSystem, NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart, format_history,
 };
 pub(crate) use trim::trim_equations_of;
+pub use unsteady::UNSTEADY_LIFT_NOT_IN_STABILITY;
 
 /// What is at a spatial integration point.
 #[derive(Debug, Clone)]
@@ -302,6 +307,12 @@ pub struct ForwardFlight {
     /// Whether the passes over the time points (the Jacobian's, the residual's, the
     /// accelerations', the force summation's) run in parallel ([`Self::over_time_points`]).
     time_points_in_parallel: bool,
+    /// Whether the circulatory lift lags by Jones' states ([`unsteady`]).
+    unsteady: bool,
+    /// The spatial points with an airfoil.
+    aero_points: usize,
+    /// The lag states' relaxation rates' multiplier ([`Self::set_lag_rate_scale`]).
+    lag_scale: f64,
 }
 
 /// The forward-flight model's data differentiated with respect to one design variable.
@@ -376,6 +387,10 @@ impl ForwardFlight {
             // smooth through zero non-structural mass.
             |pm| pm.mass != 0.0,
         );
+        let aero_points = points
+            .iter()
+            .filter(|p| matches!(p.body, Body::Section(_, Some(_))))
+            .count();
         let d = &problem.discretisation;
         Ok(ForwardFlight {
             problem: problem.clone(),
@@ -390,6 +405,9 @@ impl ForwardFlight {
             precone: problem.rotor.precone_deg.to_radians(),
             inflow: problem.flight.inflow,
             time_points_in_parallel: false,
+            unsteady: problem.airfoil.unsteady_lift == UnsteadyLift::Jones,
+            aero_points,
+            lag_scale: 1.0,
         })
     }
 
@@ -398,9 +416,10 @@ impl ForwardFlight {
         self.basis.ncols()
     }
 
-    /// Number of unknowns of the coupled system.
+    /// Number of unknowns of the coupled system: at each time node the modal coordinates
+    /// and the lag states ([`Self::width`]), then the trim.
     pub fn unknowns(&self) -> usize {
-        self.mesh.nodes() * self.modes_kept() + TRIM_VARIABLES
+        self.mesh.nodes() * self.width() + TRIM_VARIABLES
     }
 
     /// The structure of the elements with zero collective, as the spatial points are
@@ -414,13 +433,14 @@ impl ForwardFlight {
         }
     }
 
-    /// Modal coordinates and velocities at a time point.
+    /// Modal coordinates and velocities at a time point (the nodal matrix's first m
+    /// columns; the lag states are the rest).
     fn modal_state<T: Real>(
         &self,
         nodal: &DMatrix<T>,
         shape: &TimeShape,
     ) -> (DVector<T>, DVector<T>) {
-        let m = nodal.ncols();
+        let m = self.modes_kept();
         let mut p = DVector::zeros(m);
         let mut pdot = DVector::zeros(m);
         for (k, &node) in shape.nodes.iter().enumerate() {

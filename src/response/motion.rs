@@ -10,6 +10,7 @@ use super::dual::Real;
 use super::section::{
     AIRLOAD_SLOTS, DISPLACEMENT_ROWS, FieldMap, KineticWithAir, LOCALS, RATE_ROWS, add_modal_blocks,
 };
+use super::unsteady::{LagState, with_lags};
 use super::{Body, ForwardFlight, SpatialPoint};
 use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::linalg::Factorised;
@@ -46,13 +47,24 @@ impl ForwardFlight {
         trim: &Trim,
         psi: f64,
     ) -> DVector<f64> {
-        self.acceleration_with(&self.points, p, pdot, &trim.to_array(), psi, &mut |_, _| {})
-            .0
+        assert!(!self.unsteady, "{}", super::UNSTEADY_LIFT_NOT_IN_STABILITY);
+        self.acceleration_with(
+            &self.points,
+            p,
+            pdot,
+            &trim.to_array(),
+            psi,
+            &[],
+            &mut |_, _| {},
+        )
+        .0
     }
 
-    /// [`Self::acceleration`] for the points `points` in any number type. Only the kinetic
-    /// energy depends on the rates, so only its Hessian is needed; the strain energy and
-    /// the airloads enter through their values.
+    /// [`Self::acceleration`] for the points `points` in any number type, at the lag
+    /// states `lags` of the aerodynamic points (none with quasi-steady lift). Only the
+    /// kinetic energy depends on the rates, so only its Hessian is needed; the strain
+    /// energy and the airloads enter through their values.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn acceleration_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
@@ -60,6 +72,7 @@ impl ForwardFlight {
         pdot: &DVector<T>,
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
+        lags: &[LagState<T>],
         keep: &mut dyn FnMut(&[T; FIELDS], &element::DensityDerivatives<T>),
     ) -> (DVector<T>, DMatrix<T>) {
         let m = p.len();
@@ -67,7 +80,7 @@ impl ForwardFlight {
         let mut j_rd = DMatrix::zeros(m, m);
         let mut j_rr = DMatrix::zeros(m, m);
         let mut j_rl = DMatrix::zeros(m, 2);
-        for point in points {
+        for (point, lag) in with_lags(points, lags) {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
             let locals = self.locals_at(trim, point.x, psi);
@@ -84,7 +97,8 @@ impl ForwardFlight {
                 }
             }
             if let Body::Section(_, Some(airfoil)) = &point.body {
-                let q = self.generalised_airloads(point, airfoil, &f, &locals);
+                let lag = lag.map(|(_, l)| l.sum());
+                let q = self.generalised_airloads(point, airfoil, &f, &locals, lag);
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
                     g[slot] += q[k];
                 }
@@ -139,19 +153,24 @@ impl ForwardFlight {
     /// Zero at the accelerations of [`Self::acceleration`]; in dual numbers along a
     /// design or state direction (p̈ held), its derivative part δE gives the
     /// accelerations' derivative δp̈ = −(∂²L/∂ṗ²)⁻¹δE.
+    ///
+    /// `lags` are the aerodynamic points' lag states at ψ (none with quasi-steady lift):
+    /// they enter the airloads' values, and their derivative parts carry a change of
+    /// them along the direction.
     pub(super) fn motion_equation_with<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         (p, pdot, pddot): (&DVector<T>, &DVector<T>, &DVector<T>),
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
+        lags: &[LagState<T>],
     ) -> DVector<T> {
         use num_dual::Dual;
         let m = p.len();
         let mut e = DVector::zeros(m);
         let trim_t: [Dual<T>; TRIM_VARIABLES] = trim.map(Dual::from_re);
         let azimuth = Dual::<T>::new(T::from(psi), T::one());
-        for point in points {
+        for (point, lag) in with_lags(points, lags) {
             let (map, fields, locals) = self.along_motion(point, p, pdot, pddot, &trim_t, azimuth);
             let station = self.station(point, locals[0], locals[1]);
             let mut g = nalgebra::SVector::<Dual<T>, { element::VARS }>::zeros();
@@ -175,7 +194,8 @@ impl ForwardFlight {
                 }
             }
             if let Body::Section(_, Some(airfoil)) = &point.body {
-                let q = self.generalised_airloads(point, airfoil, &values, &local_values);
+                let lag = lag.map(|(_, l)| l.sum());
+                let q = self.generalised_airloads(point, airfoil, &values, &local_values, lag);
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
                     force[slot] += q[k];
                 }
@@ -197,6 +217,7 @@ impl ForwardFlight {
         let shapes = self.mesh.points_with(&self.loads_rule);
         self.over_time_points(&shapes, |shape| {
             let (p, pdot) = self.modal_state(nodal, shape);
+            let lags = self.lag_states_at(nodal, shape);
             let mut points = Vec::with_capacity(self.points.len());
             let mut keep = |g: &[f64; FIELDS], d: &element::DensityDerivatives<f64>| {
                 points.push(PointForces {
@@ -205,7 +226,7 @@ impl ForwardFlight {
                 })
             };
             let (pddot, mass) =
-                self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi, &mut keep);
+                self.acceleration_with(&self.points, &p, &pdot, &t, shape.psi, &lags, &mut keep);
             AccelerationAt {
                 pddot,
                 mass: Factorised::new(&mass).expect("the modal mass matrix is finite"),

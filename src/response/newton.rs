@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::ForwardFlight;
 use super::weak_form::WeakForm;
 use crate::flight::{self, TRIM_VARIABLES, Trim};
-use crate::linalg::Factorised;
+use crate::linalg::{Factorised, SchurFactorised};
 use crate::modes::ModesError;
 
 /// Settings of the Newton iteration.
@@ -154,7 +154,7 @@ pub fn format_history(history: &[NewtonStep]) -> String {
 pub struct WarmStart {
     /// The trim.
     pub trim: Trim,
-    /// Modal coordinates at each time node (nodes × m).
+    /// Modal coordinates and lag states at each time node (as [`Solution::nodal`]).
     pub nodal: DMatrix<f64>,
 }
 
@@ -173,7 +173,8 @@ impl WarmStart {
 pub struct Solution {
     /// Trim.
     pub trim: Trim,
-    /// Modal coordinates at each time node (nodes × m).
+    /// Modal coordinates at each time node, then the lag states of the unsteady lift, if
+    /// any (nodes × [`ForwardFlight::width`]).
     pub nodal: DMatrix<f64>,
     /// Residual history.
     pub history: Vec<NewtonStep>,
@@ -195,7 +196,43 @@ pub struct ConvergedSystem {
     pub(crate) weak_form: WeakForm,
 }
 
+/// The Newton steps' factorisation of the coupled Jacobian: dense, or with the
+/// unsteady-lift states eliminated state by state ([`SchurFactorised`]).
+enum StepSolver {
+    Dense(Factorised),
+    Schur(SchurFactorised),
+}
+
+impl StepSolver {
+    fn solve(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
+        match self {
+            StepSolver::Dense(lu) => lu.solve(b),
+            StepSolver::Schur(lu) => lu.solve(b),
+        }
+    }
+}
+
 impl ForwardFlight {
+    /// The factorisation of a coupled Jacobian for the Newton steps. The lag states of
+    /// one aerodynamic point's state i couple among themselves only through their own
+    /// time nodes (their equations hold no other state), so with unsteady lift each
+    /// such set is a block of the Schur complement's eliminated part.
+    fn step_solver(&self, jac: &DMatrix<f64>) -> Option<StepSolver> {
+        let lags = self.lag_states();
+        if lags == 0 {
+            return Factorised::new(jac).map(StepSolver::Dense);
+        }
+        let (m, width) = (self.modes_kept(), self.width());
+        let blocks: Vec<Vec<usize>> = (0..lags)
+            .map(|c| {
+                (0..self.mesh.nodes())
+                    .map(|node| node * width + m + c)
+                    .collect()
+            })
+            .collect();
+        SchurFactorised::new(jac, &blocks).map(StepSolver::Schur)
+    }
+
     /// The coupled system linearised at `solution` (a solution of this model): the one
     /// Newton's last exact step took there, or taken now, once, and kept in it.
     pub fn converged_system<'s>(&self, solution: &'s Solution) -> &'s ConvergedSystem {
@@ -216,7 +253,7 @@ impl ForwardFlight {
         step: &DVector<f64>,
         length: f64,
     ) -> (DMatrix<f64>, Trim) {
-        let m = self.modes_kept();
+        let m = self.width();
         let n_resp = self.mesh.nodes() * m;
         let mut next = nodal.clone();
         for node in 0..self.mesh.nodes() {
@@ -254,14 +291,14 @@ impl ForwardFlight {
         settings: &NewtonSettings,
         start: Option<&WarmStart>,
     ) -> Result<Solution, ResponseError> {
-        let n_resp = self.mesh.nodes() * self.modes_kept();
+        let n_resp = self.mesh.nodes() * self.width();
         let fits = |w: &&WarmStart| {
-            w.nodal.nrows() == self.mesh.nodes() && w.nodal.ncols() == self.modes_kept()
+            w.nodal.nrows() == self.mesh.nodes() && w.nodal.ncols() == self.width()
         };
         let (mut nodal, mut trim) = match start.filter(fits) {
             Some(w) => (w.nodal.clone(), w.trim),
             None => (
-                DMatrix::zeros(self.mesh.nodes(), self.modes_kept()),
+                DMatrix::zeros(self.mesh.nodes(), self.width()),
                 flight::rigid_trim(&self.flight),
             ),
         };
@@ -270,7 +307,7 @@ impl ForwardFlight {
         // Whether `jac` and `weak_form` are at the current iterate (not after chord steps),
         // and the factorisation of `jac` once taken.
         let mut exact = true;
-        let mut lu: Option<Factorised> = None;
+        let mut lu: Option<StepSolver> = None;
         let norms = |r: &DVector<f64>| {
             (
                 r.rows(0, n_resp).amax(),
@@ -328,7 +365,7 @@ impl ForwardFlight {
                 lu = None;
             }
             if lu.is_none() {
-                lu = Factorised::new(&jac);
+                lu = self.step_solver(&jac);
             }
             let step = lu.as_ref().and_then(|lu| lu.solve(&(-&r)));
             let Some(step) = step else {

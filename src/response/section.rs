@@ -360,23 +360,26 @@ impl ForwardFlight {
         }
     }
 
-    /// Airloads as generalised forces on (u, v, w, φ) at a point, in any number type.
+    /// Airloads as generalised forces on (u, v, w, φ) at a point, in any number type,
+    /// with the point's lag states' sum z₁ + z₂ where the lift is unsteady.
     pub(super) fn generalised_airloads<S: DualNum<Primitive = f64> + Copy, T: Real>(
         &self,
         point: &SpatialPoint<T>,
         airfoil: &AeroSection,
         fields: &[S; FIELDS],
         locals: &[S; LOCALS],
+        lag: Option<S>,
     ) -> [S; 4] {
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(fields, &station);
         let air = [locals[2], locals[3], locals[4]];
-        aero::section_loads(airfoil, &motion, &air, self.precone).generalised
+        aero::section_loads(airfoil, &motion, &air, self.precone, lag).generalised
     }
 
     /// Force-summation quantities at a spatial point, in any number type: airload and
     /// its moment about the hub (left at zero without `airloads`), momentum and angular
-    /// momentum of the blade and of the apparent mass.
+    /// momentum of the blade and of the apparent mass; `lag` is the point's lag states'
+    /// sum z₁ + z₂ where the lift is unsteady.
     pub(super) fn point_outputs<S: DualNum<Primitive = f64> + Copy, T: Real>(
         &self,
         point: &SpatialPoint<T>,
@@ -384,6 +387,7 @@ impl ForwardFlight {
         locals: &[S; LOCALS],
         lift: fn(T) -> S,
         airloads: bool,
+        lag: Option<S>,
     ) -> ([S; LOAD_OUTPUTS], [S; 4]) {
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(fields, &station);
@@ -401,7 +405,7 @@ impl ForwardFlight {
         if let Body::Section(_, Some(a)) = &point.body {
             if airloads {
                 let air = [locals[2], locals[3], locals[4]];
-                let loads = aero::section_loads(a, &motion, &air, self.precone);
+                let loads = aero::section_loads(a, &motion, &air, self.precone, lag);
                 out[0..3].copy_from_slice(&loads.force);
                 out[3..6].copy_from_slice(&loads.hub_moment);
                 generalised = loads.generalised;
@@ -415,7 +419,8 @@ impl ForwardFlight {
 
     /// The angle of attack of every aerodynamic section at azimuth ψ, with its radius and
     /// spanwise quadrature weight (`None` in reverse flow): what the model's validity is
-    /// judged by.
+    /// judged by. It is the geometric angle of the instantaneous wind, also where the lift
+    /// lags by unsteady states (whose effective angle is smaller in magnitude).
     pub(crate) fn section_flows(
         &self,
         nodal: &DMatrix<f64>,

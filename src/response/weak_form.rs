@@ -14,6 +14,7 @@ use super::section::{
     AIRLOAD_SLOTS, DISPLACEMENT_ROWS, LOAD_OUTPUTS, LOAD_VARS, LOCALS, RATE_ROWS, add_modal_blocks,
 };
 use super::trim::{trim_equations, trim_equations_of};
+use super::unsteady::{LagState, LagTerms, with_lags};
 use super::{Body, DesignTangent, ForwardFlight, SpatialPoint};
 use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::structure::element::{self, FIELDS, PITCH, PITCH_RATE};
@@ -34,6 +35,8 @@ struct TimePointTerms {
     points: Vec<WeakFormPoint>,
     /// The force-summation totals at the time point, for the trim rows.
     loads: BladeLoadsSum,
+    /// At each aerodynamic point, the lag states' terms (none with quasi-steady lift).
+    lags: Vec<LagTerms>,
 }
 
 /// The weak form's field forces at one spatial point of one time point.
@@ -63,6 +66,7 @@ impl ForwardFlight {
         shape: &TimeShape,
         p: &DVector<f64>,
         pdot: &DVector<f64>,
+        lags: &[LagState<f64>],
         trim: &Trim,
     ) -> TimePointTerms {
         let m = self.modes_kept();
@@ -76,9 +80,10 @@ impl ForwardFlight {
             j_dt: DMatrix::zeros(m, TRIM_VARIABLES),
             j_rt: DMatrix::zeros(m, TRIM_VARIABLES),
             points: Vec::with_capacity(self.points.len()),
-            loads: BladeLoadsSum::new(m, self.points.len()),
+            loads: BladeLoadsSum::new(m, lags.len(), self.points.len()),
+            lags: Vec::with_capacity(lags.len()),
         };
-        for point in &self.points {
+        for (point, lag) in with_lags(&self.points, lags) {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
             let (locals, locals_trim) = self.locals(trim, point.x, shape.psi);
@@ -93,7 +98,12 @@ impl ForwardFlight {
             // the locals.
             // The force summation's pass at the point gives them (the trim rows need its
             // blade totals at these same points), so the airloads are evaluated once.
-            let outputs = self.point_loads(point, &f, &locals);
+            let outputs = self.point_loads(point, &f, &locals, lag.map(|(_, l)| l.sum()));
+            if let (Some((s, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) {
+                let terms = self.lag_terms(point, airfoil, &map, &locals, &locals_trim, &lag);
+                t.loads.add_lag(s, &terms.loads);
+                t.lags.push(terms);
+            }
             let mut q_value = [0.0; FIELDS];
             let mut q_jac = SMatrix::<f64, FIELDS, LOAD_VARS>::zeros();
             if let Body::Section(_, Some(_)) = &point.body {
@@ -159,18 +169,21 @@ impl ForwardFlight {
     /// type, with the blade's force-summation totals there for the trim rows (the
     /// [`ForwardFlight::blade_load_values`] of the time point: one pass over the section
     /// gives both, so the airloads are evaluated once a point, as in the Jacobian).
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
     fn time_point_residual<T: Real>(
         &self,
         points: &[SpatialPoint<T>],
         shape: &TimeShape,
         p: &DVector<T>,
         pdot: &DVector<T>,
+        lags: &[LagState<T>],
         trim: &[T; TRIM_VARIABLES],
-    ) -> (DVector<T>, DVector<T>, [T; LOAD_OUTPUTS]) {
+    ) -> (DVector<T>, DVector<T>, [T; LOAD_OUTPUTS], Vec<[T; 2]>) {
         let m = p.len();
         let (mut r_d, mut r_r) = (DVector::zeros(m), DVector::zeros(m));
         let mut values = [T::zero(); LOAD_OUTPUTS];
-        for point in points {
+        let mut lag_residuals = Vec::with_capacity(lags.len());
+        for (point, lag) in with_lags(points, lags) {
             let map = self.field_map(point, p, pdot);
             let f = map.f;
             let locals = self.locals_at(trim, point.x, shape.psi);
@@ -181,9 +194,15 @@ impl ForwardFlight {
             if let Some(strain) = &strain {
                 strain.add_gradient(&mut g, &f, &station, -1.0);
             }
-            let (out, q) = self.point_outputs(point, &f, &locals, |x| x, true);
+            let lag_sum = lag.map(|(_, l)| l.sum());
+            let (out, q) = self.point_outputs(point, &f, &locals, |x| x, true, lag_sum);
             for k in 0..LOAD_OUTPUTS {
                 values[k] += out[k] * point.weight;
+            }
+            if let (Some((_, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) {
+                let motion = element::section_motion(&f, &station);
+                let air = [locals[2], locals[3], locals[4]];
+                lag_residuals.push(self.lag_residual(airfoil, &motion, &air, &lag));
             }
             if let Body::Section(_, Some(_)) = &point.body {
                 for (k, &slot) in AIRLOAD_SLOTS.iter().enumerate() {
@@ -198,7 +217,7 @@ impl ForwardFlight {
             r_d.gemv_tr(w, &map.displacement_rows(), &g_p, T::one());
             r_r.gemv_tr(w, &map.rate_rows(), &g_r, T::one());
         }
-        (r_d, r_r, values)
+        (r_d, r_r, values, lag_residuals)
     }
 
     /// Residual of the coupled system at (nodal, trim).
@@ -215,20 +234,27 @@ impl ForwardFlight {
         nodal: &DMatrix<T>,
         trim: &[T; TRIM_VARIABLES],
     ) -> DVector<T> {
-        let m = nodal.ncols();
-        let n_resp = self.mesh.nodes() * m;
+        let m = self.modes_kept();
+        let width = self.width();
+        let n_resp = self.mesh.nodes() * width;
         let mut r = DVector::zeros(n_resp + TRIM_VARIABLES);
         let shapes = self.mesh.quadrature_points();
         let parts = self.over_time_points(&shapes, |shape| {
             let (p, pdot) = self.modal_state(nodal, shape);
-            self.time_point_residual(points, shape, &p, &pdot, trim)
+            let lags = self.lag_states_at(nodal, shape);
+            self.time_point_residual(points, shape, &p, &pdot, &lags, trim)
         });
         let mut mean = [T::zero(); 6];
-        for (shape, (r_d, r_r, values)) in shapes.iter().zip(parts) {
+        for (shape, (r_d, r_r, values, lag_residuals)) in shapes.iter().zip(parts) {
             for (a, &node) in shape.nodes.iter().enumerate() {
                 for i in 0..m {
-                    r[node * m + i] +=
+                    r[node * width + i] +=
                         (r_d[i] * shape.value[a] + r_r[i] * shape.rate[a]) * shape.weight;
+                }
+                for (s, e) in lag_residuals.iter().enumerate() {
+                    for (k, e) in e.iter().enumerate() {
+                        r[node * width + m + 2 * s + k] += *e * (shape.value[a] * shape.weight);
+                    }
                 }
             }
             let w = hub_loads::mean_weights(shape.psi, self.flight.blades) * shape.weight;
@@ -278,7 +304,8 @@ impl ForwardFlight {
         trim: &Trim,
     ) -> (DVector<f64>, DMatrix<f64>, WeakForm) {
         let m = self.modes_kept();
-        let n_resp = self.mesh.nodes() * m;
+        let width = self.width();
+        let n_resp = self.mesh.nodes() * width;
         let n = n_resp + TRIM_VARIABLES;
         let mut r = DVector::zeros(n);
         let mut jac = DMatrix::zeros(n, n);
@@ -287,15 +314,17 @@ impl ForwardFlight {
         let shapes = self.mesh.quadrature_points();
         let terms = self.over_time_points(&shapes, |shape| {
             let (p, pdot) = self.modal_state(nodal, shape);
-            self.time_point_terms(shape, &p, &pdot, trim)
+            let lags = self.lag_states_at(nodal, shape);
+            self.time_point_terms(shape, &p, &pdot, &lags, trim)
         });
         for (shape, t) in shapes.into_iter().zip(terms) {
             weak_form.push(t.points);
             loads.push(t.loads.finish(&shape));
             let w = shape.weight;
+            self.add_lag_blocks(&shape, &t.lags, &mut r, &mut jac);
             for (a, &node_a) in shape.nodes.iter().enumerate() {
                 let (na, ra) = (shape.value[a], shape.rate[a]);
-                let row = node_a * m;
+                let row = node_a * width;
                 for i in 0..m {
                     r[row + i] += w * (na * t.r_d[i] + ra * t.r_r[i]);
                     for j in 0..TRIM_VARIABLES {
@@ -305,7 +334,7 @@ impl ForwardFlight {
                 }
                 for (b, &node_b) in shape.nodes.iter().enumerate() {
                     let (nb, rb) = (shape.value[b], shape.rate[b]);
-                    let col = node_b * m;
+                    let col = node_b * width;
                     for i in 0..m {
                         for j in 0..m {
                             jac[(row + i, col + j)] += w
@@ -344,5 +373,54 @@ impl ForwardFlight {
             loads,
         };
         (r, jac, weak_form)
+    }
+
+    /// Adds one time point's lag-state terms (`lags`, by aerodynamic point) to the
+    /// residual and the Jacobian: the state equations' weak-form rows,
+    /// ∫ N_a E_i dψ with E_i = ż_i − λ_i(A_i w_b − z_i), in the states (∂E_i/∂z_i = λ_i,
+    /// ∂E_i/∂ż_i = 1), the modal coordinates and velocities and the trim; and the modal
+    /// rows' dependence on the states through the airloads.
+    fn add_lag_blocks(
+        &self,
+        shape: &TimeShape,
+        lags: &[LagTerms],
+        r: &mut DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) {
+        let m = self.modes_kept();
+        let width = self.width();
+        let n_resp = self.mesh.nodes() * width;
+        let w = shape.weight;
+        for (s, lag) in lags.iter().enumerate() {
+            for (a, &node_a) in shape.nodes.iter().enumerate() {
+                let na = shape.value[a] * w;
+                for k in 0..2 {
+                    let row = node_a * width + m + 2 * s + k;
+                    r[row] += na * lag.residual[k];
+                    for (b, &node_b) in shape.nodes.iter().enumerate() {
+                        let (nb, rb) = (shape.value[b], shape.rate[b]);
+                        jac[(row, node_b * width + m + 2 * s + k)] +=
+                            na * (rb + lag.relaxation[k] * nb);
+                        for j in 0..m {
+                            jac[(row, node_b * width + j)] +=
+                                na * (nb * lag.d_p[k][j] + rb * lag.d_pdot[k][j]);
+                        }
+                    }
+                    for (t, d) in lag.d_trim[k].iter().enumerate() {
+                        jac[(row, n_resp + t)] += na * d;
+                    }
+                }
+                // The airloads in z₁ + z₂: the same column for both states.
+                for (b, &node_b) in shape.nodes.iter().enumerate() {
+                    let nab = na * shape.value[b];
+                    for k in 0..2 {
+                        let col = node_b * width + m + 2 * s + k;
+                        for i in 0..m {
+                            jac[(node_a * width + i, col)] += nab * lag.airloads[i];
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -113,8 +113,12 @@ pub(crate) fn minimum_steps(model: &ForwardFlight) -> usize {
 }
 
 /// Refuses a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
-/// kept modes (hover, an eigenanalysis, needs no steps).
+/// kept modes (hover, an eigenanalysis, needs no steps), and any stability analysis of a
+/// model whose lift lags by unsteady states, which the linearisation does not carry yet.
 pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Result<(), String> {
+    if model.lag_states() > 0 {
+        return Err(crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY.to_string());
+    }
     if in_hover.eigenanalysis(model) {
         return Ok(());
     }
@@ -421,7 +425,21 @@ fn coalesced_pairs(
 
 /// Stability of a trimmed analysis; Floquet theory unless the advance ratio is zero
 /// (there as `in_hover` says).
+///
+/// With unsteady lift, which the linearisation does not carry yet, no mode: the method
+/// says why, and `stable` is false, as where the eigenanalysis fails
+/// ([`check_steps`] refuses such a model outright, for the callers that can say so).
 pub fn stability(analysis: &Analysis, steps: usize, in_hover: InHover) -> Stability {
+    if analysis.model.lag_states() > 0 {
+        return Stability {
+            method: format!(
+                "not computed: {}",
+                crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY
+            ),
+            stable: false,
+            modes: Vec::new(),
+        };
+    }
     let samples = Samples::new(analysis, steps, in_hover);
     let modes = match eigen(&samples.matrix()) {
         Some((values, vectors)) => exponents(&analysis.model, &values, &vectors, samples.hover)

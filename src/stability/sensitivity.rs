@@ -118,6 +118,9 @@ fn sensitivities_of(
 ) -> Result<StabilitySensitivities, StabilitySensitivityError> {
     let model = &analysis.model;
     let solution = &analysis.solution;
+    if model.lag_states() > 0 {
+        return Err(SensitivityError::UnsteadyLift.into());
+    }
     let samples = Samples::new(analysis, steps, in_hover);
     let what = if samples.hover { "state" } else { "transition" };
     let matrix = samples.matrix();

@@ -1,0 +1,240 @@
+//! Unsteady lift by Jones' two-state approximation of Theodorsen's C(k)
+//! (`airfoil.unsteady_lift = "jones"`): its states in the coupled Newton system (the
+//! exact Jacobian against central differences of the residual), the trimmed baseline
+//! with it beside the quasi-steady one, its quasi-steady limit, and the analyses that
+//! refuse it until they carry the states. Its exact design sensitivities are in
+//! tests/sensitivity.rs. The frequency response against Theodorsen's
+//! exact C(k) is the unit test `aero::unsteady::tests`.
+
+use nalgebra::DMatrix;
+use rotoropt::analysis::Analysis;
+use rotoropt::flight::Trim;
+use rotoropt::problem::{Problem, UnsteadyLift};
+use rotoropt::response::{ForwardFlight, NewtonSettings};
+
+mod common;
+
+fn jones(mut p: Problem) -> Problem {
+    p.airfoil.unsteady_lift = UnsteadyLift::Jones;
+    p
+}
+
+/// The baseline cut to a few modes and time elements, so that central differences over
+/// a sample of the unknowns are quick.
+fn small(mut p: Problem) -> Problem {
+    p.discretisation.modes.flap = 2;
+    p.discretisation.modes.lag = 1;
+    p.discretisation.modes.torsion = 1;
+    p.discretisation.modes.axial = 0;
+    p.discretisation.time_elements = 4;
+    p
+}
+
+/// The 4P hub loads (fx, fy, fz, mx, my, mz amplitudes) of an analysis.
+fn four_p(a: &Analysis) -> [f64; 6] {
+    a.hub_loads.fixed_at(4).expect("4P computed").amplitude()
+}
+
+/// The exact Jacobian's columns against central differences of the residual, at a state
+/// away from the solution (modal coordinates, lag states and trim all perturbed), on a
+/// sample of columns of each kind: modal coordinates, lag states, trim. Both are of one
+/// residual function; the central difference's truncation error at a step of 1e-6 is
+/// about 1e-12 of the curvature, so 1e-6 of the column's largest entry leaves room
+/// for round-off in the differences (1e-16 of the residual over the step, 1e-10).
+#[test]
+fn jacobian_with_lag_states_matches_central_differences() {
+    let p = jones(small(common::baseline()));
+    let model = ForwardFlight::new(&p).unwrap();
+    let (nodes, m, width) = (model.mesh.nodes(), model.modes_kept(), model.width());
+    assert_eq!(width - m, model.lag_states());
+    assert!(
+        model.lag_states() >= 2,
+        "the baseline has aerodynamic points"
+    );
+    let nodal = DMatrix::from_fn(nodes, width, |i, j| {
+        let scale = if j < m { 0.01 } else { 0.003 };
+        scale * ((1 + i) as f64 * 0.7 + j as f64 * 1.3).sin()
+    });
+    let mut trim = rotoropt::flight::rigid_trim(&model.flight);
+    trim.theta_1c += 0.01;
+    let (r0, jac) = model.residual_and_jacobian(&nodal, &trim);
+    assert_eq!(r0.len(), model.unknowns());
+    let n_resp = nodes * width;
+    let mut columns: Vec<usize> = vec![0, m - 1, 3 * width + 1];
+    // Lag states: the first and last aerodynamic points' states at two nodes.
+    columns.extend([m, m + 1, 5 * width + width - 1, 7 * width + m + 4]);
+    columns.extend([n_resp, n_resp + 2, n_resp + 5]);
+    let h = 1e-6;
+    for &c in &columns {
+        let shifted = |d: f64| {
+            let mut n = nodal.clone();
+            let mut t = trim.to_array();
+            if c < n_resp {
+                n[(c / width, c % width)] += d;
+            } else {
+                t[c - n_resp] += d;
+            }
+            model.residual(&n, &Trim::from_array(&t))
+        };
+        let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
+        let exact = jac.column(c);
+        let scale = exact.amax().max(fd.amax());
+        let worst = (&fd - exact).amax();
+        assert!(
+            worst <= 1e-6 * scale,
+            "column {c}: worst {worst:e} of {scale:e}"
+        );
+    }
+    // And the residual the Jacobian sits beside is the residual function's.
+    assert!((&r0 - model.residual(&nodal, &trim)).amax() <= 1e-12 * r0.amax());
+}
+
+/// The trimmed baseline with Jones' lift: Newton converges (quadratically: the Jacobian
+/// is exact) and the force summation's mean hub loads balance the trim (the analysis
+/// refuses an unbalanced one). Its 4P hub loads beside the quasi-steady ones: the lift
+/// deficiency at 3-5/rev (k = ωb/U about 0.1-0.3 at 75% span) cuts and delays the
+/// circulatory part of the vibratory airloads, so each 4P component may move by some
+/// tens of per cent, not by a factor; the test asks that they stay within a factor of
+/// two and that at least one moves by more than 1% (the states do reach the loads).
+#[test]
+fn baseline_trims_with_jones_lift() {
+    let settings = NewtonSettings::default();
+    let quasi = Analysis::run(&common::baseline(), &settings).unwrap();
+    let unsteady = Analysis::run(&jones(common::baseline()), &settings).unwrap();
+    let history = &unsteady.solution.history;
+    assert!(history.len() <= 12, "{} iterations", history.len() - 1);
+    let (q, u) = (four_p(&quasi), four_p(&unsteady));
+    let (tq, tu) = (quasi.solution.trim, unsteady.solution.trim);
+    eprintln!(
+        "iterations: quasi-steady {}, jones {}",
+        quasi.solution.history.len() - 1,
+        history.len() - 1
+    );
+    eprintln!("trim quasi-steady {tq:?}");
+    eprintln!("trim jones        {tu:?}");
+    eprintln!("4P      fx         fy         fz         mx         my         mz");
+    eprintln!("quasi  {}", q.map(|v| format!("{v:.4e}")).join(" "));
+    eprintln!("jones  {}", u.map(|v| format!("{v:.4e}")).join(" "));
+    let mut moved = 0.0_f64;
+    for i in 0..6 {
+        let ratio = u[i] / q[i];
+        assert!(
+            (0.5..2.0).contains(&ratio),
+            "component {i}: {} vs {}",
+            u[i],
+            q[i]
+        );
+        moved = moved.max((ratio - 1.0).abs());
+    }
+    assert!(moved > 0.01, "the 4P loads moved by {moved}");
+    // The mean lift is nearly steady: the collective moves by little.
+    assert!((tu.theta_75 - tq.theta_75).abs() < 0.02, "{tu:?} vs {tq:?}");
+}
+
+/// With the states' relaxation rates scaled up 10⁴-fold (a section whose wake forgets in
+/// 1e-4 of the time: the reduced frequency of every harmonic 10⁴ times smaller) the
+/// states follow the downwash, z_i = A_i w_b, and the trim and 4P hub loads return to the
+/// quasi-steady ones. The states' lag then is of order 1e-4 of a radian of phase at
+/// 4/rev, so the loads agree to 1e-3 of the largest component.
+#[test]
+fn fast_states_collapse_to_quasi_steady() {
+    let settings = NewtonSettings::default();
+    let p = small(common::baseline());
+    let quasi = Analysis::run(&p, &settings).unwrap();
+    let mut model = ForwardFlight::new(&jones(p)).unwrap();
+    model.set_lag_rate_scale(1e4);
+    let solution = model.solve(&settings).unwrap();
+    let hub = rotoropt::hub_loads::hub_loads(&model, &solution.nodal, &solution.trim);
+    let u = hub.fixed_at(4).unwrap().amplitude();
+    let q = four_p(&quasi);
+    let largest = q.iter().cloned().fold(0.0, f64::max);
+    for i in 0..6 {
+        assert!(
+            (u[i] - q[i]).abs() < 1e-3 * largest,
+            "component {i}: {} vs {}",
+            u[i],
+            q[i]
+        );
+    }
+    let (tq, tu) = (quasi.solution.trim.to_array(), solution.trim.to_array());
+    for i in 0..6 {
+        assert!(
+            (tq[i] - tu[i]).abs() < 1e-5,
+            "trim {i}: {} vs {}",
+            tu[i],
+            tq[i]
+        );
+    }
+}
+
+/// In hover the flow at every section is steady, so the states settle at z_i = A_i w_b and
+/// the lift is the quasi-steady lift: the trim is the quasi-steady one to the Newton
+/// tolerance (1e-10 of the residuals; 1e-8 of the collective leaves room for the
+/// conditioning) and no 4P load appears (the four blades cancel everything but steady
+/// loads, and the response has no harmonics).
+#[test]
+fn in_hover_jones_is_quasi_steady() {
+    let settings = NewtonSettings::default();
+    let mut p = common::baseline();
+    p.flight.advance_ratio = 0.0;
+    let quasi = Analysis::run(&p, &settings).unwrap();
+    let unsteady = Analysis::run(&jones(p), &settings).unwrap();
+    let (tq, tu) = (quasi.solution.trim, unsteady.solution.trim);
+    assert!(
+        (tu.theta_75 / tq.theta_75 - 1.0).abs() < 1e-8,
+        "{tu:?} vs {tq:?}"
+    );
+    assert!(
+        (tu.inflow / tq.inflow - 1.0).abs() < 1e-8,
+        "{tu:?} vs {tq:?}"
+    );
+    let largest = four_p(&unsteady).iter().cloned().fold(0.0, f64::max);
+    assert!(largest < 1e-12, "{largest:e}");
+}
+
+/// The stability analysis, the damping constraints and their derivatives do not carry
+/// the lag states yet: each refuses a problem with them, saying so, rather than answer
+/// for a different model.
+#[test]
+fn stability_refuses_unsteady_lift() {
+    let p = jones(common::with_midspan_variables(
+        small(common::baseline()),
+        "small",
+    ));
+    let a = Analysis::run(&p, &NewtonSettings::default()).unwrap();
+    let err = rotoropt::stability::check_steps(
+        &a.model,
+        1000,
+        rotoropt::stability::InHover::Eigenanalysis,
+    )
+    .unwrap_err();
+    assert!(err.contains("unsteady lift"), "{err}");
+    // Where a caller asks for it all the same (a sweep, a comparison), no mode is
+    // reported and the method says why.
+    let s = rotoropt::stability::stability(&a, 1000, rotoropt::stability::InHover::Eigenanalysis);
+    assert!(s.modes.is_empty() && !s.stable, "{s:?}");
+    assert!(s.method.contains("unsteady lift"), "{}", s.method);
+    let variables = p.design_variables();
+    let solves = rotoropt::sensitivity::direct_solves(&a, &variables).unwrap();
+    let names: Vec<String> = variables.iter().map(|v| v.name()).collect();
+    let Err(err) = rotoropt::stability::sensitivity::stability_sensitivities(
+        &a,
+        &solves,
+        &names,
+        1000,
+        rotoropt::stability::InHover::Eigenanalysis,
+    ) else {
+        panic!("the damping derivatives with unsteady lift were not refused");
+    };
+    assert!(err.to_string().contains("unsteady lift"), "{err}");
+    // A damping constraint with unsteady lift is refused as the problem is read.
+    let mut o = Problem::from_json(
+        include_str!("../problems/lim-chopra-optimization.json"),
+        "problems/lim-chopra-optimization.json",
+    )
+    .unwrap();
+    assert!(!o.optimization.as_ref().unwrap().damping.is_empty());
+    o.airfoil.unsteady_lift = UnsteadyLift::Jones;
+    let err = o.validate("jones").unwrap_err().to_string();
+    assert!(err.contains("unsteady lift"), "{err}");
+}
