@@ -151,10 +151,27 @@ fn a_plain_linear_table_differs_by_the_cubic_terms() {
 /// differences' round-off reaches 1.3e-6 of it), as tests/sensitivity.rs holds them.
 #[test]
 fn derivatives_with_the_shipped_table_match_central_differences() {
-    let p = common::with_midspan_variables(shipped(), "midspan with table");
+    assert_derivatives_match(&common::with_midspan_variables(
+        shipped(),
+        "midspan with table",
+    ));
+}
+
+/// As [`derivatives_with_the_shipped_table_match_central_differences`] with unsteady lift
+/// (`airfoil.unsteady_lift = "jones"`) as well, whose lag moves the table's angle of
+/// attack: the same tolerances.
+#[test]
+fn derivatives_with_the_table_and_unsteady_lift_match_central_differences() {
+    let mut p = common::with_midspan_variables(shipped(), "midspan with table");
+    p.airfoil.unsteady_lift = rotoropt::problem::UnsteadyLift::Jones;
+    assert_derivatives_match(&p);
+}
+
+/// The check of [`derivatives_with_the_shipped_table_match_central_differences`] for `p`.
+fn assert_derivatives_match(p: &Problem) {
     let variables = p.design_variables();
-    let analytic = sensitivity::analytic(&p, GradientMethod::Direct, &tight()).unwrap();
-    let fd = sensitivity::finite_difference(&p, 1e-4, &tight(), &mut |_, _| {}).unwrap();
+    let analytic = sensitivity::analytic(p, GradientMethod::Direct, &tight()).unwrap();
+    let fd = sensitivity::finite_difference(p, 1e-4, &tight(), &mut |_, _| {}).unwrap();
     let mut worst = 0.0_f64;
     for (name, a) in &analytic.outputs {
         let f = &fd.outputs[name];

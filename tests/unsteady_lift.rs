@@ -43,8 +43,24 @@ fn four_p(a: &Analysis) -> [f64; 6] {
 /// for round-off in the differences (1e-16 of the residual over the step, 1e-10).
 #[test]
 fn jacobian_with_lag_states_matches_central_differences() {
-    let p = jones(small(common::baseline()));
-    let model = ForwardFlight::new(&p).unwrap();
+    assert_jacobian_matches(&jones(small(common::baseline())));
+}
+
+/// As [`jacobian_with_lag_states_matches_central_differences`] with the shipped NACA 0012
+/// table (`problems/airfoils/lim-chopra-baseline-naca0012.json`), where the lag moves the
+/// table's angle of attack.
+#[test]
+fn jacobian_with_lag_states_and_a_table_matches_central_differences() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("problems/airfoils/lim-chopra-baseline-naca0012.json");
+    let p = Problem::from_file(&path).expect("the shipped table problem loads");
+    assert!(p.airfoil.table.is_some());
+    assert_jacobian_matches(&jones(small(p)));
+}
+
+/// The check of [`jacobian_with_lag_states_matches_central_differences`] for `p`.
+fn assert_jacobian_matches(p: &Problem) {
+    let model = ForwardFlight::new(p).unwrap();
     let (nodes, m, width) = (model.mesh.nodes(), model.modes_kept(), model.width());
     assert_eq!(width - m, model.lag_states());
     assert!(
