@@ -104,7 +104,7 @@ pub enum SensitivityError {
     NotExact,
     /// The problem's lift lags by unsteady states, which the damping derivatives do not
     /// carry yet.
-    #[error("{}", crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY)]
+    #[error("{}", crate::response::UNSTEADY_LIFT_NOT_IN_DAMPING_DERIVATIVES)]
     UnsteadyLift,
 }
 

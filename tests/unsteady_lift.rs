@@ -208,28 +208,112 @@ fn in_hover_jones_is_quasi_steady() {
     assert!(largest < 1e-12, "{largest:e}");
 }
 
-/// The stability analysis, the damping constraints and their derivatives do not carry
-/// the lag states yet: each refuses a problem with them, saying so, rather than answer
-/// for a different model.
+/// The hover eigenanalysis with the lag states in the state, y = (δp, δṗ, δz): with their
+/// rates scaled 10⁴-fold (the quasi-steady limit, as above) each quasi-steady eigenvalue
+/// of the blade has one within 1e-3 of its magnitude among the extended A's (the lag
+/// shifts them by the order of the rates' inverse, 1e-4 of the states' own); and the
+/// report names the same modes as the quasi-steady one, the states' own exponents left
+/// out.
 #[test]
-fn stability_refuses_unsteady_lift() {
+fn hover_stability_with_fast_states_is_quasi_steady() {
+    let settings = NewtonSettings::default();
+    let mut p = small(common::baseline());
+    p.flight.advance_ratio = 0.0;
+    let quasi = ForwardFlight::new(&p).unwrap();
+    let qs = quasi.solve(&settings).unwrap();
+    let a_q = quasi.linearised(&qs.nodal, &qs.trim, 0.0);
+    let mut fast = ForwardFlight::new(&jones(p.clone())).unwrap();
+    fast.set_lag_rate_scale(1e4);
+    let fs = fast.solve(&settings).unwrap();
+    let a_f = fast.linearised(&fs.nodal, &fs.trim, 0.0);
+    assert_eq!(a_f.nrows(), a_q.nrows() + fast.lag_states());
+    let (eq, ef) = (a_q.complex_eigenvalues(), a_f.complex_eigenvalues());
+    for z in eq.iter() {
+        let nearest = ef
+            .iter()
+            .map(|y| (y - z).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest < 1e-3 * z.norm(), "{z}: nearest {nearest:e}");
+    }
+    let q = Analysis::run(&p, &settings).unwrap();
+    let u = Analysis::run(&jones(p), &settings).unwrap();
+    let hover = rotoropt::stability::InHover::Eigenanalysis;
+    let (sq, su) = (
+        rotoropt::stability::stability(&q, 1, hover),
+        rotoropt::stability::stability(&u, 1, hover),
+    );
+    let names = |s: &rotoropt::analysis::Stability| -> Vec<String> {
+        s.modes
+            .iter()
+            .map(|m| format!("{:?} {}", m.kind, m.index))
+            .collect()
+    };
+    assert_eq!(names(&sq), names(&su));
+    for (a, b) in sq.modes.iter().zip(&su.modes) {
+        eprintln!(
+            "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
+            a.kind,
+            a.index,
+            a.frequency_per_rev,
+            a.damping_ratio,
+            b.frequency_per_rev,
+            b.damping_ratio
+        );
+    }
+}
+
+/// Floquet stability at μ = 0.3 with Jones' lift: the same modes as the quasi-steady
+/// analysis, every frequency within 10% of it and every damping ratio within a factor of
+/// two or 0.01 of it; the numbers printed. The lag does move the heavily damped first
+/// flap mode: at k = ωb/U ≈ 0.04 (75% span) Jones' C ≈ 0.88 − 0.12i, so its air damping
+/// γ/8 falls by about 12% and the lagging part adds a stiffness (γ/8) ω |G| ≈ 0.09 to its
+/// ν² = 1.28, which raise its damped frequency by about 5% in a one-degree estimate
+/// (6.7% in the hover eigenanalysis, 7.6% here, where the slow state's own pole, about
+/// 1.2-2/rev, sits near the mode); the flap damping ratios fall by 5-20%.
+#[test]
+fn floquet_stability_with_jones_lift() {
+    let settings = NewtonSettings::default();
+    let p = small(common::baseline());
+    let q = Analysis::run(&p, &settings).unwrap();
+    let u = Analysis::run(&jones(p), &settings).unwrap();
+    let hover = rotoropt::stability::InHover::Eigenanalysis;
+    let steps = 360;
+    rotoropt::stability::check_steps(&u.model, steps, hover).unwrap();
+    let (sq, su) = (
+        rotoropt::stability::stability(&q, steps, hover),
+        rotoropt::stability::stability(&u, steps, hover),
+    );
+    assert_eq!(sq.modes.len(), su.modes.len(), "{sq:?}\n{su:?}");
+    for (a, b) in sq.modes.iter().zip(&su.modes) {
+        eprintln!(
+            "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
+            a.kind,
+            a.index,
+            a.frequency_per_rev,
+            a.damping_ratio,
+            b.frequency_per_rev,
+            b.damping_ratio
+        );
+        assert_eq!((a.kind, a.index), (b.kind, b.index));
+        assert!((b.frequency_per_rev / a.frequency_per_rev - 1.0).abs() < 0.1);
+        let (za, zb) = (a.damping_ratio, b.damping_ratio);
+        assert!(
+            (zb - za).abs() < 0.01 || (zb / za > 0.5 && zb / za < 2.0),
+            "{za} vs {zb}"
+        );
+    }
+}
+
+/// The damping derivatives do not carry the lag states yet: they, and the damping
+/// constraints that need them, refuse a problem with unsteady lift, saying so, rather
+/// than answer for a different model.
+#[test]
+fn damping_derivatives_refuse_unsteady_lift() {
     let p = jones(common::with_midspan_variables(
         small(common::baseline()),
         "small",
     ));
     let a = Analysis::run(&p, &NewtonSettings::default()).unwrap();
-    let err = rotoropt::stability::check_steps(
-        &a.model,
-        1000,
-        rotoropt::stability::InHover::Eigenanalysis,
-    )
-    .unwrap_err();
-    assert!(err.contains("unsteady lift"), "{err}");
-    // Where a caller asks for it all the same (a sweep, a comparison), no mode is
-    // reported and the method says why.
-    let s = rotoropt::stability::stability(&a, 1000, rotoropt::stability::InHover::Eigenanalysis);
-    assert!(s.modes.is_empty() && !s.stable, "{s:?}");
-    assert!(s.method.contains("unsteady lift"), "{}", s.method);
     let variables = p.design_variables();
     let solves = rotoropt::sensitivity::direct_solves(&a, &variables).unwrap();
     let names: Vec<String> = variables.iter().map(|v| v.name()).collect();

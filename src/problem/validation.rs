@@ -320,7 +320,7 @@ impl Problem {
                     format!(
                         "not with airfoil.unsteady_lift = {:?}: {}",
                         self.airfoil.unsteady_lift,
-                        crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY
+                        crate::response::UNSTEADY_LIFT_NOT_IN_DAMPING_DERIVATIVES
                     ),
                 ));
             }

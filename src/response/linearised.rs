@@ -5,7 +5,8 @@
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, HyperDual64};
 
-use super::{DesignTangent, ForwardFlight, SpatialPoint, map_point};
+use super::unsteady::{LagState, with_lags};
+use super::{Body, DesignTangent, ForwardFlight, SpatialPoint, map_point};
 use crate::flight::{TRIM_VARIABLES, Trim};
 use crate::linalg::Factorised;
 
@@ -13,7 +14,8 @@ use crate::linalg::Factorised;
 pub(crate) struct Linearisation {
     /// Azimuth ψ.
     pub psi: f64,
-    /// A(ψ), 2m × 2m, for the state (δp, δṗ).
+    /// A(ψ), for the state (δp, δṗ) (2m), and with unsteady lift the lag states δz after
+    /// them ([`ForwardFlight::lag_states`] more).
     pub a: DMatrix<f64>,
     /// The solution's accelerations p̈ at ψ.
     pub(super) pddot: DVector<f64>,
@@ -27,6 +29,11 @@ impl ForwardFlight {
     /// A = [[0, I], [−M⁻¹∂E/∂p, −M⁻¹∂E/∂ṗ]], M = ∂²L/∂ṗ² and E the equations of motion's
     /// residual at the solution's accelerations. The derivatives of E come from one dual
     /// evaluation per direction, without any Hessian of the Lagrangian.
+    ///
+    /// With unsteady lift y = (δp, δṗ, δz), the lag states in the nodal matrix's column
+    /// order: E sees them through the airloads (−M⁻¹∂E/∂z), and their own rows are the
+    /// derivatives of their state equations ż = λ(A w_b − z), which the motion drives
+    /// through the downwash and the speed. Their own rates ż enter neither.
     pub fn linearised(&self, nodal: &DMatrix<f64>, trim: &Trim, psi: f64) -> DMatrix<f64> {
         self.linearisation(nodal, trim, psi).a
     }
@@ -39,12 +46,16 @@ impl ForwardFlight {
         trim: &Trim,
         psi: f64,
     ) -> Linearisation {
-        assert!(!self.unsteady, "{}", super::UNSTEADY_LIFT_NOT_IN_STABILITY);
         let m = self.modes_kept();
-        let (p, pdot) = self.state_at(nodal, psi);
+        let lag_count = self.lag_states();
+        let n = 2 * m + lag_count;
+        let (e, xi) = self.mesh.locate(psi);
+        let shape = self.mesh.shape(e, xi, 0.0);
+        let (p, pdot) = self.modal_state(nodal, &shape);
+        let lags = self.lag_states_at(nodal, &shape);
         let t = trim.to_array();
         let (pddot, mass) =
-            self.acceleration_with(&self.points, &p, &pdot, &t, psi, &[], &mut |_, _| {});
+            self.acceleration_with(&self.points, &p, &pdot, &t, psi, &lags, &mut |_, _| {});
         let mass = Factorised::new(&mass).expect("the modal mass matrix is finite");
         let lifted: Vec<SpatialPoint<Dual64>> = self
             .points
@@ -53,21 +64,39 @@ impl ForwardFlight {
             .collect();
         let trim_d = t.map(Dual64::from);
         let held = pddot.map(Dual64::from);
-        let mut a = DMatrix::zeros(2 * m, 2 * m);
+        let mut a = DMatrix::zeros(n, n);
         for i in 0..m {
             a[(i, m + i)] = 1.0;
         }
-        for k in 0..2 * m {
-            let p_d = DVector::from_fn(m, |j, _| Dual64::new(p[j], if k == j { 1.0 } else { 0.0 }));
-            let v_d = DVector::from_fn(m, |j, _| {
-                Dual64::new(pdot[j], if k == m + j { 1.0 } else { 0.0 })
-            });
-            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi, &[]);
+        let unit = |k: usize, j: usize| if k == j { 1.0 } else { 0.0 };
+        for k in 0..n {
+            let p_d = DVector::from_fn(m, |j, _| Dual64::new(p[j], unit(k, j)));
+            let v_d = DVector::from_fn(m, |j, _| Dual64::new(pdot[j], unit(k, m + j)));
+            // The lag states (their rates do not enter the airloads).
+            let lag_d: Vec<LagState<Dual64>> = lags
+                .iter()
+                .enumerate()
+                .map(|(s, l)| LagState {
+                    z: std::array::from_fn(|i| Dual64::new(l.z[i], unit(k, 2 * m + 2 * s + i))),
+                    rate: l.rate.map(Dual64::from),
+                })
+                .collect();
+            let e = self.motion_equation_with(&lifted, (&p_d, &v_d, &held), &trim_d, psi, &lag_d);
             let column = mass
                 .solve(&e.map(|x| -x.eps))
                 .expect("the modal mass matrix is positive definite");
             for i in 0..m {
                 a[(m + i, k)] = column[i];
+            }
+            // The lag states' own equations, ż = λ(A w_b − z).
+            for (point, lag) in with_lags(&lifted, &lag_d) {
+                let (Some((s, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) else {
+                    continue;
+                };
+                let rates = self.lag_rates_at(point, airfoil, (&p_d, &v_d), &trim_d, psi, lag.z);
+                for i in 0..2 {
+                    a[(2 * m + 2 * s + i, k)] = rates[i].eps;
+                }
             }
         }
         Linearisation {
@@ -118,6 +147,12 @@ impl ForwardFlight {
         at: &Linearisation,
         directions: &[DVector<f64>],
     ) -> Vec<DVector<f64>> {
+        // Without the lag states' columns and rows, δA would be another model's.
+        assert!(
+            !self.unsteady,
+            "{}",
+            super::UNSTEADY_LIFT_NOT_IN_DAMPING_DERIVATIVES
+        );
         let m = self.modes_kept();
         let n_resp = self.mesh.nodes() * m;
         let psi = at.psi;
@@ -169,12 +204,14 @@ fn unit(k: usize, j: usize) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use nalgebra::DMatrix;
+    use nalgebra::{DMatrix, DVector};
 
     use super::super::Body;
+    use super::super::unsteady::{LagState, with_lags};
     use crate::flight;
     use crate::problem::Problem;
     use crate::response::ForwardFlight;
+    use crate::structure::element;
 
     /// The forward-flight response's inertia is the structure's modes' with either
     /// setting of `discretisation.rotary_inertia`: with the air taken away, the equations
@@ -266,6 +303,104 @@ mod tests {
                     "rotary inertia {rotary_inertia}, {name}: the gyroscopic block moves it by {moved:e}"
                 );
             }
+        }
+    }
+
+    /// With unsteady lift, A(ψ) for y = (δp, δṗ, δz) against central differences of the
+    /// state's rate ẏ = (ṗ, p̈, ż): p̈ from the force summation's accelerations (which solve
+    /// the equations of motion for p̈ rather than differentiate their residual at held p̈),
+    /// ż from the state equations the Newton residual takes, at μ = 0.3 and a state away
+    /// from the solution (every modal coordinate, velocity and lag state nonzero), on
+    /// every column. The central difference's truncation error at a step of 1e-6 is of
+    /// order 1e-12 of the rate's curvature and its round-off 1e-16 of ẏ over the step,
+    /// 1e-10 of it; 1e-6 of each column's largest entry leaves room for both and fails a
+    /// lag state seeded into the wrong point or a state equation seen with the wrong sign.
+    #[test]
+    fn linearisation_with_lag_states_matches_central_differences() {
+        let mut problem = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        problem.airfoil.unsteady_lift = crate::problem::UnsteadyLift::Jones;
+        (
+            problem.discretisation.modes.flap,
+            problem.discretisation.modes.lag,
+            problem.discretisation.modes.torsion,
+            problem.discretisation.modes.axial,
+        ) = (2, 1, 1, 0);
+        let model = ForwardFlight::new(&problem).unwrap();
+        let (m, width) = (model.modes_kept(), model.width());
+        let n = 2 * m + model.lag_states();
+        let nodal = DMatrix::from_fn(model.mesh.nodes(), width, |i, j| {
+            let scale = if j < m { 0.01 } else { 0.003 };
+            scale * ((1 + i) as f64 * 0.7 + j as f64 * 1.3).sin()
+        });
+        let mut trim = flight::rigid_trim(&model.flight);
+        trim.theta_1c += 0.01;
+        let psi = 1.3;
+        let a = model.linearised(&nodal, &trim, psi);
+        assert_eq!((a.nrows(), a.ncols()), (n, n));
+        let (e, xi) = model.mesh.locate(psi);
+        let shape = model.mesh.shape(e, xi, 0.0);
+        let (p, pdot) = model.modal_state(&nodal, &shape);
+        let lags = model.lag_states_at(&nodal, &shape);
+        let y0: Vec<f64> = p
+            .iter()
+            .chain(pdot.iter())
+            .copied()
+            .chain(lags.iter().flat_map(|l| l.z))
+            .collect();
+        let t = trim.to_array();
+        let rate = |y: &[f64]| -> DVector<f64> {
+            let p = DVector::from_column_slice(&y[..m]);
+            let pdot = DVector::from_column_slice(&y[m..2 * m]);
+            let lags: Vec<LagState<f64>> = y[2 * m..]
+                .chunks(2)
+                .map(|z| LagState {
+                    z: [z[0], z[1]],
+                    rate: [0.0; 2],
+                })
+                .collect();
+            let (pddot, _) =
+                model.acceleration_with(&model.points, &p, &pdot, &t, psi, &lags, &mut |_, _| {});
+            // At zero rates the state equations' residual is −ż.
+            let mut zdot = Vec::new();
+            for (point, lag) in with_lags(&model.points, &lags) {
+                let (Some((_, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) else {
+                    continue;
+                };
+                let f = model.field_map(point, &p, &pdot).f;
+                let locals = model.locals_at(&t, point.x, psi);
+                let station = model.station(point, locals[0], locals[1]);
+                let motion = element::section_motion(&f, &station);
+                let air = [locals[2], locals[3], locals[4]];
+                zdot.extend(model.lag_residual(airfoil, &motion, &air, &lag).map(|e| -e));
+            }
+            assert_eq!(zdot.len(), model.lag_states());
+            DVector::from_iterator(
+                n,
+                pdot.iter()
+                    .copied()
+                    .chain(pddot.iter().copied())
+                    .chain(zdot),
+            )
+        };
+        let h = 1e-6;
+        for k in 0..n {
+            let shifted = |d: f64| {
+                let mut y = y0.clone();
+                y[k] += d;
+                rate(&y)
+            };
+            let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
+            let exact = a.column(k);
+            let scale = exact.amax().max(fd.amax());
+            let worst = (&fd - exact).amax();
+            assert!(
+                worst <= 1e-6 * scale,
+                "column {k} of {n}: worst {worst:e} of {scale:e}"
+            );
         }
     }
 }

@@ -83,7 +83,7 @@ pub use newton::{
     ConvergedSystem, NewtonSettings, NewtonStep, ResponseError, Solution, WarmStart, format_history,
 };
 pub(crate) use trim::trim_equations_of;
-pub use unsteady::UNSTEADY_LIFT_NOT_IN_STABILITY;
+pub use unsteady::UNSTEADY_LIFT_NOT_IN_DAMPING_DERIVATIVES;
 
 /// What is at a spatial integration point.
 #[derive(Debug, Clone)]

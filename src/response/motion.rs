@@ -47,7 +47,10 @@ impl ForwardFlight {
         trim: &Trim,
         psi: f64,
     ) -> DVector<f64> {
-        assert!(!self.unsteady, "{}", super::UNSTEADY_LIFT_NOT_IN_STABILITY);
+        assert!(
+            !self.unsteady,
+            "the accelerations at a modal state alone: unsteady lift's states are not given"
+        );
         self.acceleration_with(
             &self.points,
             p,

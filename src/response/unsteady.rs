@@ -24,10 +24,10 @@ use crate::flight::TRIM_VARIABLES;
 use crate::structure::element::{self, FIELDS, Vec3, dot, vector};
 use crate::time_element::TimeShape;
 
-/// What the lag states' error says where the stability analysis meets them.
-pub const UNSTEADY_LIFT_NOT_IN_STABILITY: &str = "unsteady lift (airfoil.unsteady_lift = \
-    \"jones\") is not yet in the stability analysis, its damping constraints or their \
-    derivatives: use \"quasi_steady\" for them";
+/// Why a damping constraint or a damping derivative refuses unsteady lift.
+pub const UNSTEADY_LIFT_NOT_IN_DAMPING_DERIVATIVES: &str = "unsteady lift \
+    (airfoil.unsteady_lift = \"jones\") is not yet in the damping derivatives, which \
+    damping constraints need: use \"quasi_steady\" for them";
 
 /// The two lag states of one aerodynamic point at a time point, and their rates.
 #[derive(Debug, Clone, Copy)]
@@ -142,9 +142,66 @@ impl ForwardFlight {
         air: &Vec3<S>,
         lag: &LagState<S>,
     ) -> [S; 2] {
-        let (w_b, speed) = lag_drive(airfoil, motion, air);
-        let rates = unsteady::lag_rates(speed, 0.5 * airfoil.chord, w_b, lag.z, self.lag_scale);
+        let rates = self.lag_rates(airfoil, motion, air, lag.z);
         [lag.rate[0] - rates[0], lag.rate[1] - rates[1]]
+    }
+
+    /// The state equations' right-hand sides dz_i/dψ = λ_i(A_i w_b − z_i) at an
+    /// aerodynamic point of section motion `motion` in air `air`, in any number type.
+    fn lag_rates<S: DualNum<Primitive = f64> + Copy>(
+        &self,
+        airfoil: &AeroSection,
+        motion: &element::SectionMotion<S>,
+        air: &Vec3<S>,
+        z: [S; 2],
+    ) -> [S; 2] {
+        let (w_b, speed) = lag_drive(airfoil, motion, air);
+        unsteady::lag_rates(speed, 0.5 * airfoil.chord, w_b, z, self.lag_scale)
+    }
+
+    /// [`Self::lag_rates`] at modal state (p, ṗ) and trim: the stability linearisation's
+    /// lag rows, which see the states' own rates through nothing else.
+    pub(super) fn lag_rates_at<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        airfoil: &AeroSection,
+        (p, pdot): (&DVector<T>, &DVector<T>),
+        trim: &[T; TRIM_VARIABLES],
+        psi: f64,
+        z: [T; 2],
+    ) -> [T; 2] {
+        let f = self.field_map(point, p, pdot).f;
+        let locals = self.locals_at(trim, point.x, psi);
+        let station = self.station(point, locals[0], locals[1]);
+        let motion = element::section_motion(&f, &station);
+        let air = [locals[2], locals[3], locals[4]];
+        self.lag_rates(airfoil, &motion, &air, z)
+    }
+
+    /// The spanwise weight of each lag-state column's aerodynamic point, in the columns'
+    /// order (both states of a point share it): what weighs the states' share of a
+    /// stability eigenvector.
+    pub(crate) fn lag_weights(&self) -> Vec<f64> {
+        if !self.unsteady {
+            return Vec::new();
+        }
+        self.points
+            .iter()
+            .filter(|p| matches!(p.body, Body::Section(_, Some(_))))
+            .flat_map(|p| [p.weight, p.weight])
+            .collect()
+    }
+
+    /// A bound on the lag states' relaxation rates λ_i = b_i|w|/b over the revolution,
+    /// with |w| ≤ 1 + μ + 0.1 (the tip's in-plane speed and a margin for the inflow and
+    /// the blade's motion): the fastest real exponent the Floquet integration must
+    /// resolve. 0 with quasi-steady lift.
+    pub(crate) fn lag_rate_bound(&self) -> f64 {
+        if !self.unsteady {
+            return 0.0;
+        }
+        let speed = 1.1 + self.flight.advance_ratio;
+        unsteady::POLES[1] * self.lag_scale * speed / (0.5 * self.problem.rotor.chord)
     }
 
     /// The lag states' Jacobian terms at an aerodynamic point of one time point

@@ -108,17 +108,17 @@ pub(crate) fn minimum_steps(model: &ForwardFlight) -> usize {
         .kept
         .iter()
         .map(|&i| model.modes.all[i].frequency_per_rev)
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+        // The unsteady-lift states' real exponents (classical Runge–Kutta is stable on
+        // the negative real axis to 2.78, beyond the same bound).
+        .max(model.lag_rate_bound());
     ((std::f64::consts::TAU * highest / MAX_STEP_FREQUENCY).ceil() as usize).max(16)
 }
 
 /// Refuses a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
-/// kept modes (hover, an eigenanalysis, needs no steps), and any stability analysis of a
-/// model whose lift lags by unsteady states, which the linearisation does not carry yet.
+/// kept modes and its unsteady-lift states' relaxation (hover, an eigenanalysis, needs no
+/// steps).
 pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Result<(), String> {
-    if model.lag_states() > 0 {
-        return Err(crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY.to_string());
-    }
     if in_hover.eigenanalysis(model) {
         return Ok(());
     }
@@ -134,11 +134,18 @@ pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Re
         .max_by(|a, b| a.frequency_per_rev.total_cmp(&b.frequency_per_rev))
         .map(|m| (mode_name(m.kind, m.kind_index), m.frequency_per_rev))
         .unwrap_or_default();
+    let fastest = if model.lag_rate_bound() > frequency {
+        format!(
+            "the unsteady-lift states, which relax at up to {:.1}/rev",
+            model.lag_rate_bound()
+        )
+    } else {
+        format!("the kept mode {name} at {frequency:.1}/rev")
+    };
     Err(format!(
-        "{steps} Runge–Kutta steps a revolution cannot resolve the kept mode {name} at \
-         {frequency:.1}/rev (the integrator is stable only for ω h < {MAX_STEP_FREQUENCY}, and \
-         beyond it a stable blade would be reported unstable): use at least {needed} steps, or \
-         keep fewer high modes"
+        "{steps} Runge–Kutta steps a revolution cannot resolve {fastest} (the integrator \
+         is stable only for ω h < {MAX_STEP_FREQUENCY}, and beyond it a stable blade would be \
+         reported unstable): use at least {needed} steps, or keep fewer high modes"
     ))
 }
 
@@ -229,9 +236,24 @@ pub(crate) fn exponents(
     };
     // (eigenvalue, σ, ω) of one of each conjugate pair; a real eigenvalue is its own
     // conjugate, whatever the sign of its zero imaginary part.
+    // With unsteady lift, the lag states' own exponents: as many as there are states, the
+    // eigenvectors with the largest share in them ([`lag_share`]).
+    let lag_weights = model.lag_weights();
+    let mut own = vec![false; values.len()];
+    if !lag_weights.is_empty() {
+        let share: Vec<f64> = (0..values.len())
+            .map(|k| lag_share(model, &lag_weights, vectors, k))
+            .collect();
+        let mut order: Vec<usize> = (0..values.len()).collect();
+        order.sort_by(|&a, &b| share[b].total_cmp(&share[a]));
+        for &k in order.iter().take(lag_weights.len()) {
+            own[k] = true;
+        }
+    }
     let candidates: Vec<(usize, f64, f64)> = values
         .iter()
         .enumerate()
+        .filter(|&(k, _)| !own[k])
         .filter_map(|(k, z)| {
             let (sigma, omega) = if hover {
                 (z.re, z.im)
@@ -363,6 +385,27 @@ pub(crate) fn exponents(
 /// 67/rev axial mode's is at 180 steps). Such a mode decays faster than the steps resolve.
 pub const UNRESOLVED_MULTIPLIER: f64 = 1e-12;
 
+/// The share of eigenvector `k`'s weight in the unsteady-lift states: their spanwise
+/// ∫|z|² against it and the modal coordinates' Σ ω²|p|² + |ṗ|². A blade mode drives the
+/// states by its downwash (a torsion mode strongly), a state's own exponent moves the
+/// blade little, so the states' own exponents are the eigenvectors of the largest share,
+/// as many as there are states.
+fn lag_share(model: &ForwardFlight, lag_weights: &[f64], vectors: &Mat<c64>, k: usize) -> f64 {
+    let m = model.modes_kept();
+    let modal: f64 = (0..m)
+        .map(|j| {
+            let f = model.modes.all[model.modes.kept[j]].frequency_per_rev;
+            vectors[(j, k)].norm_sqr() * f * f + vectors[(m + j, k)].norm_sqr()
+        })
+        .sum();
+    let lag: f64 = lag_weights
+        .iter()
+        .enumerate()
+        .map(|(i, w)| w * vectors[(2 * m + i, k)].norm_sqr())
+        .sum();
+    lag / (modal + lag).max(1e-300)
+}
+
 /// The share of its own mode's energy the other exponent of a pair must hold, both ways,
 /// for the two to count as coalesced.
 const COALESCED_SHARE: f64 = 0.1;
@@ -426,20 +469,9 @@ fn coalesced_pairs(
 /// Stability of a trimmed analysis; Floquet theory unless the advance ratio is zero
 /// (there as `in_hover` says).
 ///
-/// With unsteady lift, which the linearisation does not carry yet, no mode: the method
-/// says why, and `stable` is false, as where the eigenanalysis fails
-/// ([`check_steps`] refuses such a model outright, for the callers that can say so).
+/// With unsteady lift the state holds the lag states too (y = (δp, δṗ, δz)); their own
+/// exponents, real and decaying, are not reported ([`exponents`]).
 pub fn stability(analysis: &Analysis, steps: usize, in_hover: InHover) -> Stability {
-    if analysis.model.lag_states() > 0 {
-        return Stability {
-            method: format!(
-                "not computed: {}",
-                crate::response::UNSTEADY_LIFT_NOT_IN_STABILITY
-            ),
-            stable: false,
-            modes: Vec::new(),
-        };
-    }
     let samples = Samples::new(analysis, steps, in_hover);
     let modes = match eigen(&samples.matrix()) {
         Some((values, vectors)) => exponents(&analysis.model, &values, &vectors, samples.hover)
