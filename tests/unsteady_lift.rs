@@ -1,8 +1,8 @@
 //! Unsteady lift by Jones' two-state approximation of Theodorsen's C(k)
 //! (`airfoil.unsteady_lift = "jones"`): its states in the coupled Newton system (the
 //! exact Jacobian against central differences of the residual), the trimmed baseline
-//! with it beside the quasi-steady one, its quasi-steady limit, and the analyses that
-//! refuse it until they carry the states. Its exact design sensitivities are in
+//! with it beside the quasi-steady one, its quasi-steady limit, the stability analysis
+//! with the states, and the damping derivatives that refuse it until they carry them. Its exact design sensitivities are in
 //! tests/sensitivity.rs. The frequency response against Theodorsen's
 //! exact C(k) is the unit test `aero::unsteady::tests`.
 
@@ -262,29 +262,51 @@ fn hover_stability_with_fast_states_is_quasi_steady() {
     }
 }
 
-/// Floquet stability at μ = 0.3 with Jones' lift: the same modes as the quasi-steady
-/// analysis, every frequency within 10% of it and every damping ratio within a factor of
-/// two or 0.01 of it; the numbers printed. The lag does move the heavily damped first
-/// flap mode: at k = ωb/U ≈ 0.04 (75% span) Jones' C ≈ 0.88 − 0.12i, so its air damping
-/// γ/8 falls by about 12% and the lagging part adds a stiffness (γ/8) ω |G| ≈ 0.09 to its
-/// ν² = 1.28, which raise its damped frequency by about 5% in a one-degree estimate
-/// (6.7% in the hover eigenanalysis, 7.6% here, where the slow state's own pole, about
-/// 1.2-2/rev, sits near the mode); the flap damping ratios fall by 5-20%.
+/// Floquet stability of the baseline (8 modes) at μ = 0.3 with Jones' lift beside the
+/// quasi-steady analysis, the numbers printed. Asked only what the lift deficiency
+/// C(k) = F + iG (F < 1, G < 0) says for certain:
+///
+/// - the same modes, the resolved ones in the same order, and both stable (asserted as
+///   what the baseline gives, not as a law: the least damped, lag 2, is printed);
+/// - the flap modes, whose air forces are the circulatory lift of their own motion
+///   (Lock number 5.5), lose damping and gain frequency: the in-phase part F scales the
+///   air damping down and the lagging part adds an aerodynamic stiffness (γ/8)ω|G|. Their
+///   damping ratio keeps at least 0.7 of the quasi-steady one: F ≥ 0.7 at their reduced
+///   frequencies k = ωb/(xU) from 40% span out (k ≤ 0.23 for flap 2 at 3.4/rev);
+/// - lag, torsion and axial frequencies move by less than 1%: the lift acts at the
+///   elastic axis (a.c. on it), so it adds no torsional stiffness, and the in-plane and
+///   axial stiffnesses are structural and centrifugal.
 #[test]
 fn floquet_stability_with_jones_lift() {
     let settings = NewtonSettings::default();
-    let p = small(common::baseline());
+    let p = common::baseline();
     let q = Analysis::run(&p, &settings).unwrap();
     let u = Analysis::run(&jones(p), &settings).unwrap();
     let hover = rotoropt::stability::InHover::Eigenanalysis;
-    let steps = 360;
+    let steps = 180;
     rotoropt::stability::check_steps(&u.model, steps, hover).unwrap();
     let (sq, su) = (
         rotoropt::stability::stability(&q, steps, hover),
         rotoropt::stability::stability(&u, steps, hover),
     );
-    assert_eq!(sq.modes.len(), su.modes.len(), "{sq:?}\n{su:?}");
-    for (a, b) in sq.modes.iter().zip(&su.modes) {
+    assert!(sq.stable && su.stable, "{sq:?}\n{su:?}");
+    // Every kept mode labels an exponent in both; those the 180 steps damp to round-off
+    // (axial 2 at 67/rev) are reported only as a bound, their count noise, and are
+    // compared by label alone.
+    let labels = |s: &rotoropt::analysis::Stability| {
+        s.modes
+            .iter()
+            .map(|m| (m.kind, m.index))
+            .collect::<std::collections::BTreeSet<_>>()
+    };
+    assert_eq!(labels(&sq), labels(&su));
+    assert_eq!(labels(&sq).len(), u.model.modes_kept());
+    let resolved = |s: &rotoropt::analysis::Stability| -> Vec<rotoropt::analysis::ModeStability> {
+        s.modes.iter().filter(|m| !m.unresolved).cloned().collect()
+    };
+    let (rq, ru) = (resolved(&sq), resolved(&su));
+    assert_eq!(rq.len(), ru.len(), "{sq:?}\n{su:?}");
+    for (a, b) in rq.iter().zip(&ru) {
         eprintln!(
             "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
             a.kind,
@@ -295,12 +317,14 @@ fn floquet_stability_with_jones_lift() {
             b.damping_ratio
         );
         assert_eq!((a.kind, a.index), (b.kind, b.index));
-        assert!((b.frequency_per_rev / a.frequency_per_rev - 1.0).abs() < 0.1);
         let (za, zb) = (a.damping_ratio, b.damping_ratio);
-        assert!(
-            (zb - za).abs() < 0.01 || (zb / za > 0.5 && zb / za < 2.0),
-            "{za} vs {zb}"
-        );
+        let moved = b.frequency_per_rev / a.frequency_per_rev - 1.0;
+        if a.kind == rotoropt::structure::DofKind::Flap {
+            assert!(zb < za && zb > 0.7 * za, "{a:?}\n{b:?}");
+            assert!(moved > 0.0, "{a:?}\n{b:?}");
+        } else {
+            assert!(moved.abs() < 0.01, "{a:?}\n{b:?}");
+        }
     }
 }
 

@@ -192,6 +192,18 @@ impl ForwardFlight {
             .collect()
     }
 
+    /// The radial position of each lag-state column's aerodynamic point, in the columns'
+    /// order: where a test finds the states' closed-form relaxation rates.
+    #[cfg(test)]
+    pub(crate) fn lag_radii(&self) -> Vec<f64> {
+        self.points
+            .iter()
+            .filter(|p| matches!(p.body, Body::Section(_, Some(_))))
+            .flat_map(|p| [p.x, p.x])
+            .take(self.lag_states())
+            .collect()
+    }
+
     /// A bound on the lag states' relaxation rates λ_i = b_i|w|/b over the revolution,
     /// with |w| ≤ 1 + μ + 0.1 (the tip's in-plane speed and a margin for the inflow and
     /// the blade's motion): the fastest real exponent the Floquet integration must

@@ -235,21 +235,9 @@ pub(crate) fn exponents(
         UNRESOLVED_MULTIPLIER * values.iter().map(|z| z.norm()).fold(0.0, f64::max)
     };
     // (eigenvalue, σ, ω) of one of each conjugate pair; a real eigenvalue is its own
-    // conjugate, whatever the sign of its zero imaginary part.
-    // With unsteady lift, the lag states' own exponents: as many as there are states, the
-    // eigenvectors with the largest share in them ([`lag_share`]).
-    let lag_weights = model.lag_weights();
-    let mut own = vec![false; values.len()];
-    if !lag_weights.is_empty() {
-        let share: Vec<f64> = (0..values.len())
-            .map(|k| lag_share(model, &lag_weights, vectors, k))
-            .collect();
-        let mut order: Vec<usize> = (0..values.len()).collect();
-        order.sort_by(|&a, &b| share[b].total_cmp(&share[a]));
-        for &k in order.iter().take(lag_weights.len()) {
-            own[k] = true;
-        }
-    }
+    // conjugate, whatever the sign of its zero imaginary part; the unsteady-lift states'
+    // own exponents left out.
+    let own = lag_state_exponents(model, values, vectors);
     let candidates: Vec<(usize, f64, f64)> = values
         .iter()
         .enumerate()
@@ -384,6 +372,36 @@ pub(crate) fn exponents(
 /// exponent's real part would be off by more than 10⁻⁴/rev (at 10⁻¹⁵, by up to 20%, as the
 /// 67/rev axial mode's is at 180 steps). Such a mode decays faster than the steps resolve.
 pub const UNRESOLVED_MULTIPLIER: f64 = 1e-12;
+
+/// Which of the eigenvalues `values` (eigenvectors `vectors`, columns) are the
+/// unsteady-lift states' own: real ones (each state is a first-order relaxation, and the
+/// blade's coupling moves its exponent along the real axis: a blade mode is a complex
+/// pair, or a real pair when locked), as many as there are states, those with the largest
+/// share in the states ([`lag_share`]). A complex pair is never taken: a torsion mode
+/// drives the states hard enough to hold half its weight in them, and where the Floquet
+/// steps damp a stiff axial mode to round-off its eigenvectors are noise that a plain
+/// ranking by share would leave to the blade while taking a real blade mode for a state.
+/// None with quasi-steady lift.
+pub(crate) fn lag_state_exponents(
+    model: &ForwardFlight,
+    values: &[c64],
+    vectors: &Mat<c64>,
+) -> Vec<bool> {
+    let mut own = vec![false; values.len()];
+    let lag_weights = model.lag_weights();
+    if lag_weights.is_empty() {
+        return own;
+    }
+    let share: Vec<f64> = (0..values.len())
+        .map(|k| lag_share(model, &lag_weights, vectors, k))
+        .collect();
+    let mut order: Vec<usize> = (0..values.len()).filter(|&k| values[k].im == 0.0).collect();
+    order.sort_by(|&a, &b| share[b].total_cmp(&share[a]));
+    for &k in order.iter().take(lag_weights.len()) {
+        own[k] = true;
+    }
+    own
+}
 
 /// The share of eigenvector `k`'s weight in the unsteady-lift states: their spanwise
 /// ∫|z|² against it and the modal coordinates' Σ ω²|p|² + |ṗ|². A blade mode drives the
@@ -601,5 +619,99 @@ fn report(hover: bool, modes: Vec<ModeStability>) -> Stability {
         .to_string(),
         stable: !modes.is_empty() && modes.iter().all(|m| m.real_part < 0.0),
         modes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::unsteady::POLES;
+    use crate::problem::{Problem, UnsteadyLift};
+    use crate::response::NewtonSettings;
+
+    /// In hover the lag states' own exponents are Jones' poles in the rotor's time,
+    /// −b_i|w|/b at each aerodynamic point, |w| = √(x² + λ²) the hovering section's wind
+    /// (rotation and uniform inflow) and b the semichord: Jones' indicial lift
+    /// 1 − A₁e^{−b₁s} − A₂e^{−b₂s} in semichords travelled s = |w|ψ/b. On the baseline:
+    ///
+    /// - the linearisation's lag block is that diagonal (each state relaxes alone, at its
+    ///   own point's speed, with no other state in its equation), its entries within
+    ///   3e-3 of the closed form, which leaves out the blade's steady deflection (the
+    ///   coning tips the inflow out of the root sections' plane, −1.6e-3 there) and the
+    ///   three-quarter-chord point's own wind in |w|: 1.9e-3 at most, observed;
+    /// - the eigenvalues identified as the states' own are real and negative and, sorted,
+    ///   each within 3% of the sorted closed-form poles: the blade couples each state to
+    ///   itself through its point's airloads and the blade's response at the state's
+    ///   rate, most where that rate is near a heavily damped blade mode's
+    ///   (1.8% observed at 1.5/rev, beside flap 1 at |s| ≈ 1.1/rev; 0.9% at the fast
+    ///   poles near 10/rev, beyond torsion 1);
+    /// - the identification is unambiguous: every eigenvector taken as a state's own holds
+    ///   more of its weight in the states than every one left to the blade modes.
+    #[test]
+    fn hover_lag_state_exponents_are_jones_poles() {
+        let mut problem = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        problem.flight.advance_ratio = 0.0;
+        problem.airfoil.unsteady_lift = UnsteadyLift::Jones;
+        let analysis = Analysis::run(&problem, &NewtonSettings::default()).unwrap();
+        let model = &analysis.model;
+        let a = Samples::new(&analysis, 1, InHover::Eigenanalysis).matrix();
+        let (states, count) = (2 * model.modes_kept(), model.lag_states());
+        assert_eq!(a.nrows(), states + count);
+        let inflow = analysis.solution.trim.inflow;
+        let semichord = 0.5 * problem.rotor.chord;
+        let poles: Vec<f64> = model
+            .lag_radii()
+            .iter()
+            .enumerate()
+            .map(|(c, x)| -POLES[c % 2] * x.hypot(inflow) / semichord)
+            .collect();
+        assert_eq!(poles.len(), count);
+        let mut worst_diagonal = 0.0_f64;
+        for c in 0..count {
+            for r in 0..count {
+                let entry = a[(states + r, states + c)];
+                if r == c {
+                    worst_diagonal = worst_diagonal.max((entry / poles[c] - 1.0).abs());
+                } else {
+                    assert_eq!(entry, 0.0, "state {r} sees state {c}");
+                }
+            }
+        }
+        let (values, vectors) = eigen(&a).unwrap();
+        let own = lag_state_exponents(model, &values, &vectors);
+        let mut got: Vec<f64> = Vec::new();
+        for (k, z) in values.iter().enumerate().filter(|&(k, _)| own[k]) {
+            assert!(z.re < 0.0 && z.im.abs() <= 1e-9 * z.re.abs(), "{k}: {z}");
+            got.push(z.re);
+        }
+        let mut want = poles.clone();
+        got.sort_by(f64::total_cmp);
+        want.sort_by(f64::total_cmp);
+        let worst_pole = got
+            .iter()
+            .zip(&want)
+            .map(|(g, w)| (g / w - 1.0).abs())
+            .fold(0.0, f64::max);
+        let weights = model.lag_weights();
+        let share = |k: usize| lag_share(model, &weights, &vectors, k);
+        let least_own = (0..values.len())
+            .filter(|&k| own[k])
+            .map(share)
+            .fold(f64::INFINITY, f64::min);
+        let most_blade = (0..values.len())
+            .filter(|&k| !own[k])
+            .map(share)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "lag block against the closed form {worst_diagonal:e}, own exponents {worst_pole:e}; \
+             shares: own at least {least_own:.4}, blade at most {most_blade:.4}"
+        );
+        assert!(worst_diagonal < 3e-3, "{worst_diagonal:e}");
+        assert!(worst_pole < 0.03, "{got:?}\n{want:?}");
+        assert!(least_own > most_blade, "{least_own} vs {most_blade}");
     }
 }
