@@ -262,11 +262,11 @@ fn hover_stability_with_fast_states_is_quasi_steady() {
     }
 }
 
-/// Floquet stability of the baseline (8 modes) at μ = 0.3 with Jones' lift beside the
+/// Floquet stability of the baseline (8 modes, 720 steps) at μ = 0.3 with Jones' lift beside the
 /// quasi-steady analysis, the numbers printed. Asked only what the lift deficiency
 /// C(k) = F + iG (F < 1, G < 0) says for certain:
 ///
-/// - the same modes, the resolved ones in the same order, and both stable (asserted as
+/// - the same modes in the same order, and both stable (asserted as
 ///   what the baseline gives, not as a law: the least damped, lag 2, is printed);
 /// - the flap modes, whose air forces are the circulatory lift of their own motion
 ///   (Lock number 5.5), lose damping and gain frequency: the in-phase part F scales the
@@ -283,30 +283,26 @@ fn floquet_stability_with_jones_lift() {
     let q = Analysis::run(&p, &settings).unwrap();
     let u = Analysis::run(&jones(p), &settings).unwrap();
     let hover = rotoropt::stability::InHover::Eigenanalysis;
-    let steps = 180;
+    let steps = rotoropt::stability::FLOQUET_STEPS;
     rotoropt::stability::check_steps(&u.model, steps, hover).unwrap();
     let (sq, su) = (
         rotoropt::stability::stability(&q, steps, hover),
         rotoropt::stability::stability(&u, steps, hover),
     );
     assert!(sq.stable && su.stable, "{sq:?}\n{su:?}");
-    // Every kept mode labels an exponent in both; those the 180 steps damp to round-off
-    // (axial 2 at 67/rev) are reported only as a bound, their count noise, and are
-    // compared by label alone.
-    let labels = |s: &rotoropt::analysis::Stability| {
+    // At the commands' 720 steps every kept mode is resolved: each labels exactly one
+    // exponent in both (none of the states' own, nor their round-off noise, taken for a
+    // blade mode).
+    let labels = |s: &rotoropt::analysis::Stability| -> Vec<_> {
         s.modes
             .iter()
-            .map(|m| (m.kind, m.index))
-            .collect::<std::collections::BTreeSet<_>>()
+            .map(|m| (m.kind, m.index, m.unresolved))
+            .collect()
     };
-    assert_eq!(labels(&sq), labels(&su));
-    assert_eq!(labels(&sq).len(), u.model.modes_kept());
-    let resolved = |s: &rotoropt::analysis::Stability| -> Vec<rotoropt::analysis::ModeStability> {
-        s.modes.iter().filter(|m| !m.unresolved).cloned().collect()
-    };
-    let (rq, ru) = (resolved(&sq), resolved(&su));
-    assert_eq!(rq.len(), ru.len(), "{sq:?}\n{su:?}");
-    for (a, b) in rq.iter().zip(&ru) {
+    assert_eq!(labels(&sq), labels(&su), "{sq:?}\n{su:?}");
+    assert_eq!(su.modes.len(), u.model.modes_kept());
+    assert!(su.modes.iter().all(|m| !m.unresolved));
+    for (a, b) in sq.modes.iter().zip(&su.modes) {
         eprintln!(
             "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
             a.kind,

@@ -286,6 +286,12 @@ pub(crate) fn exponents(
         if label[e].is_some() {
             continue;
         }
+        // With unsteady lift the round-off cluster also holds the fast states' own
+        // exponents (multipliers near e^{-50}), whose eigenvectors are noise that no share
+        // can tell from a blade mode's: left over and unresolved, they are not reported.
+        if own.contains(&true) && values[candidates[e].0].norm() < floor {
+            continue;
+        }
         // Left over: the second real exponent of a locked mode, whose partner is the
         // labelled real exponent holding most of the same modes. (Usually both sit at one
         // multiple of ½/rev; a mode the integrator damps to round-off, axial 2 at 180 steps,
