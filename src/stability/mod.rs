@@ -494,7 +494,7 @@ fn coalesced_pairs(
 /// (there as `in_hover` says).
 ///
 /// With unsteady lift the state holds the lag states too (y = (δp, δṗ, δz)); their own
-/// exponents, real and decaying, are not reported ([`exponents`]).
+/// exponents, real and decaying, are not reported.
 pub fn stability(analysis: &Analysis, steps: usize, in_hover: InHover) -> Stability {
     let samples = Samples::new(analysis, steps, in_hover);
     let modes = match eigen(&samples.matrix()) {
