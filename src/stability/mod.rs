@@ -108,12 +108,16 @@ pub(crate) fn minimum_steps(model: &ForwardFlight) -> usize {
         .kept
         .iter()
         .map(|&i| model.modes.all[i].frequency_per_rev)
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+        // The unsteady-lift states' real exponents (classical Runge–Kutta is stable on
+        // the negative real axis to 2.78, beyond the same bound).
+        .max(model.lag_rate_bound());
     ((std::f64::consts::TAU * highest / MAX_STEP_FREQUENCY).ceil() as usize).max(16)
 }
 
 /// Refuses a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
-/// kept modes (hover, an eigenanalysis, needs no steps).
+/// kept modes and its unsteady-lift states' relaxation (hover, an eigenanalysis, needs no
+/// steps).
 pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Result<(), String> {
     if in_hover.eigenanalysis(model) {
         return Ok(());
@@ -130,11 +134,18 @@ pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Re
         .max_by(|a, b| a.frequency_per_rev.total_cmp(&b.frequency_per_rev))
         .map(|m| (mode_name(m.kind, m.kind_index), m.frequency_per_rev))
         .unwrap_or_default();
+    let fastest = if model.lag_rate_bound() > frequency {
+        format!(
+            "the unsteady-lift states, which relax at up to {:.1}/rev",
+            model.lag_rate_bound()
+        )
+    } else {
+        format!("the kept mode {name} at {frequency:.1}/rev")
+    };
     Err(format!(
-        "{steps} Runge–Kutta steps a revolution cannot resolve the kept mode {name} at \
-         {frequency:.1}/rev (the integrator is stable only for ω h < {MAX_STEP_FREQUENCY}, and \
-         beyond it a stable blade would be reported unstable): use at least {needed} steps, or \
-         keep fewer high modes"
+        "{steps} Runge–Kutta steps a revolution cannot resolve {fastest} (the integrator \
+         is stable only for ω h < {MAX_STEP_FREQUENCY}, and beyond it a stable blade would be \
+         reported unstable): use at least {needed} steps, or keep fewer high modes"
     ))
 }
 
@@ -224,10 +235,13 @@ pub(crate) fn exponents(
         UNRESOLVED_MULTIPLIER * values.iter().map(|z| z.norm()).fold(0.0, f64::max)
     };
     // (eigenvalue, σ, ω) of one of each conjugate pair; a real eigenvalue is its own
-    // conjugate, whatever the sign of its zero imaginary part.
+    // conjugate, whatever the sign of its zero imaginary part; the unsteady-lift states'
+    // own exponents left out.
+    let own = lag_state_exponents(model, values, vectors);
     let candidates: Vec<(usize, f64, f64)> = values
         .iter()
         .enumerate()
+        .filter(|&(k, _)| !own[k])
         .filter_map(|(k, z)| {
             let (sigma, omega) = if hover {
                 (z.re, z.im)
@@ -270,6 +284,12 @@ pub(crate) fn exponents(
     let mut locked = vec![false; candidates.len()];
     for e in 0..candidates.len() {
         if label[e].is_some() {
+            continue;
+        }
+        // With unsteady lift the round-off cluster also holds the fast states' own
+        // exponents (multipliers near e^{-50}), whose eigenvectors are noise that no share
+        // can tell from a blade mode's: left over and unresolved, they are not reported.
+        if own.contains(&true) && values[candidates[e].0].norm() < floor {
             continue;
         }
         // Left over: the second real exponent of a locked mode, whose partner is the
@@ -359,6 +379,57 @@ pub(crate) fn exponents(
 /// 67/rev axial mode's is at 180 steps). Such a mode decays faster than the steps resolve.
 pub const UNRESOLVED_MULTIPLIER: f64 = 1e-12;
 
+/// Which of the eigenvalues `values` (eigenvectors `vectors`, columns) are the
+/// unsteady-lift states' own: real ones (each state is a first-order relaxation, and the
+/// blade's coupling moves its exponent along the real axis: a blade mode is a complex
+/// pair, or a real pair when locked), as many as there are states, those with the largest
+/// share in the states ([`lag_share`]). A complex pair is never taken: a torsion mode
+/// drives the states hard enough to hold half its weight in them, and where the Floquet
+/// steps damp a stiff axial mode to round-off its eigenvectors are noise that a plain
+/// ranking by share would leave to the blade while taking a real blade mode for a state.
+/// None with quasi-steady lift.
+pub(crate) fn lag_state_exponents(
+    model: &ForwardFlight,
+    values: &[c64],
+    vectors: &Mat<c64>,
+) -> Vec<bool> {
+    let mut own = vec![false; values.len()];
+    let lag_weights = model.lag_weights();
+    if lag_weights.is_empty() {
+        return own;
+    }
+    let share: Vec<f64> = (0..values.len())
+        .map(|k| lag_share(model, &lag_weights, vectors, k))
+        .collect();
+    let mut order: Vec<usize> = (0..values.len()).filter(|&k| values[k].im == 0.0).collect();
+    order.sort_by(|&a, &b| share[b].total_cmp(&share[a]));
+    for &k in order.iter().take(lag_weights.len()) {
+        own[k] = true;
+    }
+    own
+}
+
+/// The share of eigenvector `k`'s weight in the unsteady-lift states: their spanwise
+/// ∫|z|² against it and the modal coordinates' Σ ω²|p|² + |ṗ|². A blade mode drives the
+/// states by its downwash (a torsion mode strongly), a state's own exponent moves the
+/// blade little, so the states' own exponents are the eigenvectors of the largest share,
+/// as many as there are states.
+fn lag_share(model: &ForwardFlight, lag_weights: &[f64], vectors: &Mat<c64>, k: usize) -> f64 {
+    let m = model.modes_kept();
+    let modal: f64 = (0..m)
+        .map(|j| {
+            let f = model.modes.all[model.modes.kept[j]].frequency_per_rev;
+            vectors[(j, k)].norm_sqr() * f * f + vectors[(m + j, k)].norm_sqr()
+        })
+        .sum();
+    let lag: f64 = lag_weights
+        .iter()
+        .enumerate()
+        .map(|(i, w)| w * vectors[(2 * m + i, k)].norm_sqr())
+        .sum();
+    lag / (modal + lag).max(1e-300)
+}
+
 /// The share of its own mode's energy the other exponent of a pair must hold, both ways,
 /// for the two to count as coalesced.
 const COALESCED_SHARE: f64 = 0.1;
@@ -421,6 +492,9 @@ fn coalesced_pairs(
 
 /// Stability of a trimmed analysis; Floquet theory unless the advance ratio is zero
 /// (there as `in_hover` says).
+///
+/// With unsteady lift the state holds the lag states too (y = (δp, δṗ, δz)); their own
+/// exponents, real and decaying, are not reported.
 pub fn stability(analysis: &Analysis, steps: usize, in_hover: InHover) -> Stability {
     let samples = Samples::new(analysis, steps, in_hover);
     let modes = match eigen(&samples.matrix()) {
@@ -551,5 +625,99 @@ fn report(hover: bool, modes: Vec<ModeStability>) -> Stability {
         .to_string(),
         stable: !modes.is_empty() && modes.iter().all(|m| m.real_part < 0.0),
         modes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::unsteady::POLES;
+    use crate::problem::{Problem, UnsteadyLift};
+    use crate::response::NewtonSettings;
+
+    /// In hover the lag states' own exponents are Jones' poles in the rotor's time,
+    /// −b_i|w|/b at each aerodynamic point, |w| = √(x² + λ²) the hovering section's wind
+    /// (rotation and uniform inflow) and b the semichord: Jones' indicial lift
+    /// 1 − A₁e^{−b₁s} − A₂e^{−b₂s} in semichords travelled s = |w|ψ/b. On the baseline:
+    ///
+    /// - the linearisation's lag block is that diagonal (each state relaxes alone, at its
+    ///   own point's speed, with no other state in its equation), its entries within
+    ///   3e-3 of the closed form, which leaves out the blade's steady deflection (the
+    ///   coning tips the inflow out of the root sections' plane, −1.6e-3 there) and the
+    ///   three-quarter-chord point's own wind in |w|: 1.9e-3 at most, observed;
+    /// - the eigenvalues identified as the states' own are real and negative and, sorted,
+    ///   each within 3% of the sorted closed-form poles: the blade couples each state to
+    ///   itself through its point's airloads and the blade's response at the state's
+    ///   rate, most where that rate is near a heavily damped blade mode's
+    ///   (1.8% observed at 1.5/rev, beside flap 1 at |s| ≈ 1.1/rev; 0.9% at the fast
+    ///   poles near 10/rev, beyond torsion 1);
+    /// - the identification is unambiguous: every eigenvector taken as a state's own holds
+    ///   more of its weight in the states than every one left to the blade modes.
+    #[test]
+    fn hover_lag_state_exponents_are_jones_poles() {
+        let mut problem = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        problem.flight.advance_ratio = 0.0;
+        problem.airfoil.unsteady_lift = UnsteadyLift::Jones;
+        let analysis = Analysis::run(&problem, &NewtonSettings::default()).unwrap();
+        let model = &analysis.model;
+        let a = Samples::new(&analysis, 1, InHover::Eigenanalysis).matrix();
+        let (states, count) = (2 * model.modes_kept(), model.lag_states());
+        assert_eq!(a.nrows(), states + count);
+        let inflow = analysis.solution.trim.inflow;
+        let semichord = 0.5 * problem.rotor.chord;
+        let poles: Vec<f64> = model
+            .lag_radii()
+            .iter()
+            .enumerate()
+            .map(|(c, x)| -POLES[c % 2] * x.hypot(inflow) / semichord)
+            .collect();
+        assert_eq!(poles.len(), count);
+        let mut worst_diagonal = 0.0_f64;
+        for c in 0..count {
+            for r in 0..count {
+                let entry = a[(states + r, states + c)];
+                if r == c {
+                    worst_diagonal = worst_diagonal.max((entry / poles[c] - 1.0).abs());
+                } else {
+                    assert_eq!(entry, 0.0, "state {r} sees state {c}");
+                }
+            }
+        }
+        let (values, vectors) = eigen(&a).unwrap();
+        let own = lag_state_exponents(model, &values, &vectors);
+        let mut got: Vec<f64> = Vec::new();
+        for (k, z) in values.iter().enumerate().filter(|&(k, _)| own[k]) {
+            assert!(z.re < 0.0 && z.im.abs() <= 1e-9 * z.re.abs(), "{k}: {z}");
+            got.push(z.re);
+        }
+        let mut want = poles.clone();
+        got.sort_by(f64::total_cmp);
+        want.sort_by(f64::total_cmp);
+        let worst_pole = got
+            .iter()
+            .zip(&want)
+            .map(|(g, w)| (g / w - 1.0).abs())
+            .fold(0.0, f64::max);
+        let weights = model.lag_weights();
+        let share = |k: usize| lag_share(model, &weights, &vectors, k);
+        let least_own = (0..values.len())
+            .filter(|&k| own[k])
+            .map(share)
+            .fold(f64::INFINITY, f64::min);
+        let most_blade = (0..values.len())
+            .filter(|&k| !own[k])
+            .map(share)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "lag block against the closed form {worst_diagonal:e}, own exponents {worst_pole:e}; \
+             shares: own at least {least_own:.4}, blade at most {most_blade:.4}"
+        );
+        assert!(worst_diagonal < 3e-3, "{worst_diagonal:e}");
+        assert!(worst_pole < 0.03, "{got:?}\n{want:?}");
+        assert!(least_own > most_blade, "{least_own} vs {most_blade}");
     }
 }
