@@ -208,6 +208,14 @@ fn in_hover_jones_is_quasi_steady() {
     assert!(largest < 1e-12, "{largest:e}");
 }
 
+/// Prints a mode's quasi-steady and Jones frequency and damping side by side (`--nocapture`).
+fn print_beside(a: &rotoropt::analysis::ModeStability, b: &rotoropt::analysis::ModeStability) {
+    eprintln!(
+        "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
+        a.kind, a.index, a.frequency_per_rev, a.damping_ratio, b.frequency_per_rev, b.damping_ratio
+    );
+}
+
 /// The hover eigenanalysis with the lag states in the state, y = (δp, δṗ, δz): with their
 /// rates scaled 10⁴-fold (the quasi-steady limit, as above) each quasi-steady eigenvalue
 /// of the blade has one within 1e-3 of its magnitude among the extended A's (the lag
@@ -250,15 +258,7 @@ fn hover_stability_with_fast_states_is_quasi_steady() {
     };
     assert_eq!(names(&sq), names(&su));
     for (a, b) in sq.modes.iter().zip(&su.modes) {
-        eprintln!(
-            "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
-            a.kind,
-            a.index,
-            a.frequency_per_rev,
-            a.damping_ratio,
-            b.frequency_per_rev,
-            b.damping_ratio
-        );
+        print_beside(a, b);
     }
 }
 
@@ -303,15 +303,7 @@ fn floquet_stability_with_jones_lift() {
     assert_eq!(su.modes.len(), u.model.modes_kept());
     assert!(su.modes.iter().all(|m| !m.unresolved));
     for (a, b) in sq.modes.iter().zip(&su.modes) {
-        eprintln!(
-            "{:?} {}: quasi-steady {:.4}/rev zeta {:.4}, jones {:.4}/rev zeta {:.4}",
-            a.kind,
-            a.index,
-            a.frequency_per_rev,
-            a.damping_ratio,
-            b.frequency_per_rev,
-            b.damping_ratio
-        );
+        print_beside(a, b);
         assert_eq!((a.kind, a.index), (b.kind, b.index));
         let (za, zb) = (a.damping_ratio, b.damping_ratio);
         let moved = b.frequency_per_rev / a.frequency_per_rev - 1.0;
