@@ -225,13 +225,47 @@ pub(crate) fn angle_of_attack(
     motion: &SectionMotion<f64>,
     air: &Vec3<f64>,
 ) -> Option<f64> {
+    let wind = section_wind(aero, motion, air);
+    let tangential = -wind.chordwise;
+    (tangential > 0.0).then(|| wind.normal.atan2(tangential))
+}
+
+/// The air relative to a section in its own axes, the one wind the airloads, the angle
+/// of attack and the unsteady-lift states all see.
+pub(crate) struct SectionWind<S> {
+    /// The relative wind (air minus the section's velocity at the elastic axis), hub
+    /// frame.
+    pub relative: Vec3<S>,
+    /// Its component along the chord, a.
+    pub chordwise: S,
+    /// The normal wind at the three-quarter chord, along b (the section's pitch rate
+    /// adds to it there).
+    pub normal: S,
+}
+
+impl<S: DualNum<Primitive = f64> + Copy> SectionWind<S> {
+    /// |w|² in the section's plane. The square root of it is smooth wherever the section
+    /// sees any wind; the floor only keeps it finite at an exact stagnation point.
+    pub(crate) fn speed_squared(&self) -> S {
+        self.chordwise * self.chordwise + self.normal * self.normal + 1e-14
+    }
+}
+
+/// The relative wind of a section of motion `motion` in air `air` ([`SectionWind`]).
+pub(crate) fn section_wind<S: DualNum<Primitive = f64> + Copy>(
+    aero: &AeroSection,
+    motion: &SectionMotion<S>,
+    air: &Vec3<S>,
+) -> SectionWind<S> {
     let m = motion;
-    let w: Vec3<f64> = vector(|i| air[i] - m.v0[i]);
+    let w: Vec3<S> = vector(|i| air[i] - m.v0[i]);
     let eta34 = aero.three_quarter_chord();
-    let w34: Vec3<f64> = vector(|i| w[i] - m.va[i] * eta34);
-    let tangential = -dot(&w, &m.a);
-    let normal = dot(&w34, &m.b);
-    (tangential > 0.0).then(|| normal.atan2(tangential))
+    let w34: Vec3<S> = vector(|i| w[i] - m.va[i] * eta34);
+    SectionWind {
+        chordwise: dot(&w, &m.a),
+        normal: dot(&w34, &m.b),
+        relative: w,
+    }
 }
 
 /// Section loads. `air` is the air velocity at the section in the rotating hub frame
@@ -250,15 +284,10 @@ pub(crate) fn section_loads<S: DualNum<Primitive = f64> + Copy>(
     lag: Option<S>,
 ) -> SectionLoads<S> {
     let m = motion;
-    let w: Vec3<S> = vector(|i| air[i] - m.v0[i]);
-    let eta34 = aero.three_quarter_chord();
-    let w34: Vec3<S> = vector(|i| w[i] - m.va[i] * eta34);
-    let w_a = dot(&w, &m.a);
-    let w_b = dot(&w34, &m.b);
-    let w_r = dot(&w, &m.e1);
-    // The square root is smooth wherever the section sees any wind; the floor only keeps
-    // it finite at an exact stagnation point.
-    let speed2 = w_a * w_a + w_b * w_b + 1e-14;
+    let wind = section_wind(aero, m, air);
+    let (w_a, w_b) = (wind.chordwise, wind.normal);
+    let w_r = dot(&wind.relative, &m.e1);
+    let speed2 = wind.speed_squared();
     let speed = speed2.sqrt();
     let tangential = -w_a;
     let q = aero.half_rho_chord;

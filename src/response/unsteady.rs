@@ -21,7 +21,7 @@ use super::section::{DISPLACEMENT_ROWS, FieldMap, LOAD_VARS, LOCALS, RATE_ROWS, 
 use super::{Body, ForwardFlight, SpatialPoint};
 use crate::aero::{self, AeroSection, unsteady};
 use crate::flight::TRIM_VARIABLES;
-use crate::structure::element::{self, FIELDS, Vec3, dot, vector};
+use crate::structure::element::{self, FIELDS, Vec3};
 use crate::time_element::TimeShape;
 
 /// Why a damping constraint or a damping derivative refuses unsteady lift.
@@ -73,13 +73,8 @@ pub(crate) fn lag_drive<S: DualNum<Primitive = f64> + Copy>(
     motion: &element::SectionMotion<S>,
     air: &Vec3<S>,
 ) -> (S, S) {
-    let m = motion;
-    let w: Vec3<S> = vector(|i| air[i] - m.v0[i]);
-    let eta34 = airfoil.three_quarter_chord();
-    let w34: Vec3<S> = vector(|i| w[i] - m.va[i] * eta34);
-    let w_a = dot(&w, &m.a);
-    let w_b = dot(&w34, &m.b);
-    ((w_b), (w_a * w_a + w_b * w_b + 1e-14).sqrt())
+    let wind = aero::section_wind(airfoil, motion, air);
+    (wind.normal, wind.speed_squared().sqrt())
 }
 
 impl ForwardFlight {
