@@ -409,7 +409,7 @@ mod tests {
                 let (Some((_, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) else {
                     continue;
                 };
-                let f = model.field_map(point, &p, &pdot).f;
+                let f = model.field_values(point, &p, &pdot);
                 let locals = model.locals_at(&t, point.x, psi);
                 let station = model.station(point, locals[0], locals[1]);
                 let motion = element::section_motion(&f, &station);

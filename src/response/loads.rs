@@ -350,7 +350,7 @@ impl ForwardFlight {
         let lags = self.lag_states_at(nodal, shape);
         let mut values = [T::zero(); LOAD_OUTPUTS];
         for (point, lag) in with_lags(points, &lags) {
-            let f = self.field_map(point, &p, &pdot).f;
+            let f = self.field_values(point, &p, &pdot);
             let locals = self.locals_at(trim, point.x, shape.psi);
             let lag = lag.map(|(_, l)| l.sum());
             let out = self.point_outputs(point, &f, &locals, |x| x, true, lag).0;
@@ -394,7 +394,7 @@ impl ForwardFlight {
         let inputs = MotionInputs::new(trim, psi, inflow);
         let mut totals = [num_dual::Dual::<T>::from_re(T::zero()); LOAD_OUTPUTS];
         for (point, lag) in with_lags(points, &lags) {
-            let (map, fields, locals) = self.along_motion(point, (&p, &pdot, &pddot), &inputs);
+            let (fields, locals) = self.fields_along_motion(point, (&p, &pdot, &pddot), &inputs);
             // Only the momenta's rates are needed: the airloads are taken at their values.
             let out = self
                 .point_outputs(
@@ -412,7 +412,8 @@ impl ForwardFlight {
             if let Body::Section(_, Some(airfoil)) = &point.body {
                 let local_values = locals.map(|l| l.re);
                 let station = self.station(point, local_values[0], local_values[1]);
-                let motion = element::section_motion(&map.f, &station);
+                let values = fields.map(|f| f.re);
+                let motion = element::section_motion(&values, &station);
                 let air = [local_values[2], local_values[3], local_values[4]];
                 let lag = lag.map(|(_, l)| l.sum());
                 let loads = aero::section_loads(airfoil, &motion, &air, self.precone, lag);

@@ -155,7 +155,8 @@ impl ForwardFlight {
     /// The fields and locals at a point as dual numbers whose derivative parts are their
     /// rates along the motion: ḟ = (∂f/∂p)ṗ + (∂f/∂ṗ)p̈, and the pitch and air velocity's
     /// rates through the azimuth of `inputs`, with the induced inflow at its Peters–He
-    /// coefficients where it has them ([`Self::locals_with`]).
+    /// coefficients where it has them ([`Self::locals_with`]); with the field map, for
+    /// the equations of motion.
     #[allow(clippy::type_complexity)]
     pub(super) fn along_motion<T: Real>(
         &self,
@@ -168,15 +169,41 @@ impl ForwardFlight {
         [num_dual::Dual<T>; LOCALS],
     ) {
         let map = self.field_map(point, p, pdot);
-        let rates = &map.dp * pdot + &map.dv * pddot;
-        let fields = std::array::from_fn(|i| num_dual::Dual::new(map.f[i], rates[i]));
+        let rates = map.rates(pdot, pddot);
+        let (fields, locals) = self.moving(point, &map.f, &rates, inputs);
+        (map, fields, locals)
+    }
+
+    /// [`Self::along_motion`]'s fields and locals without the field map, which the
+    /// force summation does not read.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn fields_along_motion<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        motion: (&DVector<T>, &DVector<T>, &DVector<T>),
+        inputs: &MotionInputs<T>,
+    ) -> ([num_dual::Dual<T>; FIELDS], [num_dual::Dual<T>; LOCALS]) {
+        let (f, rates) = self.field_values_and_rates(point, motion);
+        self.moving(point, &f, &rates, inputs)
+    }
+
+    /// The fields with their rates, and the locals along the motion.
+    #[allow(clippy::type_complexity)]
+    fn moving<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        f: &[T; FIELDS],
+        rates: &[T; FIELDS],
+        inputs: &MotionInputs<T>,
+    ) -> ([num_dual::Dual<T>; FIELDS], [num_dual::Dual<T>; LOCALS]) {
+        let fields = std::array::from_fn(|i| num_dual::Dual::new(f[i], rates[i]));
         let locals = self.locals_with(
             &inputs.trim,
             point.x,
             inputs.azimuth,
             inputs.inflow.as_deref(),
         );
-        (map, fields, locals)
+        (fields, locals)
     }
 
     /// The equations of motion's residual in modal form, E = d/dψ(∂L/∂ṗ) − ∂L/∂p − Q,

@@ -94,6 +94,37 @@ pub(super) const DISPLACEMENT_ROWS: std::ops::Range<usize> = 0..field::RATE0 + 1
 /// The rows of the fields' Jacobian in ṗ that can be nonzero: the rates.
 pub(super) const RATE_ROWS: std::ops::Range<usize> = field::RATE0..FIELDS;
 
+/// The foreshortening's part of ∂u′/∂p_j, v′ ∂v′/∂p_j + w′ ∂w′/∂p_j (subtracted: the
+/// strain u′ + (v′² + w′²)/2 is held by the elastic stretch).
+fn strain_slope_term<T: Real>(f: &[T; FIELDS], point: &SpatialPoint<T>, j: usize) -> T {
+    f[field::V1] * point.displacement[(field::V1, j)]
+        + f[field::W1] * point.displacement[(field::W1, j)]
+}
+
+impl<T: Real> FieldMap<T> {
+    /// The fields' rates along the motion, ḟ = dp ṗ + dv p̈, over the map's nonzero rows
+    /// only ([`DISPLACEMENT_ROWS`], [`RATE_ROWS`]).
+    pub(super) fn rates(&self, pdot: &DVector<T>, pddot: &DVector<T>) -> [T; FIELDS] {
+        let mut rates = [T::zero(); FIELDS];
+        for j in 0..pdot.len() {
+            for i in DISPLACEMENT_ROWS {
+                rates[i] += self.dp[(i, j)] * pdot[j];
+            }
+        }
+        let mut from_accelerations = [T::zero(); FIELDS];
+        for j in 0..pddot.len() {
+            for i in RATE_ROWS {
+                from_accelerations[i] += self.dv[(i, j)] * pddot[j];
+            }
+        }
+        rates[field::RATE0] += from_accelerations[field::RATE0];
+        for i in RATE_ROWS.skip(1) {
+            rates[i] = from_accelerations[i];
+        }
+        rates
+    }
+}
+
 impl<T: nalgebra::Scalar> FieldMap<T> {
     /// dp's [`DISPLACEMENT_ROWS`], the rest being zero.
     pub(super) fn displacement_rows(&self) -> nalgebra::DMatrixView<'_, T> {
@@ -210,6 +241,80 @@ impl ForwardFlight {
         let mut dv = DMatrix::zeros(FIELDS, m);
         dp.rows_mut(0, 10).copy_from(&point.displacement);
         dv.rows_mut(10, 6).copy_from(&point.rate);
+        let f = self.fields_with(point, p, pdot, |j, sp, sv| {
+            dp[(field::U, j)] -= sp;
+            dp[(field::RATE0, j)] -= sv;
+            dv[(field::RATE0, j)] -= sp;
+        });
+        for j in 0..m {
+            dp[(field::U1, j)] -= strain_slope_term(&f, point, j);
+        }
+        FieldMap { f, dp, dv }
+    }
+
+    /// The section fields at a spatial point, without their derivatives: what most
+    /// passes that only evaluate the loads read.
+    pub(super) fn field_values<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        p: &DVector<T>,
+        pdot: &DVector<T>,
+    ) -> [T; FIELDS] {
+        self.fields_with(point, p, pdot, |_, _, _| {})
+    }
+
+    /// The section fields at a spatial point and their rates along the motion,
+    /// ḟ = (∂f/∂p)ṗ + (∂f/∂ṗ)p̈: the sums of [`FieldMap::rates`] on
+    /// [`Self::field_map`]'s map, term by term in the same order, without building the
+    /// map (the force summation's passes need no more, and in many-lane dual numbers
+    /// the map's matrices cost more than the fields).
+    pub(super) fn field_values_and_rates<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        (p, pdot, pddot): (&DVector<T>, &DVector<T>, &DVector<T>),
+    ) -> ([T; FIELDS], [T; FIELDS]) {
+        let m = p.len();
+        let (mut sp, mut sv) = (Vec::with_capacity(m), Vec::with_capacity(m));
+        let f = self.fields_with(point, p, pdot, |_, a, b| {
+            sp.push(a);
+            sv.push(b);
+        });
+        let (d, r) = (&point.displacement, &point.rate);
+        let mut rates = [T::zero(); FIELDS];
+        for j in 0..m {
+            for (i, rate) in rates[..10].iter_mut().enumerate() {
+                let dp = match i {
+                    field::U => d[(i, j)] - sp[j],
+                    field::U1 => d[(i, j)] - strain_slope_term(&f, point, j),
+                    _ => d[(i, j)],
+                };
+                *rate += dp * pdot[j];
+            }
+            rates[field::RATE0] += -sv[j] * pdot[j];
+        }
+        let mut from_accelerations = [T::zero(); FIELDS - 10];
+        for j in 0..m {
+            for (i, rate) in from_accelerations.iter_mut().enumerate() {
+                let dv = if i == 0 { r[(i, j)] - sp[j] } else { r[(i, j)] };
+                *rate += dv * pddot[j];
+            }
+        }
+        rates[field::RATE0] += from_accelerations[0];
+        rates[11..].copy_from_slice(&from_accelerations[1..]);
+        (f, rates)
+    }
+
+    /// The fields' values, handing the foreshortening's (S p)_j and (S ṗ)_j to `column`
+    /// for each mode j as they are summed: the one computation of the values behind
+    /// [`Self::field_map`], [`Self::field_values`] and [`Self::field_values_and_rates`].
+    fn fields_with<T: Real>(
+        &self,
+        point: &SpatialPoint<T>,
+        p: &DVector<T>,
+        pdot: &DVector<T>,
+        mut column: impl FnMut(usize, T, T),
+    ) -> [T; FIELDS] {
+        let m = p.len();
         // f = base + dp p + dv ṗ before the foreshortening, summed in place: this runs
         // at every point of every pass, where temporaries would cost more than the sums.
         let mut f: [T; FIELDS] =
@@ -233,16 +338,12 @@ impl ForwardFlight {
             }
             psp += p[j] * sp;
             psv += p[j] * sv;
-            dp[(field::U, j)] -= sp;
-            dp[(field::U1, j)] -=
-                v1 * point.displacement[(field::V1, j)] + w1 * point.displacement[(field::W1, j)];
-            dp[(field::RATE0, j)] -= sv;
-            dv[(field::RATE0, j)] -= sp;
+            column(j, sp, sv);
         }
         f[field::U] -= psp * 0.5;
         f[field::U1] -= (v1 * v1 + w1 * w1) * 0.5;
         f[field::RATE0] -= psv;
-        FieldMap { f, dp, dv }
+        f
     }
 
     /// Adds w times the second-derivative terms of the field map contracted with the
@@ -477,10 +578,10 @@ impl ForwardFlight {
                 let Body::Section(_, Some(airfoil)) = &point.body else {
                     return None;
                 };
-                let map = self.field_map(point, &p, &pdot);
+                let f = self.field_values(point, &p, &pdot);
                 let locals: [f64; LOCALS] = self.locals_at(&controls, point.x, psi);
                 let station = self.station(point, locals[0], locals[1]);
-                let motion = element::section_motion(&map.f, &station);
+                let motion = element::section_motion(&f, &station);
                 let air = [locals[2], locals[3], locals[4]];
                 let wind = aero::section_wind(airfoil, &motion, &air);
                 Some(SectionFlow {
@@ -560,7 +661,7 @@ mod tests {
         trim.theta_1c = 0.02;
         let mut with_air = 0;
         for point in &model.points {
-            let f = model.field_map(point, &p, &pdot).f;
+            let f = model.field_values(point, &p, &pdot);
             let (locals, _) = model.locals(&trim, point.x, 0.7);
             let station = model.station(point, locals[0], locals[1]);
             let (kinetic, _) = model.densities(point);
@@ -580,5 +681,43 @@ mod tests {
             );
         }
         assert!(with_air > 0, "no point with an airfoil was checked");
+    }
+
+    /// The fields' values and rates without the field map are the map's, to the bit
+    /// (the same products summed in the same order), and the map's rates are the full
+    /// products dp ṗ + dv p̈ over all its rows (round-off only), at every spatial point
+    /// of the baseline at a deformed, moving, accelerating state.
+    #[test]
+    fn fields_and_rates_without_the_map_are_the_maps() {
+        let problem = Problem::from_json(
+            include_str!("../../problems/lim-chopra-baseline.json"),
+            "problems/lim-chopra-baseline.json",
+        )
+        .unwrap();
+        let model = ForwardFlight::new(&problem).unwrap();
+        let m = model.modes_kept();
+        let p = DVector::from_fn(m, |i, _| 0.02 * (1.0 + i as f64).sin());
+        let pdot = DVector::from_fn(m, |i, _| 0.03 * (2.0 + i as f64).cos());
+        let pddot = DVector::from_fn(m, |i, _| 0.05 * (3.0 + i as f64).sin());
+        for point in &model.points {
+            let map = model.field_map(point, &p, &pdot);
+            let rates = map.rates(&pdot, &pddot);
+            let (f, direct) = model.field_values_and_rates(point, (&p, &pdot, &pddot));
+            assert_eq!(f, map.f, "x = {}", point.x);
+            assert_eq!(f, model.field_values(point, &p, &pdot), "x = {}", point.x);
+            assert_eq!(direct, rates, "x = {}", point.x);
+            let full = &map.dp * &pdot + &map.dv * &pddot;
+            let scale = full.amax();
+            assert!(scale > 0.0);
+            for i in 0..FIELDS {
+                assert!(
+                    (rates[i] - full[i]).abs() <= 1e-14 * scale,
+                    "x = {}, field {i}: {} against {}",
+                    point.x,
+                    rates[i],
+                    full[i]
+                );
+            }
+        }
     }
 }

@@ -164,7 +164,7 @@ impl ForwardFlight {
         psi: f64,
         z: [T; 2],
     ) -> [T; 2] {
-        let f = self.field_map(point, p, pdot).f;
+        let f = self.field_values(point, p, pdot);
         let locals = self.locals_at(trim, point.x, psi);
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(&f, &station);

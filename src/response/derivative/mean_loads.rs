@@ -59,7 +59,7 @@ impl ForwardFlight {
             let w: [[f64; LOAD_OUTPUTS]; 6] =
                 std::array::from_fn(|o| std::array::from_fn(|q| weights[(o, q)]));
             for ((point, kept), out) in self.points.iter().zip(&at.points).zip(&mut points) {
-                let f = self.field_map(point, &p, &pdot).f;
+                let f = self.field_values(point, &p, &pdot);
                 // ∂mean/∂f at this point, with u′'s foreshortening folded into v′ and w′.
                 let mut c = [[0.0; 6]; FIELDS];
                 for (i, ci) in c.iter_mut().enumerate() {
