@@ -106,7 +106,6 @@ pub fn analysis_report(
     stability_steps: Option<usize>,
 ) -> Result<AnalysisReport, ReportError> {
     if let Some(steps) = stability_steps {
-        stability::check_model(&analysis.model).map_err(ReportError::Model)?;
         stability::check_steps(&analysis.model, steps, InHover::Eigenanalysis)
             .map_err(ReportError::Steps)?;
     }
@@ -203,7 +202,6 @@ pub fn sensitivities(
 /// The report of `rotoropt stability --json` of a trimmed analysis, with `steps`
 /// Runge–Kutta steps a revolution (refused if they do not resolve the kept modes).
 pub fn stability_report(analysis: &Analysis, steps: usize) -> Result<Stability, ReportError> {
-    stability::check_model(&analysis.model).map_err(ReportError::Model)?;
     stability::check_steps(&analysis.model, steps, InHover::Eigenanalysis)
         .map_err(ReportError::Steps)?;
     Ok(stability::stability(

@@ -337,10 +337,6 @@ pub enum CaseStatus {
     Unstable,
     /// The trim and response did not converge.
     NotTrimmed,
-    /// Trimmed, and its stability not analysed: the stability analysis does not carry
-    /// the Peters–He inflow states ([`stability::INFLOW_STATES_NOT_IN_STABILITY`]), so
-    /// the case has loads and no damping.
-    NoStability,
 }
 
 impl CaseStatus {
@@ -350,7 +346,6 @@ impl CaseStatus {
             CaseStatus::Ok => "ok",
             CaseStatus::Unstable => "unstable",
             CaseStatus::NotTrimmed => "not_trimmed",
-            CaseStatus::NoStability => "no_stability",
         }
     }
 }
@@ -364,7 +359,7 @@ pub struct CaseResult {
     pub value: f64,
     /// Its position along the plots' horizontal axis.
     pub abscissa: f64,
-    /// Ok, unstable, not trimmed or trimmed with no stability analysis.
+    /// Ok, unstable or not trimmed.
     pub status: CaseStatus,
     /// Why the case did not trim.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -391,10 +386,9 @@ pub struct CaseResult {
 }
 
 impl CaseResult {
-    /// The value of an output if the case is a valid result: trimmed and stable, or
-    /// trimmed where the stability is not analysed.
+    /// The value of an output if the case is a valid result: trimmed and stable.
     pub fn valid(&self, output: &Output) -> Option<f64> {
-        matches!(self.status, CaseStatus::Ok | CaseStatus::NoStability)
+        (self.status == CaseStatus::Ok)
             .then(|| self.outputs.get(output).copied())
             .flatten()
     }
@@ -471,10 +465,6 @@ pub fn run_case(case: &Case, settings: &SweepSettings) -> CaseResult {
     result.iterations = Some(analysis.solution.history.len() - 1);
     result.outputs = output_values(&analysis);
     result.warnings = crate::analysis::validity(&analysis);
-    if analysis.model.has_inflow_states() {
-        result.status = CaseStatus::NoStability;
-        return result;
-    }
     let s = stability::stability(
         &analysis,
         settings.floquet_steps,
@@ -601,20 +591,8 @@ pub fn table(sweep: &Sweep, outputs: &[Output]) -> String {
 /// the error lists those that are.
 pub fn check_output(series: &[(&str, &Sweep)], output: &str) -> Result<Output, String> {
     let names = output_names(series);
-    let unanalysed = series
-        .iter()
-        .flat_map(|(_, s)| &s.cases)
-        .any(|c| c.status == CaseStatus::NoStability);
     match output.parse::<Output>() {
         Ok(o) if names.is_empty() || names.contains(&o) => Ok(o),
-        Ok(o @ (Output::RealPart { .. } | Output::DampingRatio { .. })) if unanalysed => {
-            Err(format!(
-                "`{}`: the cases' stability is not analysed (status no_stability: {}), so \
-                 they have no damping",
-                o.name(),
-                stability::INFLOW_STATES_NOT_IN_STABILITY
-            ))
-        }
         _ => Err(format!(
             "`{output}` is not an output; one of: {}",
             names
@@ -655,7 +633,7 @@ pub fn plot(
             reference: true,
         });
     }
-    let (mut unstable, mut failed, mut unanalysed) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut unstable, mut failed) = (Vec::new(), Vec::new());
     for (k, (label, sweep)) in series.iter().enumerate() {
         let points: Vec<(f64, f64)> = sweep
             .cases
@@ -679,7 +657,6 @@ pub fn plot(
                 CaseStatus::Ok => {}
                 CaseStatus::Unstable => unstable.extend(at),
                 CaseStatus::NotTrimmed => failed.push((c.abscissa, y_range.0)),
-                CaseStatus::NoStability => unanalysed.extend(at),
             }
         }
     }
@@ -689,11 +666,6 @@ pub fn plot(
             unstable,
             "unstable (Floquet): not a valid result",
             MarkerShape::Ring,
-        ),
-        (
-            unanalysed,
-            "stability not analysed (Peters–He inflow states)",
-            MarkerShape::Dot,
         ),
         (failed, "did not trim", MarkerShape::Cross),
     ] {

@@ -837,12 +837,11 @@ fn small_baseline(dir: &std::path::Path) -> std::path::PathBuf {
     file
 }
 
-/// With the Peters–He inflow a sweep runs (it was refused while every case's stability
-/// had to be computed): each case is trimmed with its loads, status `no_stability`, no
-/// damping outputs and no Floquet real part, the loads the plain analysis's at the same
-/// advance ratio, and the plot marks the cases as not analysed for stability.
+/// With the Peters–He inflow a sweep runs with each case's stability: every blade with
+/// the inflow states ([`rotoropt::stability::COUPLED_METHOD`]), its damping outputs and
+/// Floquet real part there, the loads the plain analysis's at the same advance ratio.
 #[test]
-fn a_sweep_with_inflow_states_has_loads_and_says_its_stability_is_not_analysed() {
+fn a_sweep_with_inflow_states_has_loads_and_the_coupled_stability() {
     let dir = scratch("sweep-peters-he");
     let mut v = baseline_json();
     v.as_object_mut().unwrap().remove("$schema");
@@ -857,6 +856,8 @@ fn a_sweep_with_inflow_states_has_loads_and_says_its_stability_is_not_analysed()
         "advance_ratio",
         "--over",
         "0.25,0.3",
+        "--floquet-steps",
+        "360",
         "--json",
         "--out",
         out.to_str().unwrap(),
@@ -865,33 +866,19 @@ fn a_sweep_with_inflow_states_has_loads_and_says_its_stability_is_not_analysed()
     let cases = s["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for c in cases {
-        assert_eq!(c["status"], "no_stability", "{c}");
+        assert_eq!(c["status"], "ok", "{c}");
         assert!(c["outputs"]["fz_4p"].as_f64().unwrap() > 0.0);
-        assert!(c["outputs"].get("damping_ratio_torsion_1").is_none());
-        assert!(c.get("max_real_part").is_none() && c.get("stability").is_none());
+        assert!(c["outputs"]["damping_ratio_torsion_1"].as_f64().unwrap() > 0.0);
+        assert!(c["max_real_part"].as_f64().unwrap() < 0.0);
+        assert_eq!(
+            c["stability"]["method"],
+            rotoropt::stability::COUPLED_METHOD,
+            "{c}"
+        );
     }
     let analyze = rotoropt(&["analyze", file.to_str().unwrap(), "--json"]);
     let a: serde_json::Value = serde_json::from_slice(&analyze.stdout).unwrap();
     assert_eq!(cases[1]["outputs"]["fz_4p"], a["hub_loads_4p"]["fz"]);
-    let svg = std::fs::read_to_string(out.join("fz_4p.svg")).unwrap();
-    assert!(svg.contains("stability not analysed"), "the plot says so");
-    // Asking to plot a damping says why there is none.
-    let damping = rotoropt(&[
-        "sweep",
-        file.to_str().unwrap(),
-        "--vary",
-        "advance_ratio",
-        "--over",
-        "0.3",
-        "--plot",
-        "damping_ratio_torsion_1",
-    ]);
-    let err = String::from_utf8_lossy(&damping.stderr);
-    assert_eq!(damping.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("damping_ratio_torsion_1") && err.contains("not analysed"),
-        "{err}"
-    );
 }
 
 #[test]

@@ -169,17 +169,22 @@ fn peters_he_settings_are_validated() {
 }
 
 /// Where the inflow states are not yet carried the answer is refused, never a silently
-/// frozen-inflow one: the stability analysis (its step check, which every stability
-/// command runs first) and an optimisation's problem validation (its damping constraints
-/// and its optimum's stability check are stability analyses), each naming flight.inflow.
-/// (The design derivatives carry the states: tests/sensitivity.rs.)
+/// frozen-inflow one: the damping derivatives (and so an optimisation's problem
+/// validation, whose damping constraints need them), each naming flight.inflow. The
+/// stability analysis carries them (every blade with the states), on Floquet steps that
+/// make a multiple of the blades in half steps: 720 are taken, 361 (722 half steps on
+/// four blades) refused, saying why. (The design derivatives carry the states:
+/// tests/sensitivity.rs.)
 #[test]
-fn stability_and_optimisation_refuse_inflow_states() {
+fn damping_derivatives_and_optimisation_refuse_inflow_states() {
     let p = peters_he(None);
     let settings = NewtonSettings::default();
     let a = Analysis::run(&p, &settings).unwrap();
-    let refused = rotoropt::stability::check_steps(&a.model, 720, rotoropt::InHover::Eigenanalysis)
-        .unwrap_err();
+    let hover = rotoropt::InHover::Eigenanalysis;
+    rotoropt::stability::check_steps(&a.model, 720, hover).unwrap();
+    let refused = rotoropt::stability::check_steps(&a.model, 361, hover).unwrap_err();
+    assert!(refused.contains("multiple of 4"), "{refused}");
+    let refused = rotoropt::stability::check_derivatives_model(&a.model).unwrap_err();
     assert!(refused.contains("flight.inflow"), "{refused}");
     let text = std::fs::read_to_string("problems/lim-chopra-optimization.json").unwrap();
     let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();

@@ -174,11 +174,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         file,
         "the sweep",
     )?;
-    // With the Peters–He inflow no case's stability is analysed (its status says so), so
-    // there are no Floquet steps to check.
-    if problem.flight.peters_he_settings().is_none() {
-        check_floquet_steps(&problem, &name, "--floquet-steps", settings.floquet_steps)?;
-    }
+    check_floquet_steps(&problem, &name, "--floquet-steps", settings.floquet_steps)?;
     let cases = sweep::cases(&problem, &name, variation, &values)?;
     let study = SweepStudy {
         variation,

@@ -331,10 +331,10 @@ impl Problem {
             return Err(check.invalid(
                 "flight.inflow",
                 "\"peters_he\"",
-                "an optimisation checks its optimum's stability in every flight condition \
-                 (and its damping constraints are stability analyses), and the stability \
-                 analysis does not yet carry the Peters–He inflow states (their dynamics in \
-                 the linearised system): use \"uniform\", \"drees\" or \"pitt_peters\" to \
+                "an optimisation's damping constraints need damping derivatives, and those do \
+                 not yet carry the Peters–He inflow states (the stability analysis does, with \
+                 every blade; not its derivative along the design), nor is an optimisation \
+                 with them tested yet: use \"uniform\", \"drees\" or \"pitt_peters\" to \
                  optimise"
                     .to_string(),
             ));

@@ -226,6 +226,70 @@ impl DynamicInflow {
         }
     }
 
+    /// {cos, sin}(r_s ψ) of every state: a blade at azimuth ψ sees the amplitude
+    /// a_s = that times the state's value α_s(t), and its span sums force the state in
+    /// proportion to it.
+    pub(crate) fn azimuthal_factors(&self, psi: f64) -> Vec<f64> {
+        self.set
+            .states()
+            .iter()
+            .map(|state| {
+                let angle = state.harmonic as f64 * psi;
+                if state.sine { angle.sin() } else { angle.cos() }
+            })
+            .collect()
+    }
+
+    /// What one blade at azimuth ψ puts into each state's forcing τ_s(t) per unit span
+    /// sum F_s = ∫ f_z φ_s dx: scale · c_m {cos, sin}(r_s ψ), c_0 = 1/(2π), c_m = 1/π
+    /// ([`dynamic_inflow::forcing_kernel`]), so that τ_s(t) = Σ_q (this at ψ_q) F_s^(q).
+    pub(crate) fn blade_forcing_factors(&self, psi: f64) -> Vec<f64> {
+        self.set
+            .states()
+            .iter()
+            .zip(self.azimuthal_factors(psi))
+            .map(|(state, trig)| {
+                let c_m = if state.harmonic == 0 {
+                    0.5 / PI
+                } else {
+                    1.0 / PI
+                };
+                self.load_scale * c_m * trig
+            })
+            .collect()
+    }
+
+    /// The states' perturbation equations K δα̇ + V L⁻¹ δα = ½ δτ about the trim's flow:
+    /// the apparent masses K (the diagonal) and V L⁻¹ (row-major). Every row takes the
+    /// mass-flow parameter V = (μ² + λ(λ + λ_m))/V_T, the (0,1) state's too: that state's
+    /// steady equation is V_T λ_m = … with V_T = √(μ² + (λ_free + λ_m)²), and
+    /// ∂(V_T λ_m)/∂λ_m = V, Peters & He's perturbation mass flow (in hover V = 2λ, the
+    /// 4λ δλ = δC_T of momentum theory).
+    pub(crate) fn perturbation_matrices(
+        &self,
+        trim: &[f64; TRIM_VARIABLES],
+        mu: f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = self.states();
+        let flow = Self::flow(trim, mu);
+        let l = nalgebra::DMatrix::from_row_slice(
+            n,
+            n,
+            &dynamic_inflow::influence_matrix(&self.set, flow.skew()),
+        );
+        let inverse = l
+            .try_inverse()
+            .expect("the influence-coefficient matrix is invertible");
+        let (_, v) = flow.mass_flow();
+        let mut vl = vec![0.0; n * n];
+        for r in 0..n {
+            for c in 0..n {
+                vl[r * n + c] = v * inverse[(r, c)];
+            }
+        }
+        (dynamic_inflow::apparent_mass(&self.set), vl)
+    }
+
     /// The harmonic-balance residual at coefficients `alpha`, forcing `tau` and `flow`.
     pub(crate) fn residual<S: DualNum<Primitive = f64> + Copy>(
         &self,

@@ -80,7 +80,7 @@ impl ForwardFlight {
             for i in 0..m {
                 a[(m + i, k)] = column[i];
             }
-            for (row, rate) in self.lag_rows(&lifted, &lag_d, (&p_d, &v_d), &trim_d, psi) {
+            for (row, rate) in self.lag_rows(&lifted, &lag_d, (&p_d, &v_d), &trim_d, psi, None) {
                 a[(row, k)] = rate.eps;
             }
         }
@@ -188,7 +188,7 @@ impl ForwardFlight {
                     .expect("the modal mass matrix is positive definite");
                 let mut out = DVector::zeros(n);
                 out.rows_mut(m, m).copy_from(&lower);
-                for (row, rate) in self.lag_rows(&points, &lag_h, (&p_h, &v_h), &trim, psi) {
+                for (row, rate) in self.lag_rows(&points, &lag_h, (&p_h, &v_h), &trim, psi, None) {
                     out[row] = rate.eps1eps2;
                 }
                 out
@@ -205,6 +205,7 @@ impl ForwardFlight {
         state: (&DVector<T>, &DVector<T>),
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
+        inflow: Option<&[T]>,
     ) -> Vec<(usize, T)> {
         let first = 2 * self.modes_kept();
         let mut rows = Vec::with_capacity(lags.len() * 2);
@@ -212,10 +213,117 @@ impl ForwardFlight {
             let (Some((s, lag)), Body::Section(_, Some(airfoil))) = (lag, &point.body) else {
                 continue;
             };
-            let rates = self.lag_rates_at(point, airfoil, state, trim, psi, lag.z);
+            let rates = self.lag_rates_at(point, airfoil, state, trim, psi, lag.z, inflow);
             rows.extend((0..2).map(|i| (first + 2 * s + i, rates[i])));
         }
         rows
+    }
+}
+
+/// How one blade at azimuth ψ and the Peters–He inflow states move each other, linearised
+/// about the periodic solution with the trim held: what couples the blades of the
+/// stability analysis through the states ([`crate::stability`]). The states' values
+/// α_s(t) are global (fixed frame); a blade at ψ sees the amplitudes
+/// a_s = {cos, sin}(r_s ψ) α_s.
+pub(crate) struct InflowCoupling {
+    /// ∂ẏ/∂α: the blade state's rates per unit of each state's value (rows as A's,
+    /// columns the states).
+    pub to_blade: DMatrix<f64>,
+    /// ∂F/∂y: the span sums F_s = ∫ f_z φ_s dx that force the states, per unit of each
+    /// blade state (rows the states, columns as A's).
+    pub from_blade: DMatrix<f64>,
+    /// ∂F/∂α: the span sums per unit of each state's value, through the inflow the blade
+    /// sees (states × states).
+    pub from_states: DMatrix<f64>,
+}
+
+impl ForwardFlight {
+    /// The [`InflowCoupling`] at the azimuth of the linearisation `at` (`None` without
+    /// Peters–He inflow). ∂ẏ/∂α by one dual evaluation of the equations of motion (and
+    /// the lag states' rows) per state, the state's mean coefficient seeded (its basis
+    /// function is 1, so the seed is a unit change of α_s(t)); the span sums' derivatives
+    /// from the force summation's ([`Self::blade_loads_at`]).
+    pub(crate) fn inflow_coupling(
+        &self,
+        nodal: &DMatrix<f64>,
+        trim: &Trim,
+        at: &Linearisation,
+    ) -> Option<InflowCoupling> {
+        let d = self.dynamic_inflow.as_ref()?;
+        let (m, n, states, slots) = (
+            self.modes_kept(),
+            at.a.nrows(),
+            d.states(),
+            d.harmonics.len(),
+        );
+        let psi = at.psi;
+        let (e, xi) = self.mesh.locate(psi);
+        let shape = self.mesh.shape(e, xi, 0.0);
+        let (p, pdot) = self.modal_state(nodal, &shape);
+        let lags = self.lag_states_at(nodal, &shape);
+        let lifted: Vec<SpatialPoint<Dual64>> = self
+            .points
+            .iter()
+            .map(|q| map_point(q, Dual64::from))
+            .collect();
+        let trim_d = trim.to_array().map(Dual64::from);
+        let (p_d, v_d, held) = (
+            p.map(Dual64::from),
+            pdot.map(Dual64::from),
+            at.pddot.map(Dual64::from),
+        );
+        let lag_d = seeded_lags(&lags, 2 * m, |_| 0.0, Dual64::new);
+        let mut to_blade = DMatrix::zeros(n, states);
+        for s in 0..states {
+            let coefficients: Vec<Dual64> = d
+                .coefficients
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| Dual64::new(c, unit(k, s * slots)))
+                .collect();
+            let inflow = Some(coefficients.as_slice());
+            let e = self.motion_equation_with(
+                &lifted,
+                (&p_d, &v_d, &held),
+                &trim_d,
+                psi,
+                &lag_d,
+                inflow,
+            );
+            let column = at
+                .mass
+                .solve(&e.map(|x| -x.eps))
+                .expect("the modal mass matrix is positive definite");
+            for i in 0..m {
+                to_blade[(m + i, s)] = column[i];
+            }
+            for (row, rate) in self.lag_rows(&lifted, &lag_d, (&p_d, &v_d), &trim_d, psi, inflow) {
+                to_blade[(row, s)] = rate.eps;
+            }
+        }
+        let sums = self
+            .blade_loads_at(&shape, nodal, trim)
+            .inflow
+            .expect("Peters–He inflow has span sums");
+        let mut from_blade = DMatrix::zeros(states, n);
+        from_blade.columns_mut(0, m).copy_from(&sums.forcing_p);
+        from_blade.columns_mut(m, m).copy_from(&sums.forcing_pdot);
+        for point in 0..sums.forcing_lag.ncols() {
+            for i in 0..2 {
+                from_blade
+                    .column_mut(2 * m + 2 * point + i)
+                    .copy_from(&sums.forcing_lag.column(point));
+            }
+        }
+        let trig = d.azimuthal_factors(psi);
+        let from_states = DMatrix::from_fn(states, states, |r, c| {
+            sums.forcing_amplitudes[(r, c)] * trig[c]
+        });
+        Some(InflowCoupling {
+            to_blade,
+            from_blade,
+            from_states,
+        })
     }
 }
 

@@ -82,7 +82,7 @@ mod weak_form;
 
 pub(crate) use crate::linalg::Factorised;
 pub use dual::Real;
-pub(crate) use linearised::Linearisation;
+pub(crate) use linearised::{InflowCoupling, Linearisation};
 pub(crate) use loads::BladeLoadsAt;
 pub use loads::LoadHarmonics;
 pub(crate) use motion::AccelerationAt;
@@ -313,7 +313,7 @@ pub struct ForwardFlight {
     inflow: InflowModel,
     /// The Peters–He states' model and the coefficients the locals are evaluated at
     /// (`None` with the other inflow models).
-    dynamic_inflow: Option<inflow::DynamicInflow>,
+    pub(crate) dynamic_inflow: Option<inflow::DynamicInflow>,
     /// Whether the passes over the time points (the Jacobian's, the residual's, the
     /// accelerations', the force summation's) run in parallel ([`Self::over_time_points`]).
     time_points_in_parallel: bool,

@@ -153,8 +153,10 @@ impl ForwardFlight {
         unsteady::lag_rates(speed, 0.5 * airfoil.chord, w_b, z, self.lag_scale)
     }
 
-    /// [`Self::lag_rates`] at modal state (p, ṗ) and trim: the stability linearisation's
-    /// lag rows, which see the states' own rates through nothing else.
+    /// [`Self::lag_rates`] at modal state (p, ṗ) and trim, with the Peters–He coefficients
+    /// `inflow` where given (`None`: the model's own): the stability linearisation's lag
+    /// rows, which see the states' own rates through nothing else.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn lag_rates_at<T: Real>(
         &self,
         point: &SpatialPoint<T>,
@@ -163,9 +165,10 @@ impl ForwardFlight {
         trim: &[T; TRIM_VARIABLES],
         psi: f64,
         z: [T; 2],
+        inflow: Option<&[T]>,
     ) -> [T; 2] {
         let f = self.field_values(point, p, pdot);
-        let locals = self.locals_at(trim, point.x, psi);
+        let locals = self.locals_with(trim, point.x, psi, inflow);
         let station = self.station(point, locals[0], locals[1]);
         let motion = element::section_motion(&f, &station);
         let air = [locals[2], locals[3], locals[4]];

@@ -12,6 +12,7 @@
 //!
 //! [`sensitivity`] differentiates all of it exactly with respect to the design.
 
+mod multiblade;
 pub mod sensitivity;
 
 use faer::{Mat, c64};
@@ -45,8 +46,12 @@ pub enum InHover {
 impl InHover {
     /// Whether the flight of `model` is analysed by its constant-coefficient
     /// eigenanalysis (hover, unless Floquet theory is asked for).
+    /// With the Peters–He inflow states the coefficients are periodic in hover too (the
+    /// states' azimuthal factors at each blade), so hover is Floquet theory there.
     pub fn eigenanalysis(self, model: &ForwardFlight) -> bool {
-        model.flight.advance_ratio == 0.0 && self == InHover::Eigenanalysis
+        model.flight.advance_ratio == 0.0
+            && self == InHover::Eigenanalysis
+            && !model.has_inflow_states()
     }
 }
 
@@ -86,7 +91,7 @@ impl Samples {
             self.at[0].a.clone()
         } else {
             let a: Vec<&DMatrix<f64>> = self.at.iter().map(|l| &l.a).collect();
-            propagate(&a, None, step_length(self.steps)).0
+            propagate(a.len(), |j| a[j], None, step_length(self.steps)).0
         }
     }
 }
@@ -115,28 +120,30 @@ pub(crate) fn minimum_steps(model: &ForwardFlight) -> usize {
     ((std::f64::consts::TAU * highest / MAX_STEP_FREQUENCY).ceil() as usize).max(16)
 }
 
-/// Why the stability analysis refuses Peters–He inflow: its linearised equations of
-/// motion do not carry the inflow states, and with them frozen the aerodynamic damping
-/// would be the quasi-steady wake's, not the model's.
+/// Why the damping derivatives refuse Peters–He inflow: the stability analysis carries
+/// the N_b blades and the inflow states together ([`multiblade`]), and the derivative of
+/// that coupled system along a design variable is not yet written.
 pub const INFLOW_STATES_NOT_IN_STABILITY: &str = "flight.inflow = \"peters_he\": the \
-    stability analysis does not yet carry the Peters–He inflow states in its linearised \
-    equations of motion (with them frozen the damping would not be the model's); use \
-    \"uniform\", \"drees\" or \"pitt_peters\" for stability";
+    damping derivatives do not yet carry the Peters–He inflow states (the stability \
+    analysis does, with every blade; its derivative along the design is not written): use \
+    \"uniform\", \"drees\" or \"pitt_peters\" for damping derivatives and damping \
+    constraints";
 
-/// Refuses a model whose stability this analysis does not compute: one with Peters–He
-/// inflow states ([`INFLOW_STATES_NOT_IN_STABILITY`]).
-pub fn check_model(model: &ForwardFlight) -> Result<(), String> {
+/// Refuses a model whose damping derivatives this code does not compute: one with
+/// Peters–He inflow states ([`INFLOW_STATES_NOT_IN_STABILITY`]).
+pub fn check_derivatives_model(model: &ForwardFlight) -> Result<(), String> {
     if model.has_inflow_states() {
         return Err(INFLOW_STATES_NOT_IN_STABILITY.to_string());
     }
     Ok(())
 }
 
-/// Refuses (as well as a model [`check_model`] refuses) a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
+/// Refuses a Floquet analysis of `model` with too few Runge–Kutta steps to resolve its
 /// kept modes and its unsteady-lift states' relaxation (hover, an eigenanalysis, needs no
-/// steps).
+/// steps), or, with the Peters–He inflow states, with half steps a revolution that are
+/// not a multiple of the blades.
 pub fn check_steps(model: &ForwardFlight, steps: usize, in_hover: InHover) -> Result<(), String> {
-    check_model(model)?;
+    multiblade::check_steps(model, steps)?;
     if in_hover.eigenanalysis(model) {
         return Ok(());
     }
@@ -174,16 +181,18 @@ fn step_length(steps: usize) -> f64 {
 /// Classical Runge–Kutta for Φ′ = A(ψ)Φ, Φ(0) = I, over the revolution, with A sampled at
 /// the half steps; given the samples' derivatives `da`, also the exact derivative of the
 /// discrete recursion (each stage differentiated by the product rule).
-pub(crate) fn propagate(
-    a: &[&DMatrix<f64>],
+pub(crate) fn propagate<M: std::borrow::Borrow<DMatrix<f64>>>(
+    samples: usize,
+    a: impl Fn(usize) -> M,
     da: Option<&[DMatrix<f64>]>,
     h: f64,
 ) -> (DMatrix<f64>, Option<DMatrix<f64>>) {
-    let n = a[0].nrows();
+    let n = a(0).borrow().nrows();
     let mut phi = DMatrix::<f64>::identity(n, n);
     let mut dphi = da.map(|_| DMatrix::<f64>::zeros(n, n));
-    for k in 0..(a.len() - 1) / 2 {
-        let (a0, a1, a2) = (a[2 * k], a[2 * k + 1], a[2 * k + 2]);
+    for k in 0..(samples - 1) / 2 {
+        let (a0, a1, a2) = (a(2 * k), a(2 * k + 1), a(2 * k + 2));
+        let (a0, a1, a2) = (a0.borrow(), a1.borrow(), a2.borrow());
         let y2 = &phi + (a0 * &phi) * (0.5 * h);
         let k1 = a0 * &phi;
         let k2 = a1 * &y2;
@@ -238,6 +247,19 @@ pub(crate) fn exponents(
     vectors: &Mat<c64>,
     hover: bool,
 ) -> Vec<Exponent> {
+    let own = lag_state_exponents(model, values, vectors);
+    exponents_besides(model, values, vectors, hover, &own)
+}
+
+/// [`exponents`] with the eigenvalues that are not the blade's own (`own[k]`: the
+/// unsteady-lift states', the inflow states') left out by the caller.
+pub(crate) fn exponents_besides(
+    model: &ForwardFlight,
+    values: &[c64],
+    vectors: &Mat<c64>,
+    hover: bool,
+    own: &[bool],
+) -> Vec<Exponent> {
     let m = model.modes_kept();
     let kept: Vec<&crate::modes::Mode> = model
         .modes
@@ -253,9 +275,8 @@ pub(crate) fn exponents(
         UNRESOLVED_MULTIPLIER * values.iter().map(|z| z.norm()).fold(0.0, f64::max)
     };
     // (eigenvalue, σ, ω) of one of each conjugate pair; a real eigenvalue is its own
-    // conjugate, whatever the sign of its zero imaginary part; the unsteady-lift states'
-    // own exponents left out.
-    let own = lag_state_exponents(model, values, vectors);
+    // conjugate, whatever the sign of its zero imaginary part; the states' own exponents
+    // left out.
     let candidates: Vec<(usize, f64, f64)> = values
         .iter()
         .enumerate()
@@ -508,12 +529,26 @@ fn coalesced_pairs(
     partner
 }
 
+/// The method of a stability analysis with the Peters–He inflow states.
+pub const COUPLED_METHOD: &str = "Floquet, every blade with the Peters–He inflow states \
+    (each mode's least damped multiblade copy)";
+
 /// Stability of a trimmed analysis; Floquet theory unless the advance ratio is zero
 /// (there as `in_hover` says).
 ///
 /// With unsteady lift the state holds the lag states too (y = (δp, δṗ, δz)); their own
-/// exponents, real and decaying, are not reported.
+/// exponents, real and decaying, are not reported. With the Peters–He inflow the N_b
+/// blades and the inflow states are one periodic system ([`multiblade`]), by Floquet
+/// theory in hover as well.
 pub fn stability(analysis: &Analysis, steps: usize, in_hover: InHover) -> Stability {
+    if analysis.model.has_inflow_states() {
+        let modes = multiblade::modes(analysis, steps);
+        return Stability {
+            method: COUPLED_METHOD.to_string(),
+            stable: !modes.is_empty() && modes.iter().all(|m| m.real_part < 0.0),
+            modes,
+        };
+    }
     let samples = Samples::new(analysis, steps, in_hover);
     let modes = match eigen(&samples.matrix()) {
         Some((values, vectors)) => exponents(&analysis.model, &values, &vectors, samples.hover)

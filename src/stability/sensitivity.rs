@@ -72,6 +72,10 @@ pub enum StabilitySensitivityError {
     /// The trimmed analysis or its state derivatives failed.
     #[error(transparent)]
     Sensitivity(#[from] SensitivityError),
+    /// The model is one whose damping derivatives are not computed
+    /// ([`super::INFLOW_STATES_NOT_IN_STABILITY`]).
+    #[error("{0}")]
+    Model(String),
     /// The eigenproblem failed.
     #[error("the eigenvalues of the {0} matrix could not be computed")]
     Eigen(&'static str),
@@ -118,6 +122,7 @@ fn sensitivities_of(
     labels: Option<&[(DofKind, usize)]>,
 ) -> Result<StabilitySensitivities, StabilitySensitivityError> {
     let model = &analysis.model;
+    super::check_derivatives_model(model).map_err(StabilitySensitivityError::Model)?;
     let solution = &analysis.solution;
     let samples = Samples::new(analysis, steps, in_hover);
     let what = if samples.hover { "state" } else { "transition" };
@@ -233,7 +238,7 @@ fn sensitivities_of(
                 })
                 .collect();
             let a: Vec<&DMatrix<f64>> = samples.at.iter().map(|l| &l.a).collect();
-            let d_matrix = propagate(&a, Some(&da), step_length(steps))
+            let d_matrix = propagate(a.len(), |j| a[j], Some(&da), step_length(steps))
                 .1
                 .expect("derivatives were given");
             pairs
