@@ -180,6 +180,15 @@ pub struct ModeStability {
     /// damping ratio the bound's, and its frequency the mode's own.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub unresolved: bool,
+    /// With every blade analysed together (the Peters–He inflow states), which
+    /// multiblade copy of the mode this is: `"collective"` (the blades in phase),
+    /// `"cyclic"` (one cycle of phase round the rotor, or N_b − 1), `"reactionless"`
+    /// (any other, the differential collective of an even rotor among them), by the
+    /// blades' discrete Fourier component that holds most of the eigenvector's modal
+    /// energy. Where the copies coincide (a mode the states do not move, the axial ones)
+    /// their eigenvectors mix freely and the name is that of whichever was found.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multiblade: Option<String>,
 }
 
 /// The stability report (`rotoropt stability --json`).

@@ -54,8 +54,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
 
 /// The stability report as a table.
 pub fn table(name: &str, report: &rotoropt::stability::Stability) -> String {
+    let width = if report.modes.iter().any(|m| m.multiblade.is_some()) {
+        26
+    } else {
+        12
+    };
     let mut out = format!(
-        "{name}: {} — {}\n{:<12} {:>10} {:>12} {:>14}\n",
+        "{name}: {} — {}\n{:<width$} {:>10} {:>12} {:>14}\n",
         report.method,
         if report.stable { "stable" } else { "UNSTABLE" },
         "mode",
@@ -64,9 +69,14 @@ pub fn table(name: &str, report: &rotoropt::stability::Stability) -> String {
         "damping ratio"
     );
     for m in &report.modes {
+        let name = rotoropt::stability::mode_name(m.kind, m.index);
+        let name = match &m.multiblade {
+            Some(copy) => format!("{name} ({copy})"),
+            None => name,
+        };
         out += &format!(
-            "{:<12} {:>10.4} {:>12.5} {:>14.5}{}\n",
-            rotoropt::stability::mode_name(m.kind, m.index),
+            "{:<width$} {:>10.4} {:>12.5} {:>14.5}{}\n",
+            name,
             m.frequency_per_rev,
             m.real_part,
             m.damping_ratio,

@@ -399,6 +399,7 @@ pub(crate) fn exponents_besides(
                     .and_then(|p| label[p])
                     .map(|j| mode_name(kept[j].kind, kept[j].kind_index)),
                 unresolved,
+                multiblade: None,
             },
             frequency_sign,
         });

@@ -216,7 +216,8 @@ pub(crate) fn modes(analysis: &Analysis, steps: usize) -> Vec<ModeStability> {
     let blade = blade_magnitudes(&coupled, &vectors);
     let mut least_damped: Vec<ModeStability> = Vec::new();
     for e in exponents_besides(model, &values, &blade, false, &own) {
-        let m = e.mode;
+        let mut m = e.mode;
+        m.multiblade = Some(multiblade_copy(model, &coupled, &vectors, e.eigen).to_string());
         match least_damped
             .iter_mut()
             .find(|o| o.kind == m.kind && o.index == m.index)
@@ -228,6 +229,42 @@ pub(crate) fn modes(analysis: &Analysis, steps: usize) -> Vec<ModeStability> {
     }
     least_damped.sort_by(|a, b| a.frequency_per_rev.total_cmp(&b.frequency_per_rev));
     least_damped
+}
+
+/// Which multiblade copy eigenvector `k` is: the blades' discrete Fourier component
+/// n = 0…N_b − 1 of its modal coordinates and rates (Σ_q y_q e^{−2πinq/N_b}, weighted as
+/// the labels are, ω² on the coordinates) that holds most of their energy; n = 0 is the
+/// collective, n = 1 and N_b − 1 the cyclic pair, the rest reactionless.
+fn multiblade_copy(
+    model: &ForwardFlight,
+    coupled: &Coupled,
+    vectors: &Mat<c64>,
+    k: usize,
+) -> &'static str {
+    let (m, nb, blades) = (model.modes_kept(), coupled.per_blade, coupled.blades);
+    let frequency = |j: usize| model.modes.all[model.modes.kept[j]].frequency_per_rev;
+    let energy = |n: usize| -> f64 {
+        (0..2 * m)
+            .map(|i| {
+                let component: c64 = (0..blades)
+                    .map(|q| {
+                        let angle = -2.0 * std::f64::consts::PI * (n * q) as f64 / blades as f64;
+                        vectors[(q * nb + i, k)] * c64::new(angle.cos(), angle.sin())
+                    })
+                    .sum();
+                let weight = if i < m { frequency(i).powi(2) } else { 1.0 };
+                weight * component.norm_sqr()
+            })
+            .sum()
+    };
+    let n = (0..blades)
+        .max_by(|&a, &b| energy(a).total_cmp(&energy(b)))
+        .unwrap_or(0);
+    match n {
+        0 => "collective",
+        n if n == 1 || n == blades - 1 => "cyclic",
+        _ => "reactionless",
+    }
 }
 
 /// Each eigenvector's modal coordinates, rates and lag states as one blade's: the
