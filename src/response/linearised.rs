@@ -150,8 +150,24 @@ impl ForwardFlight {
         let trim: [Dual64; TRIM_VARIABLES] =
             std::array::from_fn(|k| Dual64::new(t[k], d_state[n_resp + k]));
         let held = at.pddot.map(Dual64::from);
-        let e =
-            self.motion_equation_with(&tangent.points, (&p, &pdot, &held), &trim, psi, &lags, None);
+        // The Peters–He coefficients move with the design too (their part of d_state,
+        // after the trim).
+        let inflow: Option<Vec<Dual64>> = self.dynamic_inflow.as_ref().map(|d| {
+            let first = n_resp + TRIM_VARIABLES;
+            d.coefficients
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| Dual64::new(c, d_state[first + k]))
+                .collect()
+        });
+        let e = self.motion_equation_with(
+            &tangent.points,
+            (&p, &pdot, &held),
+            &trim,
+            psi,
+            &lags,
+            inflow.as_deref(),
+        );
         let d_pddot = at
             .mass
             .solve(&e.map(|x| -x.eps))
@@ -164,6 +180,8 @@ impl ForwardFlight {
             .map(|q| map_point(q, |d| hyper(d, 0.0)))
             .collect();
         let trim = trim.map(|d| hyper(d, 0.0));
+        let inflow: Option<Vec<HyperDual64>> =
+            inflow.map(|c| c.iter().map(|&d| hyper(d, 0.0)).collect());
         directions
             .iter()
             .map(|v| {
@@ -180,7 +198,7 @@ impl ForwardFlight {
                     &trim,
                     psi,
                     &lag_h,
-                    None,
+                    inflow.as_deref(),
                 );
                 let lower = at
                     .mass
@@ -188,7 +206,9 @@ impl ForwardFlight {
                     .expect("the modal mass matrix is positive definite");
                 let mut out = DVector::zeros(n);
                 out.rows_mut(m, m).copy_from(&lower);
-                for (row, rate) in self.lag_rows(&points, &lag_h, (&p_h, &v_h), &trim, psi, None) {
+                let rows =
+                    self.lag_rows(&points, &lag_h, (&p_h, &v_h), &trim, psi, inflow.as_deref());
+                for (row, rate) in rows {
                     out[row] = rate.eps1eps2;
                 }
                 out

@@ -513,6 +513,25 @@ mod tests {
     fn derivative_with_lag_states_matches_central_differences() {
         let mut problem = with_two_variables(0.3);
         problem.airfoil.unsteady_lift = crate::problem::UnsteadyLift::Jones;
+        assert_linearisation_derivative_matches_central_differences(&problem);
+    }
+
+    /// The same with the Peters–He inflow (M = P = 3, the 4P and 8P harmonics): the blade's
+    /// A at ψ = 1.3 sees the states' coefficients, which move with the design (their part
+    /// of the direct solve's state derivative). Held to the same 1e-5 of each block
+    /// (measured 9e-8 and 1.2e-7 of the accelerations' block); with the states' change
+    /// left out the c.g. offset's is off by 3.2e-5 and fails. (The first step of the
+    /// damping derivatives with the states: the blades' A; the coupling's derivative is
+    /// not written.)
+    #[test]
+    fn derivative_with_inflow_states_matches_central_differences() {
+        let mut problem = with_two_variables(0.3);
+        problem.flight.inflow = crate::problem::InflowModel::PetersHe;
+        assert_linearisation_derivative_matches_central_differences(&problem);
+    }
+
+    fn assert_linearisation_derivative_matches_central_differences(problem: &Problem) {
+        let problem = problem.clone();
         let settings = NewtonSettings {
             max_iterations: 40,
             tolerance: 1e-13,
@@ -525,7 +544,6 @@ mod tests {
         let solves = sensitivity::direct_solves(&analysis, &variables).unwrap();
         let at = model.linearisation(&solution.nodal, &solution.trim, psi);
         let (m, n) = (model.modes_kept(), at.a.nrows());
-        assert!(n > 2 * m, "the lag states are in A");
         for (j, v) in variables.iter().enumerate() {
             let exact = model.linearised_derivative(
                 &solves.tangents[j],
@@ -546,8 +564,8 @@ mod tests {
             };
             let fd = (a_at(h) - a_at(-h)) / (2.0 * h);
             let (rows, columns) = ([0..m, m..2 * m, 2 * m..n], [0..2 * m, 2 * m..n]);
-            for r in &rows {
-                for c in &columns {
+            for r in rows.iter().filter(|r| !r.is_empty()) {
+                for c in columns.iter().filter(|c| !c.is_empty()) {
                     let block = |x: &DMatrix<f64>| {
                         x.view((r.start, c.start), (r.len(), c.len())).into_owned()
                     };
