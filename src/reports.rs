@@ -183,6 +183,7 @@ pub fn sensitivities(
     if let Some(steps) = options.stability_steps {
         check_steps(steps)?;
         let model = crate::response::ForwardFlight::new(problem)?;
+        stability::check_derivatives_model(&model).map_err(ReportError::Model)?;
         stability::check_steps(&model, steps, InHover::Eigenanalysis)
             .map_err(ReportError::Steps)?;
     }

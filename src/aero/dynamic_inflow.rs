@@ -467,6 +467,15 @@ pub(crate) fn forcing_kernel(
     k
 }
 
+/// c_m of a state's forcing, 1/(2π) for r = 0 and 1/π otherwise ([`forcing_kernel`]).
+pub(crate) fn forcing_coefficient(state: &InflowState) -> f64 {
+    if state.harmonic == 0 {
+        0.5 / PI
+    } else {
+        1.0 / PI
+    }
+}
+
 /// The kernel of [`forcing_kernel`] without its radial shape, N_b c_m {cos, sin}(mψ) ·
 /// {1, 2 cos kN_bψ, 2 sin kN_bψ}: the kernel is separable, so a caller that sums the
 /// airloads over the span against φ_n^m first (one integral a state) applies this once a
@@ -475,11 +484,7 @@ pub(crate) fn forcing_time_factors(set: &StateSet, harmonics: &Harmonics, psi: f
     let h_len = harmonics.len();
     let mut k = vec![0.0; set.len() * h_len];
     for (s, state) in set.states().iter().enumerate() {
-        let c_m = if state.harmonic == 0 {
-            0.5 / PI
-        } else {
-            1.0 / PI
-        };
+        let c_m = forcing_coefficient(state);
         let angle = state.harmonic as f64 * psi;
         let trig = if state.sine { angle.sin() } else { angle.cos() };
         let base = harmonics.blades as f64 * c_m * trig;

@@ -249,18 +249,13 @@ impl DynamicInflow {
             .iter()
             .zip(self.azimuthal_factors(psi))
             .map(|(state, trig)| {
-                let c_m = if state.harmonic == 0 {
-                    0.5 / PI
-                } else {
-                    1.0 / PI
-                };
-                self.load_scale * c_m * trig
+                self.load_scale * dynamic_inflow::forcing_coefficient(state) * trig
             })
             .collect()
     }
 
     /// The states' perturbation equations K δα̇ + V L⁻¹ δα = ½ δτ about the trim's flow:
-    /// the apparent masses K (the diagonal) and V L⁻¹ (row-major). Every row takes the
+    /// the apparent masses K (the diagonal) and V L⁻¹. Every row takes the
     /// mass-flow parameter V = (μ² + λ(λ + λ_m))/V_T, the (0,1) state's too: that state's
     /// steady equation is V_T λ_m = … with V_T = √(μ² + (λ_free + λ_m)²), and
     /// ∂(V_T λ_m)/∂λ_m = V, Peters & He's perturbation mass flow (in hover V = 2λ, the
@@ -269,7 +264,7 @@ impl DynamicInflow {
         &self,
         trim: &[f64; TRIM_VARIABLES],
         mu: f64,
-    ) -> (Vec<f64>, Vec<f64>) {
+    ) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
         let n = self.states();
         let flow = Self::flow(trim, mu);
         let l = nalgebra::DMatrix::from_row_slice(
@@ -281,13 +276,7 @@ impl DynamicInflow {
             .try_inverse()
             .expect("the influence-coefficient matrix is invertible");
         let (_, v) = flow.mass_flow();
-        let mut vl = vec![0.0; n * n];
-        for r in 0..n {
-            for c in 0..n {
-                vl[r * n + c] = v * inverse[(r, c)];
-            }
-        }
-        (dynamic_inflow::apparent_mass(&self.set), vl)
+        (dynamic_inflow::apparent_mass(&self.set), inverse * v)
     }
 
     /// The harmonic-balance residual at coefficients `alpha`, forcing `tau` and `flow`.

@@ -642,12 +642,8 @@ mod tests {
     use crate::flight;
     use crate::problem::Problem;
 
-    /// The structured Hessian of the kinetic energy with the apparent mass equals the
-    /// hyper-dual pass through the whole density at every spatial point of the baseline,
-    /// at a deformed, moving state away from the rigid trim. Both are exact, so they agree
-    /// to round-off; 1e-12 of the largest entry leaves room for the order of the sums.
-    #[test]
-    fn kinetic_hessians_from_structure_equal_the_hyper_dual_pass() {
+    /// The baseline's model at a deformed, moving state (p, ṗ) away from rest.
+    fn baseline_moving() -> (ForwardFlight, DVector<f64>, DVector<f64>) {
         let problem = Problem::from_json(
             include_str!("../../problems/lim-chopra-baseline.json"),
             "problems/lim-chopra-baseline.json",
@@ -657,6 +653,16 @@ mod tests {
         let m = model.modes_kept();
         let p = DVector::from_fn(m, |i, _| 0.02 * (1.0 + i as f64).sin());
         let pdot = DVector::from_fn(m, |i, _| 0.03 * (2.0 + i as f64).cos());
+        (model, p, pdot)
+    }
+
+    /// The structured Hessian of the kinetic energy with the apparent mass equals the
+    /// hyper-dual pass through the whole density at every spatial point of the baseline,
+    /// at a deformed, moving state away from the rigid trim. Both are exact, so they agree
+    /// to round-off; 1e-12 of the largest entry leaves room for the order of the sums.
+    #[test]
+    fn kinetic_hessians_from_structure_equal_the_hyper_dual_pass() {
+        let (model, p, pdot) = baseline_moving();
         let mut trim = flight::rigid_trim(&model.flight);
         trim.theta_1c = 0.02;
         let mut with_air = 0;
@@ -689,15 +695,8 @@ mod tests {
     /// of the baseline at a deformed, moving, accelerating state.
     #[test]
     fn fields_and_rates_without_the_map_are_the_maps() {
-        let problem = Problem::from_json(
-            include_str!("../../problems/lim-chopra-baseline.json"),
-            "problems/lim-chopra-baseline.json",
-        )
-        .unwrap();
-        let model = ForwardFlight::new(&problem).unwrap();
+        let (model, p, pdot) = baseline_moving();
         let m = model.modes_kept();
-        let p = DVector::from_fn(m, |i, _| 0.02 * (1.0 + i as f64).sin());
-        let pdot = DVector::from_fn(m, |i, _| 0.03 * (2.0 + i as f64).cos());
         let pddot = DVector::from_fn(m, |i, _| 0.05 * (3.0 + i as f64).sin());
         for point in &model.points {
             let map = model.field_map(point, &p, &pdot);

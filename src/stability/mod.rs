@@ -455,6 +455,18 @@ pub(crate) fn lag_state_exponents(
 /// blade little, so the states' own exponents are the eigenvectors of the largest share,
 /// as many as there are states.
 fn lag_share(model: &ForwardFlight, lag_weights: &[f64], vectors: &Mat<c64>, k: usize) -> f64 {
+    let (modal, lag) = modal_and_lag_weights(model, lag_weights, vectors, k);
+    lag / (modal + lag).max(1e-300)
+}
+
+/// Eigenvector `k`'s weight in the modal coordinates, Σ ω²|p|² + |ṗ|², and in the
+/// unsteady-lift states, their spanwise ∫|z|² (rows as one blade's state).
+pub(crate) fn modal_and_lag_weights(
+    model: &ForwardFlight,
+    lag_weights: &[f64],
+    vectors: &Mat<c64>,
+    k: usize,
+) -> (f64, f64) {
     let m = model.modes_kept();
     let modal: f64 = (0..m)
         .map(|j| {
@@ -467,7 +479,7 @@ fn lag_share(model: &ForwardFlight, lag_weights: &[f64], vectors: &Mat<c64>, k: 
         .enumerate()
         .map(|(i, w)| w * vectors[(2 * m + i, k)].norm_sqr())
         .sum();
-    lag / (modal + lag).max(1e-300)
+    (modal, lag)
 }
 
 /// The share of its own mode's energy the other exponent of a pair must hold, both ways,

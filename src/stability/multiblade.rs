@@ -31,6 +31,8 @@
 //! there are states, those whose eigenvectors hold most of their weight in them) and the
 //! unsteady-lift states' are left out, as with one blade.
 
+use std::borrow::Cow;
+
 use faer::{Mat, c64};
 use nalgebra::DMatrix;
 
@@ -123,7 +125,7 @@ impl Coupled {
                 .map(|&psi| inflow.azimuthal_factors(psi))
                 .collect(),
             mass,
-            mass_flow: DMatrix::from_row_slice(states, states, &mass_flow),
+            mass_flow,
         }
     }
 
@@ -143,12 +145,15 @@ impl Coupled {
             let (blade, to_blade, from_blade, from_states) = match &self.samples {
                 BladeSamples::Forward(at) => {
                     let (a, c) = &at[k];
-                    (a, c.to_blade.clone(), &c.from_blade, c.from_states.clone())
+                    let (to, from) = (Cow::Borrowed(&c.to_blade), Cow::Borrowed(&c.from_states));
+                    (a, to, &c.from_blade, from)
                 }
                 BladeSamples::Hover(a, c) => {
-                    let factors = nalgebra::DVector::from_column_slice(&self.azimuthal[k]);
+                    let factors = &self.azimuthal[k];
                     let scaled = |m: &DMatrix<f64>| {
-                        DMatrix::from_fn(m.nrows(), m.ncols(), |r, col| m[(r, col)] * factors[col])
+                        Cow::Owned(DMatrix::from_fn(m.nrows(), m.ncols(), |r, col| {
+                            m[(r, col)] * factors[col]
+                        }))
                     };
                     (
                         a,
@@ -159,7 +164,7 @@ impl Coupled {
                 }
             };
             a.view_mut((q * nb, q * nb), (nb, nb)).copy_from(blade);
-            a.view_mut((q * nb, first), (nb, ns)).copy_from(&to_blade);
+            a.view_mut((q * nb, first), (nb, ns)).copy_from(&*to_blade);
             for r in 0..ns {
                 let g = 0.5 * w[r] / self.mass[r];
                 for col in 0..nb {
@@ -212,8 +217,8 @@ pub(crate) fn modes(analysis: &Analysis, steps: usize) -> Vec<ModeStability> {
     let Some((values, vectors)) = super::eigen(&coupled.transition()) else {
         return Vec::new();
     };
-    let own = own_exponents(model, &coupled, &values, &vectors);
     let blade = blade_magnitudes(&coupled, &vectors);
+    let own = own_exponents(model, &coupled, &values, &vectors, &blade);
     let mut least_damped: Vec<ModeStability> = Vec::new();
     for e in exponents_besides(model, &values, &blade, false, &own) {
         let mut m = e.mode;
@@ -283,37 +288,19 @@ fn blade_magnitudes(coupled: &Coupled, vectors: &Mat<c64>) -> Mat<c64> {
 /// The eigenvalues that are the states' own: the inflow states' (as many as there are
 /// states, those of the largest share of their eigenvector's weight in the states), then
 /// the unsteady-lift states' (real ones, N_b times the lag states, of the largest share
-/// in them). Weights as for one blade: Σ ω²|p|² + |ṗ|² over every blade's modal
-/// coordinates, the lag states' spanwise ∫|z|², and the inflow states' Σ|δα|².
+/// in them). Weights as for one blade, summed over the blades (`blade`, the
+/// [`blade_magnitudes`] of `vectors`), and the inflow states' Σ|δα|².
 fn own_exponents(
     model: &ForwardFlight,
     coupled: &Coupled,
     values: &[c64],
     vectors: &Mat<c64>,
+    blade: &Mat<c64>,
 ) -> Vec<bool> {
-    let (m, nb) = (model.modes_kept(), coupled.per_blade);
-    let first = coupled.blades * nb;
+    let first = coupled.blades * coupled.per_blade;
     let lag_weights = model.lag_weights();
-    let frequencies: Vec<f64> = model
-        .modes
-        .kept
-        .iter()
-        .map(|&i| model.modes.all[i].frequency_per_rev)
-        .collect();
     let parts = |k: usize| -> (f64, f64, f64) {
-        let mut modal = 0.0;
-        let mut lag = 0.0;
-        for q in 0..coupled.blades {
-            let v = |i: usize| vectors[(q * nb + i, k)].norm_sqr();
-            modal += (0..m)
-                .map(|j| v(j) * frequencies[j] * frequencies[j] + v(m + j))
-                .sum::<f64>();
-            lag += lag_weights
-                .iter()
-                .enumerate()
-                .map(|(i, w)| w * v(2 * m + i))
-                .sum::<f64>();
-        }
+        let (modal, lag) = super::modal_and_lag_weights(model, &lag_weights, blade, k);
         let inflow: f64 = (0..coupled.states)
             .map(|s| vectors[(first + s, k)].norm_sqr())
             .sum();
